@@ -1,0 +1,275 @@
+//! The design of the paper (Theorems 3.1, 3.2 and eq. 35) built from a
+//! scenario: every field parsed, the checks that stop a simulation (errors)
+//! and those that only warn.
+
+use crate::error::{Error, ErrorKind};
+use crate::poly::C64;
+use crate::scenario::Scenario;
+use crate::signal::{self, Signal};
+use crate::tf::{self, Tf};
+use serde::Serialize;
+
+/// A design concern that does not stop the simulation.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Warning {
+    pub field: String,
+    pub message: String,
+}
+
+/// One block's facts, for the design panel and `ftc report`.
+#[derive(Clone, Debug, Serialize)]
+pub struct BlockFacts {
+    pub name: String,
+    pub field: String,
+    pub text: String,
+    pub num: Vec<f64>,
+    pub den: Vec<f64>,
+    pub poles: Vec<[f64; 2]>,
+    pub zeros: Vec<[f64; 2]>,
+    pub stable: bool,
+    pub proper: bool,
+    pub minimum_phase: bool,
+}
+
+#[derive(Clone, Debug)]
+pub struct Design {
+    pub scenario: Scenario,
+    /// Models, known to the estimator and compensator.
+    pub g1: Tf,
+    pub g2: Tf,
+    pub q: Tf,
+    /// The estimator's free parameter Q of Theorem 3.1.
+    pub q_est: Tf,
+    /// The real plants (equal to the models unless the scenario says otherwise).
+    pub plant_g1: Tf,
+    pub plant_g2: Tf,
+    pub r1: Signal,
+    pub r2: Signal,
+    /// F̂2 = q/G2 (eq. 35).
+    pub compensator: Tf,
+    /// F1 = [G1(1+Q), G2(1+Q)] (eq. 10).
+    pub f1: [Tf; 2],
+    /// F2 = -(1+Q) (eq. 11).
+    pub f2: Tf,
+    pub warnings: Vec<Warning>,
+}
+
+pub fn roots_json(r: &[C64]) -> Vec<[f64; 2]> {
+    r.iter().map(|z| [z.re, z.im]).collect()
+}
+
+fn facts(name: &str, field: &str, g: &Tf) -> BlockFacts {
+    BlockFacts {
+        name: name.into(),
+        field: field.into(),
+        text: g.to_string(),
+        num: g.num(),
+        den: g.den(),
+        poles: roots_json(&g.poles()),
+        zeros: roots_json(&g.zeros()),
+        stable: g.is_stable(),
+        proper: g.is_proper(),
+        minimum_phase: g.is_minimum_phase(),
+    }
+}
+
+fn list(r: &[C64]) -> String {
+    r.iter()
+        .map(|z| {
+            if z.im == 0.0 {
+                tf::fmt_num(z.re)
+            } else {
+                format!("{} {} {}j", tf::fmt_num(z.re), if z.im < 0.0 { '-' } else { '+' }, tf::fmt_num(z.im.abs()))
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+impl Design {
+    /// Parses and checks everything; all errors at once, each naming its field.
+    pub fn build(sc: &Scenario) -> Result<Design, Vec<Error>> {
+        let mut errs = sc.check_numbers();
+        let mut parse_tf = |field: &str, text: &str, empty_ok: bool| -> Option<Tf> {
+            if empty_ok && text.trim().is_empty() {
+                return None;
+            }
+            match tf::parse(text) {
+                Ok(g) => Some(g),
+                Err(e) => {
+                    errs.push(e.in_field(field));
+                    None
+                }
+            }
+        };
+        let g1 = parse_tf("g1", &sc.g1, false);
+        let g2 = parse_tf("g2", &sc.g2, false);
+        let q = parse_tf("q", &sc.q, false);
+        let q_est = if sc.q_est.trim().is_empty() { Some(Tf::constant(0.0)) } else { parse_tf("Q", &sc.q_est, false) };
+        let pg1 = parse_tf("plant_g1", &sc.plant_g1, true);
+        let pg2 = parse_tf("plant_g2", &sc.plant_g2, true);
+        let mut parse_sig = |field: &str, text: &str| match signal::parse(text) {
+            Ok(s) => Some(s),
+            Err(e) => {
+                errs.push(e.in_field(field));
+                None
+            }
+        };
+        let r1 = parse_sig("r1", &sc.r1);
+        let r2 = parse_sig("r2", &sc.r2);
+        let (Some(g1), Some(g2), Some(q), Some(q_est), Some(r1), Some(r2)) = (g1, g2, q, q_est, r1, r2) else {
+            return Err(errs);
+        };
+        let plant_g1 = pg1.unwrap_or_else(|| g1.clone());
+        let plant_g2 = pg2.unwrap_or_else(|| g2.clone());
+
+        let improper = |field: &str, name: &str, g: &Tf| {
+            Error::new(
+                ErrorKind::Design,
+                format!(
+                    "{name} = {g} is improper by {} degree(s): a physical block needs at least as many poles as zeros",
+                    -g.relative_degree()
+                ),
+            )
+            .in_field(field)
+        };
+        for (field, name, g) in [("g1", "G1", &g1), ("g2", "G2", &g2), ("plant_g1", "the real G1", &plant_g1), ("plant_g2", "the real G2", &plant_g2)] {
+            if !g.is_proper() {
+                errs.push(improper(field, name, g));
+            }
+        }
+        if !q_est.is_proper() {
+            errs.push(
+                Error::new(ErrorKind::Design, format!("Q = {q_est} is improper: Theorem 3.1 takes Q stable and proper (in RH∞)"))
+                    .in_field("Q"),
+            );
+        }
+        if !q.is_proper() {
+            errs.push(improper("q", "q", &q));
+        }
+        let compensator = if g2.is_zero() {
+            errs.push(
+                Error::new(ErrorKind::Design, "G2 is zero: plant 2 cannot take over, and q/G2 does not exist").in_field("g2"),
+            );
+            None
+        } else {
+            match q.div(&g2) {
+                Ok(c) if c.is_proper() => Some(c),
+                Ok(c) => {
+                    let need = g2.relative_degree();
+                    errs.push(
+                        Error::new(
+                            ErrorKind::Design,
+                            format!(
+                                "q/G2 = {c} is improper by {} degree(s): q needs relative degree at least {need} (that of G2), it has {}; try q = 1/(0.01*s+1)^{need}",
+                                -c.relative_degree(),
+                                q.relative_degree()
+                            ),
+                        )
+                        .in_field("q"),
+                    );
+                    None
+                }
+                Err(e) => {
+                    errs.push(e.in_field("q"));
+                    None
+                }
+            }
+        };
+        if !errs.is_empty() {
+            return Err(errs);
+        }
+        let compensator = compensator.expect("set when no error");
+        let one_q = Tf::constant(1.0).add(&q_est).map_err(|e| vec![e.in_field("Q")])?;
+        let f1 = [g1.mul(&one_q).map_err(|e| vec![e])?, g2.mul(&one_q).map_err(|e| vec![e])?];
+        let f2 = one_q.scale(-1.0);
+
+        let mut warnings = Vec::new();
+        let mut warn = |field: &str, message: String| warnings.push(Warning { field: field.into(), message });
+        for (field, name, g) in [
+            ("g1", "G1", &g1),
+            ("g2", "G2", &g2),
+            ("q", "q", &q),
+            ("Q", "Q", &q_est),
+            ("plant_g1", "the real G1", &plant_g1),
+            ("plant_g2", "the real G2", &plant_g2),
+        ] {
+            if field.starts_with("plant") && sc.get(field).trim().is_empty() {
+                continue;
+            }
+            if !g.is_stable() {
+                let unstable: Vec<C64> = g.poles().into_iter().filter(|p| p.re >= 0.0).collect();
+                warn(
+                    field,
+                    format!(
+                        "{name} is unstable (poles at {}): the paper's method is for stable plants and filters, so the \
+                         signals will grow",
+                        list(&unstable)
+                    ),
+                );
+            }
+            let hidden = g.hidden_unstable();
+            if !hidden.is_empty() {
+                warn(
+                    field,
+                    format!(
+                        "{name} had the factor(s) at {} cancelled: that mode is unstable and hidden, not removed; a real \
+                         system built this way would not be internally stable",
+                        list(&hidden)
+                    ),
+                );
+            }
+        }
+        if !g2.is_minimum_phase() {
+            let bad: Vec<C64> = g2.zeros().into_iter().filter(|z| z.re >= 0.0).collect();
+            warn(
+                "g2",
+                format!(
+                    "G2 is not minimum phase (zeros at {}): they become poles of q/G2, so the compensator is unstable \
+                     and the compensated output diverges after the fault",
+                    list(&bad)
+                ),
+            );
+        }
+        if !q_est.is_zero() {
+            warn(
+                "Q",
+                "Q ≠ 0: the estimator still reads 0 while the plant is normal (Theorem 3.1), but after the fault \
+                 d̂ = (1+Q)·G1u1 instead of G1u1 (Theorem 3.2 needs Q = 0)"
+                    .into(),
+            );
+        }
+        if sc.severity == 0.0 {
+            warn("severity", "the severity is 0: the fault changes nothing".into());
+        }
+        Ok(Design { scenario: sc.clone(), g1, g2, q, q_est, plant_g1, plant_g2, r1, r2, compensator, f1, f2, warnings })
+    }
+
+    pub fn mismatch_g1(&self) -> bool {
+        self.plant_g1 != self.g1
+    }
+    pub fn mismatch_g2(&self) -> bool {
+        self.plant_g2 != self.g2
+    }
+
+    /// Facts about every block, in the order the design panel lists them.
+    pub fn blocks(&self) -> Vec<BlockFacts> {
+        let mut v = vec![
+            facts("G1", "g1", &self.g1),
+            facts("G2", "g2", &self.g2),
+            facts("q", "q", &self.q),
+            facts("Q", "Q", &self.q_est),
+            facts("q/G2 (compensator F̂2, eq. 35)", "q", &self.compensator),
+            facts("F11 = G1(1+Q) (eq. 10)", "Q", &self.f1[0]),
+            facts("F12 = G2(1+Q) (eq. 10)", "Q", &self.f1[1]),
+            facts("F2 = −(1+Q) (eq. 11)", "Q", &self.f2),
+        ];
+        if self.mismatch_g1() {
+            v.push(facts("real G1", "plant_g1", &self.plant_g1));
+        }
+        if self.mismatch_g2() {
+            v.push(facts("real G2", "plant_g2", &self.plant_g2));
+        }
+        v
+    }
+}

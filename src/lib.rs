@@ -1,0 +1,26 @@
+//! ftc-playground: the fault tolerant control design of "A design method of
+//! fault tolerant control systems using fault estimator for multi-plant
+//! systems", simulated exactly, for the command line, the browser and tests.
+//!
+//! The numeric core (`poly`, `tf`, `ss`, `signal`, `scenario`, `design`,
+//! `simulate`) never touches the DOM; `web` is the only module that does.
+
+pub mod analysis;
+pub mod bench;
+pub mod design;
+pub mod error;
+pub mod expr;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod plot;
+pub mod poly;
+pub mod scenario;
+pub mod signal;
+pub mod simulate;
+pub mod ss;
+pub mod tf;
+
+pub use design::Design;
+pub use error::{Error, ErrorKind, Result};
+pub use scenario::{FaultMode, Scenario};
+pub use simulate::{simulate, Outcome, Traces};
+pub use tf::{parse as parse_tf, tf, Tf};

@@ -1,0 +1,325 @@
+//! Real polynomials in s and their roots.
+//!
+//! Stored lowest power first (`c[i]` multiplies `s^i`) because the algebra is
+//! simpler that way; everything public speaks python-control's order, highest
+//! power first ([`Poly::from_desc`], [`Poly::desc`]).
+
+use nalgebra::{Complex, DMatrix};
+
+pub type C64 = Complex<f64>;
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Poly {
+    /// Lowest power first, no trailing (highest-power) zeros; the zero
+    /// polynomial is the empty vector.
+    c: Vec<f64>,
+}
+
+impl Poly {
+    pub fn zero() -> Poly {
+        Poly { c: Vec::new() }
+    }
+    pub fn constant(k: f64) -> Poly {
+        Poly::from_asc(vec![k])
+    }
+    /// The polynomial `s`.
+    pub fn s() -> Poly {
+        Poly::from_asc(vec![0.0, 1.0])
+    }
+    pub fn from_asc(mut c: Vec<f64>) -> Poly {
+        while c.last() == Some(&0.0) {
+            c.pop();
+        }
+        Poly { c }
+    }
+    /// From coefficients highest power first, as python-control and MATLAB write them.
+    pub fn from_desc(desc: &[f64]) -> Poly {
+        Poly::from_asc(desc.iter().rev().copied().collect())
+    }
+    /// The monic polynomial with these roots (complex ones must come in conjugate pairs).
+    pub fn from_roots(roots: &[C64]) -> Poly {
+        let mut p = vec![C64::new(1.0, 0.0)];
+        for r in roots {
+            let mut next = vec![C64::new(0.0, 0.0); p.len() + 1];
+            for (i, a) in p.iter().enumerate() {
+                next[i + 1] += a;
+                next[i] -= a * r;
+            }
+            p = next;
+        }
+        Poly::from_asc(p.iter().map(|z| z.re).collect())
+    }
+    pub fn asc(&self) -> &[f64] {
+        &self.c
+    }
+    /// Coefficients highest power first; `[0.0]` for the zero polynomial.
+    pub fn desc(&self) -> Vec<f64> {
+        if self.c.is_empty() {
+            return vec![0.0];
+        }
+        self.c.iter().rev().copied().collect()
+    }
+    pub fn is_zero(&self) -> bool {
+        self.c.is_empty()
+    }
+    /// Degree; the zero polynomial has degree 0 here (callers test `is_zero` first).
+    pub fn degree(&self) -> usize {
+        self.c.len().saturating_sub(1)
+    }
+    pub fn lead(&self) -> f64 {
+        self.c.last().copied().unwrap_or(0.0)
+    }
+    pub fn is_finite(&self) -> bool {
+        self.c.iter().all(|x| x.is_finite())
+    }
+
+    pub fn eval(&self, s: f64) -> f64 {
+        self.c.iter().rev().fold(0.0, |acc, &a| acc * s + a)
+    }
+    pub fn eval_c(&self, s: C64) -> C64 {
+        self.c.iter().rev().fold(C64::new(0.0, 0.0), |acc, &a| acc * s + a)
+    }
+
+    pub fn add(&self, o: &Poly) -> Poly {
+        let n = self.c.len().max(o.c.len());
+        let c = (0..n)
+            .map(|i| self.c.get(i).unwrap_or(&0.0) + o.c.get(i).unwrap_or(&0.0))
+            .collect();
+        Poly::from_asc(c).cleaned()
+    }
+    pub fn sub(&self, o: &Poly) -> Poly {
+        self.add(&o.scale(-1.0))
+    }
+    pub fn scale(&self, k: f64) -> Poly {
+        Poly::from_asc(self.c.iter().map(|a| a * k).collect())
+    }
+    pub fn mul(&self, o: &Poly) -> Poly {
+        if self.is_zero() || o.is_zero() {
+            return Poly::zero();
+        }
+        let mut c = vec![0.0; self.c.len() + o.c.len() - 1];
+        for (i, a) in self.c.iter().enumerate() {
+            for (j, b) in o.c.iter().enumerate() {
+                c[i + j] += a * b;
+            }
+        }
+        Poly::from_asc(c)
+    }
+    pub fn pow(&self, n: u32) -> Poly {
+        (0..n).fold(Poly::constant(1.0), |acc, _| acc.mul(self))
+    }
+    /// Quotient and remainder; `None` when dividing by the zero polynomial.
+    pub fn div_rem(&self, d: &Poly) -> Option<(Poly, Poly)> {
+        if d.is_zero() {
+            return None;
+        }
+        if self.c.len() < d.c.len() {
+            return Some((Poly::zero(), self.clone()));
+        }
+        let mut r = self.c.clone();
+        let dn = d.c.len();
+        let mut q = vec![0.0; r.len() - dn + 1];
+        for k in (0..q.len()).rev() {
+            let f = r[k + dn - 1] / d.lead();
+            q[k] = f;
+            for (j, b) in d.c.iter().enumerate() {
+                r[k + j] -= f * b;
+            }
+            r[k + dn - 1] = 0.0;
+        }
+        r.truncate(dn - 1);
+        Some((Poly::from_asc(q), Poly::from_asc(r)))
+    }
+    pub fn derivative(&self) -> Poly {
+        Poly::from_asc(self.c.iter().enumerate().skip(1).map(|(i, a)| a * i as f64).collect())
+    }
+    pub fn norm1(&self) -> f64 {
+        self.c.iter().map(|a| a.abs()).sum()
+    }
+
+    /// Drops a leading coefficient that is rounding noise left by a subtraction
+    /// (`(s+1) - s` computed in floating point), so no spurious root at infinity appears.
+    fn cleaned(mut self) -> Poly {
+        let tol = 8.0 * f64::EPSILON * self.norm1();
+        while self.c.len() > 1 && self.c.last().is_some_and(|a| a.abs() <= tol) {
+            self.c.pop();
+        }
+        if self.c.len() == 1 && self.c[0] == 0.0 {
+            self.c.clear();
+        }
+        self
+    }
+
+    /// All roots, with multiplicity: complex pairs exactly conjugate, real roots
+    /// with zero imaginary part, sorted by real part then imaginary part (upper first).
+    pub fn roots(&self) -> Vec<C64> {
+        let mut c = self.c.clone();
+        let mut roots = Vec::new();
+        // Exact zero roots are split off first so they come out as exactly 0.
+        let zeros = c.iter().take_while(|&&a| a == 0.0).count();
+        c.drain(..zeros);
+        roots.extend(std::iter::repeat(C64::new(0.0, 0.0)).take(zeros));
+        let p = Poly::from_asc(c);
+        let n = p.degree();
+        if p.is_zero() || n == 0 {
+            sort_roots(&mut roots);
+            return roots;
+        }
+        let lead = p.lead();
+        let mut m = DMatrix::<f64>::zeros(n, n);
+        for j in 0..n {
+            m[(0, j)] = -p.c[n - 1 - j] / lead;
+        }
+        for i in 1..n {
+            m[(i, i - 1)] = 1.0;
+        }
+        balance(&mut m);
+        let raw: Vec<C64> = m.complex_eigenvalues().iter().copied().collect();
+        let mut found = cluster(raw, &p);
+        roots.append(&mut found);
+        sort_roots(&mut roots);
+        roots
+    }
+}
+
+/// Newton steps on a computed eigenvalue while they make |p(z)| smaller.
+fn refine(p: &Poly, dp: &Poly, mut z: C64) -> C64 {
+    let mut fz = p.eval_c(z).norm();
+    for _ in 0..30 {
+        let d = dp.eval_c(z);
+        if d.norm() == 0.0 {
+            break;
+        }
+        let next = z - p.eval_c(z) / d;
+        let fnext = p.eval_c(next).norm();
+        if !(fnext < fz) {
+            break;
+        }
+        z = next;
+        fz = fnext;
+    }
+    z
+}
+
+/// Replaces each cluster of computed roots (a multiple root comes out as a small
+/// ring) by its mean, which is accurate where the members are not, and makes
+/// complex pairs exact conjugates.
+fn cluster(raw: Vec<C64>, p: &Poly) -> Vec<C64> {
+    let n = raw.len();
+    let mut group = vec![usize::MAX; n];
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for i in 0..n {
+        if group[i] != usize::MAX {
+            continue;
+        }
+        let g = groups.len();
+        let mut members = vec![i];
+        group[i] = g;
+        let mut k = 0;
+        while k < members.len() {
+            let zi = raw[members[k]];
+            for j in 0..n {
+                if group[j] == usize::MAX && (raw[j] - zi).norm() <= 1e-3 * zi.norm().max(1.0) {
+                    group[j] = g;
+                    members.push(j);
+                }
+            }
+            k += 1;
+        }
+        groups.push(members);
+    }
+    let mut out = Vec::with_capacity(n);
+    for members in &groups {
+        let mean = members.iter().map(|&i| raw[i]).sum::<C64>() / members.len() as f64;
+        // Distinct close roots leave p(mean) well above rounding level; a true
+        // multiple root does not.
+        let scale: f64 = p.asc().iter().enumerate().map(|(i, c)| c.abs() * mean.norm().powi(i as i32)).sum();
+        let multiple = members.len() > 1 && p.eval_c(mean).norm() <= 64.0 * f64::EPSILON * scale;
+        // Newton sharpens simple roots; near a multiple root it only wanders.
+        let dp = p.derivative();
+        for &i in members {
+            out.push(if multiple { mean } else { refine(p, &dp, raw[i]) });
+        }
+    }
+    // Real roots: an imaginary part at rounding level is noise.
+    for z in out.iter_mut() {
+        if z.im.abs() <= 1e-12 * z.norm().max(1e-300) {
+            z.im = 0.0;
+        }
+    }
+    // Pair each root above the axis with the nearest one below, and make them exact conjugates.
+    let mut used = vec![false; out.len()];
+    for i in 0..out.len() {
+        if used[i] || out[i].im <= 0.0 {
+            continue;
+        }
+        let best = (0..out.len())
+            .filter(|&j| !used[j] && j != i && out[j].im < 0.0)
+            .min_by(|&a, &b| {
+                let da = (out[a] - out[i].conj()).norm();
+                let db = (out[b] - out[i].conj()).norm();
+                da.total_cmp(&db)
+            });
+        if let Some(j) = best {
+            let re = 0.5 * (out[i].re + out[j].re);
+            let im = 0.5 * (out[i].im - out[j].im);
+            out[i] = C64::new(re, im);
+            out[j] = C64::new(re, -im);
+            used[i] = true;
+            used[j] = true;
+        }
+    }
+    out
+}
+
+pub fn sort_roots(r: &mut [C64]) {
+    r.sort_by(|a, b| a.re.total_cmp(&b.re).then(b.im.total_cmp(&a.im)));
+}
+
+/// Balancing by powers of two (Parlett and Reinsch) so the eigenvalues of a
+/// badly scaled companion matrix are computed as accurately as its data allow.
+fn balance(m: &mut DMatrix<f64>) {
+    let n = m.nrows();
+    let radix = 2.0f64;
+    for _ in 0..100 {
+        let mut converged = true;
+        for i in 0..n {
+            let mut c = 0.0;
+            let mut r = 0.0;
+            for j in 0..n {
+                if j != i {
+                    c += m[(j, i)].abs();
+                    r += m[(i, j)].abs();
+                }
+            }
+            if c == 0.0 || r == 0.0 {
+                continue;
+            }
+            let s = c + r;
+            let mut f = 1.0;
+            let g0 = r / radix;
+            let mut cc = c;
+            while cc < g0 {
+                f *= radix;
+                cc *= radix * radix;
+            }
+            let g1 = r * radix;
+            while cc > g1 {
+                f /= radix;
+                cc /= radix * radix;
+            }
+            if (cc + r) / f < 0.95 * s {
+                converged = false;
+                for j in 0..n {
+                    m[(i, j)] /= f;
+                }
+                for j in 0..n {
+                    m[(j, i)] *= f;
+                }
+            }
+        }
+        if converged {
+            break;
+        }
+    }
+}

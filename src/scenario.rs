@@ -1,0 +1,253 @@
+//! The scenario: everything a user types, as one serde struct shared by the
+//! command line (`--scenario FILE.json`), the page and its URL fragment.
+//! Defaults are the paper's numerical example (section 5, eqs. 36–41).
+
+use crate::error::{Error, ErrorKind, Result};
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum FaultMode {
+    /// The paper's fault: plant 1's output stops reaching y; plant 1 keeps running.
+    #[default]
+    OutputLoss,
+    /// u1 stops reaching plant 1, whose output then decays by itself.
+    ActuatorLoss,
+}
+
+impl FaultMode {
+    pub fn parse(s: &str) -> Option<FaultMode> {
+        match s {
+            "output-loss" => Some(FaultMode::OutputLoss),
+            "actuator-loss" => Some(FaultMode::ActuatorLoss),
+            _ => None,
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            FaultMode::OutputLoss => "output-loss",
+            FaultMode::ActuatorLoss => "actuator-loss",
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Scenario {
+    /// Model of plant 1, G1(s).
+    pub g1: String,
+    /// Model of plant 2, G2(s).
+    pub g2: String,
+    /// The low-pass q(s) of the compensator q/G2 (eq. 35).
+    pub q: String,
+    /// The estimator's free parameter Q(s) of Theorem 3.1; 0 is Theorem 3.2's choice.
+    #[serde(rename = "Q")]
+    pub q_est: String,
+    pub r1: String,
+    pub r2: String,
+    /// The fault acts for t > fault_time.
+    pub fault_time: f64,
+    pub fault_mode: FaultMode,
+    /// 1 is total loss, 0.4 a 40 % loss of effectiveness.
+    pub severity: f64,
+    /// The real plant 1 when it differs from the model; empty means equal.
+    pub plant_g1: String,
+    /// The real plant 2 when it differs from the model; empty means equal.
+    pub plant_g2: String,
+    pub t_end: f64,
+    pub dt: f64,
+}
+
+/// Most samples a run may have: 5e6 samples of 11 traces is about 440 MB.
+pub const MAX_SAMPLES: usize = 5_000_000;
+
+impl Default for Scenario {
+    fn default() -> Scenario {
+        Scenario {
+            g1: "(s+3)/((s+1)(s+2))".into(),
+            g2: "(s+6)/((s+4)(s+5))".into(),
+            q: "1/(0.01s+1)".into(),
+            q_est: "0".into(),
+            r1: "sin(0.4*pi*t)".into(),
+            r2: "sin(0.4*pi*t)".into(),
+            fault_time: 10.0,
+            fault_mode: FaultMode::OutputLoss,
+            severity: 1.0,
+            plant_g1: String::new(),
+            plant_g2: String::new(),
+            t_end: 20.0,
+            dt: 0.001,
+        }
+    }
+}
+
+/// The names of the fields, as the errors, the page and the URL use them.
+pub const FIELDS: [&str; 13] = [
+    "g1", "g2", "q", "Q", "r1", "r2", "fault_time", "fault_mode", "severity", "plant_g1", "plant_g2", "t_end", "dt",
+];
+
+impl Scenario {
+    pub fn from_json(text: &str) -> Result<Scenario> {
+        serde_json::from_str(text).map_err(|e| {
+            Error::new(ErrorKind::Format, format!("the scenario is not valid: {e}")).in_field("scenario")
+        })
+    }
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// Number of samples on the grid 0, dt, 2dt, … ≤ t_end.
+    pub fn samples(&self) -> usize {
+        ((self.t_end / self.dt) * (1.0 + 4.0 * f64::EPSILON)).floor() as usize + 1
+    }
+
+    /// Checks the numeric fields; every problem, not only the first.
+    pub fn check_numbers(&self) -> Vec<Error> {
+        let mut errs = Vec::new();
+        let limit = |field: &str, msg: String| Error::new(ErrorKind::Limit, msg).in_field(field);
+        if !(self.t_end.is_finite() && self.t_end > 0.0) {
+            errs.push(limit("t_end", format!("the horizon must be a positive number of seconds, not {}", self.t_end)));
+        }
+        if !(self.dt.is_finite() && self.dt > 0.0) {
+            errs.push(limit("dt", format!("the sample step must be a positive number of seconds, not {}", self.dt)));
+        }
+        if errs.is_empty() {
+            let n = self.t_end / self.dt;
+            if n + 1.0 > MAX_SAMPLES as f64 {
+                errs.push(limit(
+                    "dt",
+                    format!(
+                        "{:.0} samples requested, at most {MAX_SAMPLES} are allowed: make the step at least {} s or the horizon shorter",
+                        n.floor() + 1.0,
+                        crate::tf::fmt_num(self.t_end / (MAX_SAMPLES - 1) as f64)
+                    ),
+                ));
+            }
+        }
+        if !self.fault_time.is_finite() || self.fault_time < 0.0 || (self.t_end.is_finite() && self.fault_time > self.t_end) {
+            errs.push(limit(
+                "fault_time",
+                format!("the fault time {} is outside the horizon [0, {}]: pick a time inside it", self.fault_time, self.t_end),
+            ));
+        }
+        if !(self.severity.is_finite() && (0.0..=1.0).contains(&self.severity)) {
+            errs.push(limit("severity", format!("the severity must lie in [0, 1] (1 is total loss), not {}", self.severity)));
+        }
+        errs
+    }
+
+    /// The scenario as a URL fragment: `g1=...&g2=...`, each value percent-encoded.
+    /// Only fields that differ from the defaults are written, so links stay short.
+    pub fn to_fragment(&self) -> String {
+        let d = Scenario::default();
+        let mut parts = Vec::new();
+        for f in FIELDS {
+            let (v, dv) = (self.get(f), d.get(f));
+            if v != dv {
+                parts.push(format!("{f}={}", encode(&v)));
+            }
+        }
+        parts.join("&")
+    }
+
+    /// Reads a fragment written by [`Scenario::to_fragment`]; unknown keys are an error.
+    pub fn from_fragment(frag: &str) -> Result<Scenario> {
+        let mut s = Scenario::default();
+        let frag = frag.trim_start_matches('#');
+        for part in frag.split('&').filter(|p| !p.is_empty()) {
+            let (k, v) = part.split_once('=').unwrap_or((part, ""));
+            let v = decode(v).ok_or_else(|| {
+                Error::new(ErrorKind::Format, format!("the link's value for '{k}' is not valid percent-encoding")).in_field(k)
+            })?;
+            s.set(k, &v)?;
+        }
+        Ok(s)
+    }
+
+    /// A field's value as text (numbers in shortest round-trip form).
+    pub fn get(&self, field: &str) -> String {
+        match field {
+            "g1" => self.g1.clone(),
+            "g2" => self.g2.clone(),
+            "q" => self.q.clone(),
+            "Q" => self.q_est.clone(),
+            "r1" => self.r1.clone(),
+            "r2" => self.r2.clone(),
+            "fault_time" => format!("{}", self.fault_time),
+            "fault_mode" => self.fault_mode.name().into(),
+            "severity" => format!("{}", self.severity),
+            "plant_g1" => self.plant_g1.clone(),
+            "plant_g2" => self.plant_g2.clone(),
+            "t_end" => format!("{}", self.t_end),
+            "dt" => format!("{}", self.dt),
+            _ => String::new(),
+        }
+    }
+
+    /// Sets a field from text; numbers must read as numbers.
+    pub fn set(&mut self, field: &str, value: &str) -> Result<()> {
+        let num = |v: &str| -> Result<f64> {
+            v.trim().parse::<f64>().map_err(|_| {
+                Error::at(ErrorKind::Syntax, (0, v.len()), format!("'{v}' is not a number")).in_field(field)
+            })
+        };
+        match field {
+            "g1" => self.g1 = value.into(),
+            "g2" => self.g2 = value.into(),
+            "q" => self.q = value.into(),
+            "Q" => self.q_est = value.into(),
+            "r1" => self.r1 = value.into(),
+            "r2" => self.r2 = value.into(),
+            "fault_time" => self.fault_time = num(value)?,
+            "severity" => self.severity = num(value)?,
+            "t_end" => self.t_end = num(value)?,
+            "dt" => self.dt = num(value)?,
+            "plant_g1" => self.plant_g1 = value.into(),
+            "plant_g2" => self.plant_g2 = value.into(),
+            "fault_mode" => {
+                self.fault_mode = FaultMode::parse(value.trim()).ok_or_else(|| {
+                    Error::new(ErrorKind::Format, format!("unknown fault mode '{value}': use output-loss or actuator-loss"))
+                        .in_field(field)
+                })?
+            }
+            _ => {
+                return Err(Error::new(
+                    ErrorKind::Format,
+                    format!("unknown field '{field}': the fields are {}", FIELDS.join(", ")),
+                )
+                .in_field(field))
+            }
+        }
+        Ok(())
+    }
+}
+
+fn encode(s: &str) -> String {
+    let mut out = String::new();
+    for b in s.bytes() {
+        match b {
+            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'.' | b'_' | b'~' | b'(' | b')' | b'*' | b'/' | b'^' => {
+                out.push(b as char)
+            }
+            _ => out.push_str(&format!("%{b:02X}")),
+        }
+    }
+    out
+}
+
+fn decode(s: &str) -> Option<String> {
+    let b = s.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'%' {
+            let h = std::str::from_utf8(b.get(i + 1..i + 3)?).ok()?;
+            out.push(u8::from_str_radix(h, 16).ok()?);
+            i += 3;
+        } else {
+            out.push(b[i]);
+            i += 1;
+        }
+    }
+    String::from_utf8(out).ok()
+}

@@ -1,0 +1,686 @@
+//! Exact simulation of the loop of FIGURE1.md.
+//!
+//! Plant, model copies, estimator, compensator and reference generators form
+//! one autonomous linear system `z' = M z` per mode (healthy or faulted,
+//! compensation on or off). Between events the state is carried by the matrix
+//! exponential `e^{M dt}`, so every sample is the continuous-time solution up
+//! to rounding; the fault time and the references' step times are events taken
+//! exactly, wherever they fall between samples. The fault acts for t > t_f:
+//! the sample at t_f shows the left limit.
+
+use crate::design::{Design, Warning};
+use crate::error::{Error, ErrorKind, Result};
+use crate::poly::C64;
+use crate::scenario::FaultMode;
+use crate::ss::{Diagram, Lti, Sig, Ss};
+use nalgebra::{DMatrix, DVector};
+use serde::Serialize;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Mode {
+    pub faulted: bool,
+    pub compensate: bool,
+}
+
+impl Mode {
+    fn index(self) -> usize {
+        self.faulted as usize * 2 + self.compensate as usize
+    }
+    pub const HEALTHY: Mode = Mode { faulted: false, compensate: true };
+    pub const FAULTED: Mode = Mode { faulted: true, compensate: true };
+}
+
+/// The named signals of the loop.
+#[derive(Clone, Copy, Debug)]
+pub struct Wires {
+    pub r1: Sig,
+    pub r2: Sig,
+    pub u1: Sig,
+    pub u2: Sig,
+    pub y: Sig,
+    pub d_hat: Sig,
+    /// Output of the model of G1 driven by u1: L⁻¹[G1 u1].
+    pub g1u1: Sig,
+    /// Output of the real plant 2: L⁻¹[G2 u2].
+    pub g2u2: Sig,
+    /// What the fault removes from y: unbroken plant-1 output minus what still arrives.
+    pub lost: Sig,
+}
+
+/// The loop compiled for its four modes; the state layout is the same in all
+/// of them, so a state carries over when the mode changes.
+#[derive(Clone, Debug)]
+pub struct System {
+    modes: Vec<Lti>,
+    pub wires: Wires,
+    /// (time, state index): the state steps up by one (reference steps), sorted.
+    jumps: Vec<(f64, usize)>,
+    /// States of the reference generators, which are not part of the loop's dynamics.
+    exo: Vec<usize>,
+}
+
+fn generator_block(d: &mut Diagram, g: &crate::signal::Generator, jumps: &mut Vec<(f64, usize)>, exo: &mut Vec<usize>) -> Sig {
+    let n = g.a.nrows();
+    let ss = Ss { a: g.a.clone(), b: DVector::zeros(n), c: g.c.clone(), d: 0.0 };
+    let (sig, off) = d.block(ss, g.z0.clone(), Vec::new());
+    jumps.extend(g.jumps.iter().map(|&(t, i)| (t, off + i)));
+    exo.extend(off..off + n);
+    sig
+}
+
+/// The diagram for one mode. Copies that provably carry the same signal (a
+/// model equal to its plant, fed the same input in every mode) are one block,
+/// so model-minus-plant terms cancel exactly and their states are not doubled.
+fn diagram(design: &Design, mode: Mode) -> Result<(Diagram, Wires, Vec<(f64, usize)>, Vec<usize>)> {
+    let sc = &design.scenario;
+    let ss = |g: &crate::tf::Tf, field: &str| g.to_ss().map_err(|e| e.in_field(field));
+    let zeros = |g: &Ss| DVector::zeros(g.order());
+    let mut d = Diagram::new();
+    let mut jumps = Vec::new();
+    let mut exo = Vec::new();
+    let r1 = generator_block(&mut d, &design.r1.generator(), &mut jumps, &mut exo);
+    let r2 = if design.r2 == design.r1 { r1 } else { generator_block(&mut d, &design.r2.generator(), &mut jumps, &mut exo) };
+    let u1 = d.sum(vec![(1.0, r1)]);
+    let sev = sc.severity;
+    let actuator = if mode.faulted && sc.fault_mode == FaultMode::ActuatorLoss { 1.0 - sev } else { 1.0 };
+    let output = if mode.faulted && sc.fault_mode == FaultMode::OutputLoss { 1.0 - sev } else { 1.0 };
+
+    let p1 = ss(&design.plant_g1, "plant_g1")?;
+    let (shadow, _) = d.block(p1.clone(), zeros(&p1), vec![(1.0, u1)]);
+    let actual = if sc.fault_mode == FaultMode::ActuatorLoss && sev != 0.0 {
+        d.block(p1.clone(), zeros(&p1), vec![(actuator, u1)]).0
+    } else {
+        shadow
+    };
+    let g1m = if design.mismatch_g1() {
+        let m1 = ss(&design.g1, "g1")?;
+        d.block(m1.clone(), zeros(&m1), vec![(1.0, u1)]).0
+    } else {
+        shadow
+    };
+    let u2 = d.pending();
+    let p2 = ss(&design.plant_g2, "plant_g2")?;
+    let (g2p, _) = d.block(p2.clone(), zeros(&p2), vec![(1.0, u2)]);
+    let g2m = if design.mismatch_g2() {
+        let m2 = ss(&design.g2, "g2")?;
+        d.block(m2.clone(), zeros(&m2), vec![(1.0, u2)]).0
+    } else {
+        g2p
+    };
+    let y = d.sum(vec![(output, actual), (1.0, g2p)]);
+    // eq. (1) with Theorem 3.1's F1, F2: d̂ = (1+Q)(G1 u1 + G2 u2 - y)
+    let e = d.sum(vec![(1.0, g1m), (1.0, g2m), (-1.0, y)]);
+    let d_hat = if design.q_est.is_zero() {
+        e
+    } else {
+        let qs = ss(&design.q_est, "Q")?;
+        let (qe, _) = d.block(qs.clone(), zeros(&qs), vec![(1.0, e)]);
+        d.sum(vec![(1.0, e), (1.0, qe)])
+    };
+    // eq. (35): u2 = r2 + (q/G2) d̂, switched off in the uncompensated runs
+    let gate = if mode.compensate { 1.0 } else { 0.0 };
+    let ks = ss(&design.compensator, "q")?;
+    let (k, _) = d.block(ks.clone(), zeros(&ks), vec![(gate, d_hat)]);
+    d.define(u2, vec![(1.0, r2), (gate, k)]);
+    let lost = d.sum(vec![(1.0, shadow), (-output, actual)]);
+    let wires = Wires { r1, r2, u1, u2, y, d_hat, g1u1: g1m, g2u2: g2p, lost };
+    jumps.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Ok((d, wires, jumps, exo))
+}
+
+impl System {
+    pub fn new(design: &Design) -> Result<System> {
+        let mut modes = Vec::with_capacity(4);
+        let mut wires = None;
+        let mut jumps = Vec::new();
+        let mut exo = Vec::new();
+        for i in 0..4 {
+            let mode = Mode { faulted: i >= 2, compensate: i % 2 == 1 };
+            let (d, w, j, x) = diagram(design, mode)?;
+            modes.push(d.compile()?);
+            wires = Some(w);
+            jumps = j;
+            exo = x;
+        }
+        let wires = wires.expect("four modes were built");
+        Ok(System { modes, wires, jumps, exo })
+    }
+
+    pub fn states(&self) -> usize {
+        self.modes[0].m.nrows()
+    }
+
+    pub fn lti(&self, mode: Mode) -> &Lti {
+        &self.modes[mode.index()]
+    }
+
+    /// Eigenvalues of the loop (reference generators left out) in a mode.
+    pub fn loop_poles(&self, mode: Mode) -> Vec<C64> {
+        let m = &self.lti(mode).m;
+        let keep: Vec<usize> = (0..m.nrows()).filter(|i| !self.exo.contains(i)).collect();
+        if keep.is_empty() {
+            return Vec::new();
+        }
+        let sub = DMatrix::from_fn(keep.len(), keep.len(), |i, j| m[(keep[i], keep[j])]);
+        let mut p: Vec<C64> = sub.complex_eigenvalues().iter().copied().collect();
+        crate::poly::sort_roots(&mut p);
+        p
+    }
+}
+
+/// The live simulator under the batch run: advance to any time, change the
+/// mode (inject the fault) now, read any signal.
+#[derive(Clone, Debug)]
+pub struct Stepper<'a> {
+    sys: &'a System,
+    mode: Mode,
+    z: DVector<f64>,
+    t: f64,
+    next_jump: usize,
+}
+
+/// A time step carried exactly: e^{M τ}.
+fn expm(m: &DMatrix<f64>, tau: f64) -> DMatrix<f64> {
+    if m.nrows() == 0 {
+        return m.clone();
+    }
+    (m * tau).exp()
+}
+
+impl<'a> Stepper<'a> {
+    pub fn new(sys: &'a System, mode: Mode) -> Stepper<'a> {
+        let z = sys.lti(mode).z0.clone();
+        Stepper { sys, mode, z, t: 0.0, next_jump: 0 }
+    }
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+    /// Changes the mode from now on; the state is continuous across the change.
+    pub fn set_mode(&mut self, mode: Mode) {
+        self.mode = mode;
+    }
+    /// The value of a signal now.
+    pub fn value(&self, sig: Sig) -> f64 {
+        self.sys.lti(self.mode).s.row(sig.0).dot(&self.z.transpose())
+    }
+
+    /// Carries the state to time `t` (not before now), stepping each reference
+    /// step at its own time.
+    pub fn advance_to(&mut self, t: f64) {
+        while let Some(&(tj, idx)) = self.sys.jumps.get(self.next_jump) {
+            if tj > t {
+                break;
+            }
+            self.propagate(tj);
+            self.z[idx] += 1.0;
+            self.next_jump += 1;
+        }
+        self.propagate(t);
+    }
+
+    fn propagate(&mut self, t: f64) {
+        if t > self.t {
+            self.z = expm(&self.sys.lti(self.mode).m, t - self.t) * &self.z;
+            self.t = t;
+        }
+    }
+
+    /// States that are not identically zero from now on: nonzero now, stepped
+    /// by a reference, or driven by such a state.
+    fn live_states(&self) -> Vec<bool> {
+        let m = &self.sys.lti(self.mode).m;
+        let n = m.nrows();
+        let mut live: Vec<bool> = (0..n).map(|i| self.z[i] != 0.0).collect();
+        for &(_, i) in &self.sys.jumps[self.next_jump..] {
+            live[i] = true;
+        }
+        grow(&mut live, |i, j| m[(i, j)] != 0.0, None);
+        live
+    }
+
+    /// Records `sigs` at the samples `k0..=k1` (t = k dt), leaving the state at
+    /// t = k1 dt. With `keep_all` false only the states the signals need are
+    /// carried, and the others are left NaN so that later use shows.
+    pub(crate) fn record(&mut self, k0: usize, k1: usize, dt: f64, sigs: &[Sig], keep_all: bool) -> Vec<Vec<f64>> {
+        let mut out: Vec<Vec<f64>> = sigs.iter().map(|_| Vec::with_capacity(k1.saturating_sub(k0) + 1)).collect();
+        let mut k = k0;
+        while k <= k1 {
+            let tk = k as f64 * dt;
+            // The last sample before the next reference step, and no further than k1.
+            let mut kend = k1;
+            if let Some(&(tj, _)) = self.sys.jumps.get(self.next_jump) {
+                if tj <= tk {
+                    self.advance_to(tj);
+                    continue;
+                }
+                let before = ((tj / dt).ceil() as usize).saturating_sub(1);
+                let mut b = before;
+                while b as f64 * dt >= tj && b > 0 {
+                    b -= 1;
+                }
+                while ((b + 1) as f64) * dt < tj {
+                    b += 1;
+                }
+                kend = kend.min(b.max(k));
+            }
+            self.advance_to(tk);
+            self.run_uniform(k, kend, dt, sigs, keep_all, &mut out);
+            k = kend + 1;
+        }
+        out
+    }
+
+    /// Samples k..=kend with one e^{M dt} on the states that matter.
+    fn run_uniform(&mut self, k: usize, kend: usize, dt: f64, sigs: &[Sig], keep_all: bool, out: &mut [Vec<f64>]) {
+        let lti = self.sys.lti(self.mode);
+        let live = self.live_states();
+        let active: Vec<usize> = if keep_all {
+            (0..live.len()).filter(|&i| live[i]).collect()
+        } else {
+            let mut need: Vec<bool> = vec![false; live.len()];
+            for s in sigs {
+                for j in 0..live.len() {
+                    if live[j] && lti.s[(s.0, j)] != 0.0 {
+                        need[j] = true;
+                    }
+                }
+            }
+            grow(&mut need, |i, j| lti.m[(i, j)] != 0.0, Some(&live));
+            (0..need.len()).filter(|&i| need[i]).collect()
+        };
+        let na = active.len();
+        let sub = DMatrix::from_fn(na, na, |i, j| lti.m[(active[i], active[j])]);
+        let e = expm(&sub, dt);
+        // Row-major copies for a tight inner loop.
+        let e_rows: Vec<f64> = (0..na).flat_map(|i| (0..na).map(move |j| (i, j))).map(|(i, j)| e[(i, j)]).collect();
+        let o_rows: Vec<Vec<f64>> = sigs.iter().map(|s| active.iter().map(|&j| lti.s[(s.0, j)]).collect()).collect();
+        let mut z: Vec<f64> = active.iter().map(|&j| self.z[j]).collect();
+        let mut next = vec![0.0; na];
+        let count = kend - k + 1;
+        for step in 0..count {
+            for (o, row) in o_rows.iter().enumerate() {
+                out[o].push(dot(row, &z));
+            }
+            if step + 1 < count {
+                for (i, nx) in next.iter_mut().enumerate() {
+                    *nx = dot(&e_rows[i * na..(i + 1) * na], &z);
+                }
+                std::mem::swap(&mut z, &mut next);
+            }
+        }
+        for (i, &j) in active.iter().enumerate() {
+            self.z[j] = z[i];
+        }
+        if !keep_all {
+            for j in 0..live.len() {
+                if live[j] && !active.contains(&j) {
+                    self.z[j] = f64::NAN;
+                }
+            }
+        }
+        self.t = kend as f64 * dt;
+    }
+}
+
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    // Four partial sums let the compiler keep several multiply-adds in flight.
+    let mut s = [0.0f64; 4];
+    let chunks = a.len() / 4;
+    for c in 0..chunks {
+        let i = c * 4;
+        s[0] += a[i] * b[i];
+        s[1] += a[i + 1] * b[i + 1];
+        s[2] += a[i + 2] * b[i + 2];
+        s[3] += a[i + 3] * b[i + 3];
+    }
+    let mut t = (s[0] + s[1]) + (s[2] + s[3]);
+    for i in chunks * 4..a.len() {
+        t += a[i] * b[i];
+    }
+    t
+}
+
+/// Closes `set` under "i depends on j" (i in set, dep(i, j) ⇒ j in set), or
+/// with `within`, under "j drives i" restricted to that set when growing
+/// forward. Here: forward growth (live) uses dep(i, j) as "j drives i".
+fn grow(set: &mut [bool], dep: impl Fn(usize, usize) -> bool, within: Option<&[bool]>) {
+    let n = set.len();
+    loop {
+        let mut changed = false;
+        for i in 0..n {
+            for j in 0..n {
+                match within {
+                    // Live: i becomes live when a live j drives it.
+                    None => {
+                        if !set[i] && set[j] && dep(i, j) {
+                            set[i] = true;
+                            changed = true;
+                        }
+                    }
+                    // Needed: j is needed when a needed i depends on it and j is live.
+                    Some(live) => {
+                        if set[i] && !set[j] && live[j] && dep(i, j) {
+                            set[j] = true;
+                            changed = true;
+                        }
+                    }
+                }
+            }
+        }
+        if !changed {
+            return;
+        }
+    }
+}
+
+/// Every trace of the playground, sampled at t = k dt.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Traces {
+    pub t: Vec<f64>,
+    pub r1: Vec<f64>,
+    pub r2: Vec<f64>,
+    pub u1: Vec<f64>,
+    pub u2: Vec<f64>,
+    pub y: Vec<f64>,
+    pub y_nominal: Vec<f64>,
+    pub y_uncompensated: Vec<f64>,
+    pub d_hat: Vec<f64>,
+    pub g1u1: Vec<f64>,
+    pub g2u2: Vec<f64>,
+    /// What the fault removes from y (run with the fault at t_f).
+    pub lost: Vec<f64>,
+    /// d̂ with the plant normal throughout (the paper's Figure 2).
+    pub d_hat_normal: Vec<f64>,
+    /// d̂ with the plant broken from t = 0 (the paper's Figure 3).
+    pub d_hat_broken: Vec<f64>,
+}
+
+/// The CSV columns of `ftc simulate`, in order.
+pub const CSV_COLUMNS: [&str; 11] =
+    ["t", "r1", "r2", "u1", "u2", "y", "y_nominal", "y_uncompensated", "d_hat", "g1u1", "g2u2"];
+
+impl Traces {
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        Some(match name {
+            "t" => &self.t,
+            "r1" => &self.r1,
+            "r2" => &self.r2,
+            "u1" => &self.u1,
+            "u2" => &self.u2,
+            "y" => &self.y,
+            "y_nominal" => &self.y_nominal,
+            "y_uncompensated" => &self.y_uncompensated,
+            "d_hat" => &self.d_hat,
+            "g1u1" => &self.g1u1,
+            "g2u2" => &self.g2u2,
+            "lost" => &self.lost,
+            "d_hat_normal" => &self.d_hat_normal,
+            "d_hat_broken" => &self.d_hat_broken,
+            _ => return None,
+        })
+    }
+
+    /// CSV with the header [`CSV_COLUMNS`]; every value in shortest round-trip form.
+    pub fn to_csv(&self) -> String {
+        let cols: Vec<&[f64]> = CSV_COLUMNS.iter().map(|c| self.column(c).unwrap_or(&[])).collect();
+        let mut s = String::with_capacity(self.t.len() * 200);
+        s.push_str(&CSV_COLUMNS.join(","));
+        s.push('\n');
+        for k in 0..self.t.len() {
+            for (i, c) in cols.iter().enumerate() {
+                if i > 0 {
+                    s.push(',');
+                }
+                s.push_str(&format!("{:?}", c[k]));
+            }
+            s.push('\n');
+        }
+        s
+    }
+}
+
+/// Numbers that summarise the recovery after the fault.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Metrics {
+    pub max_error_compensated: f64,
+    pub rms_error_compensated: f64,
+    pub max_error_uncompensated: f64,
+    pub rms_error_uncompensated: f64,
+    /// A·s·|q(jω)(1+Q(jω)) − 1|·|G1(jω)| for r1 = A sin(ωt+φ) with model = plant
+    /// (with Q = 0 and s = 1 the paper's (q − 1)G1r1); `None` otherwise.
+    pub predicted_error_amplitude: Option<f64>,
+    /// Amplitude at ω of y − y_nominal, fitted over the last period of r1.
+    pub measured_error_amplitude: Option<f64>,
+    /// max |d̂ − lost output| after the fault.
+    pub max_estimate_error: f64,
+    pub peak_u2: f64,
+    pub peak_u2_time: f64,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct LoopPoles {
+    pub healthy: Vec<[f64; 2]>,
+    pub faulted: Vec<[f64; 2]>,
+}
+
+/// A finished simulation.
+#[derive(Clone, Debug, Serialize)]
+pub struct Outcome {
+    pub traces: Traces,
+    pub metrics: Metrics,
+    /// Design warnings plus what the simulation found (an unstable loop).
+    pub warnings: Vec<Warning>,
+    pub loop_poles: LoopPoles,
+    /// Index of the last sample at or before the fault time.
+    pub fault_index: usize,
+    pub states: usize,
+}
+
+/// Index of the last grid point k dt ≤ t.
+pub fn last_sample_at_or_before(t: f64, dt: f64) -> usize {
+    let mut k = (t / dt).floor().max(0.0) as usize;
+    while k > 0 && k as f64 * dt > t {
+        k -= 1;
+    }
+    while ((k + 1) as f64) * dt <= t {
+        k += 1;
+    }
+    k
+}
+
+/// The three runs of a scenario (fault compensated, nominal, fault
+/// uncompensated) plus the plant broken throughout, with every trace.
+pub fn simulate(design: &Design) -> Result<Outcome> {
+    let sys = System::new(design)?;
+    simulate_with(design, &sys)
+}
+
+pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
+    let sc = &design.scenario;
+    if let Some(e) = sc.check_numbers().into_iter().next() {
+        return Err(e);
+    }
+    let n = sc.samples();
+    let dt = sc.dt;
+    let tf = sc.fault_time;
+    let kf = last_sample_at_or_before(tf, dt).min(n - 1);
+    let w = sys.wires;
+    let uncomp = Mode { faulted: false, compensate: false };
+    let uncomp_f = Mode { faulted: true, compensate: false };
+
+    // Nominal run up to the fault: the fault run shares it, and so does the
+    // uncompensated run when d̂ is identically zero before the fault.
+    let mut nominal = Stepper::new(sys, Mode::HEALTHY);
+    let pre = nominal.record(0, kf, dt, &[w.r1, w.r2, w.y, w.d_hat, w.g1u1, w.g2u2, w.u2, w.lost], true);
+    nominal.advance_to(tf.max(nominal.time()));
+    let at_fault = nominal.clone();
+    let suffix = kf + 1..n;
+    let (k0, k1) = (kf + 1, n - 1);
+    let has_suffix = !suffix.is_empty();
+
+    let nom = if has_suffix { nominal.record(k0, k1, dt, &[w.y, w.d_hat], false) } else { vec![vec![]; 2] };
+    let mut faulty = at_fault.clone();
+    faulty.set_mode(Mode::FAULTED);
+    let flt = if has_suffix {
+        faulty.record(k0, k1, dt, &[w.r1, w.r2, w.y, w.d_hat, w.g1u1, w.g2u2, w.u2, w.lost], false)
+    } else {
+        vec![vec![]; 8]
+    };
+    let shared = !design.mismatch_g1() && !design.mismatch_g2();
+    let (u_pre, mut u_run) = if shared {
+        let mut u = at_fault.clone();
+        u.set_mode(uncomp_f);
+        (pre[2].clone(), u)
+    } else {
+        let mut u = Stepper::new(sys, uncomp);
+        let p = u.record(0, kf, dt, &[w.y], true).remove(0);
+        u.advance_to(tf.max(u.time()));
+        u.set_mode(uncomp_f);
+        (p, u)
+    };
+    let u_suf = if has_suffix { u_run.record(k0, k1, dt, &[w.y], false).remove(0) } else { vec![] };
+    let mut broken = Stepper::new(sys, Mode::FAULTED);
+    let d_broken = broken.record(0, n - 1, dt, &[w.d_hat], false).remove(0);
+
+    let cat = |a: &[f64], b: &[f64]| {
+        let mut v = Vec::with_capacity(a.len() + b.len());
+        v.extend_from_slice(a);
+        v.extend_from_slice(b);
+        v
+    };
+    let r1 = cat(&pre[0], &flt[0]);
+    let traces = Traces {
+        t: (0..n).map(|k| k as f64 * dt).collect(),
+        u1: r1.clone(),
+        r1,
+        r2: cat(&pre[1], &flt[1]),
+        u2: cat(&pre[6], &flt[6]),
+        y: cat(&pre[2], &flt[2]),
+        y_nominal: cat(&pre[2], &nom[0]),
+        y_uncompensated: cat(&u_pre, &u_suf),
+        d_hat: cat(&pre[3], &flt[3]),
+        g1u1: cat(&pre[4], &flt[4]),
+        g2u2: cat(&pre[5], &flt[5]),
+        lost: cat(&pre[7], &flt[7]),
+        d_hat_normal: cat(&pre[3], &nom[1]),
+        d_hat_broken: d_broken,
+    };
+    if traces.y.iter().chain(&traces.u2).any(|v| !v.is_finite()) {
+        return Err(Error::new(
+            ErrorKind::Math,
+            "the simulation overflowed: some signal grows beyond double precision (an unstable block or loop); \
+             shorten the horizon or fix the unstable part",
+        ));
+    }
+    let metrics = metrics(design, &traces, kf);
+    let mut warnings = design.warnings.clone();
+    let healthy_poles = sys.loop_poles(Mode::HEALTHY);
+    let faulted_poles = sys.loop_poles(Mode::FAULTED);
+    if design.mismatch_g1() || design.mismatch_g2() {
+        for (name, poles) in [("before", &healthy_poles), ("after", &faulted_poles)] {
+            let bad: Vec<String> =
+                poles.iter().filter(|p| p.re >= 0.0).map(|p| format!("{:.4}{:+.4}j", p.re, p.im)).collect();
+            if !bad.is_empty() {
+                warnings.push(Warning {
+                    field: if design.mismatch_g2() { "plant_g2" } else { "plant_g1" }.into(),
+                    message: format!(
+                        "with the real plant differing from the model, the u2–d̂ loop (loop gain q(1+Q)(1 − G2real/G2model)) \
+                         is unstable {name} the fault: poles at {}",
+                        bad.join(", ")
+                    ),
+                });
+            }
+        }
+    }
+    Ok(Outcome {
+        traces,
+        metrics,
+        warnings,
+        loop_poles: LoopPoles {
+            healthy: crate::design::roots_json(&healthy_poles),
+            faulted: crate::design::roots_json(&faulted_poles),
+        },
+        fault_index: kf,
+        states: sys.states(),
+    })
+}
+
+fn metrics(design: &Design, tr: &Traces, kf: usize) -> Metrics {
+    let n = tr.t.len();
+    let after = kf + 1..n;
+    let stats = |a: &[f64], b: &[f64]| {
+        let mut max = 0.0f64;
+        let mut sq = 0.0;
+        for k in after.clone() {
+            let e = a[k] - b[k];
+            max = max.max(e.abs());
+            sq += e * e;
+        }
+        let cnt = after.len().max(1) as f64;
+        (max, (sq / cnt).sqrt())
+    };
+    let (max_c, rms_c) = stats(&tr.y, &tr.y_nominal);
+    let (max_u, rms_u) = stats(&tr.y_uncompensated, &tr.y_nominal);
+    let (max_est, _) = stats(&tr.d_hat, &tr.lost);
+    let (mut peak, mut peak_t) = (0.0f64, 0.0);
+    for (k, v) in tr.u2.iter().enumerate() {
+        if v.abs() > peak {
+            peak = v.abs();
+            peak_t = tr.t[k];
+        }
+    }
+    let sc = &design.scenario;
+    let sinus = design.r1.sinusoid();
+    let predicted = match sinus {
+        Some((a, w)) if !design.mismatch_g1() && !design.mismatch_g2() => {
+            let q = design.q.freq_response(w);
+            let qq = design.q_est.freq_response(w);
+            let g1 = design.g1.freq_response(w);
+            Some(a * sc.severity * (q * (C64::new(1.0, 0.0) + qq) - 1.0).norm() * g1.norm())
+        }
+        _ => None,
+    };
+    let measured = sinus.and_then(|(_, w)| {
+        let period = 2.0 * std::f64::consts::PI / w;
+        let t_end = tr.t[n - 1];
+        let start = t_end - period;
+        if start <= sc.fault_time || start < 0.0 {
+            return None;
+        }
+        let ks: Vec<usize> = (0..n).filter(|&k| tr.t[k] >= start).collect();
+        let err: Vec<f64> = ks.iter().map(|&k| tr.y[k] - tr.y_nominal[k]).collect();
+        let ts: Vec<f64> = ks.iter().map(|&k| tr.t[k]).collect();
+        fit_amplitude(&ts, &err, w)
+    });
+    Metrics {
+        max_error_compensated: max_c,
+        rms_error_compensated: rms_c,
+        max_error_uncompensated: max_u,
+        rms_error_uncompensated: rms_u,
+        predicted_error_amplitude: predicted,
+        measured_error_amplitude: measured,
+        max_estimate_error: max_est,
+        peak_u2: peak,
+        peak_u2_time: peak_t,
+    }
+}
+
+/// Least-squares a sin ωt + b cos ωt + c through the samples; returns √(a²+b²).
+pub fn fit_amplitude(t: &[f64], v: &[f64], w: f64) -> Option<f64> {
+    if t.len() < 4 {
+        return None;
+    }
+    let mut ata = nalgebra::Matrix3::<f64>::zeros();
+    let mut atb = nalgebra::Vector3::<f64>::zeros();
+    for (&ti, &vi) in t.iter().zip(v) {
+        let row = nalgebra::Vector3::new((w * ti).sin(), (w * ti).cos(), 1.0);
+        ata += row * row.transpose();
+        atb += row * vi;
+    }
+    let x = ata.lu().solve(&atb)?;
+    Some((x[0] * x[0] + x[1] * x[1]).sqrt())
+}

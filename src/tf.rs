@@ -1,0 +1,406 @@
+//! Transfer functions: rational functions of s in a normal form (monic
+//! denominator, common factors cancelled), their analysis and realisation.
+
+use crate::error::{Error, ErrorKind, Result};
+use crate::expr::{self, Expr, Node};
+use crate::poly::{Poly, C64};
+use crate::ss::Ss;
+
+/// Highest degree a typed transfer function may reach; beyond it roots and
+/// realisations lose all accuracy in double precision.
+pub const MAX_DEGREE: usize = 40;
+
+/// Two roots closer than this (relative) are taken as one common factor
+/// (MATLAB's minreal uses sqrt(eps) in the same role).
+const CANCEL_TOL: f64 = 1e-7;
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Tf {
+    num: Poly,
+    den: Poly,
+    /// Roots removed from numerator and denominator together by normalisation.
+    cancelled: Vec<C64>,
+}
+
+/// python-control's constructor name: numerator and denominator highest power first.
+pub fn tf(num: &[f64], den: &[f64]) -> Result<Tf> {
+    Tf::new(Poly::from_desc(num), Poly::from_desc(den))
+}
+
+/// Reads text such as `(s+3)/((s+1)(s+2))` or `G1(s) = 1/(0.01s+1)`.
+pub fn parse(text: &str) -> Result<Tf> {
+    let (offset, body) = expr::strip_label(text, "s");
+    let e = expr::parse(body, &["s", "pi"], "a number, s or '('").map_err(|e| e.shifted(offset))?;
+    let (num, den) = eval(&e).map_err(|e| e.shifted(offset))?;
+    if num.degree().max(den.degree()) > MAX_DEGREE {
+        return Err(Error::at(
+            ErrorKind::Limit,
+            (offset, text.len()),
+            format!("the degree exceeds {MAX_DEGREE}: double precision cannot represent it faithfully"),
+        ));
+    }
+    Tf::new(num, den).map_err(|e| Error { span: Some((offset, text.len())), ..e })
+}
+
+/// Evaluates the tree to numerator and denominator, not yet normalised.
+fn eval(e: &Expr) -> Result<(Poly, Poly)> {
+    let one = Poly::constant(1.0);
+    Ok(match &e.node {
+        Node::Num(v) => (Poly::constant(*v), one),
+        Node::Name(n) if n == "s" => (Poly::s(), one),
+        Node::Name(n) if n == "pi" => (Poly::constant(std::f64::consts::PI), one),
+        Node::Name(n) => {
+            let hint = match n.as_str() {
+                "t" => " (a transfer function is written in s, not t)",
+                "e" => " (e is not a known constant; a delay exp(-T s) is not rational)",
+                "j" | "i" => " (complex coefficients are not supported)",
+                _ if n.starts_with('s') && n[1..].chars().all(|c| c.is_ascii_digit()) => {
+                    " (write s^2 for a power, 2*s for a product)"
+                }
+                _ => "",
+            };
+            return Err(Error::at(
+                ErrorKind::Syntax,
+                e.span,
+                format!("unknown name '{n}': only s and pi are known{hint}"),
+            ));
+        }
+        Node::Call(f, _) if f == "exp" => {
+            return Err(Error::at(
+                ErrorKind::Unsupported,
+                e.span,
+                "a time delay exp(-T s) is not a rational function: replace it by a Padé \
+                 approximation such as (1 - T/2 s)/(1 + T/2 s)",
+            ))
+        }
+        Node::Call(f, _) => {
+            return Err(Error::at(
+                ErrorKind::Unsupported,
+                e.span,
+                format!("'{f}(...)' is not allowed: a transfer function is a ratio of polynomials in s"),
+            ))
+        }
+        Node::Neg(a) => {
+            let (n, d) = eval(a)?;
+            (n.scale(-1.0), d)
+        }
+        Node::Add(a, b) | Node::Sub(a, b) => {
+            let (an, ad) = eval(a)?;
+            let (bn, bd) = eval(b)?;
+            let bn = if matches!(e.node, Node::Sub(..)) { bn.scale(-1.0) } else { bn };
+            if ad == bd {
+                (an.add(&bn), ad)
+            } else {
+                (an.mul(&bd).add(&bn.mul(&ad)), ad.mul(&bd))
+            }
+        }
+        Node::Mul(a, b) => {
+            let (an, ad) = eval(a)?;
+            let (bn, bd) = eval(b)?;
+            (an.mul(&bn), ad.mul(&bd))
+        }
+        Node::Div(a, b) => {
+            let (an, ad) = eval(a)?;
+            let (bn, bd) = eval(b)?;
+            if bn.is_zero() {
+                return Err(Error::at(ErrorKind::Math, b.span, "division by zero: this divisor is zero"));
+            }
+            (an.mul(&bd), ad.mul(&bn))
+        }
+        Node::Pow(a, p) => {
+            let n = integer_exponent(p)?;
+            let (an, ad) = eval(a)?;
+            if n >= 0 {
+                (an.pow(n as u32), ad.pow(n as u32))
+            } else {
+                if an.is_zero() {
+                    return Err(Error::at(ErrorKind::Math, a.span, "division by zero: a zero base with a negative exponent"));
+                }
+                (ad.pow((-n) as u32), an.pow((-n) as u32))
+            }
+        }
+    })
+}
+
+/// The exponent must be a constant integer of modest size.
+pub(crate) fn integer_exponent(p: &Expr) -> Result<i32> {
+    let (n, d) = eval(p).map_err(|_| {
+        Error::at(ErrorKind::Unsupported, p.span, "the exponent must be a whole number such as 2 or -1")
+    })?;
+    if n.degree() > 0 || d.degree() > 0 {
+        return Err(Error::at(ErrorKind::Unsupported, p.span, "the exponent must be a number, not depend on s"));
+    }
+    let v = n.eval(0.0) / d.eval(0.0);
+    if v.fract() != 0.0 {
+        return Err(Error::at(
+            ErrorKind::Unsupported,
+            p.span,
+            format!("the exponent {v} is not a whole number: only integer powers are rational"),
+        ));
+    }
+    if v.abs() > MAX_DEGREE as f64 {
+        return Err(Error::at(
+            ErrorKind::Limit,
+            p.span,
+            format!("the exponent {v} is too large: at most {MAX_DEGREE} in size"),
+        ));
+    }
+    Ok(v as i32)
+}
+
+impl Tf {
+    /// Normalises `num/den`: cancels common roots (kept in [`Tf::cancelled`]) and
+    /// makes the denominator monic.
+    pub fn new(num: Poly, den: Poly) -> Result<Tf> {
+        if den.is_zero() {
+            return Err(Error::new(ErrorKind::Math, "the denominator is zero"));
+        }
+        if !num.is_finite() || !den.is_finite() {
+            return Err(Error::new(
+                ErrorKind::Math,
+                "a coefficient overflowed double precision: use smaller numbers or a lower degree",
+            ));
+        }
+        let mut tf = Tf { num, den, cancelled: Vec::new() };
+        if tf.num.is_zero() {
+            tf.den = Poly::constant(1.0);
+        } else {
+            tf.cancel_common_roots();
+        }
+        let lead = tf.den.lead();
+        tf.num = tf.num.scale(1.0 / lead);
+        tf.den = tf.den.scale(1.0 / lead);
+        Ok(tf)
+    }
+
+    pub fn constant(k: f64) -> Tf {
+        Tf { num: Poly::constant(k), den: Poly::constant(1.0), cancelled: Vec::new() }
+    }
+
+    fn cancel_common_roots(&mut self) {
+        let zeros = self.num.roots();
+        let mut poles = self.den.roots();
+        let mut common = Vec::new();
+        for z in zeros {
+            if z.im < 0.0 {
+                continue; // the upper member of a pair stands for both
+            }
+            let hit = poles.iter().position(|p| (p - z).norm() <= CANCEL_TOL * p.norm().max(1.0));
+            if let Some(i) = hit {
+                let p = poles.remove(i);
+                if p.im != 0.0 || z.im != 0.0 {
+                    if let Some(j) = poles.iter().position(|q| (q - p.conj()).norm() <= CANCEL_TOL * p.norm().max(1.0)) {
+                        poles.remove(j);
+                    }
+                    common.push(C64::new(0.5 * (p.re + z.re), 0.5 * (p.im.abs() + z.im.abs())));
+                } else {
+                    common.push(C64::new(0.5 * (p.re + z.re), 0.0));
+                }
+            }
+        }
+        for r in common {
+            let factor = if r.im == 0.0 {
+                Poly::from_asc(vec![-r.re, 1.0])
+            } else {
+                Poly::from_asc(vec![r.norm_sqr(), -2.0 * r.re, 1.0])
+            };
+            let (Some((n, _)), Some((d, _))) = (self.num.div_rem(&factor), self.den.div_rem(&factor)) else {
+                continue;
+            };
+            self.num = n;
+            self.den = d;
+            self.cancelled.push(r);
+            if r.im != 0.0 {
+                self.cancelled.push(r.conj());
+            }
+        }
+    }
+
+    /// Numerator, highest power first.
+    pub fn num(&self) -> Vec<f64> {
+        self.num.desc()
+    }
+    /// Denominator, highest power first, monic.
+    pub fn den(&self) -> Vec<f64> {
+        self.den.desc()
+    }
+    pub fn num_poly(&self) -> &Poly {
+        &self.num
+    }
+    pub fn den_poly(&self) -> &Poly {
+        &self.den
+    }
+    pub fn cancelled(&self) -> &[C64] {
+        &self.cancelled
+    }
+    /// Cancelled roots with Re ≥ 0: modes that the input-output map hides but
+    /// that still grow inside any realisation of the unsimplified expression.
+    pub fn hidden_unstable(&self) -> Vec<C64> {
+        self.cancelled.iter().copied().filter(|r| r.re >= 0.0).collect()
+    }
+    pub fn is_zero(&self) -> bool {
+        self.num.is_zero()
+    }
+    pub fn poles(&self) -> Vec<C64> {
+        self.den.roots()
+    }
+    pub fn zeros(&self) -> Vec<C64> {
+        if self.num.is_zero() {
+            return Vec::new();
+        }
+        self.num.roots()
+    }
+    /// The zpk gain: leading numerator over leading denominator coefficient.
+    pub fn gain(&self) -> f64 {
+        self.num.lead() / self.den.lead()
+    }
+    /// G(0); `None` when G has a pole at s = 0 (the DC gain is infinite).
+    pub fn dc_gain(&self) -> Option<f64> {
+        let d = self.den.eval(0.0);
+        if d == 0.0 {
+            return None;
+        }
+        Some(self.num.eval(0.0) / d)
+    }
+    /// deg(den) − deg(num); the zero function counts as relative degree 0.
+    pub fn relative_degree(&self) -> i64 {
+        if self.num.is_zero() {
+            return 0;
+        }
+        self.den.degree() as i64 - self.num.degree() as i64
+    }
+    pub fn is_proper(&self) -> bool {
+        self.relative_degree() >= 0
+    }
+    pub fn is_strictly_proper(&self) -> bool {
+        self.num.is_zero() || self.relative_degree() > 0
+    }
+    /// Every pole in the open left half plane.
+    pub fn is_stable(&self) -> bool {
+        self.poles().iter().all(|p| p.re < 0.0)
+    }
+    /// Every zero in the open left half plane.
+    pub fn is_minimum_phase(&self) -> bool {
+        self.zeros().iter().all(|z| z.re < 0.0)
+    }
+    /// G(jω).
+    pub fn freq_response(&self, w: f64) -> C64 {
+        let s = C64::new(0.0, w);
+        self.num.eval_c(s) / self.den.eval_c(s)
+    }
+
+    pub fn add(&self, o: &Tf) -> Result<Tf> {
+        if self.den == o.den {
+            return Tf::new(self.num.add(&o.num), self.den.clone());
+        }
+        Tf::new(self.num.mul(&o.den).add(&o.num.mul(&self.den)), self.den.mul(&o.den))
+    }
+    pub fn sub(&self, o: &Tf) -> Result<Tf> {
+        self.add(&o.scale(-1.0))
+    }
+    pub fn mul(&self, o: &Tf) -> Result<Tf> {
+        Tf::new(self.num.mul(&o.num), self.den.mul(&o.den))
+    }
+    pub fn div(&self, o: &Tf) -> Result<Tf> {
+        if o.is_zero() {
+            return Err(Error::new(ErrorKind::Math, "division by a zero transfer function"));
+        }
+        Tf::new(self.num.mul(&o.den), self.den.mul(&o.num))
+    }
+    pub fn scale(&self, k: f64) -> Tf {
+        Tf { num: self.num.scale(k), den: self.den.clone(), cancelled: self.cancelled.clone() }
+    }
+
+    /// A minimal realisation in controllable canonical form (python-control's
+    /// tf2ss); minimal because the normal form is coprime.
+    pub fn to_ss(&self) -> Result<Ss> {
+        let rd = self.relative_degree();
+        if rd < 0 {
+            return Err(Error::new(
+                ErrorKind::Math,
+                format!(
+                    "it is improper by {} degree{}: the numerator's degree exceeds the denominator's, so no state-space realisation exists",
+                    -rd,
+                    if rd == -1 { "" } else { "s" }
+                ),
+            ));
+        }
+        let n = self.den.degree();
+        let a = self.den.asc(); // monic: a[n] = 1
+        let b: Vec<f64> = (0..=n).map(|i| self.num.asc().get(i).copied().unwrap_or(0.0)).collect();
+        let d = b[n];
+        let mut ss = Ss::zeros(n);
+        for j in 0..n {
+            // x1' = -a_{n-1} x1 - ... - a_0 xn + u
+            ss.a[(0, j)] = -a[n - 1 - j];
+            // y = sum (b_i - d a_i) s^i terms
+            ss.c[j] = b[n - 1 - j] - d * a[n - 1 - j];
+        }
+        for i in 1..n {
+            ss.a[(i, i - 1)] = 1.0;
+        }
+        if n > 0 {
+            ss.b[0] = 1.0;
+        }
+        ss.d = d;
+        Ok(ss)
+    }
+}
+
+impl std::fmt::Display for Tf {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let n = poly_text(&self.num);
+        if self.den.degree() == 0 {
+            return write!(f, "{n}");
+        }
+        let d = poly_text(&self.den);
+        let wrap = |t: String, p: &Poly| if p.asc().iter().filter(|c| **c != 0.0).count() > 1 { format!("({t})") } else { t };
+        write!(f, "{}/{}", wrap(n, &self.num), wrap(d, &self.den))
+    }
+}
+
+/// `s^2 + 3 s + 2`, with coefficients printed shortest-exact.
+pub fn poly_text(p: &Poly) -> String {
+    if p.is_zero() {
+        return "0".into();
+    }
+    let mut out = String::new();
+    for (i, &c) in p.asc().iter().enumerate().rev() {
+        if c == 0.0 {
+            continue;
+        }
+        let neg = c < 0.0;
+        let mag = c.abs();
+        if out.is_empty() {
+            if neg {
+                out.push('-');
+            }
+        } else {
+            out.push_str(if neg { " - " } else { " + " });
+        }
+        let coef = if mag == 1.0 && i > 0 { String::new() } else { format!("{}", fmt_num(mag)) };
+        let pow = match i {
+            0 => String::new(),
+            1 => "s".into(),
+            _ => format!("s^{i}"),
+        };
+        let sep = if !coef.is_empty() && !pow.is_empty() { " " } else { "" };
+        out.push_str(&format!("{coef}{sep}{pow}"));
+    }
+    out
+}
+
+/// Short, exact-looking numbers: 0.01 rather than 0.010000000000000002 when
+/// that is within rounding.
+pub fn fmt_num(x: f64) -> String {
+    for digits in 1..17 {
+        let s = format!("{:.*e}", digits - 1, x);
+        if let Ok(v) = s.parse::<f64>() {
+            if (v - x).abs() <= 4.0 * f64::EPSILON * x.abs() {
+                let plain = format!("{v}");
+                return if plain.len() <= s.len() + 2 { plain } else { s };
+            }
+        }
+    }
+    format!("{x}")
+}

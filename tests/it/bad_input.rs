@@ -1,0 +1,108 @@
+//! Inputs that must fail with a clear message at the right place. None may panic.
+
+use ftc_playground::error::ErrorKind;
+use ftc_playground::tf::parse;
+
+/// (input, kind, the span the message points at, a phrase the message contains)
+const TABLE: &[(&str, ErrorKind, (usize, usize), &str)] = &[
+    ("", ErrorKind::Syntax, (0, 0), "empty"),
+    ("   ", ErrorKind::Syntax, (0, 3), "empty"),
+    ("1/(s+1", ErrorKind::Syntax, (2, 3), "never closed"),
+    ("((s+1)", ErrorKind::Syntax, (0, 1), "never closed"),
+    ("s+1)", ErrorKind::Syntax, (3, 4), "no matching '('"),
+    ("x+1", ErrorKind::Syntax, (0, 1), "only s and pi are known"),
+    ("1/(t+1)", ErrorKind::Syntax, (3, 4), "written in s"),
+    ("s2+1", ErrorKind::Syntax, (0, 2), "s^2"),
+    ("exp(-0.1s)/(s+1)", ErrorKind::Unsupported, (0, 10), "delay"),
+    ("sin(s)", ErrorKind::Unsupported, (0, 6), "ratio of polynomials"),
+    ("1/0", ErrorKind::Math, (2, 3), "division by zero"),
+    ("1/(s-s)", ErrorKind::Math, (2, 7), "division by zero"),
+    ("s^0.5", ErrorKind::Unsupported, (2, 5), "not a whole number"),
+    ("s^s", ErrorKind::Unsupported, (2, 3), "not depend on s"),
+    ("s^", ErrorKind::Syntax, (1, 2), "exponent"),
+    ("s^1000", ErrorKind::Limit, (2, 6), "too large"),
+    ("1 +", ErrorKind::Syntax, (2, 3), "ends too early"),
+    ("* s", ErrorKind::Syntax, (0, 1), "not an operator"),
+    ("s + * 2", ErrorKind::Syntax, (4, 5), "not an operator"),
+    ("()", ErrorKind::Syntax, (0, 2), "empty parentheses"),
+    ("1.2.3", ErrorKind::Syntax, (0, 5), "not a number"),
+    ("1e999", ErrorKind::Syntax, (0, 5), "too large"),
+    ("s @ 2", ErrorKind::Syntax, (2, 3), "not part of an expression"),
+    ("s; 1", ErrorKind::Syntax, (1, 2), "not part of an expression"),
+    ("1,5", ErrorKind::Syntax, (1, 2), "comma"),
+    ("(s+1)/(s+2))", ErrorKind::Syntax, (11, 12), "no matching '('"),
+    ("s(", ErrorKind::Syntax, (1, 2), "never closed"),
+    ("foo(s)", ErrorKind::Unsupported, (0, 6), "ratio of polynomials"),
+    ("j*s", ErrorKind::Syntax, (0, 1), "complex"),
+    ("0^-1", ErrorKind::Math, (0, 1), "division by zero"),
+    ("G1(s) = 1/(s+", ErrorKind::Syntax, (12, 13), "ends too early"),
+    ("G1(s) = ", ErrorKind::Syntax, (7, 8), "empty"),
+    ("s^(1/2)", ErrorKind::Unsupported, (2, 7), "not a whole number"),
+    ("(s+1)^41", ErrorKind::Limit, (6, 8), "too large"),
+    ("(s+1)^20 (s+2)^21", ErrorKind::Limit, (0, 17), "degree"),
+    ("1e308 s^2 * 1e308", ErrorKind::Math, (0, 17), "overflowed"),
+];
+
+check! {
+    fn every_bad_input_has_a_clear_message_at_its_place() {
+        assert!(TABLE.len() >= 30);
+        for &(text, kind, span, phrase) in TABLE {
+            let e = match parse(text) {
+                Ok(g) => panic!("{text:?} was accepted as {g}"),
+                Err(e) => e,
+            };
+            assert_eq!(e.kind, kind, "{text:?}: {e}");
+            assert_eq!(e.span, Some(span), "{text:?}: {e}");
+            assert!(e.message.contains(phrase), "{text:?}: message {:?} lacks {phrase:?}", e.message);
+            assert!(e.marked(text).is_some());
+        }
+    }
+}
+
+check! {
+    fn deep_nesting_and_long_text_are_errors_not_crashes() {
+        let deep = format!("{}s{}", "(".repeat(5000), ")".repeat(5000));
+        assert!(parse(&deep).unwrap_err().is_limit());
+        let minus = format!("{}s", "-".repeat(3000));
+        assert!(parse(&minus).is_err());
+        let long = "s+".repeat(3000) + "1";
+        assert!(parse(&long).unwrap_err().is_limit());
+    }
+}
+
+check! {
+    fn arbitrary_bytes_never_panic() {
+        // A small deterministic fuzz: every string over this alphabet up to length 4,
+        // plus pseudo-random longer ones.
+        let alphabet: Vec<char> = "s1.+-*/^()e πx ".chars().collect();
+        let mut count = 0;
+        let mut buf = String::new();
+        fn rec(buf: &mut String, alphabet: &[char], depth: usize, count: &mut usize) {
+            let _ = parse(buf);
+            let _ = ftc_playground::signal::parse(buf);
+            *count += 1;
+            if depth == 0 {
+                return;
+            }
+            for &c in alphabet {
+                buf.push(c);
+                rec(buf, alphabet, depth - 1, count);
+                buf.pop();
+            }
+        }
+        rec(&mut buf, &alphabet, 3, &mut count);
+        let mut x: u64 = 0x9e3779b97f4a7c15;
+        for _ in 0..2000 {
+            let mut s = String::new();
+            for _ in 0..(x % 24) {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                s.push(alphabet[(x % alphabet.len() as u64) as usize]);
+            }
+            let _ = parse(&s);
+            let _ = ftc_playground::signal::parse(&s);
+        }
+        assert!(count > 3000);
+    }
+}

@@ -1,0 +1,31 @@
+//! The integration tests, one binary. Every check is written once with
+//! `check!` and runs natively under `cargo test` and as WebAssembly under node
+//! with wasm-bindgen-test.
+//!
+//! - `closed_form`: hand-derived responses (residues) the simulations are checked against.
+//! - `poly_roots`: roots against the roots of products we expanded.
+//! - `tf_engine`: parsing, normal form, cancellation, analysis, realisation.
+//! - `bad_input`: the table of inputs that must give a clear error, never a panic.
+//! - `signals`: reference signals and their generators.
+//! - `simulation`: the loop against closed forms, the paper's figures, metrics, limits.
+//! - `scenario_io`: JSON and URL fragment round trips.
+//! - `cli`: the `ftc` binary (native only: it starts processes).
+
+macro_rules! check {
+    ($(#[$m:meta])* fn $name:ident() $body:block) => {
+        $(#[$m])*
+        #[cfg_attr(not(target_arch = "wasm32"), test)]
+        #[cfg_attr(target_arch = "wasm32", wasm_bindgen_test::wasm_bindgen_test)]
+        fn $name() $body
+    };
+}
+
+mod closed_form;
+mod poly_roots;
+mod tf_engine;
+mod bad_input;
+mod signals;
+mod simulation;
+mod scenario_io;
+#[cfg(not(target_arch = "wasm32"))]
+mod cli;

@@ -1,0 +1,44 @@
+//! The scenario as JSON and as a URL fragment.
+
+use ftc_playground::scenario::{FaultMode, Scenario};
+
+check! {
+    fn defaults_are_the_papers_example() {
+        let d = Scenario::default();
+        assert_eq!((d.fault_time, d.t_end, d.dt, d.severity), (10.0, 20.0, 0.001, 1.0));
+        assert_eq!(d.samples(), 20_001);
+    }
+}
+
+check! {
+    fn json_round_trip_and_unknown_fields() {
+        let sc = Scenario { g1: "1/(s+1)".into(), fault_mode: FaultMode::ActuatorLoss, severity: 0.4, ..Scenario::default() };
+        let back = Scenario::from_json(&sc.to_json()).unwrap();
+        assert_eq!(back, sc);
+        assert!(sc.to_json().contains("\"fault_mode\": \"actuator-loss\""));
+        let partial = Scenario::from_json(r#"{"q": "1/(0.1s+1)"}"#).unwrap();
+        assert_eq!(partial.q, "1/(0.1s+1)");
+        assert_eq!(partial.g1, Scenario::default().g1);
+        let e = Scenario::from_json(r#"{"g3": "1"}"#).unwrap_err();
+        assert!(e.is_format() && e.message.contains("g3"));
+    }
+}
+
+check! {
+    fn fragment_round_trip() {
+        let sc = Scenario {
+            g1: "(s+3)/((s+1)(s+2)) & more = #".into(),
+            r2: "0.5*step(t-3) + cos(2t)".into(),
+            fault_time: 7.25,
+            q_est: "0.5/(s+10)".into(),
+            ..Scenario::default()
+        };
+        let f = sc.to_fragment();
+        assert!(!f.contains(' ') && !f.contains('#'));
+        assert_eq!(Scenario::from_fragment(&format!("#{f}")).unwrap(), sc);
+        assert_eq!(Scenario::from_fragment("").unwrap(), Scenario::default());
+        assert!(Scenario::from_fragment("fault_time=abc").unwrap_err().field == "fault_time");
+        assert!(Scenario::from_fragment("zzz=1").is_err());
+        assert!(Scenario::from_fragment("g1=%ZZ").is_err());
+    }
+}
