@@ -244,8 +244,8 @@ impl<'a> Stepper<'a> {
     /// Records `sigs` at the samples `k0..=k1` (t = k dt), leaving the state at
     /// t = k1 dt. With `keep_all` false only the states the signals need are
     /// carried, and the others are left NaN so that later use shows.
-    pub(crate) fn record(&mut self, k0: usize, k1: usize, dt: f64, sigs: &[Sig], keep_all: bool) -> Vec<Vec<f64>> {
-        let mut out: Vec<Vec<f64>> = sigs.iter().map(|_| Vec::with_capacity(k1.saturating_sub(k0) + 1)).collect();
+    pub(crate) fn record(&mut self, k0: usize, k1: usize, dt: f64, sigs: &[Sig], keep_all: bool, out: &mut [&mut Vec<f64>]) {
+        debug_assert!(sigs.len() <= MAX_SIGS && out.len() == sigs.len(), "record takes at most {MAX_SIGS} signals");
         let mut k = k0;
         while k <= k1 {
             let tk = k as f64 * dt;
@@ -267,14 +267,13 @@ impl<'a> Stepper<'a> {
                 kend = kend.min(b.max(k));
             }
             self.advance_to(tk);
-            self.run_uniform(k, kend, dt, sigs, keep_all, &mut out);
+            self.run_uniform(k, kend, dt, sigs, keep_all, out);
             k = kend + 1;
         }
-        out
     }
 
     /// Samples k..=kend with one e^{M dt} on the states that matter.
-    fn run_uniform(&mut self, k: usize, kend: usize, dt: f64, sigs: &[Sig], keep_all: bool, out: &mut [Vec<f64>]) {
+    fn run_uniform(&mut self, k: usize, kend: usize, dt: f64, sigs: &[Sig], keep_all: bool, out: &mut [&mut Vec<f64>]) {
         let lti = self.sys.lti(self.mode);
         let live = self.live_states();
         let active: Vec<usize> = if keep_all {
@@ -294,23 +293,10 @@ impl<'a> Stepper<'a> {
         let na = active.len();
         let sub = DMatrix::from_fn(na, na, |i, j| lti.m[(active[i], active[j])]);
         let e = expm(&sub, dt);
-        // Row-major copies for a tight inner loop.
-        let e_rows: Vec<f64> = (0..na).flat_map(|i| (0..na).map(move |j| (i, j))).map(|(i, j)| e[(i, j)]).collect();
-        let o_rows: Vec<Vec<f64>> = sigs.iter().map(|s| active.iter().map(|&j| lti.s[(s.0, j)]).collect()).collect();
-        let mut z: Vec<f64> = active.iter().map(|&j| self.z[j]).collect();
-        let mut next = vec![0.0; na];
+        let o = DMatrix::from_fn(sigs.len(), na, |i, j| lti.s[(sigs[i].0, active[j])]);
+        let z0: Vec<f64> = active.iter().map(|&j| self.z[j]).collect();
         let count = kend - k + 1;
-        for step in 0..count {
-            for (o, row) in o_rows.iter().enumerate() {
-                out[o].push(dot(row, &z));
-            }
-            if step + 1 < count {
-                for (i, nx) in next.iter_mut().enumerate() {
-                    *nx = dot(&e_rows[i * na..(i + 1) * na], &z);
-                }
-                std::mem::swap(&mut z, &mut next);
-            }
-        }
+        let z = step_many(&e, &o, &z0, count, out);
         for (i, &j) in active.iter().enumerate() {
             self.z[j] = z[i];
         }
@@ -325,23 +311,92 @@ impl<'a> Stepper<'a> {
     }
 }
 
-#[inline]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    // Four partial sums let the compiler keep several multiply-adds in flight.
-    let mut s = [0.0f64; 4];
-    let chunks = a.len() / 4;
-    for c in 0..chunks {
-        let i = c * 4;
-        s[0] += a[i] * b[i];
-        s[1] += a[i + 1] * b[i + 1];
-        s[2] += a[i + 2] * b[i + 2];
-        s[3] += a[i + 3] * b[i + 3];
+/// Most signals one record call may ask for: the output map is a fixed 8-row block.
+const MAX_SIGS: usize = 8;
+
+/// `count` samples of `z ← E z`, recording `O z` before each step. Small
+/// systems get a kernel of fixed size, which the compiler unrolls and
+/// vectorises: that is most of the speed of a re-simulation.
+fn step_many(e: &DMatrix<f64>, o: &DMatrix<f64>, z0: &[f64], count: usize, out: &mut [&mut Vec<f64>]) -> Vec<f64> {
+    // Two output widths (2 and 8) keep the number of compiled kernels, and the wasm, small.
+    macro_rules! fixed {
+        ($p:literal; $($n:literal)*) => {
+            match z0.len() {
+                $($n => step_fixed::<$n, $p>(e, o, z0, count, out),)*
+                _ => step_dyn(e, o, z0, count, out),
+            }
+        };
     }
-    let mut t = (s[0] + s[1]) + (s[2] + s[3]);
-    for i in chunks * 4..a.len() {
-        t += a[i] * b[i];
+    if o.nrows() <= 2 {
+        fixed!(2; 0 1 2 3 4 5 6 7 8 9 10 11 12)
+    } else {
+        fixed!(8; 0 1 2 3 4 5 6 7 8 9 10 11 12)
     }
-    t
+}
+
+/// Copies interleaved samples out to one vector per signal.
+fn deinterleave<const P: usize>(buf: &[[f64; P]], out: &mut [&mut Vec<f64>]) {
+    for (o, v) in out.iter_mut().enumerate() {
+        v.extend(buf.iter().map(|row| row[o]));
+    }
+}
+
+fn step_fixed<const N: usize, const P: usize>(
+    e: &DMatrix<f64>,
+    o: &DMatrix<f64>,
+    z0: &[f64],
+    count: usize,
+    out: &mut [&mut Vec<f64>],
+) -> Vec<f64> {
+    // Column-major copies: each product is a sum of columns scaled by the state.
+    let mut cols = [[0.0f64; N]; N];
+    let mut ocols = [[0.0f64; P]; N];
+    for j in 0..N {
+        for i in 0..N {
+            cols[j][i] = e[(i, j)];
+        }
+        for i in 0..o.nrows() {
+            ocols[j][i] = o[(i, j)];
+        }
+    }
+    let mut z = [0.0f64; N];
+    z.copy_from_slice(z0);
+    let mut buf: Vec<[f64; P]> = Vec::with_capacity(count);
+    for step in 0..count {
+        let mut y = [0.0f64; P];
+        for j in 0..N {
+            for i in 0..P {
+                y[i] += ocols[j][i] * z[j];
+            }
+        }
+        buf.push(y);
+        if step + 1 < count {
+            let mut next = [0.0f64; N];
+            for j in 0..N {
+                let zj = z[j];
+                for i in 0..N {
+                    next[i] += cols[j][i] * zj;
+                }
+            }
+            z = next;
+        }
+    }
+    deinterleave(&buf, out);
+    z.to_vec()
+}
+
+fn step_dyn(e: &DMatrix<f64>, o: &DMatrix<f64>, z0: &[f64], count: usize, out: &mut [&mut Vec<f64>]) -> Vec<f64> {
+    let mut z = DVector::from_column_slice(z0);
+    for step in 0..count {
+        let y = o * &z;
+        for (i, v) in out.iter_mut().enumerate() {
+            v.push(y[i]);
+        }
+        if step + 1 < count {
+            z = e * &z;
+        }
+    }
+    z.as_slice().to_vec()
 }
 
 /// Closes `set` under "i depends on j" (i in set, dep(i, j) ⇒ j in set), or
@@ -514,61 +569,60 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
 
     // Nominal run up to the fault: the fault run shares it, and so does the
     // uncompensated run when d̂ is identically zero before the fault.
+    let mut tr = Traces::default();
+    for v in [&mut tr.r1, &mut tr.r2, &mut tr.y, &mut tr.d_hat, &mut tr.g1u1, &mut tr.g2u2, &mut tr.u2, &mut tr.lost] {
+        v.reserve_exact(n);
+    }
     let mut nominal = Stepper::new(sys, Mode::HEALTHY);
-    let pre = nominal.record(0, kf, dt, &[w.r1, w.r2, w.y, w.d_hat, w.g1u1, w.g2u2, w.u2, w.lost], true);
+    nominal.record(
+        0,
+        kf,
+        dt,
+        &[w.r1, w.r2, w.y, w.d_hat, w.g1u1, w.g2u2, w.u2, w.lost],
+        true,
+        &mut [&mut tr.r1, &mut tr.r2, &mut tr.y, &mut tr.d_hat, &mut tr.g1u1, &mut tr.g2u2, &mut tr.u2, &mut tr.lost],
+    );
     nominal.advance_to(tf.max(nominal.time()));
     let at_fault = nominal.clone();
-    let suffix = kf + 1..n;
     let (k0, k1) = (kf + 1, n - 1);
-    let has_suffix = !suffix.is_empty();
-
-    let nom = if has_suffix { nominal.record(k0, k1, dt, &[w.y, w.d_hat], false) } else { vec![vec![]; 2] };
-    let mut faulty = at_fault.clone();
-    faulty.set_mode(Mode::FAULTED);
-    let flt = if has_suffix {
-        faulty.record(k0, k1, dt, &[w.r1, w.r2, w.y, w.d_hat, w.g1u1, w.g2u2, w.u2, w.lost], false)
-    } else {
-        vec![vec![]; 8]
+    let has_suffix = k0 <= k1;
+    let with_prefix = |v: &Vec<f64>| {
+        let mut c = Vec::with_capacity(n);
+        c.extend_from_slice(v);
+        c
     };
+    tr.y_nominal = with_prefix(&tr.y);
+    tr.d_hat_normal = with_prefix(&tr.d_hat);
     let shared = !design.mismatch_g1() && !design.mismatch_g2();
-    let (u_pre, mut u_run) = if shared {
-        let mut u = at_fault.clone();
-        u.set_mode(uncomp_f);
-        (pre[2].clone(), u)
+    let mut u_run = if shared {
+        tr.y_uncompensated = with_prefix(&tr.y);
+        at_fault.clone()
     } else {
         let mut u = Stepper::new(sys, uncomp);
-        let p = u.record(0, kf, dt, &[w.y], true).remove(0);
+        u.record(0, kf, dt, &[w.y], true, &mut [&mut tr.y_uncompensated]);
         u.advance_to(tf.max(u.time()));
-        u.set_mode(uncomp_f);
-        (p, u)
+        u
     };
-    let u_suf = if has_suffix { u_run.record(k0, k1, dt, &[w.y], false).remove(0) } else { vec![] };
+    if has_suffix {
+        nominal.record(k0, k1, dt, &[w.y, w.d_hat], false, &mut [&mut tr.y_nominal, &mut tr.d_hat_normal]);
+        let mut faulty = at_fault;
+        faulty.set_mode(Mode::FAULTED);
+        faulty.record(
+            k0,
+            k1,
+            dt,
+            &[w.r1, w.r2, w.y, w.d_hat, w.g1u1, w.g2u2, w.u2, w.lost],
+            false,
+            &mut [&mut tr.r1, &mut tr.r2, &mut tr.y, &mut tr.d_hat, &mut tr.g1u1, &mut tr.g2u2, &mut tr.u2, &mut tr.lost],
+        );
+        u_run.set_mode(uncomp_f);
+        u_run.record(k0, k1, dt, &[w.y], false, &mut [&mut tr.y_uncompensated]);
+    }
     let mut broken = Stepper::new(sys, Mode::FAULTED);
-    let d_broken = broken.record(0, n - 1, dt, &[w.d_hat], false).remove(0);
-
-    let cat = |a: &[f64], b: &[f64]| {
-        let mut v = Vec::with_capacity(a.len() + b.len());
-        v.extend_from_slice(a);
-        v.extend_from_slice(b);
-        v
-    };
-    let r1 = cat(&pre[0], &flt[0]);
-    let traces = Traces {
-        t: (0..n).map(|k| k as f64 * dt).collect(),
-        u1: r1.clone(),
-        r1,
-        r2: cat(&pre[1], &flt[1]),
-        u2: cat(&pre[6], &flt[6]),
-        y: cat(&pre[2], &flt[2]),
-        y_nominal: cat(&pre[2], &nom[0]),
-        y_uncompensated: cat(&u_pre, &u_suf),
-        d_hat: cat(&pre[3], &flt[3]),
-        g1u1: cat(&pre[4], &flt[4]),
-        g2u2: cat(&pre[5], &flt[5]),
-        lost: cat(&pre[7], &flt[7]),
-        d_hat_normal: cat(&pre[3], &nom[1]),
-        d_hat_broken: d_broken,
-    };
+    broken.record(0, n - 1, dt, &[w.d_hat], false, &mut [&mut tr.d_hat_broken]);
+    tr.t = (0..n).map(|k| k as f64 * dt).collect();
+    tr.u1 = tr.r1.clone();
+    let traces = tr;
     if traces.y.iter().chain(&traces.u2).any(|v| !v.is_finite()) {
         return Err(Error::new(
             ErrorKind::Math,
@@ -676,10 +730,20 @@ pub fn fit_amplitude(t: &[f64], v: &[f64], w: f64) -> Option<f64> {
     }
     let mut ata = nalgebra::Matrix3::<f64>::zeros();
     let mut atb = nalgebra::Vector3::<f64>::zeros();
-    for (&ti, &vi) in t.iter().zip(v) {
-        let row = nalgebra::Vector3::new((w * ti).sin(), (w * ti).cos(), 1.0);
+    // On a uniform grid sin and cos advance by one rotation per sample; the
+    // rounding this accumulates over a period is far below what the fit resolves.
+    let h = if t.len() > 1 { t[1] - t[0] } else { 0.0 };
+    let uniform = t.windows(2).all(|p| ((p[1] - p[0]) - h).abs() <= 1e-9 * h.abs().max(1e-300));
+    let (rs, rc) = (w * h).sin_cos();
+    let (mut sn, mut cs) = (w * t[0]).sin_cos();
+    for (k, (&ti, &vi)) in t.iter().zip(v).enumerate() {
+        if !uniform || k % 256 == 0 {
+            (sn, cs) = (w * ti).sin_cos();
+        }
+        let row = nalgebra::Vector3::new(sn, cs, 1.0);
         ata += row * row.transpose();
         atb += row * vi;
+        (sn, cs) = (sn * rc + cs * rs, cs * rc - sn * rs);
     }
     let x = ata.lu().solve(&atb)?;
     Some((x[0] * x[0] + x[1] * x[1]).sqrt())
