@@ -7,10 +7,11 @@
 
 pub mod analysis;
 pub mod bench;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod cli;
 pub mod design;
 pub mod error;
 pub mod expr;
-#[cfg(not(target_arch = "wasm32"))]
 pub mod plot;
 pub mod poly;
 pub mod scenario;
@@ -18,6 +19,8 @@ pub mod signal;
 pub mod simulate;
 pub mod ss;
 pub mod tf;
+#[cfg(target_arch = "wasm32")]
+pub mod web;
 
 pub use design::Design;
 pub use error::{Error, ErrorKind, Result};

@@ -1,5 +1,256 @@
-//! placeholder
+//! The figures, drawn with plotters on any backend: the page's canvases
+//! (plotters-canvas) and `ftc plot`'s SVG and PNG files use this same code.
+//!
+//! Long traces are decimated to a minimum and a maximum per pixel column, so
+//! peaks survive and the drawing cost does not grow with the sample count.
+
 use crate::error::{Error, ErrorKind, Result};
-pub fn write_file(_o: &crate::Outcome, _s: &crate::Scenario, _fig: u32, _format: &str, _path: &str) -> Result<()> {
-    Err(Error::new(ErrorKind::Format, "not yet"))
+use crate::scenario::Scenario;
+use crate::simulate::Outcome;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// The plots of the playground; the first three are the paper's Figures 2–4.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Figure {
+    /// Figure 2: plant normal throughout, d̂ against G1u1.
+    EstimatorNormal,
+    /// Figure 3: plant broken throughout, d̂ against G1u1.
+    EstimatorBroken,
+    /// Figure 4: fault at t_f, y against G2u2.
+    Output,
+    /// y_nominal, y with and without compensation.
+    Recovery,
+    /// The control effort u2, on its own scale.
+    Effort,
+}
+
+pub const ALL: [Figure; 5] = [Figure::EstimatorNormal, Figure::EstimatorBroken, Figure::Output, Figure::Recovery, Figure::Effort];
+
+impl Figure {
+    /// Short names for attributes and file names: fig2, fig3, fig4, recovery, effort.
+    pub fn key(self) -> &'static str {
+        match self {
+            Figure::EstimatorNormal => "fig2",
+            Figure::EstimatorBroken => "fig3",
+            Figure::Output => "fig4",
+            Figure::Recovery => "recovery",
+            Figure::Effort => "effort",
+        }
+    }
+    pub fn from_key(k: &str) -> Option<Figure> {
+        ALL.iter().copied().find(|f| f.key() == k.trim())
+    }
+    /// `ftc plot --figure N`: 2, 3, 4 as in the paper, 5 recovery, 6 effort.
+    pub fn from_number(n: u32) -> Option<Figure> {
+        ALL.get((n as usize).checked_sub(2)?).copied()
+    }
+    pub fn title(self) -> &'static str {
+        match self {
+            Figure::EstimatorNormal => "Fig. 2: plant normal, d̂ and G1u1",
+            Figure::EstimatorBroken => "Fig. 3: plant broken throughout, d̂ and G1u1",
+            Figure::Output => "Fig. 4: fault at t_f, y and G2u2",
+            Figure::Recovery => "Recovery: y with and without compensation",
+            Figure::Effort => "Control effort u2",
+        }
+    }
+}
+
+const BLUE_: RGBColor = RGBColor(31, 102, 178);
+const ORANGE_: RGBColor = RGBColor(214, 110, 20);
+const GRAY_: RGBColor = RGBColor(120, 120, 120);
+const FAULT_: RGBColor = RGBColor(190, 30, 45);
+
+struct Curve<'a> {
+    label: &'static str,
+    data: &'a [f64],
+    color: RGBColor,
+    dashed: bool,
+}
+
+fn curves<'a>(fig: Figure, o: &'a Outcome) -> (Vec<Curve<'a>>, &'static str) {
+    let tr = &o.traces;
+    let c = |label, data: &'a [f64], color, dashed| Curve { label, data, color, dashed };
+    match fig {
+        Figure::EstimatorNormal => {
+            (vec![c("d̂", &tr.d_hat_normal, BLUE_, false), c("G1u1", &tr.g1u1, ORANGE_, true)], "estimate")
+        }
+        Figure::EstimatorBroken => {
+            (vec![c("d̂", &tr.d_hat_broken, BLUE_, false), c("G1u1", &tr.g1u1, ORANGE_, true)], "estimate")
+        }
+        Figure::Output => (vec![c("y", &tr.y, BLUE_, false), c("G2u2", &tr.g2u2, ORANGE_, true)], "output"),
+        Figure::Recovery => (
+            vec![
+                c("y nominal", &tr.y_nominal, GRAY_, false),
+                c("y compensated", &tr.y, BLUE_, false),
+                c("y uncompensated", &tr.y_uncompensated, ORANGE_, true),
+            ],
+            "output",
+        ),
+        Figure::Effort => (vec![c("u2", &tr.u2, BLUE_, false)], "input u2"),
+    }
+}
+
+/// Minimum and maximum of each of `columns` equal slices of the time axis, in
+/// time order, so a line through them keeps every peak.
+pub fn decimate(t: &[f64], y: &[f64], columns: usize) -> Vec<(f64, f64)> {
+    let n = t.len().min(y.len());
+    if n == 0 {
+        return Vec::new();
+    }
+    if columns == 0 || n <= 2 * columns {
+        return (0..n).map(|k| (t[k], y[k])).collect();
+    }
+    let mut out = Vec::with_capacity(2 * columns + 2);
+    let per = n as f64 / columns as f64;
+    for c in 0..columns {
+        let a = (c as f64 * per) as usize;
+        let b = (((c + 1) as f64 * per) as usize).min(n);
+        if a >= b {
+            continue;
+        }
+        let (mut lo, mut hi) = (a, a);
+        for k in a..b {
+            if y[k] < y[lo] {
+                lo = k;
+            }
+            if y[k] > y[hi] {
+                hi = k;
+            }
+        }
+        let (first, second) = if lo <= hi { (lo, hi) } else { (hi, lo) };
+        out.push((t[first], y[first]));
+        if second != first {
+            out.push((t[second], y[second]));
+        }
+    }
+    out.push((t[n - 1], y[n - 1]));
+    out
+}
+
+fn range(curves: &[Curve]) -> (f64, f64) {
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    for c in curves {
+        for &v in c.data {
+            if v.is_finite() {
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+        }
+    }
+    if !lo.is_finite() {
+        return (-1.0, 1.0);
+    }
+    let span = (hi - lo).max(1e-9 * hi.abs().max(lo.abs())).max(1e-12);
+    (lo - 0.06 * span, hi + 0.06 * span)
+}
+
+fn draw_error<E: std::error::Error>(e: E) -> Error {
+    Error::new(ErrorKind::Format, format!("drawing failed: {e}"))
+}
+
+/// Draws `fig` on `area`. `scale` is the device-pixel ratio: fonts and lines
+/// grow with it so a high-DPI canvas stays crisp at the same apparent size.
+pub fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, fig: Figure, o: &Outcome, sc: &Scenario, scale: f64, stale: bool) -> Result<()> {
+    let (curves, ylabel) = curves(fig, o);
+    let tr = &o.traces;
+    area.fill(&WHITE).map_err(draw_error)?;
+    let px = |v: f64| (v * scale).round() as u32;
+    let font = |size: f64| ("sans-serif", size * scale).into_font();
+    let t_end = tr.t.last().copied().unwrap_or(1.0).max(1e-9);
+    let (y0, y1) = range(&curves);
+    let mut chart = ChartBuilder::on(area)
+        .caption(fig.title(), font(13.0))
+        .margin(px(8.0))
+        .x_label_area_size(px(34.0))
+        .y_label_area_size(px(56.0))
+        .build_cartesian_2d(0.0..t_end, y0..y1)
+        .map_err(draw_error)?;
+    chart
+        .configure_mesh()
+        .x_desc("t [s]")
+        .y_desc(ylabel)
+        .label_style(font(11.0))
+        .axis_desc_style(font(11.0))
+        .light_line_style(RGBColor(235, 235, 235))
+        .bold_line_style(RGBColor(215, 215, 215))
+        .draw()
+        .map_err(draw_error)?;
+    let columns = chart.plotting_area().dim_in_pixel().0 as usize;
+    let width = px(1.6).max(1);
+    for c in &curves {
+        let pts = decimate(&tr.t, c.data, columns);
+        let style = c.color.stroke_width(width);
+        let color = c.color;
+        if c.dashed {
+            chart
+                .draw_series(DashedLineSeries::new(pts, px(6.0) as i32, px(4.0) as i32, style))
+                .map_err(draw_error)?
+                .label(c.label)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
+        } else {
+            chart
+                .draw_series(LineSeries::new(pts, style))
+                .map_err(draw_error)?
+                .label(c.label)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
+        }
+    }
+    // The fault time, on every figure that has one (Figures 2 and 3 have none).
+    if matches!(fig, Figure::Output | Figure::Recovery | Figure::Effort) && sc.fault_time <= t_end {
+        let tf = sc.fault_time;
+        chart
+            .draw_series(DashedLineSeries::new(vec![(tf, y0), (tf, y1)], px(3.0) as i32, px(3.0) as i32, FAULT_.stroke_width(px(1.0).max(1))))
+            .map_err(draw_error)?
+            .label("fault")
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], FAULT_.stroke_width(1)));
+    }
+    chart
+        .configure_series_labels()
+        .label_font(font(11.0))
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(200, 200, 200))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(draw_error)?;
+    if stale {
+        area.fill(&RGBColor(255, 255, 255).mix(0.55)).map_err(draw_error)?;
+        area.draw_text("stale: fix the input to update", &font(14.0).color(&FAULT_), (px(70.0) as i32, px(40.0) as i32))
+            .map_err(draw_error)?;
+    }
+    area.present().map_err(draw_error)?;
+    Ok(())
+}
+
+#[cfg(not(target_arch = "wasm32"))]
+fn register_font() {
+    use std::sync::Once;
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        let bytes: &'static [u8] = include_bytes!("../www/fonts/DejaVuSans.ttf");
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, bytes);
+    });
+}
+
+/// `ftc plot`: one figure as an SVG or PNG file, 900×420 pixels.
+#[cfg(not(target_arch = "wasm32"))]
+pub fn write_file(o: &Outcome, sc: &Scenario, number: u32, format: &str, path: &str) -> Result<()> {
+    register_font();
+    let fig = Figure::from_number(number).ok_or_else(|| {
+        Error::new(ErrorKind::Format, format!("there is no figure {number}: use 2, 3, 4 (the paper's), 5 (recovery) or 6 (u2)"))
+            .in_field("figure")
+    })?;
+    let size = (900, 420);
+    match format {
+        "svg" => {
+            let root = SVGBackend::new(path, size).into_drawing_area();
+            draw(&root, fig, o, sc, 1.0, false)
+        }
+        "png" => {
+            let root = BitMapBackend::new(path, size).into_drawing_area();
+            draw(&root, fig, o, sc, 1.0, false)
+        }
+        f => Err(Error::new(ErrorKind::Format, format!("unknown format '{f}': use svg or png")).in_field("format")),
+    }
 }

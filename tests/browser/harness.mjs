@@ -1,0 +1,79 @@
+// Serves dist/ at /app/ (a sub-path, as a documentation site would) and the
+// fixtures at /site/, and starts Debian's Chromium through playwright-core.
+import http from 'node:http';
+import fs from 'node:fs';
+import path from 'node:path';
+import { execSync } from 'node:child_process';
+import os from 'node:os';
+import { chromium } from 'playwright-core';
+
+const here = path.dirname(new URL(import.meta.url).pathname);
+const root = path.resolve(here, '../..');
+const types = { '.html': 'text/html', '.js': 'text/javascript', '.wasm': 'application/wasm', '.css': 'text/css', '.json': 'application/json', '.png': 'image/png' };
+
+export function serve() {
+  const server = http.createServer((req, res) => {
+    const url = new URL(req.url, 'http://x');
+    let file = null;
+    if (url.pathname.startsWith('/app/')) file = path.join(root, 'dist', url.pathname.slice(5) || 'index.html');
+    else if (url.pathname.startsWith('/site/')) file = path.join(here, 'fixtures', url.pathname.slice(6));
+    if (file && file.endsWith('/')) file += 'index.html';
+    if (!file || !fs.existsSync(file) || !fs.statSync(file).isFile()) { res.writeHead(404); res.end('not found'); return; }
+    res.writeHead(200, { 'content-type': types[path.extname(file)] || 'application/octet-stream', 'cache-control': 'no-store' });
+    fs.createReadStream(file).pipe(res);
+  });
+  return new Promise((ok) => server.listen(0, '127.0.0.1', () => ok({ server, base: `http://127.0.0.1:${server.address().port}` })));
+}
+
+export async function launch() {
+  const exe = process.env.CHROMIUM || execSync('command -v chromium').toString().trim();
+  const userDataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'ftc-chromium-'));
+  const context = await chromium.launchPersistentContext(userDataDir, {
+    executablePath: exe,
+    headless: true,
+    args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking',
+      '--disable-component-update', '--disable-sync'],
+    viewport: { width: 1280, height: 900 },
+    deviceScaleFactor: 1,
+  });
+  return context;
+}
+
+/// Opens a page and collects console errors, page errors and foreign requests.
+export async function open(context, base, url) {
+  const page = await context.newPage();
+  const problems = [];
+  page.on('console', (m) => { if (m.type() === 'error') problems.push('console: ' + m.text()); });
+  page.on('pageerror', (e) => problems.push('pageerror: ' + e.message));
+  page.on('request', (r) => { if (!r.url().startsWith(base) && !r.url().startsWith('data:') && !r.url().startsWith('blob:')) problems.push('foreign request: ' + r.url()); });
+  await page.goto(base + url);
+  return { page, problems };
+}
+
+/// Waits until the handle `sel` has drawn `frames` frames.
+export async function framesAtLeast(page, sel, frames) {
+  await page.waitForFunction(([s, n]) => {
+    const e = document.querySelector(s);
+    return e && Number(e.getAttribute('data-frames') || 0) >= n;
+  }, [sel, frames], { timeout: 20000 });
+}
+
+/// Count of non-white pixels of each canvas under `sel`.
+export async function inked(page, sel) {
+  return page.$$eval(sel + ' canvas', (cs) => cs.map((c) => {
+    const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+    let n = 0;
+    for (let i = 0; i < d.length; i += 4) if (d[i] < 250 || d[i + 1] < 250 || d[i + 2] < 250) n++;
+    return n;
+  }));
+}
+
+/// A cheap fingerprint of every canvas under `sel`.
+export async function fingerprint(page, sel) {
+  return page.$$eval(sel + ' canvas', (cs) => cs.map((c) => {
+    const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+    let h = 0;
+    for (let i = 0; i < d.length; i += 16) h = (h * 31 + d[i]) >>> 0;
+    return h;
+  }).join(','));
+}

@@ -1,0 +1,8 @@
+// Starts the playground page. Trunk's inline loader is off (Trunk.toml) so the
+// Content-Security-Policy can forbid inline scripts.
+import init, { mount_playground, debug_panic } from './ftc-playground.js';
+
+await init({ module_or_path: new URL('./ftc-playground_bg.wasm', import.meta.url) });
+mount_playground(document.getElementById('app'));
+// The browser tests use this to check that the page survives a panic.
+window.__ftcDebugPanic = debug_panic;
