@@ -173,12 +173,14 @@ pub fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, fig: Figure, o: &
         .y_desc(ylabel)
         .label_style(font(11.0))
         .axis_desc_style(font(11.0))
-        .light_line_style(RGBColor(235, 235, 235))
+        .max_light_lines(1)
+        .light_line_style(RGBColor(238, 238, 238))
         .bold_line_style(RGBColor(215, 215, 215))
         .draw()
         .map_err(draw_error)?;
     let columns = chart.plotting_area().dim_in_pixel().0 as usize;
     let width = px(1.6).max(1);
+    let mut legend: Vec<(&str, RGBColor, bool)> = Vec::new();
     for c in &curves {
         let pts = decimate(&tr.t, c.data, columns);
         let style = c.color.stroke_width(width);
@@ -186,40 +188,71 @@ pub fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, fig: Figure, o: &
         if c.dashed {
             chart
                 .draw_series(DashedLineSeries::new(pts, px(6.0) as i32, px(4.0) as i32, style))
-                .map_err(draw_error)?
-                .label(c.label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
+                .map_err(draw_error)?;
         } else {
             chart
                 .draw_series(LineSeries::new(pts, style))
-                .map_err(draw_error)?
-                .label(c.label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
+                .map_err(draw_error)?;
         }
+        legend.push((c.label, color, c.dashed));
     }
     // The fault time, on every figure that has one (Figures 2 and 3 have none).
     if matches!(fig, Figure::Output | Figure::Recovery | Figure::Effort) && sc.fault_time <= t_end {
         let tf = sc.fault_time;
         chart
             .draw_series(DashedLineSeries::new(vec![(tf, y0), (tf, y1)], px(3.0) as i32, px(3.0) as i32, FAULT_.stroke_width(px(1.0).max(1))))
-            .map_err(draw_error)?
-            .label("fault")
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], FAULT_.stroke_width(1)));
+            .map_err(draw_error)?;
+        legend.push(("fault", FAULT_, true));
     }
-    chart
-        .configure_series_labels()
-        .label_font(font(11.0))
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(200, 200, 200))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(draw_error)?;
+    draw_legend(chart.plotting_area(), &legend, scale)?;
     if stale {
         area.fill(&RGBColor(255, 255, 255).mix(0.55)).map_err(draw_error)?;
         area.draw_text("stale: fix the input to update", &font(14.0).color(&FAULT_), (px(70.0) as i32, px(40.0) as i32))
             .map_err(draw_error)?;
     }
     area.present().map_err(draw_error)?;
+    Ok(())
+}
+
+/// The legend, upper right, measured through the backend (plotters' own legend
+/// measures text through the page's DOM on wasm, one styled span per label).
+fn draw_legend<DB: DrawingBackend, X: plotters::coord::ranged1d::Ranged, Y: plotters::coord::ranged1d::Ranged>(
+    area: &DrawingArea<DB, plotters::coord::cartesian::Cartesian2d<X, Y>>,
+    items: &[(&str, RGBColor, bool)],
+    scale: f64,
+) -> Result<()> {
+    let px = |v: f64| (v * scale).round() as i32;
+    let style = ("sans-serif", 11.0 * scale).into_font().color(&BLACK);
+    let mut w = 0;
+    let mut h = 0;
+    for (label, _, _) in items {
+        let (tw, th) = area.estimate_text_size(label, &style).map_err(draw_error)?;
+        w = w.max(tw as i32);
+        h = h.max(th as i32);
+    }
+    let line = px(20.0);
+    let pad = px(6.0);
+    let row = h + px(3.0);
+    let box_w = pad * 3 + line + w;
+    let box_h = pad * 2 + row * items.len() as i32;
+    let (aw, _) = area.dim_in_pixel();
+    let (x0, y0) = (aw as i32 - box_w - px(6.0), px(6.0));
+    let canvas = area.strip_coord_spec();
+    canvas.draw(&Rectangle::new([(x0, y0), (x0 + box_w, y0 + box_h)], WHITE.mix(0.88).filled())).map_err(draw_error)?;
+    canvas.draw(&Rectangle::new([(x0, y0), (x0 + box_w, y0 + box_h)], RGBColor(200, 200, 200))).map_err(draw_error)?;
+    for (i, (label, color, dashed)) in items.iter().enumerate() {
+        let y = y0 + pad + row * i as i32 + h / 2;
+        let xl = x0 + pad;
+        let stroke = color.stroke_width(px(2.0).max(1) as u32);
+        if *dashed {
+            let seg = line / 3;
+            canvas.draw(&PathElement::new(vec![(xl, y), (xl + seg, y)], stroke)).map_err(draw_error)?;
+            canvas.draw(&PathElement::new(vec![(xl + 2 * seg, y), (xl + line, y)], stroke)).map_err(draw_error)?;
+        } else {
+            canvas.draw(&PathElement::new(vec![(xl, y), (xl + line, y)], stroke)).map_err(draw_error)?;
+        }
+        canvas.draw(&Text::new(label.to_string(), (xl + line + pad, y - h / 2), style.clone())).map_err(draw_error)?;
+    }
     Ok(())
 }
 

@@ -90,6 +90,9 @@ struct State {
     frame_pending: bool,
     resimulate: bool,
     edit_time: Option<f64>,
+    /// The history entry of the edit in progress exists: typing replaces it,
+    /// and a committed edit (change event) closes it, so Back undoes one edit.
+    entry_open: bool,
 }
 
 struct Entry {
@@ -538,10 +541,10 @@ fn on_edit(id: usize, field: &'static str, commit: bool) {
             }
             st.texts.insert(field.to_string(), v);
         }
-        if commit && dom.opts.full {
-            push_url(st, true);
-        }
         schedule(dom, st, id, true);
+        if commit {
+            st.entry_open = false;
+        }
     });
 }
 
@@ -552,10 +555,10 @@ fn on_slider(id: usize, value: &str, commit: bool) {
             set_input_value(e, value);
         }
         st.texts.insert("fault_time".into(), value.to_string());
-        if commit && dom.opts.full {
-            push_url(st, true);
-        }
         schedule(dom, st, id, true);
+        if commit {
+            st.entry_open = false;
+        }
     });
 }
 
@@ -608,7 +611,7 @@ fn frame(id: usize) {
                     show_design(dom, &d, &out);
                     st.last = Some((Rc::new(out), sc));
                     if dom.opts.full {
-                        push_url(st, false);
+                        push_url(st);
                     }
                 }
                 Err(errs) => {
@@ -617,8 +620,11 @@ fn frame(id: usize) {
                 }
             }
         }
+        let drawn = perf_now();
         draw_all(dom, st);
         let end = perf_now();
+        dom.root.set_attribute("data-simulate-ms", &format!("{:.2}", drawn - start)).ok();
+        dom.root.set_attribute("data-draw-ms", &format!("{:.2}", end - drawn)).ok();
         let work = end - start;
         let total = st.edit_time.take().map(|t| end - t);
         dom.root.set_attribute("data-frame-ms", &format!("{work:.2}")).ok();
@@ -644,7 +650,7 @@ fn draw_all(dom: &Dom, st: &State) {
             let _ = style.set_property("width", &format!("{parent_w}px"));
             let _ = style.set_property("height", &format!("{css_h}px"));
         }
-        let Some(backend) = CanvasBackend::with_canvas_object(canvas.clone()) else { continue };
+        let Some(backend) = MeasuredCanvas::new(canvas) else { continue };
         let area = backend.into_drawing_area();
         if let Err(e) = plot::draw(&area, *fig, out, sc, dpr, st.stale) {
             dom.status.set_text_content(Some(&e.to_string()));
@@ -812,7 +818,7 @@ fn yes(b: bool) -> String {
     if b { "yes" } else { "no" }.into()
 }
 
-fn push_url(st: &State, push: bool) {
+fn push_url(st: &mut State) {
     let Ok(sc) = scenario_from(&st.texts) else { return };
     let frag = sc.to_fragment();
     let Some(win) = web_sys::window() else { return };
@@ -822,6 +828,8 @@ fn push_url(st: &State, push: bool) {
         return;
     }
     let url = if want.is_empty() { win.location().pathname().unwrap_or_default() } else { want };
+    let push = !st.entry_open;
+    st.entry_open = true;
     if let Ok(h) = win.history() {
         let _ = if push {
             h.push_state_with_url(&JsValue::NULL, "", Some(&url))
@@ -875,12 +883,8 @@ fn apply_preset(id: usize, i: usize) {
     for (f, v) in changes.iter() {
         let _ = sc.set(f, v);
     }
+    with_instance(id, |_, st, _| st.entry_open = false);
     load_scenario(id, &sc);
-    with_instance(id, |dom, st, _| {
-        if dom.opts.full {
-            push_url(st, true);
-        }
-    });
 }
 
 fn download_url(url: &str, name: &str) {
@@ -932,6 +936,80 @@ fn export(id: usize, what: &str) {
         }
         _ => {}
     });
+}
+
+/// plotters-canvas drawing, with text measured by the canvas itself (and
+/// cached) instead of plotters' default, which inserts a styled span into the
+/// page for every label: slow, and blocked by the Content-Security-Policy.
+struct MeasuredCanvas {
+    inner: CanvasBackend,
+    ctx: web_sys::CanvasRenderingContext2d,
+}
+
+thread_local! {
+    static TEXT_SIZES: RefCell<HashMap<(String, String), (u32, u32)>> = RefCell::new(HashMap::new());
+}
+
+impl MeasuredCanvas {
+    fn new(canvas: &HtmlCanvasElement) -> Option<MeasuredCanvas> {
+        let ctx = canvas.get_context("2d").ok()??.dyn_into().ok()?;
+        Some(MeasuredCanvas { inner: CanvasBackend::with_canvas_object(canvas.clone())?, ctx })
+    }
+}
+
+use plotters_backend::{BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingBackend, DrawingErrorKind};
+
+impl DrawingBackend for MeasuredCanvas {
+    type ErrorType = <CanvasBackend as DrawingBackend>::ErrorType;
+    fn get_size(&self) -> (u32, u32) {
+        self.inner.get_size()
+    }
+    fn ensure_prepared(&mut self) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+        self.inner.ensure_prepared()
+    }
+    fn present(&mut self) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+        self.inner.present()
+    }
+    fn draw_pixel(&mut self, p: BackendCoord, c: BackendColor) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+        self.inner.draw_pixel(p, c)
+    }
+    fn draw_line<S: BackendStyle>(&mut self, a: BackendCoord, b: BackendCoord, s: &S) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+        self.inner.draw_line(a, b, s)
+    }
+    fn draw_rect<S: BackendStyle>(&mut self, a: BackendCoord, b: BackendCoord, s: &S, fill: bool) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+        self.inner.draw_rect(a, b, s, fill)
+    }
+    fn draw_path<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(&mut self, p: I, s: &S) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+        self.inner.draw_path(p, s)
+    }
+    fn draw_circle<S: BackendStyle>(&mut self, c: BackendCoord, r: u32, s: &S, fill: bool) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+        self.inner.draw_circle(c, r, s, fill)
+    }
+    fn fill_polygon<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(&mut self, v: I, s: &S) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+        self.inner.fill_polygon(v, s)
+    }
+    fn draw_text<T: BackendTextStyle>(&mut self, text: &str, style: &T, pos: BackendCoord) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+        self.inner.draw_text(text, style, pos)
+    }
+    fn estimate_text_size<T: BackendTextStyle>(&self, text: &str, style: &T) -> Result<(u32, u32), DrawingErrorKind<Self::ErrorType>> {
+        // The same font string plotters-canvas draws with.
+        let font = format!("{} {}px {}", style.style().as_str(), style.size(), style.family().as_str());
+        let key = (text.to_string(), font);
+        if let Some(v) = TEXT_SIZES.with(|m| m.borrow().get(&key).copied()) {
+            return Ok(v);
+        }
+        self.ctx.set_font(&key.1);
+        let width = self.ctx.measure_text(text).map(|m| m.width()).unwrap_or(0.0);
+        let v = (width.ceil() as u32, (style.size() * 1.2).ceil() as u32);
+        TEXT_SIZES.with(|m| {
+            let mut m = m.borrow_mut();
+            if m.len() > 20_000 {
+                m.clear();
+            }
+            m.insert(key, v);
+        });
+        Ok(v)
+    }
 }
 
 /// The wasm twin of `ftc bench`, for node: the paper's scenario re-simulated
