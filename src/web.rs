@@ -90,6 +90,9 @@ struct State {
     frame_pending: bool,
     resimulate: bool,
     edit_time: Option<f64>,
+    /// The fields the design panel was last built from; dragging the fault
+    /// time leaves them unchanged, and the table is not rebuilt.
+    panel_key: String,
     /// The history entry of the edit in progress exists: typing replaces it,
     /// and a committed edit (change event) closes it, so Back undoes one edit.
     entry_open: bool,
@@ -608,7 +611,14 @@ fn frame(id: usize) {
             match result {
                 Ok((d, out, sc)) => {
                     st.stale = false;
-                    show_design(dom, &d, &out);
+                    let key: String = ["g1", "g2", "q", "Q", "plant_g1", "plant_g2", "fault_mode", "severity"]
+                        .iter()
+                        .map(|f| sc.get(f))
+                        .collect::<Vec<_>>()
+                        .join("\u{1f}");
+                    let rebuild_panel = key != st.panel_key;
+                    st.panel_key = key;
+                    show_design(dom, &d, &out, rebuild_panel);
                     st.last = Some((Rc::new(out), sc));
                     if dom.opts.full {
                         push_url(st);
@@ -738,7 +748,7 @@ fn roots_text(r: &[[f64; 2]]) -> String {
         .join(", ")
 }
 
-fn show_design(dom: &Dom, d: &Design, out: &Outcome) {
+fn show_design(dom: &Dom, d: &Design, out: &Outcome, rebuild_panel: bool) {
     let doc = document();
     for w in &out.warnings {
         let li = el(&doc, "li", "ftc-warning");
@@ -747,7 +757,7 @@ fn show_design(dom: &Dom, d: &Design, out: &Outcome) {
         append(&li, &text(&doc, "span", "", &w.message));
         append(&dom.warnings, &li);
     }
-    if let Some(p) = &dom.panel {
+    if let Some(p) = dom.panel.as_ref().filter(|_| rebuild_panel) {
         while p.child_element_count() > 1 {
             if let Some(c) = p.last_element_child() {
                 c.remove();
