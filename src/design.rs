@@ -231,7 +231,9 @@ impl Design {
                 ),
             );
         }
-        if !q_est.is_zero() {
+        if one_q.is_zero() {
+            warn("Q", "1 + Q is zero: the estimator d̂ = (1+Q)(G1u1 + G2u2 − y) is identically zero and sees no fault".into());
+        } else if !q_est.is_zero() {
             warn(
                 "Q",
                 "Q ≠ 0: the estimator still reads 0 while the plant is normal (Theorem 3.1), but after the fault \

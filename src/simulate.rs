@@ -137,7 +137,9 @@ impl System {
         for i in 0..4 {
             let mode = Mode { faulted: i >= 2, compensate: i % 2 == 1 };
             let (d, w, j, x) = diagram(design, mode)?;
-            modes.push(d.compile()?);
+            // An ill-posed loop runs through q's and the plants' direct feedthroughs.
+            let field = if design.mismatch_g2() { "plant_g2" } else { "q" };
+            modes.push(d.compile().map_err(|e| e.in_field(field))?);
             wires = Some(w);
             jumps = j;
             exo = x;
@@ -361,7 +363,9 @@ fn step_fixed<const N: usize, const P: usize>(
     }
     let mut z = [0.0f64; N];
     z.copy_from_slice(z0);
-    let mut buf: Vec<[f64; P]> = Vec::with_capacity(count);
+    // Samples go through a small interleaved buffer, so memory stays flat for long runs.
+    const CHUNK: usize = 2048;
+    let mut buf: Vec<[f64; P]> = Vec::with_capacity(CHUNK.min(count));
     for step in 0..count {
         let mut y = [0.0f64; P];
         for j in 0..N {
@@ -370,6 +374,10 @@ fn step_fixed<const N: usize, const P: usize>(
             }
         }
         buf.push(y);
+        if buf.len() == CHUNK {
+            deinterleave(&buf, out);
+            buf.clear();
+        }
         if step + 1 < count {
             let mut next = [0.0f64; N];
             for j in 0..N {
@@ -628,7 +636,8 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
             ErrorKind::Math,
             "the simulation overflowed: some signal grows beyond double precision (an unstable block or loop); \
              shorten the horizon or fix the unstable part",
-        ));
+        )
+        .in_field("t_end"));
     }
     let metrics = metrics(design, &traces, kf);
     let mut warnings = design.warnings.clone();

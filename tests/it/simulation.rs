@@ -259,7 +259,10 @@ check! {
         let sc = Scenario { g2: "1".into(), plant_g2: "0".into(), q: "1".into(), ..Scenario::default() };
         let d = Design::build(&sc).unwrap();
         let e = simulate(&d).unwrap_err();
-        assert!(e.is_design() && e.message.contains("ill-posed"), "{e}");
+        assert!(e.is_design() && e.message.contains("ill-posed") && e.field == "plant_g2", "{e}");
+        // Q = −1 silences the estimator: a warning, not an error.
+        let d = Design::build(&Scenario { q_est: "-1".into(), ..Scenario::default() }).unwrap();
+        assert!(d.warnings.iter().any(|w| w.field == "Q" && w.message.contains("identically zero")));
     }
 }
 
