@@ -9,6 +9,7 @@
 //! - `signals`: reference signals and their generators.
 //! - `simulation`: the loop against closed forms, the paper's figures, metrics, limits.
 //! - `scenario_io`: JSON and URL fragment round trips.
+//! - `drawing`: decimation and the native figure files.
 //! - `cli`: the `ftc` binary (native only: it starts processes).
 
 macro_rules! check {
@@ -27,5 +28,6 @@ mod bad_input;
 mod signals;
 mod simulation;
 mod scenario_io;
+mod drawing;
 #[cfg(not(target_arch = "wasm32"))]
 mod cli;
