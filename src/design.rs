@@ -2,6 +2,7 @@
 //! scenario: every field parsed, the checks that stop a simulation (errors)
 //! and those that only warn.
 
+use crate::analysis::{analyze, Analysis};
 use crate::error::{Error, ErrorKind};
 use crate::poly::C64;
 use crate::scenario::Scenario;
@@ -16,19 +17,15 @@ pub struct Warning {
     pub message: String,
 }
 
-/// One block's facts, for the design panel and `ftc report`.
+/// One block's facts, for the design panel and `ftc report`: its name, the
+/// field it comes from, its normal form as text, and `ftc analyze`'s facts.
 #[derive(Clone, Debug, Serialize)]
 pub struct BlockFacts {
     pub name: String,
     pub field: String,
     pub text: String,
-    pub num: Vec<f64>,
-    pub den: Vec<f64>,
-    pub poles: Vec<[f64; 2]>,
-    pub zeros: Vec<[f64; 2]>,
-    pub stable: bool,
-    pub proper: bool,
-    pub minimum_phase: bool,
+    #[serde(flatten)]
+    pub facts: Analysis,
 }
 
 #[derive(Clone, Debug)]
@@ -59,18 +56,7 @@ pub fn roots_json(r: &[C64]) -> Vec<[f64; 2]> {
 }
 
 fn facts(name: &str, field: &str, g: &Tf) -> BlockFacts {
-    BlockFacts {
-        name: name.into(),
-        field: field.into(),
-        text: g.to_string(),
-        num: g.num(),
-        den: g.den(),
-        poles: roots_json(&g.poles()),
-        zeros: roots_json(&g.zeros()),
-        stable: g.is_stable(),
-        proper: g.is_proper(),
-        minimum_phase: g.is_minimum_phase(),
-    }
+    BlockFacts { name: name.into(), field: field.into(), text: g.to_string(), facts: analyze(g) }
 }
 
 fn list(r: &[C64]) -> String {

@@ -775,11 +775,11 @@ fn show_design(dom: &Dom, d: &Design, out: &Outcome, rebuild_panel: bool) {
             for c in [
                 b.name.clone(),
                 b.text.clone(),
-                roots_text(&b.poles),
-                roots_text(&b.zeros),
-                yes(b.stable),
-                yes(b.proper),
-                yes(b.minimum_phase),
+                roots_text(&b.facts.poles),
+                roots_text(&b.facts.zeros),
+                yes(b.facts.stable),
+                yes(b.facts.proper),
+                yes(b.facts.minimum_phase),
             ] {
                 append(&tr, &text(&doc, "td", "", &c));
             }
