@@ -181,3 +181,28 @@ test('the docs page loads with no console error and every widget draws', async (
   assert.deepEqual(problems, []);
   await page.close();
 });
+
+test('canvases follow the device pixel ratio and the window width', async () => {
+  const { chromium } = await import('playwright-core');
+  const { execSync } = await import('node:child_process');
+  const browser = await chromium.launch({
+    executablePath: process.env.CHROMIUM || execSync('command -v chromium').toString().trim(),
+    args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking', '--disable-component-update', '--disable-sync'],
+  });
+  const ctx = await browser.newContext({ deviceScaleFactor: 2, viewport: { width: 1200, height: 900 } });
+  const page = await ctx.newPage();
+  await page.goto(base + '/app/');
+  await framesAtLeast(page, '.ftc', 1);
+  const sizes = () => page.$eval('.ftc canvas', (c) => [c.width, c.clientWidth, c.height, c.clientHeight, c.parentElement.clientWidth]);
+  const [w, cw, h, ch] = await sizes();
+  assert.equal(w, 2 * cw, 'backing store at twice the CSS width');
+  assert.equal(h, 2 * ch);
+  const n = Number(await page.$eval('.ftc', (e) => e.getAttribute('data-frames')));
+  await page.setViewportSize({ width: 700, height: 900 });
+  await framesAtLeast(page, '.ftc', n + 1);
+  const [w2, cw2, , , parent2] = await sizes();
+  assert.notEqual(cw2, cw, 'the canvas width changed with the window');
+  assert.equal(cw2, parent2, 'and fills its container');
+  assert.equal(w2, 2 * cw2);
+  await browser.close();
+});
