@@ -278,8 +278,11 @@ pub fn sort_roots(r: &mut [C64]) {
 
 /// Balancing by powers of two (Parlett and Reinsch) so the eigenvalues of a
 /// badly scaled companion matrix are computed as accurately as its data allow.
-fn balance(m: &mut DMatrix<f64>) {
+/// Returns the diagonal d of the similarity: the result is D⁻¹ M D, exactly,
+/// since every factor is a power of two.
+pub fn balance(m: &mut DMatrix<f64>) -> Vec<f64> {
     let n = m.nrows();
+    let mut d = vec![1.0; n];
     let radix = 2.0f64;
     for _ in 0..100 {
         let mut converged = true;
@@ -310,6 +313,7 @@ fn balance(m: &mut DMatrix<f64>) {
             }
             if (cc + r) / f < 0.95 * s {
                 converged = false;
+                d[i] *= f;
                 for j in 0..n {
                     m[(i, j)] /= f;
                 }
@@ -322,4 +326,5 @@ fn balance(m: &mut DMatrix<f64>) {
             break;
         }
     }
+    d
 }

@@ -73,7 +73,7 @@ fn generator_block(d: &mut Diagram, g: &crate::signal::Generator, jumps: &mut Ve
 /// so model-minus-plant terms cancel exactly and their states are not doubled.
 fn diagram(design: &Design, mode: Mode) -> Result<(Diagram, Wires, Vec<(f64, usize)>, Vec<usize>)> {
     let sc = &design.scenario;
-    let ss = |g: &crate::tf::Tf, field: &str| g.to_ss().map_err(|e| e.in_field(field));
+    let ss = |g: &crate::tf::Tf, field: &str| g.to_ss().map(|s| s.balanced()).map_err(|e| e.in_field(field));
     let zeros = |g: &Ss| DVector::zeros(g.order());
     let mut d = Diagram::new();
     let mut jumps = Vec::new();

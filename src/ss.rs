@@ -20,6 +20,17 @@ impl Ss {
     pub fn order(&self) -> usize {
         self.a.nrows()
     }
+
+    /// The same block after a diagonal similarity by powers of two that balances
+    /// A (exact in floating point): companion forms of spread poles have entries
+    /// of very different sizes, which the matrix exponential then loses digits to.
+    pub fn balanced(&self) -> Ss {
+        let mut a = self.a.clone();
+        let d = crate::poly::balance(&mut a);
+        let b = DVector::from_iterator(d.len(), self.b.iter().zip(&d).map(|(b, di)| b / di));
+        let c = DVector::from_iterator(d.len(), self.c.iter().zip(&d).map(|(c, di)| c * di));
+        Ss { a, b, c, d: self.d }
+    }
 }
 
 /// A signal of the diagram, by index into the builder's signal list.

@@ -275,3 +275,22 @@ check! {
         assert!(max_abs_diff(&at_end.traces.y, &at_end.traces.y_nominal) == 0.0);
     }
 }
+
+check! {
+    fn a_high_order_g1_against_the_closed_form() {
+        // Eight spread poles: the companion realisation is badly scaled; the
+        // simulation must still match the residue sum.
+        let poles = [-0.5, -1.0, -2.0, -4.0, -8.0, -16.0, -32.0, -64.0];
+        let g1 = "1000/((s+0.5)(s+1)(s+2)(s+4)(s+8)(s+16)(s+32)(s+64))";
+        let sc = Scenario { g1: g1.into(), t_end: 12.0, fault_time: 6.0, ..Scenario::default() };
+        let out = run(&sc);
+        let k = 1000.0 / (0.5f64 * 1.0 * 2.0 * 4.0 * 8.0 * 16.0 * 32.0 * 64.0) * (0.5 * 1.0 * 2.0 * 4.0 * 8.0 * 16.0 * 32.0 * 64.0);
+        let (hr, hi) = closed_form::h_jw(k, &[], &poles, W);
+        let amplitude = (hr * hr + hi * hi).sqrt();
+        for t in [0.3, 1.0, 3.7, 6.0, 9.9, 12.0] {
+            let want = closed_form::sine(k, &[], &poles, W, t);
+            let got = at(&out.traces.g1u1, 0.001, t);
+            assert!((got - want).abs() < 1e-10 * amplitude, "t {t}: {got} vs {want} (amplitude {amplitude:e})");
+        }
+    }
+}
