@@ -298,7 +298,24 @@ impl<'a> Stepper<'a> {
         let o = DMatrix::from_fn(sigs.len(), na, |i, j| lti.s[(sigs[i].0, active[j])]);
         let z0: Vec<f64> = active.iter().map(|&j| self.z[j]).collect();
         let count = kend - k + 1;
-        let z = step_many(&e, &o, &z0, count, out);
+        // Rounding grows with the number of products applied: every ANCHOR samples
+        // the state restarts from e^{M·ANCHOR·dt} applied to the previous anchor,
+        // so no sample is more than a few hundred products from the exact solution.
+        const ANCHOR: usize = 256;
+        let mut z = z0;
+        if count > ANCHOR {
+            let jump = expm(&sub, ANCHOR as f64 * dt);
+            let mut anchor = DVector::from_column_slice(&z);
+            let mut done = 0;
+            while count - done > ANCHOR {
+                step_many(&e, &o, anchor.as_slice(), ANCHOR, out);
+                anchor = &jump * &anchor;
+                done += ANCHOR;
+            }
+            z = step_many(&e, &o, anchor.as_slice(), count - done, out);
+        } else {
+            z = step_many(&e, &o, &z, count, out);
+        }
         for (i, &j) in active.iter().enumerate() {
             self.z[j] = z[i];
         }
