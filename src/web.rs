@@ -221,7 +221,7 @@ pub fn mount_playground(root: Element) -> Result<(), JsValue> {
     };
     let id = mount(root, opts, scenario_texts(&sc));
     if let Some(e) = err {
-        with_instance(id, |dom, _, _| dom.status.set_text_content(Some(&format!("The link's scenario was not valid ({e}); showing the paper's example."))));
+        note(id, &format!("The link's scenario was not valid ({e}); showing the paper's example."));
     }
     let win = web_sys::window().ok_or("no window")?;
     let on_pop = Closure::<dyn FnMut(web_sys::Event)>::new(move |_| restore_from_url(id));
@@ -229,6 +229,14 @@ pub fn mount_playground(root: Element) -> Result<(), JsValue> {
     win.add_event_listener_with_callback("hashchange", on_pop.as_ref().unchecked_ref())?;
     on_pop.forget();
     Ok(())
+}
+
+/// A message that stays until the page reloads (the status line is rewritten every frame).
+fn note(id: usize, msg: &str) {
+    with_instance(id, |dom, _, _| {
+        let n = text(&document(), "p", "ftc-status ftc-note", msg);
+        let _ = dom.root.prepend_with_node_1(&n);
+    });
 }
 
 fn scenario_texts(sc: &Scenario) -> HashMap<String, String> {
@@ -303,7 +311,7 @@ pub fn mount_widget(root: Element) -> Result<(), JsValue> {
     let opts = Options { plots, inputs, compact: attr("compact").is_some(), readonly: attr("readonly").is_some(), full: false };
     let id = mount(root, opts, texts);
     if !unknown.is_empty() {
-        with_instance(id, |dom, _, _| dom.status.set_text_content(Some(&unknown.join("; "))));
+        note(id, &unknown.join("; "));
     }
     Ok(())
 }
@@ -751,6 +759,10 @@ fn roots_text(r: &[[f64; 2]]) -> String {
 fn show_design(dom: &Dom, d: &Design, out: &Outcome, rebuild_panel: bool) {
     let doc = document();
     for w in &out.warnings {
+        // Under its field too, where the field has an input.
+        if let Some(m) = dom.messages.get(w.field.as_str()) {
+            append(m, &text(&doc, "div", "ftc-warn-inline", &w.message));
+        }
         let li = el(&doc, "li", "ftc-warning");
         li.set_attribute("data-field", &w.field).ok();
         append(&li, &text(&doc, "strong", "", &format!("{}: ", label(&w.field))));
@@ -857,7 +869,7 @@ fn restore_from_url(id: usize) {
     };
     load_scenario(id, &sc);
     if let Some(e) = err {
-        with_instance(id, |dom, _, _| dom.status.set_text_content(Some(&format!("The link's scenario was not valid ({e}); showing the paper's example."))));
+        note(id, &format!("The link's scenario was not valid ({e}); showing the paper's example."));
     }
 }
 

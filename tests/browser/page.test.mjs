@@ -135,6 +135,8 @@ test('a preset loads, with its warning', async () => {
   await framesAtLeast(page, '.ftc', n + 1);
   assert.equal(await page.getByLabel('G2(s)', { exact: true }).inputValue(), '(-s+6)/((s+4)(s+5))');
   assert.match(await page.textContent('.ftc-warnings'), /not minimum phase/);
+  // The warning also stands under the field it is about.
+  assert.match(await page.textContent('.ftc-field[data-field=g2] .ftc-msg'), /not minimum phase/);
   assert.deepEqual(problems, []);
   await page.close();
 });
@@ -164,8 +166,10 @@ test('two widgets on one page are independent; a bad attribute shows its message
   assert.equal(await fingerprint(page, '#b'), b0, 'the other widget is unchanged');
   // The bad widget's g1 has no visible input: the message goes to its status line, marked.
   await framesAtLeast(page, '#bad', 1);
-  assert.match(await page.textContent('#bad .ftc-status'), /G1\(s\): the expression ends too early/);
-  assert.equal(await page.textContent('#bad .ftc-status mark'), '+');
+  assert.match(await page.textContent('#bad .ftc-status:not(.ftc-note)'), /G1\(s\): the expression ends too early/);
+  assert.equal(await page.textContent('#bad .ftc-status:not(.ftc-note) mark'), '+');
+  // An unknown plot name is said once and stays.
+  assert.match(await page.textContent('#bad .ftc-note'), /unknown plot 'fig9'/);
   assert.deepEqual(problems, []);
   await page.close();
 });
