@@ -670,9 +670,11 @@ fn draw_all(dom: &Dom, st: &State) {
         }
         let Some(backend) = MeasuredCanvas::new(canvas) else { continue };
         let area = backend.into_drawing_area();
+        let t0 = perf_now();
         if let Err(e) = plot::draw(&area, *fig, out, sc, dpr, st.stale) {
             dom.status.set_text_content(Some(&e.to_string()));
         }
+        canvas.set_attribute("data-draw-ms", &format!("{:.2}", perf_now() - t0)).ok();
     }
     dom.root.class_list().toggle_with_force("ftc-stale", st.stale).ok();
 }
