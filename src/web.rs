@@ -93,6 +93,9 @@ struct State {
     /// The fields the design panel was last built from; dragging the fault
     /// time leaves them unchanged, and the table is not rebuilt.
     panel_key: String,
+    /// What each canvas last showed (size, staleness, the fields it depends on):
+    /// a canvas whose key is unchanged is not redrawn.
+    drawn: Vec<String>,
     /// The history entry of the edit in progress exists: typing replaces it,
     /// and a committed edit (change event) closes it, so Back undoes one edit.
     entry_open: bool,
@@ -654,10 +657,11 @@ fn frame(id: usize) {
     });
 }
 
-fn draw_all(dom: &Dom, st: &State) {
+fn draw_all(dom: &Dom, st: &mut State) {
     let Some((out, sc)) = &st.last else { return };
     let dpr = web_sys::window().map(|w| w.device_pixel_ratio()).unwrap_or(1.0).max(1.0);
-    for (fig, canvas) in &dom.canvases {
+    st.drawn.resize(dom.canvases.len(), String::new());
+    for (i, (fig, canvas)) in dom.canvases.iter().enumerate() {
         let parent_w = canvas.parent_element().map(|p| p.client_width()).unwrap_or(600).max(200) as f64;
         let css_h = if dom.opts.compact { 200.0 } else { 260.0 };
         let (w, h) = ((parent_w * dpr).round() as u32, (css_h * dpr).round() as u32);
@@ -668,6 +672,16 @@ fn draw_all(dom: &Dom, st: &State) {
             let _ = style.set_property("width", &format!("{parent_w}px"));
             let _ = style.set_property("height", &format!("{css_h}px"));
         }
+        // Figures 2 and 3 (plant normal, plant broken throughout) do not depend on
+        // the fault time: dragging the slider leaves them as they are.
+        let independent_of_tf = matches!(fig, Figure::EstimatorNormal | Figure::EstimatorBroken);
+        let fields: Vec<String> =
+            FIELDS.iter().filter(|f| !(independent_of_tf && **f == "fault_time")).map(|f| sc.get(f)).collect();
+        let key = format!("{w}x{h}|{}|{}", st.stale, fields.join("\u{1f}"));
+        if st.drawn[i] == key {
+            continue;
+        }
+        st.drawn[i] = key;
         let Some(backend) = MeasuredCanvas::new(canvas) else { continue };
         let area = backend.into_drawing_area();
         let t0 = perf_now();
