@@ -102,13 +102,6 @@ impl Diagram {
     pub fn define(&mut self, sig: Sig, terms: Vec<(f64, Sig)>) {
         self.sigs[sig.0] = Def::Sum(terms);
     }
-    /// Sets the input of the block whose output is `out` (wiring after creation).
-    pub fn set_input(&mut self, out: Sig, input: Vec<(f64, Sig)>) {
-        if let Def::Block(b) = self.sigs[out.0] {
-            self.blocks[b].input = input;
-        }
-    }
-
     /// Solves `sig = P z + N sig` for every signal and assembles `z' = M z`.
     /// Without an algebraic loop the rows come by substitution in dependency
     /// order, so terms that cancel (model minus plant) cancel exactly; with one,
