@@ -31,8 +31,16 @@ pub fn run_with(sc: &Scenario, reps: usize, now_ms: impl Fn() -> f64) -> Result<
         times.push(now_ms() - t0);
     }
     times.sort_by(f64::total_cmp);
-    let median = times.get(times.len() / 2).copied().ok_or_else(|| Error::new(ErrorKind::Limit, "no repetitions"))?;
-    Ok(Stats { median_ms: median, min_ms: times[0], samples, reps })
+    let median = times
+        .get(times.len() / 2)
+        .copied()
+        .ok_or_else(|| Error::new(ErrorKind::Limit, "no repetitions"))?;
+    Ok(Stats {
+        median_ms: median,
+        min_ms: times[0],
+        samples,
+        reps,
+    })
 }
 
 #[cfg(not(target_arch = "wasm32"))]

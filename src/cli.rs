@@ -42,7 +42,13 @@ struct Opts {
 }
 
 fn parse_flags(args: &[String]) -> Result<Opts, ExitCode> {
-    let mut o = Opts { scenario: Scenario::default(), format: None, reps: 50, figure: None, out: None };
+    let mut o = Opts {
+        scenario: Scenario::default(),
+        format: None,
+        reps: 50,
+        figure: None,
+        out: None,
+    };
     let mut sets: Vec<(String, String)> = Vec::new();
     let mut i = 0;
     while i < args.len() {
@@ -61,8 +67,18 @@ fn parse_flags(args: &[String]) -> Result<Opts, ExitCode> {
             }
             "--format" => o.format = Some(value),
             "--out" => o.out = Some(value),
-            "--reps" => o.reps = value.parse().map_err(|_| usage_error("--reps takes a whole number"))?,
-            "--figure" => o.figure = Some(value.parse().map_err(|_| usage_error("--figure takes 2, 3, 4, 5 or 6"))?),
+            "--reps" => {
+                o.reps = value
+                    .parse()
+                    .map_err(|_| usage_error("--reps takes a whole number"))?
+            }
+            "--figure" => {
+                o.figure = Some(
+                    value
+                        .parse()
+                        .map_err(|_| usage_error("--figure takes 2, 3, 4, 5 or 6"))?,
+                )
+            }
             f if f.starts_with("--") => {
                 let field = match &f[2..] {
                     "Q" => "Q".to_string(),
@@ -76,9 +92,14 @@ fn parse_flags(args: &[String]) -> Result<Opts, ExitCode> {
     // Flags override the scenario file, whatever their order.
     for (field, value) in sets {
         if !crate::scenario::FIELDS.contains(&field.as_str()) {
-            return Err(usage_error(&format!("unknown flag --{}", field.replace('_', "-"))));
+            return Err(usage_error(&format!(
+                "unknown flag --{}",
+                field.replace('_', "-")
+            )));
         }
-        o.scenario.set(&field, &value).map_err(|e| fail(&e, Some(&value)))?;
+        o.scenario
+            .set(&field, &value)
+            .map_err(|e| fail(&e, Some(&value)))?;
     }
     Ok(o)
 }
@@ -106,7 +127,10 @@ fn run(args: Vec<String>) -> Result<(), ExitCode> {
                 return Err(usage_error("analyze takes one expression in quotes"));
             };
             let g = crate::tf::parse(text).map_err(|e| fail(&e, Some(text)))?;
-            println!("{}", serde_json::to_string(&analyze(&g)).unwrap_or_default());
+            println!(
+                "{}",
+                serde_json::to_string(&analyze(&g)).unwrap_or_default()
+            );
         }
         "simulate" => {
             let o = parse_flags(rest)?;
@@ -115,7 +139,11 @@ fn run(args: Vec<String>) -> Result<(), ExitCode> {
             match o.format.as_deref().unwrap_or("csv") {
                 "csv" => print!("{}", out.traces.to_csv()),
                 "json" => println!("{}", serde_json::to_string(&out.traces).unwrap_or_default()),
-                f => return Err(usage_error(&format!("unknown format '{f}': use csv or json"))),
+                f => {
+                    return Err(usage_error(&format!(
+                        "unknown format '{f}': use csv or json"
+                    )))
+                }
             }
         }
         "report" => {
@@ -131,11 +159,15 @@ fn run(args: Vec<String>) -> Result<(), ExitCode> {
                 "states": out.states,
                 "samples": out.traces.t.len(),
             });
-            println!("{}", serde_json::to_string_pretty(&report).unwrap_or_default());
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&report).unwrap_or_default()
+            );
         }
         "bench" => {
             let o = parse_flags(rest)?;
-            let stats = crate::bench::run(&o.scenario, o.reps.max(1)).map_err(|e| fail(&e, None))?;
+            let stats =
+                crate::bench::run(&o.scenario, o.reps.max(1)).map_err(|e| fail(&e, None))?;
             println!("{}", serde_json::to_string(&stats).unwrap_or_default());
         }
         "plot" => {
@@ -144,8 +176,12 @@ fn run(args: Vec<String>) -> Result<(), ExitCode> {
             let format = o.format.clone().unwrap_or_else(|| "svg".into());
             let d = design(&o.scenario)?;
             let out = simulate::simulate(&d).map_err(|e| fail(&e, None))?;
-            let path = o.out.clone().unwrap_or_else(|| format!("figure{fig}.{format}"));
-            crate::plot::write_file(&out, &o.scenario, fig, &format, &path).map_err(|e| fail(&e, None))?;
+            let path = o
+                .out
+                .clone()
+                .unwrap_or_else(|| format!("figure{fig}.{format}"));
+            crate::plot::write_file(&out, &o.scenario, fig, &format, &path)
+                .map_err(|e| fail(&e, None))?;
             eprintln!("wrote {path}");
         }
         "help" | "--help" | "-h" => println!("{USAGE}"),

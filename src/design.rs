@@ -56,7 +56,12 @@ pub fn roots_json(r: &[C64]) -> Vec<[f64; 2]> {
 }
 
 fn facts(name: &str, field: &str, g: &Tf) -> BlockFacts {
-    BlockFacts { name: name.into(), field: field.into(), text: g.to_string(), facts: analyze(g) }
+    BlockFacts {
+        name: name.into(),
+        field: field.into(),
+        text: g.to_string(),
+        facts: analyze(g),
+    }
 }
 
 fn list(r: &[C64]) -> String {
@@ -65,11 +70,53 @@ fn list(r: &[C64]) -> String {
             if z.im == 0.0 {
                 tf::fmt_num(z.re)
             } else {
-                format!("{} {} {}j", tf::fmt_num(z.re), if z.im < 0.0 { '-' } else { '+' }, tf::fmt_num(z.im.abs()))
+                format!(
+                    "{} {} {}j",
+                    tf::fmt_num(z.re),
+                    if z.im < 0.0 { '-' } else { '+' },
+                    tf::fmt_num(z.im.abs())
+                )
             }
         })
         .collect::<Vec<_>>()
         .join(", ")
+}
+
+/// F̂2 = q/G2 (eq. 35), or the error that says why it cannot be built.
+fn compensator_of(g2: &Tf, q: &Tf, errs: &mut Vec<Error>) -> Option<Tf> {
+    if g2.is_zero() {
+        errs.push(
+            Error::new(
+                ErrorKind::Design,
+                "G2 is zero: plant 2 cannot take over, and q/G2 does not exist",
+            )
+            .in_field("g2"),
+        );
+        None
+    } else {
+        match q.div(&g2) {
+            Ok(c) if c.is_proper() => Some(c),
+            Ok(c) => {
+                let need = g2.relative_degree();
+                errs.push(
+                        Error::new(
+                            ErrorKind::Design,
+                            format!(
+                                "q/G2 = {c} is improper by {} degree(s): q needs relative degree at least {need} (that of G2), it has {}; try q = 1/(0.01*s+1)^{need}",
+                                -c.relative_degree(),
+                                q.relative_degree()
+                            ),
+                        )
+                        .in_field("q"),
+                    );
+                None
+            }
+            Err(e) => {
+                errs.push(e.in_field("q"));
+                None
+            }
+        }
+    }
 }
 
 impl Design {
@@ -91,7 +138,11 @@ impl Design {
         let g1 = parse_tf("g1", &sc.g1, false);
         let g2 = parse_tf("g2", &sc.g2, false);
         let q = parse_tf("q", &sc.q, false);
-        let q_est = if sc.q_est.trim().is_empty() { Some(Tf::constant(0.0)) } else { parse_tf("Q", &sc.q_est, false) };
+        let q_est = if sc.q_est.trim().is_empty() {
+            Some(Tf::constant(0.0))
+        } else {
+            parse_tf("Q", &sc.q_est, false)
+        };
         let pg1 = parse_tf("plant_g1", &sc.plant_g1, true);
         let pg2 = parse_tf("plant_g2", &sc.plant_g2, true);
         let mut parse_sig = |field: &str, text: &str| match signal::parse(text) {
@@ -103,12 +154,8 @@ impl Design {
         };
         let r1 = parse_sig("r1", &sc.r1);
         let r2 = parse_sig("r2", &sc.r2);
-        let (Some(g1), Some(g2), Some(q), Some(q_est), Some(r1), Some(r2)) = (g1, g2, q, q_est, r1, r2) else {
-            return Err(errs);
-        };
-        let plant_g1 = pg1.unwrap_or_else(|| g1.clone());
-        let plant_g2 = pg2.unwrap_or_else(|| g2.clone());
-
+        // Checks that need only some of the fields run even when others failed to
+        // parse, so that every problem shows at once.
         let improper = |field: &str, name: &str, g: &Tf| {
             Error::new(
                 ErrorKind::Design,
@@ -119,59 +166,59 @@ impl Design {
             )
             .in_field(field)
         };
-        for (field, name, g) in [("g1", "G1", &g1), ("g2", "G2", &g2), ("plant_g1", "the real G1", &plant_g1), ("plant_g2", "the real G2", &plant_g2)] {
-            if !g.is_proper() {
+        for (field, name, g) in [
+            ("g1", "G1", &g1),
+            ("g2", "G2", &g2),
+            ("plant_g1", "the real G1", &pg1),
+            ("plant_g2", "the real G2", &pg2),
+        ] {
+            if let Some(g) = g.as_ref().filter(|g| !g.is_proper()) {
                 errs.push(improper(field, name, g));
             }
         }
-        if !q_est.is_proper() {
+        if let Some(qe) = q_est.as_ref().filter(|g| !g.is_proper()) {
             errs.push(
-                Error::new(ErrorKind::Design, format!("Q = {q_est} is improper: Theorem 3.1 takes Q stable and proper (in RH∞)"))
-                    .in_field("Q"),
+                Error::new(
+                    ErrorKind::Design,
+                    format!("Q = {qe} is improper: Theorem 3.1 takes Q stable and proper (in RH∞)"),
+                )
+                .in_field("Q"),
             );
         }
-        if !q.is_proper() {
-            errs.push(improper("q", "q", &q));
+        if let Some(qq) = q.as_ref().filter(|g| !g.is_proper()) {
+            errs.push(improper("q", "q", qq));
         }
-        let compensator = if g2.is_zero() {
-            errs.push(
-                Error::new(ErrorKind::Design, "G2 is zero: plant 2 cannot take over, and q/G2 does not exist").in_field("g2"),
-            );
-            None
-        } else {
-            match q.div(&g2) {
-                Ok(c) if c.is_proper() => Some(c),
-                Ok(c) => {
-                    let need = g2.relative_degree();
-                    errs.push(
-                        Error::new(
-                            ErrorKind::Design,
-                            format!(
-                                "q/G2 = {c} is improper by {} degree(s): q needs relative degree at least {need} (that of G2), it has {}; try q = 1/(0.01*s+1)^{need}",
-                                -c.relative_degree(),
-                                q.relative_degree()
-                            ),
-                        )
-                        .in_field("q"),
-                    );
-                    None
-                }
-                Err(e) => {
-                    errs.push(e.in_field("q"));
-                    None
-                }
-            }
+        let compensator = match (&g2, &q) {
+            (Some(g2), Some(q)) => compensator_of(g2, q, &mut errs),
+            _ => None,
         };
+        let (Some(g1), Some(g2), Some(q), Some(q_est), Some(r1), Some(r2)) =
+            (g1, g2, q, q_est, r1, r2)
+        else {
+            return Err(errs);
+        };
+        let plant_g1 = pg1.unwrap_or_else(|| g1.clone());
+        let plant_g2 = pg2.unwrap_or_else(|| g2.clone());
         if !errs.is_empty() {
             return Err(errs);
         }
         let compensator = compensator.expect("set when no error");
-        let one_q = Tf::constant(1.0).add(&q_est).map_err(|e| vec![e.in_field("Q")])?;
-        let f1 = [g1.mul(&one_q).map_err(|e| vec![e])?, g2.mul(&one_q).map_err(|e| vec![e])?];
+        let one_q = Tf::constant(1.0)
+            .add(&q_est)
+            .map_err(|e| vec![e.in_field("Q")])?;
+        let f1 = [
+            g1.mul(&one_q).map_err(|e| vec![e])?,
+            g2.mul(&one_q).map_err(|e| vec![e])?,
+        ];
         let f2 = one_q.scale(-1.0);
 
         let mut warnings = Vec::new();
-        let mut warn = |field: &str, message: String| warnings.push(Warning { field: field.into(), message });
+        let mut warn = |field: &str, message: String| {
+            warnings.push(Warning {
+                field: field.into(),
+                message,
+            })
+        };
         for (field, name, g) in [
             ("g1", "G1", &g1),
             ("g2", "G2", &g2),
@@ -228,9 +275,26 @@ impl Design {
             );
         }
         if sc.severity == 0.0 {
-            warn("severity", "the severity is 0: the fault changes nothing".into());
+            warn(
+                "severity",
+                "the severity is 0: the fault changes nothing".into(),
+            );
         }
-        Ok(Design { scenario: sc.clone(), g1, g2, q, q_est, plant_g1, plant_g2, r1, r2, compensator, f1, f2, warnings })
+        Ok(Design {
+            scenario: sc.clone(),
+            g1,
+            g2,
+            q,
+            q_est,
+            plant_g1,
+            plant_g2,
+            r1,
+            r2,
+            compensator,
+            f1,
+            f2,
+            warnings,
+        })
     }
 
     pub fn mismatch_g1(&self) -> bool {

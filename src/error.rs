@@ -40,11 +40,21 @@ pub type Result<T> = std::result::Result<T, Error>;
 
 impl Error {
     pub fn new(kind: ErrorKind, message: impl Into<String>) -> Error {
-        Error { kind, field: String::new(), span: None, message: message.into() }
+        Error {
+            kind,
+            field: String::new(),
+            span: None,
+            message: message.into(),
+        }
     }
 
     pub fn at(kind: ErrorKind, span: (usize, usize), message: impl Into<String>) -> Error {
-        Error { kind, field: String::new(), span: Some(span), message: message.into() }
+        Error {
+            kind,
+            field: String::new(),
+            span: Some(span),
+            message: message.into(),
+        }
     }
 
     /// Names the field this error belongs to, keeping a field already set.

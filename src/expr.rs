@@ -66,9 +66,10 @@ pub fn strip_label<'a>(text: &'a str, var: &str) -> (usize, &'a str) {
                 && n.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
                 && n.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
         };
-        let bare = head.strip_suffix(')').and_then(|h| h.split_once('(')).map(|(name, arg)| {
-            ok_name(name.trim()) && arg.trim() == var
-        });
+        let bare = head
+            .strip_suffix(')')
+            .and_then(|h| h.split_once('('))
+            .map(|(name, arg)| ok_name(name.trim()) && arg.trim() == var);
         if bare == Some(true) || ok_name(head) {
             return (eq + 1, &text[eq + 1..]);
         }
@@ -83,7 +84,10 @@ fn lex(text: &str) -> Result<Vec<Token>> {
     while i < text.len() {
         let c = text[i..].chars().next().unwrap_or(' ');
         let w = c.len_utf8();
-        let single = |tok: Tok| Token { tok, span: (i, i + w) };
+        let single = |tok: Tok| Token {
+            tok,
+            span: (i, i + w),
+        };
         match c {
             ' ' | '\t' | '\n' | '\r' => {
                 i += w;
@@ -182,7 +186,10 @@ fn lex(text: &str) -> Result<Vec<Token>> {
             }
         }
     }
-    out.push(Token { tok: Tok::End, span: (text.len(), text.len()) });
+    out.push(Token {
+        tok: Tok::End,
+        span: (text.len(), text.len()),
+    });
     Ok(out)
 }
 
@@ -213,7 +220,13 @@ pub fn parse(text: &str, variables: &[&str], expected: &str) -> Result<Expr> {
         ));
     }
     let toks = lex(text)?;
-    let mut p = Parser { toks, pos: 0, depth: 0, variables, expected };
+    let mut p = Parser {
+        toks,
+        pos: 0,
+        depth: 0,
+        variables,
+        expected,
+    };
     let e = p.expr()?;
     let t = p.peek().clone();
     match t.tok {
@@ -223,7 +236,11 @@ pub fn parse(text: &str, variables: &[&str], expected: &str) -> Result<Expr> {
             t.span,
             "this ')' has no matching '(': remove it or add a '(' before it",
         )),
-        _ => Err(Error::at(ErrorKind::Syntax, t.span, "unexpected text here: an operator may be missing before it")),
+        _ => Err(Error::at(
+            ErrorKind::Syntax,
+            t.span,
+            "unexpected text here: an operator may be missing before it",
+        )),
     }
 }
 
@@ -303,9 +320,15 @@ impl Parser<'_> {
                 self.depth -= 1;
                 let span = (t.span.0, inner.span.1);
                 if t.tok == Tok::Plus {
-                    Ok(Expr { node: inner.node, span })
+                    Ok(Expr {
+                        node: inner.node,
+                        span,
+                    })
                 } else {
-                    Ok(Expr { node: Node::Neg(Box::new(inner)), span })
+                    Ok(Expr {
+                        node: Node::Neg(Box::new(inner)),
+                        span,
+                    })
                 }
             }
             _ => self.power(),
@@ -317,13 +340,20 @@ impl Parser<'_> {
         if self.peek().tok == Tok::Caret {
             let caret = self.next();
             if self.peek().tok == Tok::End {
-                return Err(Error::at(ErrorKind::Syntax, caret.span, "'^' needs an exponent after it, such as s^2"));
+                return Err(Error::at(
+                    ErrorKind::Syntax,
+                    caret.span,
+                    "'^' needs an exponent after it, such as s^2",
+                ));
             }
             self.enter(caret.span)?;
             let exp = self.unary()?;
             self.depth -= 1;
             let span = (base.span.0, exp.span.1);
-            return Ok(Expr { node: Node::Pow(Box::new(base), Box::new(exp)), span });
+            return Ok(Expr {
+                node: Node::Pow(Box::new(base), Box::new(exp)),
+                span,
+            });
         }
         Ok(base)
     }
@@ -331,26 +361,46 @@ impl Parser<'_> {
     fn primary(&mut self) -> Result<Expr> {
         let t = self.next();
         match t.tok {
-            Tok::Num(v) => Ok(Expr { node: Node::Num(v), span: t.span }),
+            Tok::Num(v) => Ok(Expr {
+                node: Node::Num(v),
+                span: t.span,
+            }),
             Tok::Name(name) => {
                 let is_variable = self.variables.contains(&name.as_str());
                 if !is_variable && self.peek().tok == Tok::LParen {
                     let open = self.next();
                     let arg = self.group(open.span)?;
                     let span = (t.span.0, arg.1);
-                    return Ok(Expr { node: Node::Call(name, Box::new(arg.0)), span });
+                    return Ok(Expr {
+                        node: Node::Call(name, Box::new(arg.0)),
+                        span,
+                    });
                 }
-                Ok(Expr { node: Node::Name(name), span: t.span })
+                Ok(Expr {
+                    node: Node::Name(name),
+                    span: t.span,
+                })
             }
             Tok::LParen => {
                 let (inner, end) = self.group(t.span)?;
-                Ok(Expr { node: inner.node, span: (t.span.0, end) })
+                Ok(Expr {
+                    node: inner.node,
+                    span: (t.span.0, end),
+                })
             }
             Tok::End => {
                 let what = self.expected;
-                let before = self.toks[..self.pos].iter().rev().nth(0).filter(|p| p.tok != Tok::End);
+                let before = self.toks[..self.pos]
+                    .iter()
+                    .rev()
+                    .nth(0)
+                    .filter(|p| p.tok != Tok::End);
                 let span = before.map(|p| p.span).unwrap_or(t.span);
-                Err(Error::at(ErrorKind::Syntax, span, format!("the expression ends too early: {what} should follow here")))
+                Err(Error::at(
+                    ErrorKind::Syntax,
+                    span,
+                    format!("the expression ends too early: {what} should follow here"),
+                ))
             }
             Tok::RParen => Err(Error::at(
                 ErrorKind::Syntax,
@@ -369,20 +419,36 @@ impl Parser<'_> {
     fn group(&mut self, open: (usize, usize)) -> Result<(Expr, usize)> {
         self.enter(open)?;
         if self.peek().tok == Tok::End {
-            return Err(Error::at(ErrorKind::Syntax, open, "this '(' is never closed: add a ')'"));
+            return Err(Error::at(
+                ErrorKind::Syntax,
+                open,
+                "this '(' is never closed: add a ')'",
+            ));
         }
         if self.peek().tok == Tok::RParen {
             let close = self.next();
-            return Err(Error::at(ErrorKind::Syntax, (open.0, close.span.1), "empty parentheses: put an expression inside"));
+            return Err(Error::at(
+                ErrorKind::Syntax,
+                (open.0, close.span.1),
+                "empty parentheses: put an expression inside",
+            ));
         }
         let inner = self.expr()?;
         self.depth -= 1;
         let close = self.peek().clone();
         if close.tok != Tok::RParen {
             if close.tok == Tok::End {
-                return Err(Error::at(ErrorKind::Syntax, open, "this '(' is never closed: add a ')'"));
+                return Err(Error::at(
+                    ErrorKind::Syntax,
+                    open,
+                    "this '(' is never closed: add a ')'",
+                ));
             }
-            return Err(Error::at(ErrorKind::Syntax, close.span, "expected ')' or an operator here"));
+            return Err(Error::at(
+                ErrorKind::Syntax,
+                close.span,
+                "expected ')' or an operator here",
+            ));
         }
         self.next();
         Ok((inner, close.span.1))

@@ -25,7 +25,13 @@ pub enum Figure {
     Effort,
 }
 
-pub const ALL: [Figure; 5] = [Figure::EstimatorNormal, Figure::EstimatorBroken, Figure::Output, Figure::Recovery, Figure::Effort];
+pub const ALL: [Figure; 5] = [
+    Figure::EstimatorNormal,
+    Figure::EstimatorBroken,
+    Figure::Output,
+    Figure::Recovery,
+    Figure::Effort,
+];
 
 impl Figure {
     /// Short names for attributes and file names: fig2, fig3, fig4, recovery, effort.
@@ -70,15 +76,34 @@ struct Curve<'a> {
 
 fn curves<'a>(fig: Figure, o: &'a Outcome) -> (Vec<Curve<'a>>, &'static str) {
     let tr = &o.traces;
-    let c = |label, data: &'a [f64], color, dashed| Curve { label, data, color, dashed };
+    let c = |label, data: &'a [f64], color, dashed| Curve {
+        label,
+        data,
+        color,
+        dashed,
+    };
     match fig {
-        Figure::EstimatorNormal => {
-            (vec![c("d̂", &tr.d_hat_normal, BLUE_, false), c("G1u1", &tr.g1u1, ORANGE_, true)], "estimate")
-        }
-        Figure::EstimatorBroken => {
-            (vec![c("d̂", &tr.d_hat_broken, BLUE_, false), c("G1u1", &tr.g1u1, ORANGE_, true)], "estimate")
-        }
-        Figure::Output => (vec![c("y", &tr.y, BLUE_, false), c("G2u2", &tr.g2u2, ORANGE_, true)], "output"),
+        Figure::EstimatorNormal => (
+            vec![
+                c("d̂", &tr.d_hat_normal, BLUE_, false),
+                c("G1u1", &tr.g1u1, ORANGE_, true),
+            ],
+            "estimate",
+        ),
+        Figure::EstimatorBroken => (
+            vec![
+                c("d̂", &tr.d_hat_broken, BLUE_, false),
+                c("G1u1", &tr.g1u1, ORANGE_, true),
+            ],
+            "estimate",
+        ),
+        Figure::Output => (
+            vec![
+                c("y", &tr.y, BLUE_, false),
+                c("G2u2", &tr.g2u2, ORANGE_, true),
+            ],
+            "output",
+        ),
         Figure::Recovery => (
             vec![
                 c("y nominal", &tr.y_nominal, GRAY_, false),
@@ -152,7 +177,14 @@ fn draw_error<E: std::error::Error>(e: E) -> Error {
 
 /// Draws `fig` on `area`. `scale` is the device-pixel ratio: fonts and lines
 /// grow with it so a high-DPI canvas stays crisp at the same apparent size.
-pub fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, fig: Figure, o: &Outcome, sc: &Scenario, scale: f64, stale: bool) -> Result<()> {
+pub fn draw<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    fig: Figure,
+    o: &Outcome,
+    sc: &Scenario,
+    scale: f64,
+    stale: bool,
+) -> Result<()> {
     let (curves, ylabel) = curves(fig, o);
     let tr = &o.traces;
     area.fill(&WHITE).map_err(draw_error)?;
@@ -187,7 +219,12 @@ pub fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, fig: Figure, o: &
         let color = c.color;
         if c.dashed {
             chart
-                .draw_series(DashedLineSeries::new(pts, px(6.0) as i32, px(4.0) as i32, style))
+                .draw_series(DashedLineSeries::new(
+                    pts,
+                    px(6.0) as i32,
+                    px(4.0) as i32,
+                    style,
+                ))
                 .map_err(draw_error)?;
         } else {
             chart
@@ -200,15 +237,25 @@ pub fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, fig: Figure, o: &
     if matches!(fig, Figure::Output | Figure::Recovery | Figure::Effort) && sc.fault_time <= t_end {
         let tf = sc.fault_time;
         chart
-            .draw_series(DashedLineSeries::new(vec![(tf, y0), (tf, y1)], px(3.0) as i32, px(3.0) as i32, FAULT_.stroke_width(px(1.0).max(1))))
+            .draw_series(DashedLineSeries::new(
+                vec![(tf, y0), (tf, y1)],
+                px(3.0) as i32,
+                px(3.0) as i32,
+                FAULT_.stroke_width(px(1.0).max(1)),
+            ))
             .map_err(draw_error)?;
         legend.push(("fault", FAULT_, true));
     }
     draw_legend(chart.plotting_area(), &legend, scale)?;
     if stale {
-        area.fill(&RGBColor(255, 255, 255).mix(0.55)).map_err(draw_error)?;
-        area.draw_text("stale: fix the input to update", &font(14.0).color(&FAULT_), (px(70.0) as i32, px(40.0) as i32))
+        area.fill(&RGBColor(255, 255, 255).mix(0.55))
             .map_err(draw_error)?;
+        area.draw_text(
+            "stale: fix the input to update",
+            &font(14.0).color(&FAULT_),
+            (px(70.0) as i32, px(40.0) as i32),
+        )
+        .map_err(draw_error)?;
     }
     area.present().map_err(draw_error)?;
     Ok(())
@@ -216,7 +263,11 @@ pub fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, fig: Figure, o: &
 
 /// The legend, upper right, measured through the backend (plotters' own legend
 /// measures text through the page's DOM on wasm, one styled span per label).
-fn draw_legend<DB: DrawingBackend, X: plotters::coord::ranged1d::Ranged, Y: plotters::coord::ranged1d::Ranged>(
+fn draw_legend<
+    DB: DrawingBackend,
+    X: plotters::coord::ranged1d::Ranged,
+    Y: plotters::coord::ranged1d::Ranged,
+>(
     area: &DrawingArea<DB, plotters::coord::cartesian::Cartesian2d<X, Y>>,
     items: &[(&str, RGBColor, bool)],
     scale: f64,
@@ -238,20 +289,45 @@ fn draw_legend<DB: DrawingBackend, X: plotters::coord::ranged1d::Ranged, Y: plot
     let (aw, _) = area.dim_in_pixel();
     let (x0, y0) = (aw as i32 - box_w - px(6.0), px(6.0));
     let canvas = area.strip_coord_spec();
-    canvas.draw(&Rectangle::new([(x0, y0), (x0 + box_w, y0 + box_h)], WHITE.mix(0.88).filled())).map_err(draw_error)?;
-    canvas.draw(&Rectangle::new([(x0, y0), (x0 + box_w, y0 + box_h)], RGBColor(200, 200, 200))).map_err(draw_error)?;
+    canvas
+        .draw(&Rectangle::new(
+            [(x0, y0), (x0 + box_w, y0 + box_h)],
+            WHITE.mix(0.88).filled(),
+        ))
+        .map_err(draw_error)?;
+    canvas
+        .draw(&Rectangle::new(
+            [(x0, y0), (x0 + box_w, y0 + box_h)],
+            RGBColor(200, 200, 200),
+        ))
+        .map_err(draw_error)?;
     for (i, (label, color, dashed)) in items.iter().enumerate() {
         let y = y0 + pad + row * i as i32 + h / 2;
         let xl = x0 + pad;
         let stroke = color.stroke_width(px(2.0).max(1) as u32);
         if *dashed {
             let seg = line / 3;
-            canvas.draw(&PathElement::new(vec![(xl, y), (xl + seg, y)], stroke)).map_err(draw_error)?;
-            canvas.draw(&PathElement::new(vec![(xl + 2 * seg, y), (xl + line, y)], stroke)).map_err(draw_error)?;
+            canvas
+                .draw(&PathElement::new(vec![(xl, y), (xl + seg, y)], stroke))
+                .map_err(draw_error)?;
+            canvas
+                .draw(&PathElement::new(
+                    vec![(xl + 2 * seg, y), (xl + line, y)],
+                    stroke,
+                ))
+                .map_err(draw_error)?;
         } else {
-            canvas.draw(&PathElement::new(vec![(xl, y), (xl + line, y)], stroke)).map_err(draw_error)?;
+            canvas
+                .draw(&PathElement::new(vec![(xl, y), (xl + line, y)], stroke))
+                .map_err(draw_error)?;
         }
-        canvas.draw(&Text::new(label.to_string(), (xl + line + pad, y - h / 2), style.clone())).map_err(draw_error)?;
+        canvas
+            .draw(&Text::new(
+                label.to_string(),
+                (xl + line + pad, y - h / 2),
+                style.clone(),
+            ))
+            .map_err(draw_error)?;
     }
     Ok(())
 }
@@ -271,8 +347,13 @@ fn register_font() {
 pub fn write_file(o: &Outcome, sc: &Scenario, number: u32, format: &str, path: &str) -> Result<()> {
     register_font();
     let fig = Figure::from_number(number).ok_or_else(|| {
-        Error::new(ErrorKind::Format, format!("there is no figure {number}: use 2, 3, 4 (the paper's), 5 (recovery) or 6 (u2)"))
-            .in_field("figure")
+        Error::new(
+            ErrorKind::Format,
+            format!(
+                "there is no figure {number}: use 2, 3, 4 (the paper's), 5 (recovery) or 6 (u2)"
+            ),
+        )
+        .in_field("figure")
     })?;
     let size = (900, 420);
     match format {
@@ -284,6 +365,10 @@ pub fn write_file(o: &Outcome, sc: &Scenario, number: u32, format: &str, path: &
             let root = BitMapBackend::new(path, size).into_drawing_area();
             draw(&root, fig, o, sc, 1.0, false)
         }
-        f => Err(Error::new(ErrorKind::Format, format!("unknown format '{f}': use svg or png")).in_field("format")),
+        f => Err(Error::new(
+            ErrorKind::Format,
+            format!("unknown format '{f}': use svg or png"),
+        )
+        .in_field("format")),
     }
 }

@@ -77,7 +77,10 @@ impl Poly {
         self.c.iter().rev().fold(0.0, |acc, &a| acc * s + a)
     }
     pub fn eval_c(&self, s: C64) -> C64 {
-        self.c.iter().rev().fold(C64::new(0.0, 0.0), |acc, &a| acc * s + a)
+        self.c
+            .iter()
+            .rev()
+            .fold(C64::new(0.0, 0.0), |acc, &a| acc * s + a)
     }
 
     pub fn add(&self, o: &Poly) -> Poly {
@@ -131,7 +134,14 @@ impl Poly {
         Some((Poly::from_asc(q), Poly::from_asc(r)))
     }
     pub fn derivative(&self) -> Poly {
-        Poly::from_asc(self.c.iter().enumerate().skip(1).map(|(i, a)| a * i as f64).collect())
+        Poly::from_asc(
+            self.c
+                .iter()
+                .enumerate()
+                .skip(1)
+                .map(|(i, a)| a * i as f64)
+                .collect(),
+        )
     }
     pub fn norm1(&self) -> f64 {
         self.c.iter().map(|a| a.abs()).sum()
@@ -233,12 +243,21 @@ fn cluster(raw: Vec<C64>, p: &Poly) -> Vec<C64> {
         let mean = members.iter().map(|&i| raw[i]).sum::<C64>() / members.len() as f64;
         // Distinct close roots leave p(mean) well above rounding level; a true
         // multiple root does not.
-        let scale: f64 = p.asc().iter().enumerate().map(|(i, c)| c.abs() * mean.norm().powi(i as i32)).sum();
+        let scale: f64 = p
+            .asc()
+            .iter()
+            .enumerate()
+            .map(|(i, c)| c.abs() * mean.norm().powi(i as i32))
+            .sum();
         let multiple = members.len() > 1 && p.eval_c(mean).norm() <= 64.0 * f64::EPSILON * scale;
         // Newton sharpens simple roots; near a multiple root it only wanders.
         let dp = p.derivative();
         for &i in members {
-            out.push(if multiple { mean } else { refine(p, &dp, raw[i]) });
+            out.push(if multiple {
+                mean
+            } else {
+                refine(p, &dp, raw[i])
+            });
         }
     }
     // Real roots: an imaginary part at rounding level is noise.

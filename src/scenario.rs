@@ -83,13 +83,26 @@ impl Default for Scenario {
 
 /// The names of the fields, as the errors, the page and the URL use them.
 pub const FIELDS: [&str; 13] = [
-    "g1", "g2", "q", "Q", "r1", "r2", "fault_time", "fault_mode", "severity", "plant_g1", "plant_g2", "t_end", "dt",
+    "g1",
+    "g2",
+    "q",
+    "Q",
+    "r1",
+    "r2",
+    "fault_time",
+    "fault_mode",
+    "severity",
+    "plant_g1",
+    "plant_g2",
+    "t_end",
+    "dt",
 ];
 
 impl Scenario {
     pub fn from_json(text: &str) -> Result<Scenario> {
         serde_json::from_str(text).map_err(|e| {
-            Error::new(ErrorKind::Format, format!("the scenario is not valid: {e}")).in_field("scenario")
+            Error::new(ErrorKind::Format, format!("the scenario is not valid: {e}"))
+                .in_field("scenario")
         })
     }
     pub fn to_json(&self) -> String {
@@ -106,10 +119,22 @@ impl Scenario {
         let mut errs = Vec::new();
         let limit = |field: &str, msg: String| Error::new(ErrorKind::Limit, msg).in_field(field);
         if !(self.t_end.is_finite() && self.t_end > 0.0) {
-            errs.push(limit("t_end", format!("the horizon must be a positive number of seconds, not {}", self.t_end)));
+            errs.push(limit(
+                "t_end",
+                format!(
+                    "the horizon must be a positive number of seconds, not {}",
+                    self.t_end
+                ),
+            ));
         }
         if !(self.dt.is_finite() && self.dt > 0.0) {
-            errs.push(limit("dt", format!("the sample step must be a positive number of seconds, not {}", self.dt)));
+            errs.push(limit(
+                "dt",
+                format!(
+                    "the sample step must be a positive number of seconds, not {}",
+                    self.dt
+                ),
+            ));
         }
         if errs.is_empty() {
             let n = self.t_end / self.dt;
@@ -124,14 +149,26 @@ impl Scenario {
                 ));
             }
         }
-        if !self.fault_time.is_finite() || self.fault_time < 0.0 || (self.t_end.is_finite() && self.fault_time > self.t_end) {
+        if !self.fault_time.is_finite()
+            || self.fault_time < 0.0
+            || (self.t_end.is_finite() && self.fault_time > self.t_end)
+        {
             errs.push(limit(
                 "fault_time",
-                format!("the fault time {} is outside the horizon [0, {}]: pick a time inside it", self.fault_time, self.t_end),
+                format!(
+                    "the fault time {} is outside the horizon [0, {}]: pick a time inside it",
+                    self.fault_time, self.t_end
+                ),
             ));
         }
         if !(self.severity.is_finite() && (0.0..=1.0).contains(&self.severity)) {
-            errs.push(limit("severity", format!("the severity must lie in [0, 1] (1 is total loss), not {}", self.severity)));
+            errs.push(limit(
+                "severity",
+                format!(
+                    "the severity must lie in [0, 1] (1 is total loss), not {}",
+                    self.severity
+                ),
+            ));
         }
         errs
     }
@@ -157,7 +194,11 @@ impl Scenario {
         for part in frag.split('&').filter(|p| !p.is_empty()) {
             let (k, v) = part.split_once('=').unwrap_or((part, ""));
             let v = decode(v).ok_or_else(|| {
-                Error::new(ErrorKind::Format, format!("the link's value for '{k}' is not valid percent-encoding")).in_field(k)
+                Error::new(
+                    ErrorKind::Format,
+                    format!("the link's value for '{k}' is not valid percent-encoding"),
+                )
+                .in_field(k)
             })?;
             s.set(k, &v)?;
         }
@@ -188,7 +229,12 @@ impl Scenario {
     pub fn set(&mut self, field: &str, value: &str) -> Result<()> {
         let num = |v: &str| -> Result<f64> {
             v.trim().parse::<f64>().map_err(|_| {
-                Error::at(ErrorKind::Syntax, (0, v.len()), format!("'{v}' is not a number")).in_field(field)
+                Error::at(
+                    ErrorKind::Syntax,
+                    (0, v.len()),
+                    format!("'{v}' is not a number"),
+                )
+                .in_field(field)
             })
         };
         match field {
@@ -206,14 +252,20 @@ impl Scenario {
             "plant_g2" => self.plant_g2 = value.into(),
             "fault_mode" => {
                 self.fault_mode = FaultMode::parse(value.trim()).ok_or_else(|| {
-                    Error::new(ErrorKind::Format, format!("unknown fault mode '{value}': use output-loss or actuator-loss"))
-                        .in_field(field)
+                    Error::new(
+                        ErrorKind::Format,
+                        format!("unknown fault mode '{value}': use output-loss or actuator-loss"),
+                    )
+                    .in_field(field)
                 })?
             }
             _ => {
                 return Err(Error::new(
                     ErrorKind::Format,
-                    format!("unknown field '{field}': the fields are {}", FIELDS.join(", ")),
+                    format!(
+                        "unknown field '{field}': the fields are {}",
+                        FIELDS.join(", ")
+                    ),
                 )
                 .in_field(field))
             }
@@ -226,9 +278,18 @@ fn encode(s: &str) -> String {
     let mut out = String::new();
     for b in s.bytes() {
         match b {
-            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'.' | b'_' | b'~' | b'(' | b')' | b'*' | b'/' | b'^' => {
-                out.push(b as char)
-            }
+            b'A'..=b'Z'
+            | b'a'..=b'z'
+            | b'0'..=b'9'
+            | b'-'
+            | b'.'
+            | b'_'
+            | b'~'
+            | b'('
+            | b')'
+            | b'*'
+            | b'/'
+            | b'^' => out.push(b as char),
             _ => out.push_str(&format!("%{b:02X}")),
         }
     }

@@ -53,7 +53,10 @@ fn unsupported(e: &Expr, msg: impl Into<String>) -> Error {
 
 impl Signal {
     fn constant(k: f64) -> Signal {
-        Signal { terms: vec![(k, Basis::One)] }.cleaned()
+        Signal {
+            terms: vec![(k, Basis::One)],
+        }
+        .cleaned()
     }
     /// Merges equal basis functions and drops zero terms.
     fn cleaned(mut self) -> Signal {
@@ -116,8 +119,15 @@ impl Signal {
 
     /// When r is `A sin(w t + phi)` (alone, maybe plus a constant): (A, w).
     pub fn sinusoid(&self) -> Option<(f64, f64)> {
-        let sines: Vec<_> = self.terms.iter().filter(|(_, b)| matches!(b, Basis::Sin(..))).collect();
-        let others_const = self.terms.iter().all(|(_, b)| matches!(b, Basis::Sin(..) | Basis::One));
+        let sines: Vec<_> = self
+            .terms
+            .iter()
+            .filter(|(_, b)| matches!(b, Basis::Sin(..)))
+            .collect();
+        let others_const = self
+            .terms
+            .iter()
+            .all(|(_, b)| matches!(b, Basis::Sin(..) | Basis::One));
         match sines.as_slice() {
             [(k, Basis::Sin(w, _))] if others_const && *w != 0.0 => Some((k.abs(), w.abs())),
             _ => None,
@@ -126,7 +136,16 @@ impl Signal {
 
     /// Times at which the signal steps.
     pub fn step_times(&self) -> Vec<f64> {
-        self.terms.iter().filter_map(|(_, b)| if let Basis::Step(t0) = b { Some(*t0) } else { None }).collect()
+        self.terms
+            .iter()
+            .filter_map(|(_, b)| {
+                if let Basis::Step(t0) = b {
+                    Some(*t0)
+                } else {
+                    None
+                }
+            })
+            .collect()
     }
 
     pub fn generator(&self) -> Generator {
@@ -192,10 +211,16 @@ impl Signal {
 fn eval(e: &Expr) -> Result<Signal> {
     Ok(match &e.node {
         Node::Num(v) => Signal::constant(*v),
-        Node::Name(n) if n == "t" => Signal { terms: vec![(1.0, Basis::Ramp)] },
+        Node::Name(n) if n == "t" => Signal {
+            terms: vec![(1.0, Basis::Ramp)],
+        },
         Node::Name(n) if n == "pi" => Signal::constant(std::f64::consts::PI),
         Node::Name(n) => {
-            let hint = if n == "s" { " (a reference is a function of time t, not of s)" } else { "" };
+            let hint = if n == "s" {
+                " (a reference is a function of time t, not of s)"
+            } else {
+                ""
+            };
             return Err(Error::at(
                 ErrorKind::Syntax,
                 e.span,
@@ -224,7 +249,12 @@ fn eval(e: &Expr) -> Result<Signal> {
             match y.as_constant() {
                 Some(k) if k != 0.0 => x.scale(1.0 / k),
                 Some(_) => return Err(Error::at(ErrorKind::Math, b.span, "division by zero")),
-                None => return Err(unsupported(b, "only division by a number is supported in a reference")),
+                None => {
+                    return Err(unsupported(
+                        b,
+                        "only division by a number is supported in a reference",
+                    ))
+                }
             }
         }
         Node::Pow(a, p) => {
@@ -249,29 +279,46 @@ fn eval(e: &Expr) -> Result<Signal> {
         Node::Call(f, arg) => {
             let inner = eval(arg)?;
             let Some((w, c)) = inner.as_affine() else {
-                return Err(unsupported(arg, format!("the argument of {f} must be of the form w*t + c")));
+                return Err(unsupported(
+                    arg,
+                    format!("the argument of {f} must be of the form w*t + c"),
+                ));
             };
             match f.as_str() {
                 "sin" if w == 0.0 => Signal::constant(c.sin()),
                 "cos" if w == 0.0 => Signal::constant(c.cos()),
                 "exp" if w == 0.0 => Signal::constant(c.exp()),
-                "sin" => Signal { terms: vec![(1.0, Basis::Sin(w, c))] },
-                "cos" => Signal { terms: vec![(1.0, Basis::Sin(w, c + std::f64::consts::FRAC_PI_2))] },
-                "exp" => Signal { terms: vec![(c.exp(), Basis::Exp(w))] }.cleaned(),
+                "sin" => Signal {
+                    terms: vec![(1.0, Basis::Sin(w, c))],
+                },
+                "cos" => Signal {
+                    terms: vec![(1.0, Basis::Sin(w, c + std::f64::consts::FRAC_PI_2))],
+                },
+                "exp" => Signal {
+                    terms: vec![(c.exp(), Basis::Exp(w))],
+                }
+                .cleaned(),
                 "step" | "heaviside" | "u" => {
                     if w == 0.0 {
                         Signal::constant((c >= 0.0) as u8 as f64)
                     } else if w > 0.0 {
-                        Signal { terms: vec![(1.0, Basis::Step(-c / w))] }
+                        Signal {
+                            terms: vec![(1.0, Basis::Step(-c / w))],
+                        }
                     } else {
                         // step(c - |w| t) = 1 - step(t - c/|w|), a falling edge
-                        Signal { terms: vec![(1.0, Basis::One), (-1.0, Basis::Step(-c / w))] }.cleaned()
+                        Signal {
+                            terms: vec![(1.0, Basis::One), (-1.0, Basis::Step(-c / w))],
+                        }
+                        .cleaned()
                     }
                 }
                 _ => {
                     return Err(unsupported(
                         e,
-                        format!("unknown function '{f}': the functions known are sin, cos, exp and step"),
+                        format!(
+                        "unknown function '{f}': the functions known are sin, cos, exp and step"
+                    ),
                     ))
                 }
             }

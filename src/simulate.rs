@@ -26,8 +26,14 @@ impl Mode {
     fn index(self) -> usize {
         self.faulted as usize * 2 + self.compensate as usize
     }
-    pub const HEALTHY: Mode = Mode { faulted: false, compensate: true };
-    pub const FAULTED: Mode = Mode { faulted: true, compensate: true };
+    pub const HEALTHY: Mode = Mode {
+        faulted: false,
+        compensate: true,
+    };
+    pub const FAULTED: Mode = Mode {
+        faulted: true,
+        compensate: true,
+    };
 }
 
 /// The named signals of the loop.
@@ -59,9 +65,19 @@ pub struct System {
     exo: Vec<usize>,
 }
 
-fn generator_block(d: &mut Diagram, g: &crate::signal::Generator, jumps: &mut Vec<(f64, usize)>, exo: &mut Vec<usize>) -> Sig {
+fn generator_block(
+    d: &mut Diagram,
+    g: &crate::signal::Generator,
+    jumps: &mut Vec<(f64, usize)>,
+    exo: &mut Vec<usize>,
+) -> Sig {
     let n = g.a.nrows();
-    let ss = Ss { a: g.a.clone(), b: DVector::zeros(n), c: g.c.clone(), d: 0.0 };
+    let ss = Ss {
+        a: g.a.clone(),
+        b: DVector::zeros(n),
+        c: g.c.clone(),
+        d: 0.0,
+    };
     let (sig, off) = d.block(ss, g.z0.clone(), Vec::new());
     jumps.extend(g.jumps.iter().map(|&(t, i)| (t, off + i)));
     exo.extend(off..off + n);
@@ -73,17 +89,33 @@ fn generator_block(d: &mut Diagram, g: &crate::signal::Generator, jumps: &mut Ve
 /// so model-minus-plant terms cancel exactly and their states are not doubled.
 fn diagram(design: &Design, mode: Mode) -> Result<(Diagram, Wires, Vec<(f64, usize)>, Vec<usize>)> {
     let sc = &design.scenario;
-    let ss = |g: &crate::tf::Tf, field: &str| g.to_ss().map(|s| s.balanced()).map_err(|e| e.in_field(field));
+    let ss = |g: &crate::tf::Tf, field: &str| {
+        g.to_ss()
+            .map(|s| s.balanced())
+            .map_err(|e| e.in_field(field))
+    };
     let zeros = |g: &Ss| DVector::zeros(g.order());
     let mut d = Diagram::new();
     let mut jumps = Vec::new();
     let mut exo = Vec::new();
     let r1 = generator_block(&mut d, &design.r1.generator(), &mut jumps, &mut exo);
-    let r2 = if design.r2 == design.r1 { r1 } else { generator_block(&mut d, &design.r2.generator(), &mut jumps, &mut exo) };
+    let r2 = if design.r2 == design.r1 {
+        r1
+    } else {
+        generator_block(&mut d, &design.r2.generator(), &mut jumps, &mut exo)
+    };
     let u1 = d.sum(vec![(1.0, r1)]);
     let sev = sc.severity;
-    let actuator = if mode.faulted && sc.fault_mode == FaultMode::ActuatorLoss { 1.0 - sev } else { 1.0 };
-    let output = if mode.faulted && sc.fault_mode == FaultMode::OutputLoss { 1.0 - sev } else { 1.0 };
+    let actuator = if mode.faulted && sc.fault_mode == FaultMode::ActuatorLoss {
+        1.0 - sev
+    } else {
+        1.0
+    };
+    let output = if mode.faulted && sc.fault_mode == FaultMode::OutputLoss {
+        1.0 - sev
+    } else {
+        1.0
+    };
 
     let p1 = ss(&design.plant_g1, "plant_g1")?;
     let (shadow, _) = d.block(p1.clone(), zeros(&p1), vec![(1.0, u1)]);
@@ -123,7 +155,17 @@ fn diagram(design: &Design, mode: Mode) -> Result<(Diagram, Wires, Vec<(f64, usi
     let (k, _) = d.block(ks.clone(), zeros(&ks), vec![(gate, d_hat)]);
     d.define(u2, vec![(1.0, r2), (gate, k)]);
     let lost = d.sum(vec![(1.0, shadow), (-output, actual)]);
-    let wires = Wires { r1, r2, u1, u2, y, d_hat, g1u1: g1m, g2u2: g2p, lost };
+    let wires = Wires {
+        r1,
+        r2,
+        u1,
+        u2,
+        y,
+        d_hat,
+        g1u1: g1m,
+        g2u2: g2p,
+        lost,
+    };
     jumps.sort_by(|a, b| a.0.total_cmp(&b.0));
     Ok((d, wires, jumps, exo))
 }
@@ -135,17 +177,29 @@ impl System {
         let mut jumps = Vec::new();
         let mut exo = Vec::new();
         for i in 0..4 {
-            let mode = Mode { faulted: i >= 2, compensate: i % 2 == 1 };
+            let mode = Mode {
+                faulted: i >= 2,
+                compensate: i % 2 == 1,
+            };
             let (d, w, j, x) = diagram(design, mode)?;
             // An ill-posed loop runs through q's and the plants' direct feedthroughs.
-            let field = if design.mismatch_g2() { "plant_g2" } else { "q" };
+            let field = if design.mismatch_g2() {
+                "plant_g2"
+            } else {
+                "q"
+            };
             modes.push(d.compile().map_err(|e| e.in_field(field))?);
             wires = Some(w);
             jumps = j;
             exo = x;
         }
         let wires = wires.expect("four modes were built");
-        Ok(System { modes, wires, jumps, exo })
+        Ok(System {
+            modes,
+            wires,
+            jumps,
+            exo,
+        })
     }
 
     pub fn states(&self) -> usize {
@@ -192,7 +246,13 @@ fn expm(m: &DMatrix<f64>, tau: f64) -> DMatrix<f64> {
 impl<'a> Stepper<'a> {
     pub fn new(sys: &'a System, mode: Mode) -> Stepper<'a> {
         let z = sys.lti(mode).z0.clone();
-        Stepper { sys, mode, z, t: 0.0, next_jump: 0 }
+        Stepper {
+            sys,
+            mode,
+            z,
+            t: 0.0,
+            next_jump: 0,
+        }
     }
     pub fn time(&self) -> f64 {
         self.t
@@ -206,7 +266,11 @@ impl<'a> Stepper<'a> {
     }
     /// The value of a signal now.
     pub fn value(&self, sig: Sig) -> f64 {
-        self.sys.lti(self.mode).s.row(sig.0).dot(&self.z.transpose())
+        self.sys
+            .lti(self.mode)
+            .s
+            .row(sig.0)
+            .dot(&self.z.transpose())
     }
 
     /// Carries the state to time `t` (not before now), stepping each reference
@@ -246,8 +310,19 @@ impl<'a> Stepper<'a> {
     /// Records `sigs` at the samples `k0..=k1` (t = k dt), leaving the state at
     /// t = k1 dt. With `keep_all` false only the states the signals need are
     /// carried, and the others are left NaN so that later use shows.
-    pub(crate) fn record(&mut self, k0: usize, k1: usize, dt: f64, sigs: &[Sig], keep_all: bool, out: &mut [&mut Vec<f64>]) {
-        debug_assert!(sigs.len() <= MAX_SIGS && out.len() == sigs.len(), "record takes at most {MAX_SIGS} signals");
+    pub(crate) fn record(
+        &mut self,
+        k0: usize,
+        k1: usize,
+        dt: f64,
+        sigs: &[Sig],
+        keep_all: bool,
+        out: &mut [&mut Vec<f64>],
+    ) {
+        debug_assert!(
+            sigs.len() <= MAX_SIGS && out.len() == sigs.len(),
+            "record takes at most {MAX_SIGS} signals"
+        );
         let mut k = k0;
         while k <= k1 {
             let tk = k as f64 * dt;
@@ -275,7 +350,15 @@ impl<'a> Stepper<'a> {
     }
 
     /// Samples k..=kend with one e^{M dt} on the states that matter.
-    fn run_uniform(&mut self, k: usize, kend: usize, dt: f64, sigs: &[Sig], keep_all: bool, out: &mut [&mut Vec<f64>]) {
+    fn run_uniform(
+        &mut self,
+        k: usize,
+        kend: usize,
+        dt: f64,
+        sigs: &[Sig],
+        keep_all: bool,
+        out: &mut [&mut Vec<f64>],
+    ) {
         let lti = self.sys.lti(self.mode);
         let live = self.live_states();
         let active: Vec<usize> = if keep_all {
@@ -336,7 +419,13 @@ const MAX_SIGS: usize = 8;
 /// `count` samples of `z ← E z`, recording `O z` before each step. Small
 /// systems get a kernel of fixed size, which the compiler unrolls and
 /// vectorises: that is most of the speed of a re-simulation.
-fn step_many(e: &DMatrix<f64>, o: &DMatrix<f64>, z0: &[f64], count: usize, out: &mut [&mut Vec<f64>]) -> Vec<f64> {
+fn step_many(
+    e: &DMatrix<f64>,
+    o: &DMatrix<f64>,
+    z0: &[f64],
+    count: usize,
+    out: &mut [&mut Vec<f64>],
+) -> Vec<f64> {
     // Two output widths (2 and 8) keep the number of compiled kernels, and the wasm, small.
     macro_rules! fixed {
         ($p:literal; $($n:literal)*) => {
@@ -410,7 +499,13 @@ fn step_fixed<const N: usize, const P: usize>(
     z.to_vec()
 }
 
-fn step_dyn(e: &DMatrix<f64>, o: &DMatrix<f64>, z0: &[f64], count: usize, out: &mut [&mut Vec<f64>]) -> Vec<f64> {
+fn step_dyn(
+    e: &DMatrix<f64>,
+    o: &DMatrix<f64>,
+    z0: &[f64],
+    count: usize,
+    out: &mut [&mut Vec<f64>],
+) -> Vec<f64> {
     let mut z = DVector::from_column_slice(z0);
     for step in 0..count {
         let y = o * &z;
@@ -480,8 +575,19 @@ pub struct Traces {
 }
 
 /// The CSV columns of `ftc simulate`, in order.
-pub const CSV_COLUMNS: [&str; 11] =
-    ["t", "r1", "r2", "u1", "u2", "y", "y_nominal", "y_uncompensated", "d_hat", "g1u1", "g2u2"];
+pub const CSV_COLUMNS: [&str; 11] = [
+    "t",
+    "r1",
+    "r2",
+    "u1",
+    "u2",
+    "y",
+    "y_nominal",
+    "y_uncompensated",
+    "d_hat",
+    "g1u1",
+    "g2u2",
+];
 
 impl Traces {
     pub fn column(&self, name: &str) -> Option<&[f64]> {
@@ -506,7 +612,10 @@ impl Traces {
 
     /// CSV with the header [`CSV_COLUMNS`]; every value in shortest round-trip form.
     pub fn to_csv(&self) -> String {
-        let cols: Vec<&[f64]> = CSV_COLUMNS.iter().map(|c| self.column(c).unwrap_or(&[])).collect();
+        let cols: Vec<&[f64]> = CSV_COLUMNS
+            .iter()
+            .map(|c| self.column(c).unwrap_or(&[]))
+            .collect();
         let mut s = String::with_capacity(self.t.len() * 200);
         s.push_str(&CSV_COLUMNS.join(","));
         s.push('\n');
@@ -589,13 +698,28 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
     let tf = sc.fault_time;
     let kf = last_sample_at_or_before(tf, dt).min(n - 1);
     let w = sys.wires;
-    let uncomp = Mode { faulted: false, compensate: false };
-    let uncomp_f = Mode { faulted: true, compensate: false };
+    let uncomp = Mode {
+        faulted: false,
+        compensate: false,
+    };
+    let uncomp_f = Mode {
+        faulted: true,
+        compensate: false,
+    };
 
     // Nominal run up to the fault: the fault run shares it, and so does the
     // uncompensated run when d̂ is identically zero before the fault.
     let mut tr = Traces::default();
-    for v in [&mut tr.r1, &mut tr.r2, &mut tr.y, &mut tr.d_hat, &mut tr.g1u1, &mut tr.g2u2, &mut tr.u2, &mut tr.lost] {
+    for v in [
+        &mut tr.r1,
+        &mut tr.r2,
+        &mut tr.y,
+        &mut tr.d_hat,
+        &mut tr.g1u1,
+        &mut tr.g2u2,
+        &mut tr.u2,
+        &mut tr.lost,
+    ] {
         v.reserve_exact(n);
     }
     let mut nominal = Stepper::new(sys, Mode::HEALTHY);
@@ -605,7 +729,16 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
         dt,
         &[w.r1, w.r2, w.y, w.d_hat, w.g1u1, w.g2u2, w.u2, w.lost],
         true,
-        &mut [&mut tr.r1, &mut tr.r2, &mut tr.y, &mut tr.d_hat, &mut tr.g1u1, &mut tr.g2u2, &mut tr.u2, &mut tr.lost],
+        &mut [
+            &mut tr.r1,
+            &mut tr.r2,
+            &mut tr.y,
+            &mut tr.d_hat,
+            &mut tr.g1u1,
+            &mut tr.g2u2,
+            &mut tr.u2,
+            &mut tr.lost,
+        ],
     );
     nominal.advance_to(tf.max(nominal.time()));
     let at_fault = nominal.clone();
@@ -629,7 +762,14 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
         u
     };
     if has_suffix {
-        nominal.record(k0, k1, dt, &[w.y, w.d_hat], false, &mut [&mut tr.y_nominal, &mut tr.d_hat_normal]);
+        nominal.record(
+            k0,
+            k1,
+            dt,
+            &[w.y, w.d_hat],
+            false,
+            &mut [&mut tr.y_nominal, &mut tr.d_hat_normal],
+        );
         let mut faulty = at_fault;
         faulty.set_mode(Mode::FAULTED);
         faulty.record(
@@ -638,7 +778,16 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
             dt,
             &[w.r1, w.r2, w.y, w.d_hat, w.g1u1, w.g2u2, w.u2, w.lost],
             false,
-            &mut [&mut tr.r1, &mut tr.r2, &mut tr.y, &mut tr.d_hat, &mut tr.g1u1, &mut tr.g2u2, &mut tr.u2, &mut tr.lost],
+            &mut [
+                &mut tr.r1,
+                &mut tr.r2,
+                &mut tr.y,
+                &mut tr.d_hat,
+                &mut tr.g1u1,
+                &mut tr.g2u2,
+                &mut tr.u2,
+                &mut tr.lost,
+            ],
         );
         u_run.set_mode(uncomp_f);
         u_run.record(k0, k1, dt, &[w.y], false, &mut [&mut tr.y_uncompensated]);
@@ -662,8 +811,11 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
     let faulted_poles = sys.loop_poles(Mode::FAULTED);
     if design.mismatch_g1() || design.mismatch_g2() {
         for (name, poles) in [("before", &healthy_poles), ("after", &faulted_poles)] {
-            let bad: Vec<String> =
-                poles.iter().filter(|p| p.re >= 0.0).map(|p| format!("{:.4}{:+.4}j", p.re, p.im)).collect();
+            let bad: Vec<String> = poles
+                .iter()
+                .filter(|p| p.re >= 0.0)
+                .map(|p| format!("{:.4}{:+.4}j", p.re, p.im))
+                .collect();
             if !bad.is_empty() {
                 warnings.push(Warning {
                     field: if design.mismatch_g2() { "plant_g2" } else { "plant_g1" }.into(),
@@ -759,7 +911,9 @@ pub fn fit_amplitude(t: &[f64], v: &[f64], w: f64) -> Option<f64> {
     // On a uniform grid sin and cos advance by one rotation per sample; the
     // rounding this accumulates over a period is far below what the fit resolves.
     let h = if t.len() > 1 { t[1] - t[0] } else { 0.0 };
-    let uniform = t.windows(2).all(|p| ((p[1] - p[0]) - h).abs() <= 1e-9 * h.abs().max(1e-300));
+    let uniform = t
+        .windows(2)
+        .all(|p| ((p[1] - p[0]) - h).abs() <= 1e-9 * h.abs().max(1e-300));
     let (rs, rc) = (w * h).sin_cos();
     let (mut sn, mut cs) = (w * t[0]).sin_cos();
     for (k, (&ti, &vi)) in t.iter().zip(v).enumerate() {

@@ -15,7 +15,12 @@ pub struct Ss {
 
 impl Ss {
     pub fn zeros(n: usize) -> Ss {
-        Ss { a: DMatrix::zeros(n, n), b: DVector::zeros(n), c: DVector::zeros(n), d: 0.0 }
+        Ss {
+            a: DMatrix::zeros(n, n),
+            b: DVector::zeros(n),
+            c: DVector::zeros(n),
+            d: 0.0,
+        }
     }
     pub fn order(&self) -> usize {
         self.a.nrows()
@@ -86,7 +91,12 @@ impl Diagram {
     pub fn block(&mut self, ss: Ss, x0: DVector<f64>, input: Vec<(f64, Sig)>) -> (Sig, usize) {
         let offset = self.states;
         self.states += ss.order();
-        self.blocks.push(Block { ss, input, offset, x0 });
+        self.blocks.push(Block {
+            ss,
+            input,
+            offset,
+            x0,
+        });
         self.sigs.push(Def::Block(self.blocks.len() - 1));
         (Sig(self.sigs.len() - 1), offset)
     }

@@ -36,10 +36,15 @@ pub fn parse(text: &str) -> Result<Tf> {
         return Err(Error::at(
             ErrorKind::Limit,
             (offset, text.len()),
-            format!("the degree exceeds {MAX_DEGREE}: double precision cannot represent it faithfully"),
+            format!(
+                "the degree exceeds {MAX_DEGREE}: double precision cannot represent it faithfully"
+            ),
         ));
     }
-    Tf::new(num, den).map_err(|e| Error { span: Some((offset, text.len())), ..e })
+    Tf::new(num, den).map_err(|e| Error {
+        span: Some((offset, text.len())),
+        ..e
+    })
 }
 
 /// Evaluates the tree to numerator and denominator, not yet normalised.
@@ -77,7 +82,9 @@ fn eval(e: &Expr) -> Result<(Poly, Poly)> {
             return Err(Error::at(
                 ErrorKind::Unsupported,
                 e.span,
-                format!("'{f}(...)' is not allowed: a transfer function is a ratio of polynomials in s"),
+                format!(
+                    "'{f}(...)' is not allowed: a transfer function is a ratio of polynomials in s"
+                ),
             ))
         }
         Node::Neg(a) => {
@@ -87,7 +94,11 @@ fn eval(e: &Expr) -> Result<(Poly, Poly)> {
         Node::Add(a, b) | Node::Sub(a, b) => {
             let (an, ad) = eval(a)?;
             let (bn, bd) = eval(b)?;
-            let bn = if matches!(e.node, Node::Sub(..)) { bn.scale(-1.0) } else { bn };
+            let bn = if matches!(e.node, Node::Sub(..)) {
+                bn.scale(-1.0)
+            } else {
+                bn
+            };
             if ad == bd {
                 (an.add(&bn), ad)
             } else {
@@ -103,7 +114,11 @@ fn eval(e: &Expr) -> Result<(Poly, Poly)> {
             let (an, ad) = eval(a)?;
             let (bn, bd) = eval(b)?;
             if bn.is_zero() {
-                return Err(Error::at(ErrorKind::Math, b.span, "division by zero: this divisor is zero"));
+                return Err(Error::at(
+                    ErrorKind::Math,
+                    b.span,
+                    "division by zero: this divisor is zero",
+                ));
             }
             (an.mul(&bd), ad.mul(&bn))
         }
@@ -114,7 +129,11 @@ fn eval(e: &Expr) -> Result<(Poly, Poly)> {
                 (an.pow(n as u32), ad.pow(n as u32))
             } else {
                 if an.is_zero() {
-                    return Err(Error::at(ErrorKind::Math, a.span, "division by zero: a zero base with a negative exponent"));
+                    return Err(Error::at(
+                        ErrorKind::Math,
+                        a.span,
+                        "division by zero: a zero base with a negative exponent",
+                    ));
                 }
                 (ad.pow((-n) as u32), an.pow((-n) as u32))
             }
@@ -125,10 +144,18 @@ fn eval(e: &Expr) -> Result<(Poly, Poly)> {
 /// The exponent must be a constant integer of modest size.
 pub(crate) fn integer_exponent(p: &Expr) -> Result<i32> {
     let (n, d) = eval(p).map_err(|_| {
-        Error::at(ErrorKind::Unsupported, p.span, "the exponent must be a whole number such as 2 or -1")
+        Error::at(
+            ErrorKind::Unsupported,
+            p.span,
+            "the exponent must be a whole number such as 2 or -1",
+        )
     })?;
     if n.degree() > 0 || d.degree() > 0 {
-        return Err(Error::at(ErrorKind::Unsupported, p.span, "the exponent must be a number, not depend on s"));
+        return Err(Error::at(
+            ErrorKind::Unsupported,
+            p.span,
+            "the exponent must be a number, not depend on s",
+        ));
     }
     let v = n.eval(0.0) / d.eval(0.0);
     if v.fract() != 0.0 {
@@ -161,7 +188,11 @@ impl Tf {
                 "a coefficient overflowed double precision: use smaller numbers or a lower degree",
             ));
         }
-        let mut tf = Tf { num, den, cancelled: Vec::new() };
+        let mut tf = Tf {
+            num,
+            den,
+            cancelled: Vec::new(),
+        };
         if tf.num.is_zero() {
             tf.den = Poly::constant(1.0);
         } else {
@@ -174,7 +205,11 @@ impl Tf {
     }
 
     pub fn constant(k: f64) -> Tf {
-        Tf { num: Poly::constant(k), den: Poly::constant(1.0), cancelled: Vec::new() }
+        Tf {
+            num: Poly::constant(k),
+            den: Poly::constant(1.0),
+            cancelled: Vec::new(),
+        }
     }
 
     fn cancel_common_roots(&mut self) {
@@ -185,14 +220,22 @@ impl Tf {
             if z.im < 0.0 {
                 continue; // the upper member of a pair stands for both
             }
-            let hit = poles.iter().position(|p| (p - z).norm() <= CANCEL_TOL * p.norm().max(1.0));
+            let hit = poles
+                .iter()
+                .position(|p| (p - z).norm() <= CANCEL_TOL * p.norm().max(1.0));
             if let Some(i) = hit {
                 let p = poles.remove(i);
                 if p.im != 0.0 || z.im != 0.0 {
-                    if let Some(j) = poles.iter().position(|q| (q - p.conj()).norm() <= CANCEL_TOL * p.norm().max(1.0)) {
+                    if let Some(j) = poles
+                        .iter()
+                        .position(|q| (q - p.conj()).norm() <= CANCEL_TOL * p.norm().max(1.0))
+                    {
                         poles.remove(j);
                     }
-                    common.push(C64::new(0.5 * (p.re + z.re), 0.5 * (p.im.abs() + z.im.abs())));
+                    common.push(C64::new(
+                        0.5 * (p.re + z.re),
+                        0.5 * (p.im.abs() + z.im.abs()),
+                    ));
                 } else {
                     common.push(C64::new(0.5 * (p.re + z.re), 0.0));
                 }
@@ -204,7 +247,9 @@ impl Tf {
             } else {
                 Poly::from_asc(vec![r.norm_sqr(), -2.0 * r.re, 1.0])
             };
-            let (Some((n, _)), Some((d, _))) = (self.num.div_rem(&factor), self.den.div_rem(&factor)) else {
+            let (Some((n, _)), Some((d, _))) =
+                (self.num.div_rem(&factor), self.den.div_rem(&factor))
+            else {
                 continue;
             };
             self.num = n;
@@ -236,7 +281,11 @@ impl Tf {
     /// Cancelled roots with Re ≥ 0: modes that the input-output map hides but
     /// that still grow inside any realisation of the unsimplified expression.
     pub fn hidden_unstable(&self) -> Vec<C64> {
-        self.cancelled.iter().copied().filter(|r| r.re >= 0.0).collect()
+        self.cancelled
+            .iter()
+            .copied()
+            .filter(|r| r.re >= 0.0)
+            .collect()
     }
     pub fn is_zero(&self) -> bool {
         self.num.is_zero()
@@ -293,7 +342,10 @@ impl Tf {
         if self.den == o.den {
             return Tf::new(self.num.add(&o.num), self.den.clone());
         }
-        Tf::new(self.num.mul(&o.den).add(&o.num.mul(&self.den)), self.den.mul(&o.den))
+        Tf::new(
+            self.num.mul(&o.den).add(&o.num.mul(&self.den)),
+            self.den.mul(&o.den),
+        )
     }
     pub fn sub(&self, o: &Tf) -> Result<Tf> {
         self.add(&o.scale(-1.0))
@@ -303,12 +355,19 @@ impl Tf {
     }
     pub fn div(&self, o: &Tf) -> Result<Tf> {
         if o.is_zero() {
-            return Err(Error::new(ErrorKind::Math, "division by a zero transfer function"));
+            return Err(Error::new(
+                ErrorKind::Math,
+                "division by a zero transfer function",
+            ));
         }
         Tf::new(self.num.mul(&o.den), self.den.mul(&o.num))
     }
     pub fn scale(&self, k: f64) -> Tf {
-        Tf { num: self.num.scale(k), den: self.den.clone(), cancelled: self.cancelled.clone() }
+        Tf {
+            num: self.num.scale(k),
+            den: self.den.clone(),
+            cancelled: self.cancelled.clone(),
+        }
     }
 
     /// A minimal realisation in controllable canonical form (python-control's
@@ -327,7 +386,9 @@ impl Tf {
         }
         let n = self.den.degree();
         let a = self.den.asc(); // monic: a[n] = 1
-        let b: Vec<f64> = (0..=n).map(|i| self.num.asc().get(i).copied().unwrap_or(0.0)).collect();
+        let b: Vec<f64> = (0..=n)
+            .map(|i| self.num.asc().get(i).copied().unwrap_or(0.0))
+            .collect();
         let d = b[n];
         let mut ss = Ss::zeros(n);
         for j in 0..n {
@@ -354,7 +415,13 @@ impl std::fmt::Display for Tf {
             return write!(f, "{n}");
         }
         let d = poly_text(&self.den);
-        let wrap = |t: String, p: &Poly| if p.asc().iter().filter(|c| **c != 0.0).count() > 1 { format!("({t})") } else { t };
+        let wrap = |t: String, p: &Poly| {
+            if p.asc().iter().filter(|c| **c != 0.0).count() > 1 {
+                format!("({t})")
+            } else {
+                t
+            }
+        };
         write!(f, "{}/{}", wrap(n, &self.num), wrap(d, &self.den))
     }
 }
@@ -378,13 +445,21 @@ pub fn poly_text(p: &Poly) -> String {
         } else {
             out.push_str(if neg { " - " } else { " + " });
         }
-        let coef = if mag == 1.0 && i > 0 { String::new() } else { format!("{}", fmt_num(mag)) };
+        let coef = if mag == 1.0 && i > 0 {
+            String::new()
+        } else {
+            format!("{}", fmt_num(mag))
+        };
         let pow = match i {
             0 => String::new(),
             1 => "s".into(),
             _ => format!("s^{i}"),
         };
-        let sep = if !coef.is_empty() && !pow.is_empty() { " " } else { "" };
+        let sep = if !coef.is_empty() && !pow.is_empty() {
+            " "
+        } else {
+            ""
+        };
         out.push_str(&format!("{coef}{sep}{pow}"));
     }
     out

@@ -18,7 +18,9 @@ use std::collections::HashMap;
 use std::rc::Rc;
 use wasm_bindgen::prelude::*;
 use wasm_bindgen::JsCast;
-use web_sys::{Document, Element, HtmlCanvasElement, HtmlElement, HtmlInputElement, HtmlSelectElement};
+use web_sys::{
+    Document, Element, HtmlCanvasElement, HtmlElement, HtmlInputElement, HtmlSelectElement,
+};
 
 #[wasm_bindgen]
 extern "C" {
@@ -111,7 +113,9 @@ thread_local! {
 }
 
 fn document() -> Document {
-    web_sys::window().and_then(|w| w.document()).expect("a page has a document")
+    web_sys::window()
+        .and_then(|w| w.document())
+        .expect("a page has a document")
 }
 
 fn el(doc: &Document, tag: &str, class: &str) -> Element {
@@ -135,13 +139,20 @@ fn append(parent: &Element, child: &Element) {
 /// Runs `f` on handle `id`. A state left borrowed by an earlier trap is
 /// replaced by a fresh one, so the next edit works after a crash.
 fn with_instance(id: usize, f: impl FnOnce(&Rc<Dom>, &mut State, usize)) {
-    let found = REGISTRY.with(|r| r.try_borrow().ok().and_then(|v| v.get(id).map(|e| (e.dom.clone(), e.state.clone()))));
+    let found = REGISTRY.with(|r| {
+        r.try_borrow()
+            .ok()
+            .and_then(|v| v.get(id).map(|e| (e.dom.clone(), e.state.clone())))
+    });
     let Some((dom, state)) = found else { return };
     let poisoned = state.try_borrow_mut().is_err();
     let state = match poisoned {
         false => state,
         true => {
-            let fresh = Rc::new(RefCell::new(State { texts: read_texts(&dom), ..State::default() }));
+            let fresh = Rc::new(RefCell::new(State {
+                texts: read_texts(&dom),
+                ..State::default()
+            }));
             REGISTRY.with(|r| {
                 if let Ok(mut v) = r.try_borrow_mut() {
                     if let Some(e) = v.get_mut(id) {
@@ -152,7 +163,9 @@ fn with_instance(id: usize, f: impl FnOnce(&Rc<Dom>, &mut State, usize)) {
             fresh
         }
     };
-    let Ok(mut s) = state.try_borrow_mut() else { return };
+    let Ok(mut s) = state.try_borrow_mut() else {
+        return;
+    };
     f(&dom, &mut s, id);
 }
 
@@ -175,7 +188,10 @@ fn set_input_value(e: &Element, v: &str) {
 }
 
 fn read_texts(dom: &Dom) -> HashMap<String, String> {
-    let mut t: HashMap<String, String> = FIELDS.iter().map(|f| (f.to_string(), Scenario::default().get(f))).collect();
+    let mut t: HashMap<String, String> = FIELDS
+        .iter()
+        .map(|f| (f.to_string(), Scenario::default().get(f)))
+        .collect();
     for (f, e) in &dom.inputs {
         t.insert(f.to_string(), input_value(e));
     }
@@ -193,7 +209,9 @@ fn install_panic_hook() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         std::panic::set_hook(Box::new(|info| {
-            let msg = format!("Something went wrong inside the simulator ({info}). Edit any field to try again.");
+            let msg = format!(
+                "Something went wrong inside the simulator ({info}). Edit any field to try again."
+            );
             web_sys::console::error_1(&msg.clone().into());
             if let Ok(list) = document().query_selector_all(".ftc-status") {
                 for i in 0..list.length() {
@@ -212,19 +230,38 @@ fn install_panic_hook() {
 pub fn mount_playground(root: Element) -> Result<(), JsValue> {
     let opts = Options {
         plots: plot::ALL.to_vec(),
-        inputs: vec!["g1", "g2", "q", "Q", "r1", "r2", "fault_time", "fault_mode", "severity", "t_end", "dt", "plant_g1", "plant_g2"],
+        inputs: vec![
+            "g1",
+            "g2",
+            "q",
+            "Q",
+            "r1",
+            "r2",
+            "fault_time",
+            "fault_mode",
+            "severity",
+            "t_end",
+            "dt",
+            "plant_g1",
+            "plant_g2",
+        ],
         compact: false,
         readonly: false,
         full: true,
     };
-    let hash = web_sys::window().and_then(|w| w.location().hash().ok()).unwrap_or_default();
+    let hash = web_sys::window()
+        .and_then(|w| w.location().hash().ok())
+        .unwrap_or_default();
     let (sc, err) = match Scenario::from_fragment(&hash) {
         Ok(s) => (s, None),
         Err(e) => (Scenario::default(), Some(e)),
     };
     let id = mount(root, opts, scenario_texts(&sc));
     if let Some(e) = err {
-        note(id, &format!("The link's scenario was not valid ({e}); showing the paper's example."));
+        note(
+            id,
+            &format!("The link's scenario was not valid ({e}); showing the paper's example."),
+        );
     }
     let win = web_sys::window().ok_or("no window")?;
     let on_pop = Closure::<dyn FnMut(web_sys::Event)>::new(move |_| restore_from_url(id));
@@ -280,7 +317,10 @@ pub fn mount_widget(root: Element) -> Result<(), JsValue> {
             .filter_map(|k| {
                 let f = Figure::from_key(k);
                 if f.is_none() {
-                    unknown.push(format!("plots: unknown plot '{}' (use fig2, fig3, fig4, recovery, effort)", k.trim()));
+                    unknown.push(format!(
+                        "plots: unknown plot '{}' (use fig2, fig3, fig4, recovery, effort)",
+                        k.trim()
+                    ));
                 }
                 f
             })
@@ -311,7 +351,13 @@ pub fn mount_widget(root: Element) -> Result<(), JsValue> {
             .collect(),
         None => vec!["fault_time"],
     };
-    let opts = Options { plots, inputs, compact: attr("compact").is_some(), readonly: attr("readonly").is_some(), full: false };
+    let opts = Options {
+        plots,
+        inputs,
+        compact: attr("compact").is_some(),
+        readonly: attr("readonly").is_some(),
+        full: false,
+    };
     let id = mount(root, opts, texts);
     if !unknown.is_empty() {
         note(id, &unknown.join("; "));
@@ -341,7 +387,15 @@ fn mount(root: Element, opts: Options, texts: HashMap<String, String>) -> usize 
             advanced
                 .get_or_insert_with(|| {
                     let d = el(&doc, "details", "ftc-advanced");
-                    append(&d, &text(&doc, "summary", "", "Real plant differing from the model (mismatch)"));
+                    append(
+                        &d,
+                        &text(
+                            &doc,
+                            "summary",
+                            "",
+                            "Real plant differing from the model (mismatch)",
+                        ),
+                    );
                     append(&form, &d);
                     d
                 })
@@ -359,10 +413,15 @@ fn mount(root: Element, opts: Options, texts: HashMap<String, String>) -> usize 
         let input: Element = if field == "fault_mode" {
             let s = el(&doc, "select", "");
             for m in [FaultMode::OutputLoss, FaultMode::ActuatorLoss] {
-                let o = text(&doc, "option", "", match m {
-                    FaultMode::OutputLoss => "output loss (plant 1's output lost)",
-                    FaultMode::ActuatorLoss => "actuator loss (u1 lost)",
-                });
+                let o = text(
+                    &doc,
+                    "option",
+                    "",
+                    match m {
+                        FaultMode::OutputLoss => "output loss (plant 1's output lost)",
+                        FaultMode::ActuatorLoss => "actuator loss (u1 lost)",
+                    },
+                );
                 o.set_attribute("value", m.name()).ok();
                 append(&s, &o);
             }
@@ -370,7 +429,8 @@ fn mount(root: Element, opts: Options, texts: HashMap<String, String>) -> usize 
         } else {
             let i = el(&doc, "input", "");
             let numeric = matches!(field, "fault_time" | "severity" | "t_end" | "dt");
-            i.set_attribute("type", if numeric { "number" } else { "text" }).ok();
+            i.set_attribute("type", if numeric { "number" } else { "text" })
+                .ok();
             i.set_attribute("spellcheck", "false").ok();
             i.set_attribute("autocomplete", "off").ok();
             if field == "severity" {
@@ -390,7 +450,9 @@ fn mount(root: Element, opts: Options, texts: HashMap<String, String>) -> usize 
             i
         };
         input.set_id(&input_id);
-        input.set_attribute("aria-describedby", &format!("{input_id}-msg")).ok();
+        input
+            .set_attribute("aria-describedby", &format!("{input_id}-msg"))
+            .ok();
         if opts.readonly {
             input.set_attribute("disabled", "").ok();
         }
@@ -442,12 +504,20 @@ fn mount(root: Element, opts: Options, texts: HashMap<String, String>) -> usize 
         }
         append(&toolbar, &presets);
         listen(&presets, "change", move |ev| {
-            let v = ev.target().and_then(|t| t.dyn_into::<HtmlSelectElement>().ok()).map(|s| s.value()).unwrap_or_default();
+            let v = ev
+                .target()
+                .and_then(|t| t.dyn_into::<HtmlSelectElement>().ok())
+                .map(|s| s.value())
+                .unwrap_or_default();
             if let Ok(i) = v.parse::<usize>() {
                 apply_preset(id, i);
             }
         });
-        for (name, what) in [("Download CSV", "csv"), ("Download scenario JSON", "json"), ("Copy link", "link")] {
+        for (name, what) in [
+            ("Download CSV", "csv"),
+            ("Download scenario JSON", "json"),
+            ("Copy link", "link"),
+        ] {
             let b = text(&doc, "button", "", name);
             b.set_attribute("type", "button").ok();
             let what = what.to_string();
@@ -475,7 +545,8 @@ fn mount(root: Element, opts: Options, texts: HashMap<String, String>) -> usize 
         if opts.full {
             let b = text(&doc, "button", "ftc-png", "PNG");
             b.set_attribute("type", "button").ok();
-            b.set_attribute("aria-label", &format!("Download {} as PNG", fig.title())).ok();
+            b.set_attribute("aria-label", &format!("Download {} as PNG", fig.title()))
+                .ok();
             let cc = c.clone();
             let key = fig.key();
             listen(&b, "click", move |_| {
@@ -511,9 +582,30 @@ fn mount(root: Element, opts: Options, texts: HashMap<String, String>) -> usize 
         append(&root, p);
     }
 
-    let dom = Rc::new(Dom { root: root.clone(), inputs, messages, slider, canvases, status, panel, metrics, warnings, link, opts });
-    let state = Rc::new(RefCell::new(State { texts, resimulate: true, ..State::default() }));
-    REGISTRY.with(|r| r.borrow_mut().push(Entry { dom: dom.clone(), state }));
+    let dom = Rc::new(Dom {
+        root: root.clone(),
+        inputs,
+        messages,
+        slider,
+        canvases,
+        status,
+        panel,
+        metrics,
+        warnings,
+        link,
+        opts,
+    });
+    let state = Rc::new(RefCell::new(State {
+        texts,
+        resimulate: true,
+        ..State::default()
+    }));
+    REGISTRY.with(|r| {
+        r.borrow_mut().push(Entry {
+            dom: dom.clone(),
+            state,
+        })
+    });
 
     for (&field, input) in &dom.inputs {
         listen(input, "input", move |_| on_edit(id, field, false));
@@ -534,7 +626,12 @@ fn mount(root: Element, opts: Options, texts: HashMap<String, String>) -> usize 
         std::mem::forget(ro);
     }
     on_resize.forget();
-    with_instance(id, |dom, st, id| schedule(dom, st, id, true));
+    with_instance(id, |dom, st, id| {
+        if let Ok(sc) = scenario_from(&st.texts) {
+            open_mismatch_if_set(dom, &sc);
+        }
+        schedule(dom, st, id, true)
+    });
     id
 }
 
@@ -622,11 +719,20 @@ fn frame(id: usize) {
             match result {
                 Ok((d, out, sc)) => {
                     st.stale = false;
-                    let key: String = ["g1", "g2", "q", "Q", "plant_g1", "plant_g2", "fault_mode", "severity"]
-                        .iter()
-                        .map(|f| sc.get(f))
-                        .collect::<Vec<_>>()
-                        .join("\u{1f}");
+                    let key: String = [
+                        "g1",
+                        "g2",
+                        "q",
+                        "Q",
+                        "plant_g1",
+                        "plant_g2",
+                        "fault_mode",
+                        "severity",
+                    ]
+                    .iter()
+                    .map(|f| sc.get(f))
+                    .collect::<Vec<_>>()
+                    .join("\u{1f}");
                     let rebuild_panel = key != st.panel_key;
                     st.panel_key = key;
                     show_design(dom, &d, &out, rebuild_panel);
@@ -644,27 +750,51 @@ fn frame(id: usize) {
         let drawn = perf_now();
         draw_all(dom, st);
         let end = perf_now();
-        dom.root.set_attribute("data-simulate-ms", &format!("{:.2}", drawn - start)).ok();
-        dom.root.set_attribute("data-draw-ms", &format!("{:.2}", end - drawn)).ok();
+        dom.root
+            .set_attribute("data-simulate-ms", &format!("{:.2}", drawn - start))
+            .ok();
+        dom.root
+            .set_attribute("data-draw-ms", &format!("{:.2}", end - drawn))
+            .ok();
         let work = end - start;
         let total = st.edit_time.take().map(|t| end - t);
-        dom.root.set_attribute("data-frame-ms", &format!("{work:.2}")).ok();
+        dom.root
+            .set_attribute("data-frame-ms", &format!("{work:.2}"))
+            .ok();
         if let Some(t) = total {
-            dom.root.set_attribute("data-edit-to-pixels-ms", &format!("{t:.2}")).ok();
+            dom.root
+                .set_attribute("data-edit-to-pixels-ms", &format!("{t:.2}"))
+                .ok();
         }
-        let n = dom.root.get_attribute("data-frames").and_then(|v| v.parse::<u64>().ok()).unwrap_or(0);
-        dom.root.set_attribute("data-frames", &(n + 1).to_string()).ok();
+        let n = dom
+            .root
+            .get_attribute("data-frames")
+            .and_then(|v| v.parse::<u64>().ok())
+            .unwrap_or(0);
+        dom.root
+            .set_attribute("data-frames", &(n + 1).to_string())
+            .ok();
     });
 }
 
 fn draw_all(dom: &Dom, st: &mut State) {
     let Some((out, sc)) = &st.last else { return };
-    let dpr = web_sys::window().map(|w| w.device_pixel_ratio()).unwrap_or(1.0).max(1.0);
+    let dpr = web_sys::window()
+        .map(|w| w.device_pixel_ratio())
+        .unwrap_or(1.0)
+        .max(1.0);
     st.drawn.resize(dom.canvases.len(), String::new());
     for (i, (fig, canvas)) in dom.canvases.iter().enumerate() {
-        let parent_w = canvas.parent_element().map(|p| p.client_width()).unwrap_or(600).max(200) as f64;
+        let parent_w = canvas
+            .parent_element()
+            .map(|p| p.client_width())
+            .unwrap_or(600)
+            .max(200) as f64;
         let css_h = if dom.opts.compact { 200.0 } else { 260.0 };
-        let (w, h) = ((parent_w * dpr).round() as u32, (css_h * dpr).round() as u32);
+        let (w, h) = (
+            (parent_w * dpr).round() as u32,
+            (css_h * dpr).round() as u32,
+        );
         if canvas.width() != w || canvas.height() != h {
             canvas.set_width(w);
             canvas.set_height(h);
@@ -675,22 +805,32 @@ fn draw_all(dom: &Dom, st: &mut State) {
         // Figures 2 and 3 (plant normal, plant broken throughout) do not depend on
         // the fault time: dragging the slider leaves them as they are.
         let independent_of_tf = matches!(fig, Figure::EstimatorNormal | Figure::EstimatorBroken);
-        let fields: Vec<String> =
-            FIELDS.iter().filter(|f| !(independent_of_tf && **f == "fault_time")).map(|f| sc.get(f)).collect();
+        let fields: Vec<String> = FIELDS
+            .iter()
+            .filter(|f| !(independent_of_tf && **f == "fault_time"))
+            .map(|f| sc.get(f))
+            .collect();
         let key = format!("{w}x{h}|{}|{}", st.stale, fields.join("\u{1f}"));
         if st.drawn[i] == key {
             continue;
         }
         st.drawn[i] = key;
-        let Some(backend) = MeasuredCanvas::new(canvas) else { continue };
+        let Some(backend) = MeasuredCanvas::new(canvas) else {
+            continue;
+        };
         let area = backend.into_drawing_area();
         let t0 = perf_now();
         if let Err(e) = plot::draw(&area, *fig, out, sc, dpr, st.stale) {
             dom.status.set_text_content(Some(&e.to_string()));
         }
-        canvas.set_attribute("data-draw-ms", &format!("{:.2}", perf_now() - t0)).ok();
+        canvas
+            .set_attribute("data-draw-ms", &format!("{:.2}", perf_now() - t0))
+            .ok();
     }
-    dom.root.class_list().toggle_with_force("ftc-stale", st.stale).ok();
+    dom.root
+        .class_list()
+        .toggle_with_force("ftc-stale", st.stale)
+        .ok();
 }
 
 fn clear_messages(dom: &Dom) {
@@ -716,8 +856,15 @@ fn show_errors(dom: &Dom, st: &State, errs: &[Error]) {
         if dom.messages.contains_key(field) {
             append(&block, &text(&doc, "span", "", &e.message));
         } else {
-            let name = if label(field).is_empty() { field } else { label(field) };
-            append(&block, &text(&doc, "span", "", &format!("{name}: {}", e.message)));
+            let name = if label(field).is_empty() {
+                field
+            } else {
+                label(field)
+            };
+            append(
+                &block,
+                &text(&doc, "span", "", &format!("{name}: {}", e.message)),
+            );
         }
         if let Some((a, b)) = e.span {
             let a = floor_char(&value, a);
@@ -767,7 +914,18 @@ fn roots_text(r: &[[f64; 2]]) -> String {
         return "none".into();
     }
     r.iter()
-        .map(|z| if z[1] == 0.0 { fmt(z[0]) } else { format!("{} {} {}j", fmt(z[0]), if z[1] < 0.0 { "−" } else { "+" }, fmt(z[1].abs())) })
+        .map(|z| {
+            if z[1] == 0.0 {
+                fmt(z[0])
+            } else {
+                format!(
+                    "{} {} {}j",
+                    fmt(z[0]),
+                    if z[1] < 0.0 { "−" } else { "+" },
+                    fmt(z[1].abs())
+                )
+            }
+        })
         .collect::<Vec<_>>()
         .join(", ")
 }
@@ -781,7 +939,10 @@ fn show_design(dom: &Dom, d: &Design, out: &Outcome, rebuild_panel: bool) {
         }
         let li = el(&doc, "li", "ftc-warning");
         li.set_attribute("data-field", &w.field).ok();
-        append(&li, &text(&doc, "strong", "", &format!("{}: ", label(&w.field))));
+        append(
+            &li,
+            &text(&doc, "strong", "", &format!("{}: ", label(&w.field))),
+        );
         append(&li, &text(&doc, "span", "", &w.message));
         append(&dom.warnings, &li);
     }
@@ -793,7 +954,15 @@ fn show_design(dom: &Dom, d: &Design, out: &Outcome, rebuild_panel: bool) {
         }
         let table = el(&doc, "table", "ftc-blocks");
         let head = el(&doc, "tr", "");
-        for h in ["block", "transfer function", "poles", "zeros", "stable", "proper", "minimum phase"] {
+        for h in [
+            "block",
+            "transfer function",
+            "poles",
+            "zeros",
+            "stable",
+            "proper",
+            "minimum phase",
+        ] {
             append(&head, &text(&doc, "th", "", h));
         }
         append(&table, &head);
@@ -835,8 +1004,22 @@ fn show_design(dom: &Dom, d: &Design, out: &Outcome, rebuild_panel: bool) {
             append(&dl, &text(&doc, "dt", "", k));
             append(&dl, &text(&doc, "dd", "", &v));
         };
-        row("max |y − y_nominal| after the fault", format!("{} compensated, {} uncompensated", fmt(mm.max_error_compensated), fmt(mm.max_error_uncompensated)));
-        row("RMS of y − y_nominal after the fault", format!("{} compensated, {} uncompensated", fmt(mm.rms_error_compensated), fmt(mm.rms_error_uncompensated)));
+        row(
+            "max |y − y_nominal| after the fault",
+            format!(
+                "{} compensated, {} uncompensated",
+                fmt(mm.max_error_compensated),
+                fmt(mm.max_error_uncompensated)
+            ),
+        );
+        row(
+            "RMS of y − y_nominal after the fault",
+            format!(
+                "{} compensated, {} uncompensated",
+                fmt(mm.rms_error_compensated),
+                fmt(mm.rms_error_uncompensated)
+            ),
+        );
         row(
             "steady-state error amplitude",
             match (mm.predicted_error_amplitude, mm.measured_error_amplitude) {
@@ -845,8 +1028,14 @@ fn show_design(dom: &Dom, d: &Design, out: &Outcome, rebuild_panel: bool) {
                 _ => "no prediction: r1 is not a single sinusoid, or the plant differs from the model".into(),
             },
         );
-        row("max |d̂ − lost output| after the fault", fmt(mm.max_estimate_error));
-        row("peak |u2|", format!("{} at t = {} s", fmt(mm.peak_u2), fmt(mm.peak_u2_time)));
+        row(
+            "max |d̂ − lost output| after the fault",
+            fmt(mm.max_estimate_error),
+        );
+        row(
+            "peak |u2|",
+            format!("{} at t = {} s", fmt(mm.peak_u2), fmt(mm.peak_u2_time)),
+        );
         append(m, &text(&doc, "h2", "", "After the fault"));
         append(m, &dl);
     }
@@ -857,15 +1046,25 @@ fn yes(b: bool) -> String {
 }
 
 fn push_url(st: &mut State) {
-    let Ok(sc) = scenario_from(&st.texts) else { return };
+    let Ok(sc) = scenario_from(&st.texts) else {
+        return;
+    };
     let frag = sc.to_fragment();
     let Some(win) = web_sys::window() else { return };
     let current = win.location().hash().unwrap_or_default();
-    let want = if frag.is_empty() { String::new() } else { format!("#{frag}") };
+    let want = if frag.is_empty() {
+        String::new()
+    } else {
+        format!("#{frag}")
+    };
     if current.trim_start_matches('#') == want.trim_start_matches('#') {
         return;
     }
-    let url = if want.is_empty() { win.location().pathname().unwrap_or_default() } else { want };
+    let url = if want.is_empty() {
+        win.location().pathname().unwrap_or_default()
+    } else {
+        want
+    };
     let push = !st.entry_open;
     st.entry_open = true;
     if let Ok(h) = win.history() {
@@ -878,14 +1077,19 @@ fn push_url(st: &mut State) {
 }
 
 fn restore_from_url(id: usize) {
-    let hash = web_sys::window().and_then(|w| w.location().hash().ok()).unwrap_or_default();
+    let hash = web_sys::window()
+        .and_then(|w| w.location().hash().ok())
+        .unwrap_or_default();
     let (sc, err) = match Scenario::from_fragment(&hash) {
         Ok(s) => (s, None),
         Err(e) => (Scenario::default(), Some(e)),
     };
     load_scenario(id, &sc);
     if let Some(e) = err {
-        note(id, &format!("The link's scenario was not valid ({e}); showing the paper's example."));
+        note(
+            id,
+            &format!("The link's scenario was not valid ({e}); showing the paper's example."),
+        );
     }
 }
 
@@ -899,24 +1103,51 @@ fn load_scenario(id: usize, sc: &Scenario) {
             s.set_max(&sc.get("t_end"));
             s.set_value(&sc.get("fault_time"));
         }
+        open_mismatch_if_set(dom, sc);
         st.edit_time = Some(perf_now());
         schedule(dom, st, id, true);
     });
+}
+
+/// A real plant that differs from the model should not hide in a closed section.
+fn open_mismatch_if_set(dom: &Dom, sc: &Scenario) {
+    if !sc.plant_g1.trim().is_empty() || !sc.plant_g2.trim().is_empty() {
+        if let Ok(Some(d)) = dom.root.query_selector(".ftc-advanced") {
+            d.set_attribute("open", "").ok();
+        }
+    }
 }
 
 /// (name, changes to the paper's example)
 const PRESETS: &[(&str, &[(&str, &str)])] = &[
     ("The paper's example (section 5)", &[]),
     ("Slow q: larger residual error", &[("q", "1/(0.5s+1)")]),
-    ("Non-minimum-phase G2 (warning)", &[("g2", "(-s+6)/((s+4)(s+5))"), ("t_end", "12")]),
+    (
+        "Non-minimum-phase G2 (warning)",
+        &[("g2", "(-s+6)/((s+4)(s+5))"), ("t_end", "12")],
+    ),
     ("Q ≠ 0: d̂ = (1+Q)G1u1 (Theorem 3.2)", &[("Q", "0.5/(s+10)")]),
-    ("Plant–model mismatch", &[("plant_g1", "1.3(s+3)/((s+1)(s+2.5))"), ("plant_g2", "1.1(s+6)/((s+4)(s+5))")]),
+    (
+        "Plant–model mismatch",
+        &[
+            ("plant_g1", "1.3(s+3)/((s+1)(s+2.5))"),
+            ("plant_g2", "1.1(s+6)/((s+4)(s+5))"),
+        ],
+    ),
     ("Partial fault: 40 % output loss", &[("severity", "0.4")]),
-    ("Actuator loss with a step reference", &[("fault_mode", "actuator-loss"), ("r1", "step(t-1) + 0.3*sin(2t)")]),
+    (
+        "Actuator loss with a step reference",
+        &[
+            ("fault_mode", "actuator-loss"),
+            ("r1", "step(t-1) + 0.3*sin(2t)"),
+        ],
+    ),
 ];
 
 fn apply_preset(id: usize, i: usize) {
-    let Some((_, changes)) = PRESETS.get(i) else { return };
+    let Some((_, changes)) = PRESETS.get(i) else {
+        return;
+    };
     let mut sc = Scenario::default();
     for (f, v) in changes.iter() {
         let _ = sc.set(f, v);
@@ -943,8 +1174,12 @@ fn download_text(content: &str, mime: &str, name: &str) {
     let parts = js_sys::Array::of1(&JsValue::from_str(content));
     let opts = web_sys::BlobPropertyBag::new();
     opts.set_type(mime);
-    let Ok(blob) = web_sys::Blob::new_with_str_sequence_and_options(&parts, &opts) else { return };
-    let Ok(url) = web_sys::Url::create_object_url_with_blob(&blob) else { return };
+    let Ok(blob) = web_sys::Blob::new_with_str_sequence_and_options(&parts, &opts) else {
+        return;
+    };
+    let Ok(url) = web_sys::Url::create_object_url_with_blob(&blob) else {
+        return;
+    };
     download_url(&url, name);
     let _ = web_sys::Url::revoke_object_url(&url);
 }
@@ -962,7 +1197,9 @@ fn export(id: usize, what: &str) {
             }
         }
         "link" => {
-            let href = web_sys::window().and_then(|w| w.location().href().ok()).unwrap_or_default();
+            let href = web_sys::window()
+                .and_then(|w| w.location().href().ok())
+                .unwrap_or_default();
             if let Some(l) = &dom.link {
                 l.set_value(&href);
                 l.select();
@@ -970,7 +1207,9 @@ fn export(id: usize, what: &str) {
             if let Some(w) = web_sys::window() {
                 let _ = w.navigator().clipboard().write_text(&href);
             }
-            dom.status.set_text_content(Some("Link copied (it is also in the box beside the button)."));
+            dom.status.set_text_content(Some(
+                "Link copied (it is also in the box beside the button).",
+            ));
         }
         _ => {}
     });
@@ -991,11 +1230,16 @@ thread_local! {
 impl MeasuredCanvas {
     fn new(canvas: &HtmlCanvasElement) -> Option<MeasuredCanvas> {
         let ctx = canvas.get_context("2d").ok()??.dyn_into().ok()?;
-        Some(MeasuredCanvas { inner: CanvasBackend::with_canvas_object(canvas.clone())?, ctx })
+        Some(MeasuredCanvas {
+            inner: CanvasBackend::with_canvas_object(canvas.clone())?,
+            ctx,
+        })
     }
 }
 
-use plotters_backend::{BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingBackend, DrawingErrorKind};
+use plotters_backend::{
+    BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingBackend, DrawingErrorKind,
+};
 
 impl DrawingBackend for MeasuredCanvas {
     type ErrorType = <CanvasBackend as DrawingBackend>::ErrorType;
@@ -1008,36 +1252,83 @@ impl DrawingBackend for MeasuredCanvas {
     fn present(&mut self) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
         self.inner.present()
     }
-    fn draw_pixel(&mut self, p: BackendCoord, c: BackendColor) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+    fn draw_pixel(
+        &mut self,
+        p: BackendCoord,
+        c: BackendColor,
+    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
         self.inner.draw_pixel(p, c)
     }
-    fn draw_line<S: BackendStyle>(&mut self, a: BackendCoord, b: BackendCoord, s: &S) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+    fn draw_line<S: BackendStyle>(
+        &mut self,
+        a: BackendCoord,
+        b: BackendCoord,
+        s: &S,
+    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
         self.inner.draw_line(a, b, s)
     }
-    fn draw_rect<S: BackendStyle>(&mut self, a: BackendCoord, b: BackendCoord, s: &S, fill: bool) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+    fn draw_rect<S: BackendStyle>(
+        &mut self,
+        a: BackendCoord,
+        b: BackendCoord,
+        s: &S,
+        fill: bool,
+    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
         self.inner.draw_rect(a, b, s, fill)
     }
-    fn draw_path<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(&mut self, p: I, s: &S) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+    fn draw_path<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(
+        &mut self,
+        p: I,
+        s: &S,
+    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
         self.inner.draw_path(p, s)
     }
-    fn draw_circle<S: BackendStyle>(&mut self, c: BackendCoord, r: u32, s: &S, fill: bool) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+    fn draw_circle<S: BackendStyle>(
+        &mut self,
+        c: BackendCoord,
+        r: u32,
+        s: &S,
+        fill: bool,
+    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
         self.inner.draw_circle(c, r, s, fill)
     }
-    fn fill_polygon<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(&mut self, v: I, s: &S) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+    fn fill_polygon<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(
+        &mut self,
+        v: I,
+        s: &S,
+    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
         self.inner.fill_polygon(v, s)
     }
-    fn draw_text<T: BackendTextStyle>(&mut self, text: &str, style: &T, pos: BackendCoord) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+    fn draw_text<T: BackendTextStyle>(
+        &mut self,
+        text: &str,
+        style: &T,
+        pos: BackendCoord,
+    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
         self.inner.draw_text(text, style, pos)
     }
-    fn estimate_text_size<T: BackendTextStyle>(&self, text: &str, style: &T) -> Result<(u32, u32), DrawingErrorKind<Self::ErrorType>> {
+    fn estimate_text_size<T: BackendTextStyle>(
+        &self,
+        text: &str,
+        style: &T,
+    ) -> Result<(u32, u32), DrawingErrorKind<Self::ErrorType>> {
         // The same font string plotters-canvas draws with.
-        let font = format!("{} {}px {}", style.style().as_str(), style.size(), style.family().as_str());
+        let font = format!(
+            "{} {}px {}",
+            style.style().as_str(),
+            style.size(),
+            style.family().as_str()
+        );
         let key = (text.to_string(), font);
         if let Some(v) = TEXT_SIZES.with(|m| m.borrow().get(&key).copied()) {
             return Ok(v);
         }
         self.ctx.set_font(&key.1);
-        let width = self.ctx.measure_text(text).map(|m| m.width()).unwrap_or(0.0);
+        let width = self
+            .ctx
+            .measure_text(text)
+            .map(|m| m.width())
+            .unwrap_or(0.0);
         let v = (width.ceil() as u32, (style.size() * 1.2).ceil() as u32);
         TEXT_SIZES.with(|m| {
             let mut m = m.borrow_mut();

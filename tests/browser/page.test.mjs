@@ -137,6 +137,12 @@ test('a preset loads, with its warning', async () => {
   assert.match(await page.textContent('.ftc-warnings'), /not minimum phase/);
   // The warning also stands under the field it is about.
   assert.match(await page.textContent('.ftc-field[data-field=g2] .ftc-msg'), /not minimum phase/);
+  // The mismatch preset opens the section with the real plant's fields.
+  const m = Number(await page.$eval('.ftc', (e) => e.getAttribute('data-frames')));
+  await page.getByLabel('Preset').selectOption({ label: 'Plant–model mismatch' });
+  await framesAtLeast(page, '.ftc', m + 1);
+  assert.ok(await page.getByLabel('Real G2(s)', { exact: true }).isVisible());
+  assert.equal(await page.getByLabel('Real G2(s)', { exact: true }).inputValue(), '1.1(s+6)/((s+4)(s+5))');
   assert.deepEqual(problems, []);
   await page.close();
 });

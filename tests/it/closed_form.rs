@@ -6,7 +6,12 @@
 fn residue(k: f64, zeros: &[f64], poles: &[f64], i: usize) -> f64 {
     let p = poles[i];
     let num: f64 = zeros.iter().map(|z| p - z).product();
-    let den: f64 = poles.iter().enumerate().filter(|&(j, _)| j != i).map(|(_, q)| p - q).product();
+    let den: f64 = poles
+        .iter()
+        .enumerate()
+        .filter(|&(j, _)| j != i)
+        .map(|(_, q)| p - q)
+        .product();
     k * num / den
 }
 
@@ -43,7 +48,8 @@ pub fn step(k: f64, zeros: &[f64], poles: &[f64], tau: f64) -> f64 {
     if tau < 0.0 {
         return 0.0;
     }
-    let h0 = k * zeros.iter().map(|z| -z).product::<f64>() / poles.iter().map(|p| -p).product::<f64>();
+    let h0 =
+        k * zeros.iter().map(|z| -z).product::<f64>() / poles.iter().map(|p| -p).product::<f64>();
     let mut y = h0;
     for (i, &p) in poles.iter().enumerate() {
         y += residue(k, zeros, poles, i) / p * (p * tau).exp();
@@ -84,7 +90,7 @@ impl Paper {
         // Im(H e^{jωt}) = Re(H/(j) e^{jωt}) ... taken as 2 Re(c e^{jωt}) with c = H/(2j).
         let (hr, hi) = h_jw(1.0, &[-3.0], &[-1.0, -2.0], W);
         let c = (hi / 2.0, -hr / 2.0); // H/(2j)
-        // a/(jω + a)
+                                       // a/(jω + a)
         let d = a * a + W * W;
         let g = (a * a / d, -a * W / d);
         let cg = (c.0 * g.0 - c.1 * g.1, c.0 * g.1 + c.1 * g.0);

@@ -21,13 +21,13 @@ macro_rules! check {
     };
 }
 
-mod closed_form;
-mod poly_roots;
-mod tf_engine;
 mod bad_input;
-mod signals;
-mod simulation;
-mod scenario_io;
-mod drawing;
 #[cfg(not(target_arch = "wasm32"))]
 mod cli;
+mod closed_form;
+mod drawing;
+mod poly_roots;
+mod scenario_io;
+mod signals;
+mod simulation;
+mod tf_engine;

@@ -16,7 +16,11 @@ fn assert_roots(known: &[C64]) {
             .min_by(|a, b| a.1.total_cmp(&b.1))
             .expect("a root left");
         used[i] = true;
-        assert!(d <= 1e-10 * r.norm().max(1.0), "root {r} found as {} (error {d:e}) in {known:?}", got[i]);
+        assert!(
+            d <= 1e-10 * r.norm().max(1.0),
+            "root {r} found as {} (error {d:e}) in {known:?}",
+            got[i]
+        );
     }
 }
 

@@ -12,7 +12,10 @@ fn run(sc: &Scenario) -> ftc_playground::Outcome {
 }
 
 fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
 }
 
 /// Value of a trace at time t (t must be on the grid).
@@ -292,5 +295,15 @@ check! {
             let got = at(&out.traces.g1u1, 0.001, t);
             assert!((got - want).abs() < 1e-10 * amplitude, "t {t}: {got} vs {want} (amplitude {amplitude:e})");
         }
+    }
+}
+
+check! {
+    fn a_parse_error_does_not_hide_a_design_error_elsewhere() {
+        // G1 does not parse and q/G2 is improper: both are reported in one pass.
+        let sc = Scenario { g1: "(s+3)/((s+1)(s+2)".into(), q: "1".into(), ..Scenario::default() };
+        let errs = Design::build(&sc).unwrap_err();
+        assert!(errs.iter().any(|e| e.field == "g1" && e.is_syntax()), "{errs:?}");
+        assert!(errs.iter().any(|e| e.field == "q" && e.is_design()), "{errs:?}");
     }
 }

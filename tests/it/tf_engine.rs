@@ -6,13 +6,21 @@ use ftc_playground::tf::{parse, tf};
 use nalgebra::{DMatrix, DVector};
 
 fn close(a: &[f64], b: &[f64]) -> bool {
-    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() <= 1e-12 * y.abs().max(1.0))
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .all(|(x, y)| (x - y).abs() <= 1e-12 * y.abs().max(1.0))
 }
 
 #[track_caller]
 fn same(text: &str, num: &[f64], den: &[f64]) {
     let g = parse(text).unwrap_or_else(|e| panic!("{text}: {e}"));
-    assert!(close(&g.num(), num) && close(&g.den(), den), "{text}: got {:?}/{:?}, want {num:?}/{den:?}", g.num(), g.den());
+    assert!(
+        close(&g.num(), num) && close(&g.den(), den),
+        "{text}: got {:?}/{:?}, want {num:?}/{den:?}",
+        g.num(),
+        g.den()
+    );
 }
 
 check! {
