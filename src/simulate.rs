@@ -648,6 +648,9 @@ pub struct Metrics {
     pub max_estimate_error: f64,
     pub peak_u2: f64,
     pub peak_u2_time: f64,
+    /// u2 just after the fault, u2(t_f+): the right limit, where q/G2's direct gain
+    /// makes it jump; no sample shows it. `None` when the fault is at the horizon's end.
+    pub u2_after_fault: Option<f64>,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -742,6 +745,11 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
     );
     nominal.advance_to(tf.max(nominal.time()));
     let at_fault = nominal.clone();
+    let u2_after_fault = {
+        let mut right = at_fault.clone();
+        right.set_mode(Mode::FAULTED);
+        (tf < sc.t_end).then(|| right.value(w.u2))
+    };
     let (k0, k1) = (kf + 1, n - 1);
     let has_suffix = k0 <= k1;
     let with_prefix = |v: &Vec<f64>| {
@@ -805,7 +813,10 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
         )
         .in_field("t_end"));
     }
-    let metrics = metrics(design, &traces, kf);
+    let metrics = Metrics {
+        u2_after_fault,
+        ..metrics(design, &traces, kf)
+    };
     let mut warnings = design.warnings.clone();
     let healthy_poles = sys.loop_poles(Mode::HEALTHY);
     let faulted_poles = sys.loop_poles(Mode::FAULTED);
@@ -898,6 +909,7 @@ fn metrics(design: &Design, tr: &Traces, kf: usize) -> Metrics {
         max_estimate_error: max_est,
         peak_u2: peak,
         peak_u2_time: peak_t,
+        u2_after_fault: None,
     }
 }
 

@@ -174,6 +174,9 @@ test('two widgets on one page are independent; a bad attribute shows its message
   await framesAtLeast(page, '#bad', 1);
   assert.match(await page.textContent('#bad .ftc-status:not(.ftc-note)'), /G1\(s\): the expression ends too early/);
   assert.equal(await page.textContent('#bad .ftc-status:not(.ftc-note) mark'), '+');
+  // A read-only widget shows its inputs but does not take edits.
+  await framesAtLeast(page, '#ro', 1);
+  for (const i of await page.$$('#ro input')) assert.ok(await i.isDisabled());
   // An unknown plot name is said once and stays.
   assert.match(await page.textContent('#bad .ftc-note'), /unknown plot 'fig9'/);
   assert.deepEqual(problems, []);

@@ -104,8 +104,13 @@ check! {
         // The compensation helps: far smaller error than without it.
         assert!(m.rms_error_compensated < 0.05 * m.rms_error_uncompensated);
         assert!(m.max_estimate_error <= 1e-12);
-        // u2 jumps just after the fault (q/G2 has a direct gain of 100).
+        // u2 jumps just after the fault (q/G2 has a direct gain of 100):
+        // u2(t_f+) = r2(t_f) + 100·d̂(t_f+) = sin(4π) + 100·G1u1(10).
         assert!(m.peak_u2 > 50.0 && m.peak_u2_time > 10.0 && m.peak_u2_time < 10.01);
+        let want = (0.4 * std::f64::consts::PI * 10.0).sin() + 100.0 * Paper::g1u1(10.0);
+        let got = m.u2_after_fault.unwrap();
+        assert!((got - want).abs() < 1e-9, "{got} vs {want}");
+        assert!((got + 74.9).abs() < 0.05, "{got}"); // shared/bench's README: about −74.9
     }
 }
 
