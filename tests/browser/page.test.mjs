@@ -19,7 +19,7 @@ after(async () => {
 /// Types into a field and waits for the frame that follows.
 async function edit(page, label, value, sel = '.ftc') {
   const n = Number(await page.$eval(sel, (e) => e.getAttribute('data-frames') || 0));
-  const input = page.getByLabel(label, { exact: true });
+  const input = page.locator(sel).getByLabel(label, { exact: true });
   await input.fill(value);
   await input.dispatchEvent('change');
   await framesAtLeast(page, sel, n + 1);
