@@ -53,6 +53,15 @@ pub struct Wires {
     pub lost: Sig,
 }
 
+impl Wires {
+    /// The signals of the run with the fault, in the order of [`Traces::fault_run`].
+    fn fault_run(&self) -> [Sig; 8] {
+        [
+            self.r1, self.r2, self.y, self.d_hat, self.g1u1, self.g2u2, self.u2, self.lost,
+        ]
+    }
+}
+
 /// The loop compiled for its four modes; the state layout is the same in all
 /// of them, so a state carries over when the mode changes.
 #[derive(Clone, Debug)]
@@ -590,6 +599,20 @@ pub const CSV_COLUMNS: [&str; 11] = [
 ];
 
 impl Traces {
+    /// The traces the run with the fault fills, in the order of [`Wires::fault_run`].
+    fn fault_run(&mut self) -> [&mut Vec<f64>; 8] {
+        [
+            &mut self.r1,
+            &mut self.r2,
+            &mut self.y,
+            &mut self.d_hat,
+            &mut self.g1u1,
+            &mut self.g2u2,
+            &mut self.u2,
+            &mut self.lost,
+        ]
+    }
+
     pub fn column(&self, name: &str) -> Option<&[f64]> {
         Some(match name {
             "t" => &self.t,
@@ -713,36 +736,11 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
     // Nominal run up to the fault: the fault run shares it, and so does the
     // uncompensated run when d̂ is identically zero before the fault.
     let mut tr = Traces::default();
-    for v in [
-        &mut tr.r1,
-        &mut tr.r2,
-        &mut tr.y,
-        &mut tr.d_hat,
-        &mut tr.g1u1,
-        &mut tr.g2u2,
-        &mut tr.u2,
-        &mut tr.lost,
-    ] {
+    for v in tr.fault_run() {
         v.reserve_exact(n);
     }
     let mut nominal = Stepper::new(sys, Mode::HEALTHY);
-    nominal.record(
-        0,
-        kf,
-        dt,
-        &[w.r1, w.r2, w.y, w.d_hat, w.g1u1, w.g2u2, w.u2, w.lost],
-        true,
-        &mut [
-            &mut tr.r1,
-            &mut tr.r2,
-            &mut tr.y,
-            &mut tr.d_hat,
-            &mut tr.g1u1,
-            &mut tr.g2u2,
-            &mut tr.u2,
-            &mut tr.lost,
-        ],
-    );
+    nominal.record(0, kf, dt, &w.fault_run(), true, &mut tr.fault_run());
     nominal.advance_to(tf.max(nominal.time()));
     let at_fault = nominal.clone();
     let u2_after_fault = {
@@ -780,23 +778,7 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
         );
         let mut faulty = at_fault;
         faulty.set_mode(Mode::FAULTED);
-        faulty.record(
-            k0,
-            k1,
-            dt,
-            &[w.r1, w.r2, w.y, w.d_hat, w.g1u1, w.g2u2, w.u2, w.lost],
-            false,
-            &mut [
-                &mut tr.r1,
-                &mut tr.r2,
-                &mut tr.y,
-                &mut tr.d_hat,
-                &mut tr.g1u1,
-                &mut tr.g2u2,
-                &mut tr.u2,
-                &mut tr.lost,
-            ],
-        );
+        faulty.record(k0, k1, dt, &w.fault_run(), false, &mut tr.fault_run());
         u_run.set_mode(uncomp_f);
         u_run.record(k0, k1, dt, &[w.y], false, &mut [&mut tr.y_uncompensated]);
     }

@@ -230,21 +230,7 @@ fn install_panic_hook() {
 pub fn mount_playground(root: Element) -> Result<(), JsValue> {
     let opts = Options {
         plots: plot::ALL.to_vec(),
-        inputs: vec![
-            "g1",
-            "g2",
-            "q",
-            "Q",
-            "r1",
-            "r2",
-            "fault_time",
-            "fault_mode",
-            "severity",
-            "t_end",
-            "dt",
-            "plant_g1",
-            "plant_g2",
-        ],
+        inputs: FIELDS.to_vec(),
         compact: false,
         readonly: false,
         full: true,
