@@ -382,7 +382,6 @@ fn mount(root: Element, opts: Options, texts: HashMap<String, String>) -> usize 
                             "Real plant differing from the model (mismatch)",
                         ),
                     );
-                    append(&form, &d);
                     d
                 })
                 .clone()
@@ -472,6 +471,10 @@ fn mount(root: Element, opts: Options, texts: HashMap<String, String>) -> usize 
         messages.insert(field, msg);
     }
 
+    // The mismatch section goes last, whatever the order of the fields.
+    if let Some(d) = &advanced {
+        append(&form, d);
+    }
     let mut link = None;
     let toolbar = el(&doc, "div", "ftc-toolbar");
     if opts.full {
@@ -1019,9 +1022,12 @@ fn show_design(dom: &Dom, d: &Design, out: &Outcome, rebuild_panel: bool) {
             fmt(mm.max_estimate_error),
         );
         row(
-            "peak |u2|",
+            "peak |u2| over the samples",
             format!("{} at t = {} s", fmt(mm.peak_u2), fmt(mm.peak_u2_time)),
         );
+        if let Some(u) = mm.u2_after_fault {
+            row("u2 just after the fault, u2(t_f+)", fmt(u));
+        }
         append(m, &text(&doc, "h2", "", "After the fault"));
         append(m, &dl);
     }

@@ -36,6 +36,7 @@ test('the page loads with no console error and every plot draws', async () => {
     assert.equal(await page.getByLabel(l, { exact: true }).count(), 1, l);
   }
   assert.match(await page.textContent('.ftc-metrics'), /predicted 0\.0108/);
+  assert.match(await page.textContent('.ftc-metrics'), /u2\(t_f\+\)-74\.9/);
   assert.deepEqual(problems, []);
   await page.close();
 });
