@@ -64,18 +64,21 @@ fn facts(name: &str, field: &str, g: &Tf) -> BlockFacts {
     }
 }
 
-fn list(r: &[C64]) -> String {
+/// Roots as text for messages, to six significant digits: `-1, 2 + 3j`.
+pub(crate) fn list(r: &[C64]) -> String {
+    // Rounding through the exponent form keeps six digits at any magnitude
+    // and drops the noise of computed roots (100.0000000000001 reads 100).
+    let short = |x: f64| {
+        let v: f64 = format!("{x:.5e}").parse().unwrap_or(x);
+        format!("{v}")
+    };
     r.iter()
         .map(|z| {
             if z.im == 0.0 {
-                tf::fmt_num(z.re)
+                short(z.re)
             } else {
-                format!(
-                    "{} {} {}j",
-                    tf::fmt_num(z.re),
-                    if z.im < 0.0 { '-' } else { '+' },
-                    tf::fmt_num(z.im.abs())
-                )
+                let sign = if z.im < 0.0 { '-' } else { '+' };
+                format!("{} {sign} {}j", short(z.re), short(z.im.abs()))
             }
         })
         .collect::<Vec<_>>()
@@ -83,40 +86,28 @@ fn list(r: &[C64]) -> String {
 }
 
 /// F̂2 = q/G2 (eq. 35), or the error that says why it cannot be built.
-fn compensator_of(g2: &Tf, q: &Tf, errs: &mut Vec<Error>) -> Option<Tf> {
+fn compensator_of(g2: &Tf, q: &Tf) -> Result<Tf, Error> {
     if g2.is_zero() {
-        errs.push(
-            Error::new(
-                ErrorKind::Design,
-                "G2 is zero: plant 2 cannot take over, and q/G2 does not exist",
-            )
-            .in_field("g2"),
-        );
-        None
-    } else {
-        match q.div(&g2) {
-            Ok(c) if c.is_proper() => Some(c),
-            Ok(c) => {
-                let need = g2.relative_degree();
-                errs.push(
-                        Error::new(
-                            ErrorKind::Design,
-                            format!(
-                                "q/G2 = {c} is improper by {} degree(s): q needs relative degree at least {need} (that of G2), it has {}; try q = 1/(0.01*s+1)^{need}",
-                                -c.relative_degree(),
-                                q.relative_degree()
-                            ),
-                        )
-                        .in_field("q"),
-                    );
-                None
-            }
-            Err(e) => {
-                errs.push(e.in_field("q"));
-                None
-            }
-        }
+        return Err(Error::new(
+            ErrorKind::Design,
+            "G2 is zero: plant 2 cannot take over, and q/G2 does not exist",
+        )
+        .in_field("g2"));
     }
+    let c = q.div(g2).map_err(|e| e.in_field("q"))?;
+    if c.is_proper() {
+        return Ok(c);
+    }
+    let need = g2.relative_degree();
+    Err(Error::new(
+        ErrorKind::Design,
+        format!(
+            "q/G2 = {c} is improper by {} degree(s): q needs relative degree at least {need} (that of G2), it has {}; try q = 1/(0.01*s+1)^{need}",
+            -c.relative_degree(),
+            q.relative_degree()
+        ),
+    )
+    .in_field("q"))
 }
 
 impl Design {
@@ -189,7 +180,13 @@ impl Design {
             errs.push(improper("q", "q", qq));
         }
         let compensator = match (&g2, &q) {
-            (Some(g2), Some(q)) => compensator_of(g2, q, &mut errs),
+            (Some(g2), Some(q)) => match compensator_of(g2, q) {
+                Ok(c) => Some(c),
+                Err(e) => {
+                    errs.push(e);
+                    None
+                }
+            },
             _ => None,
         };
         let (Some(g1), Some(g2), Some(q), Some(q_est), Some(r1), Some(r2)) =

@@ -34,6 +34,15 @@ impl Mode {
         faulted: true,
         compensate: true,
     };
+    /// The uncompensated runs: F̂ = 0.
+    pub const HEALTHY_UNCOMPENSATED: Mode = Mode {
+        faulted: false,
+        compensate: false,
+    };
+    pub const FAULTED_UNCOMPENSATED: Mode = Mode {
+        faulted: true,
+        compensate: false,
+    };
 }
 
 /// The named signals of the loop.
@@ -185,18 +194,18 @@ impl System {
         let mut wires = None;
         let mut jumps = Vec::new();
         let mut exo = Vec::new();
+        // An ill-posed loop runs through q's and the plants' direct feedthroughs.
+        let field = if design.mismatch_g2() {
+            "plant_g2"
+        } else {
+            "q"
+        };
         for i in 0..4 {
             let mode = Mode {
                 faulted: i >= 2,
                 compensate: i % 2 == 1,
             };
             let (d, w, j, x) = diagram(design, mode)?;
-            // An ill-posed loop runs through q's and the plants' direct feedthroughs.
-            let field = if design.mismatch_g2() {
-                "plant_g2"
-            } else {
-                "q"
-            };
             modes.push(d.compile().map_err(|e| e.in_field(field))?);
             wires = Some(w);
             jumps = j;
@@ -342,14 +351,13 @@ impl<'a> Stepper<'a> {
                     self.advance_to(tj);
                     continue;
                 }
-                let before = ((tj / dt).ceil() as usize).saturating_sub(1);
-                let mut b = before;
-                while b as f64 * dt >= tj && b > 0 {
-                    b -= 1;
-                }
-                while ((b + 1) as f64) * dt < tj {
-                    b += 1;
-                }
+                // The step applies from tj on, so a sample exactly at tj comes after it.
+                let b = last_sample_at_or_before(tj, dt);
+                let b = if b as f64 * dt >= tj {
+                    b.saturating_sub(1)
+                } else {
+                    b
+                };
                 kend = kend.min(b.max(k));
             }
             self.advance_to(tk);
@@ -724,14 +732,6 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
     let tf = sc.fault_time;
     let kf = last_sample_at_or_before(tf, dt).min(n - 1);
     let w = sys.wires;
-    let uncomp = Mode {
-        faulted: false,
-        compensate: false,
-    };
-    let uncomp_f = Mode {
-        faulted: true,
-        compensate: false,
-    };
 
     // Nominal run up to the fault: the fault run shares it, and so does the
     // uncompensated run when d̂ is identically zero before the fault.
@@ -762,7 +762,7 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
         tr.y_uncompensated = with_prefix(&tr.y);
         at_fault.clone()
     } else {
-        let mut u = Stepper::new(sys, uncomp);
+        let mut u = Stepper::new(sys, Mode::HEALTHY_UNCOMPENSATED);
         u.record(0, kf, dt, &[w.y], true, &mut [&mut tr.y_uncompensated]);
         u.advance_to(tf.max(u.time()));
         u
@@ -779,7 +779,7 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
         let mut faulty = at_fault;
         faulty.set_mode(Mode::FAULTED);
         faulty.record(k0, k1, dt, &w.fault_run(), false, &mut tr.fault_run());
-        u_run.set_mode(uncomp_f);
+        u_run.set_mode(Mode::FAULTED_UNCOMPENSATED);
         u_run.record(k0, k1, dt, &[w.y], false, &mut [&mut tr.y_uncompensated]);
     }
     let mut broken = Stepper::new(sys, Mode::FAULTED);
@@ -795,27 +795,20 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
         )
         .in_field("t_end"));
     }
-    let metrics = Metrics {
-        u2_after_fault,
-        ..metrics(design, &traces, kf)
-    };
+    let metrics = metrics(design, &traces, kf, u2_after_fault);
     let mut warnings = design.warnings.clone();
     let healthy_poles = sys.loop_poles(Mode::HEALTHY);
     let faulted_poles = sys.loop_poles(Mode::FAULTED);
     if design.mismatch_g1() || design.mismatch_g2() {
         for (name, poles) in [("before", &healthy_poles), ("after", &faulted_poles)] {
-            let bad: Vec<String> = poles
-                .iter()
-                .filter(|p| p.re >= 0.0)
-                .map(|p| format!("{:.4}{:+.4}j", p.re, p.im))
-                .collect();
+            let bad: Vec<C64> = poles.iter().copied().filter(|p| p.re >= 0.0).collect();
             if !bad.is_empty() {
                 warnings.push(Warning {
                     field: if design.mismatch_g2() { "plant_g2" } else { "plant_g1" }.into(),
                     message: format!(
                         "with the real plant differing from the model, the u2–d̂ loop (loop gain q(1+Q)(1 − G2real/G2model)) \
                          is unstable {name} the fault: poles at {}",
-                        bad.join(", ")
+                        crate::design::list(&bad)
                     ),
                 });
             }
@@ -834,7 +827,7 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
     })
 }
 
-fn metrics(design: &Design, tr: &Traces, kf: usize) -> Metrics {
+fn metrics(design: &Design, tr: &Traces, kf: usize, u2_after_fault: Option<f64>) -> Metrics {
     let n = tr.t.len();
     let after = kf + 1..n;
     let stats = |a: &[f64], b: &[f64]| {
@@ -891,7 +884,7 @@ fn metrics(design: &Design, tr: &Traces, kf: usize) -> Metrics {
         max_estimate_error: max_est,
         peak_u2: peak,
         peak_u2_time: peak_t,
-        u2_after_fault: None,
+        u2_after_fault,
     }
 }
 
