@@ -608,7 +608,7 @@ fn mount(root: Element, opts: Options, texts: HashMap<String, String>) -> usize 
     }
     // Redraw (without re-simulating) when the handle's width changes.
     let on_resize = Closure::<dyn FnMut(js_sys::Array)>::new(move |_| {
-        with_instance(id, |dom, st, id| schedule(dom, st, id, false));
+        with_instance(id, |_, st, id| schedule(st, id, false));
     });
     if let Ok(ro) = web_sys::ResizeObserver::new(on_resize.as_ref().unchecked_ref()) {
         ro.observe(&root);
@@ -619,7 +619,7 @@ fn mount(root: Element, opts: Options, texts: HashMap<String, String>) -> usize 
         if let Ok(sc) = scenario_from(&st.texts) {
             open_mismatch_if_set(dom, &sc);
         }
-        schedule(dom, st, id, true)
+        schedule(st, id, true)
     });
     id
 }
@@ -641,7 +641,7 @@ fn on_edit(id: usize, field: &'static str, commit: bool) {
             }
             st.texts.insert(field.to_string(), v);
         }
-        schedule(dom, st, id, true);
+        schedule(st, id, true);
         if commit {
             st.entry_open = false;
         }
@@ -655,7 +655,7 @@ fn on_slider(id: usize, value: &str, commit: bool) {
             set_input_value(e, value);
         }
         st.texts.insert("fault_time".into(), value.to_string());
-        schedule(dom, st, id, true);
+        schedule(st, id, true);
         if commit {
             st.entry_open = false;
         }
@@ -663,7 +663,7 @@ fn on_slider(id: usize, value: &str, commit: bool) {
 }
 
 /// Coalesces bursts of edits into one re-simulation in the next animation frame.
-fn schedule(_dom: &Dom, st: &mut State, id: usize, resimulate: bool) {
+fn schedule(st: &mut State, id: usize, resimulate: bool) {
     st.resimulate |= resimulate;
     if st.frame_pending {
         return;
@@ -1097,7 +1097,7 @@ fn load_scenario(id: usize, sc: &Scenario) {
         }
         open_mismatch_if_set(dom, sc);
         st.edit_time = Some(perf_now());
-        schedule(dom, st, id, true);
+        schedule(st, id, true);
     });
 }
 
