@@ -1,12 +1,17 @@
 //! `ftc`: the command line of ftc-playground (the binary is src/bin/ftc.rs).
 //!
-//! Exit codes: 0 success, 2 bad input (the message on stderr starts with `error: `).
+//! Exit codes: 0 success, 2 bad input or a failed write (the message on stderr
+//! starts with `error: `). A closed stdout (`ftc simulate | head -1`) ends the
+//! command quietly with 0, as ripgrep does.
 
 use crate::analysis::analyze;
 use crate::design::Design;
 use crate::error::Error;
 use crate::scenario::Scenario;
 use crate::simulate;
+use std::ffi::OsString;
+use std::io::{self, BufWriter, Read, Write};
+use std::ops::RangeInclusive;
 use std::process::ExitCode;
 
 const USAGE: &str = "usage:
@@ -16,21 +21,59 @@ const USAGE: &str = "usage:
   ftc bench [FLAGS] [--reps N]        time the full re-simulation, as JSON
   ftc plot --figure N [--format svg|png] [--out FILE] [FLAGS]   a figure of the paper (2, 3, 4, 5 recovery, 6 u2)
 
-FLAGS (defaults: the paper's example)
+FLAGS (defaults: the paper's example; --flag VALUE or --flag=VALUE)
   --g1 E --g2 E --q E --Q E --r1 E --r2 E --fault-time T --fault-mode output-loss|actuator-loss
   --severity S --plant-g1 E --plant-g2 E --t-end T --dt H --scenario FILE.json";
 
+/// `--reps` of `ftc bench`: at least one timing, and a bound so the timings fit in memory.
+const REPS: RangeInclusive<usize> = 1..=100_000;
+/// `--figure` of `ftc plot`.
+const FIGURES: RangeInclusive<u32> = 2..=6;
+/// A scenario is a small JSON object; a larger file is a mistake (or /dev/zero).
+const MAX_SCENARIO_BYTES: usize = 1 << 20;
+
+/// One line on stderr. A failed write is ignored: there is nowhere left to say
+/// so, and `eprintln!` would panic.
+fn say(line: &str) {
+    let _ = writeln!(io::stderr().lock(), "{line}");
+}
+
 fn fail(e: &Error, text: Option<&str>) -> ExitCode {
-    eprintln!("error: {e}");
+    say(&format!("error: {e}"));
     if let Some(m) = text.and_then(|t| e.marked(t)) {
-        eprintln!("{m}");
+        say(&m);
     }
     ExitCode::from(2)
 }
 
 fn usage_error(msg: &str) -> ExitCode {
-    eprintln!("error: {msg}\n{USAGE}");
+    say(&format!("error: {msg}\n{USAGE}"));
     ExitCode::from(2)
+}
+
+/// The end of a command whose output could not be written.
+fn write_failed(e: io::Error) -> ExitCode {
+    if e.kind() == io::ErrorKind::BrokenPipe {
+        // The reader has what it wanted; not an error.
+        return ExitCode::SUCCESS;
+    }
+    say(&format!("error: cannot write output: {e}"));
+    ExitCode::from(2)
+}
+
+fn put(r: io::Result<()>) -> Result<(), ExitCode> {
+    r.map_err(write_failed)
+}
+
+/// Writes `v` as one line of JSON (pretty: indented).
+fn put_json(out: &mut dyn Write, v: &impl serde::Serialize, pretty: bool) -> Result<(), ExitCode> {
+    let r = if pretty {
+        serde_json::to_writer_pretty(&mut *out, v)
+    } else {
+        serde_json::to_writer(&mut *out, v)
+    };
+    // serde_json hands an io error back unchanged through this conversion.
+    put(r.map_err(io::Error::from).and_then(|()| writeln!(out)))
 }
 
 struct Opts {
@@ -41,7 +84,68 @@ struct Opts {
     out: Option<String>,
 }
 
-fn parse_flags(args: &[String]) -> Result<Opts, ExitCode> {
+/// The flags a command takes besides `--scenario` and the scenario's fields.
+fn own_flags(cmd: &str) -> &'static [&'static str] {
+    match cmd {
+        "simulate" => &["format"],
+        "bench" => &["reps"],
+        "plot" => &["figure", "format", "out"],
+        _ => &[],
+    }
+}
+
+/// The scenario field a flag sets (`--fault-time` sets `fault_time`), if it is one.
+fn field_of(name: &str) -> Option<String> {
+    let field = match name {
+        "Q" => "Q".to_string(),
+        other => other.replace('-', "_"),
+    };
+    crate::scenario::FIELDS
+        .contains(&field.as_str())
+        .then_some(field)
+}
+
+fn is_flag(cmd: &str, name: &str) -> bool {
+    name == "scenario" || own_flags(cmd).contains(&name) || field_of(name).is_some()
+}
+
+/// Reads a scenario file, refusing directories, files over [`MAX_SCENARIO_BYTES`]
+/// and text that is not UTF-8.
+fn read_scenario(path: &str) -> Result<String, String> {
+    let cannot = |e: io::Error| format!("scenario: cannot read {path}: {e}");
+    let file = std::fs::File::open(path).map_err(cannot)?;
+    if file.metadata().map_err(cannot)?.is_dir() {
+        return Err(format!("scenario: {path} is a directory, not a JSON file"));
+    }
+    let mut bytes = Vec::new();
+    // `take` bounds the read even when the size is unknown (a pipe, /dev/zero).
+    file.take(MAX_SCENARIO_BYTES as u64 + 1)
+        .read_to_end(&mut bytes)
+        .map_err(cannot)?;
+    if bytes.len() > MAX_SCENARIO_BYTES {
+        return Err(format!(
+            "scenario: {path} is larger than 1 MiB; a scenario is a small JSON object"
+        ));
+    }
+    String::from_utf8(bytes).map_err(|_| format!("scenario: {path} is not UTF-8 text"))
+}
+
+/// A whole number in `range`, or a usage error naming the flag and the range.
+fn bounded<T>(flag: &str, value: &str, range: RangeInclusive<T>) -> Result<T, ExitCode>
+where
+    T: std::str::FromStr + PartialOrd + std::fmt::Display,
+{
+    match value.trim().parse::<T>() {
+        Ok(v) if range.contains(&v) => Ok(v),
+        _ => Err(usage_error(&format!(
+            "--{flag} takes a whole number from {} to {}, not '{value}'",
+            range.start(),
+            range.end()
+        ))),
+    }
+}
+
+fn parse_flags(cmd: &str, args: &[String]) -> Result<Opts, ExitCode> {
     let mut o = Opts {
         scenario: Scenario::default(),
         format: None,
@@ -52,51 +156,61 @@ fn parse_flags(args: &[String]) -> Result<Opts, ExitCode> {
     let mut sets: Vec<(String, String)> = Vec::new();
     let mut i = 0;
     while i < args.len() {
-        let flag = args[i].as_str();
-        let Some(value) = args.get(i + 1).cloned() else {
-            return Err(usage_error(&format!("{flag} needs a value")));
+        let arg = args[i].as_str();
+        i += 1;
+        let Some(body) = arg.strip_prefix("--").filter(|b| !b.is_empty()) else {
+            return Err(usage_error(&format!("unexpected argument '{arg}'")));
         };
-        i += 2;
-        match flag {
-            "--scenario" => {
-                let text = std::fs::read_to_string(&value).map_err(|e| {
-                    eprintln!("error: scenario: cannot read {value}: {e}");
+        // `--flag=value` or `--flag value`.
+        let (name, inline) = match body.split_once('=') {
+            Some((n, v)) => (n, Some(v.to_string())),
+            None => (body, None),
+        };
+        if !is_flag(cmd, name) {
+            let msg = if is_flag("plot", name) || is_flag("bench", name) {
+                format!("{cmd} does not take --{name}")
+            } else {
+                format!("unknown flag --{name}")
+            };
+            return Err(usage_error(&msg));
+        }
+        let value = match inline {
+            Some(v) => v,
+            None => {
+                // A flag right after a flag means the value was left out.
+                let next = args.get(i).filter(|v| {
+                    !v.strip_prefix("--")
+                        .is_some_and(|n| is_flag(cmd, n.split('=').next().unwrap_or(n)))
+                });
+                let Some(v) = next else {
+                    return Err(usage_error(&format!("--{name} needs a value")));
+                };
+                i += 1;
+                v.clone()
+            }
+        };
+        match name {
+            "scenario" => {
+                let text = read_scenario(&value).map_err(|msg| {
+                    say(&format!("error: {msg}"));
                     ExitCode::from(2)
                 })?;
                 o.scenario = Scenario::from_json(&text).map_err(|e| fail(&e, None))?;
             }
-            "--format" => o.format = Some(value),
-            "--out" => o.out = Some(value),
-            "--reps" => {
-                o.reps = value
-                    .parse()
-                    .map_err(|_| usage_error("--reps takes a whole number"))?
+            "format" => o.format = Some(value),
+            "out" => {
+                if value.is_empty() {
+                    return Err(usage_error("--out needs a file name"));
+                }
+                o.out = Some(value)
             }
-            "--figure" => {
-                o.figure = Some(
-                    value
-                        .parse()
-                        .map_err(|_| usage_error("--figure takes 2, 3, 4, 5 or 6"))?,
-                )
-            }
-            f if f.starts_with("--") => {
-                let field = match &f[2..] {
-                    "Q" => "Q".to_string(),
-                    other => other.replace('-', "_"),
-                };
-                sets.push((field, value));
-            }
-            _ => return Err(usage_error(&format!("unexpected argument '{flag}'"))),
+            "reps" => o.reps = bounded("reps", &value, REPS)?,
+            "figure" => o.figure = Some(bounded("figure", &value, FIGURES)?),
+            _ => sets.extend(field_of(name).map(|f| (f, value))),
         }
     }
     // Flags override the scenario file, whatever their order.
     for (field, value) in sets {
-        if !crate::scenario::FIELDS.contains(&field.as_str()) {
-            return Err(usage_error(&format!(
-                "unknown flag --{}",
-                field.replace('_', "-")
-            )));
-        }
         o.scenario
             .set(&field, &value)
             .map_err(|e| fail(&e, Some(&value)))?;
@@ -107,91 +221,108 @@ fn parse_flags(args: &[String]) -> Result<Opts, ExitCode> {
 fn design(sc: &Scenario) -> Result<Design, ExitCode> {
     Design::build(sc).map_err(|errs| {
         for e in &errs {
-            eprintln!("error: {e}");
+            say(&format!("error: {e}"));
             if let Some(m) = e.marked(&sc.get(&e.field)) {
-                eprintln!("{m}");
+                say(&m);
             }
         }
         ExitCode::from(2)
     })
 }
 
-fn run(args: Vec<String>) -> Result<(), ExitCode> {
+fn run(args: &[String], out: &mut dyn Write) -> Result<(), ExitCode> {
     let Some(cmd) = args.first() else {
         return Err(usage_error("no command given"));
     };
     let rest = &args[1..];
+    if rest.iter().any(|a| a == "--help" || a == "-h") {
+        return put(writeln!(out, "{USAGE}"));
+    }
     match cmd.as_str() {
         "analyze" => {
             let [text] = rest else {
                 return Err(usage_error("analyze takes one expression in quotes"));
             };
             let g = crate::tf::parse(text).map_err(|e| fail(&e, Some(text)))?;
-            println!(
-                "{}",
-                serde_json::to_string(&analyze(&g)).unwrap_or_default()
-            );
+            put_json(out, &analyze(&g), false)?;
         }
         "simulate" => {
-            let o = parse_flags(rest)?;
+            let o = parse_flags(cmd, rest)?;
+            let format = o.format.as_deref().unwrap_or("csv");
+            if !matches!(format, "csv" | "json") {
+                return Err(usage_error(&format!(
+                    "unknown format '{format}': use csv or json"
+                )));
+            }
             let d = design(&o.scenario)?;
-            let out = simulate::simulate(&d).map_err(|e| fail(&e, None))?;
-            match o.format.as_deref().unwrap_or("csv") {
-                "csv" => print!("{}", out.traces.to_csv()),
-                "json" => println!("{}", serde_json::to_string(&out.traces).unwrap_or_default()),
-                f => {
-                    return Err(usage_error(&format!(
-                        "unknown format '{f}': use csv or json"
-                    )))
-                }
+            let sim = simulate::simulate(&d).map_err(|e| fail(&e, None))?;
+            if format == "csv" {
+                put(out.write_all(sim.traces.to_csv().as_bytes()))?;
+            } else {
+                put_json(out, &sim.traces, false)?;
             }
         }
         "report" => {
-            let o = parse_flags(rest)?;
+            let o = parse_flags(cmd, rest)?;
             let d = design(&o.scenario)?;
-            let out = simulate::simulate(&d).map_err(|e| fail(&e, None))?;
+            let sim = simulate::simulate(&d).map_err(|e| fail(&e, None))?;
             let report = serde_json::json!({
                 "scenario": o.scenario,
                 "blocks": d.blocks(),
-                "warnings": out.warnings,
-                "metrics": out.metrics,
-                "loop_poles": out.loop_poles,
-                "states": out.states,
-                "samples": out.traces.t.len(),
+                "warnings": sim.warnings,
+                "metrics": sim.metrics,
+                "loop_poles": sim.loop_poles,
+                "states": sim.states,
+                "samples": sim.traces.t.len(),
             });
-            println!(
-                "{}",
-                serde_json::to_string_pretty(&report).unwrap_or_default()
-            );
+            put_json(out, &report, true)?;
         }
         "bench" => {
-            let o = parse_flags(rest)?;
-            let stats =
-                crate::bench::run(&o.scenario, o.reps.max(1)).map_err(|e| fail(&e, None))?;
-            println!("{}", serde_json::to_string(&stats).unwrap_or_default());
+            let o = parse_flags(cmd, rest)?;
+            let stats = crate::bench::run(&o.scenario, o.reps).map_err(|e| fail(&e, None))?;
+            put_json(out, &stats, false)?;
         }
         "plot" => {
-            let o = parse_flags(rest)?;
+            let o = parse_flags(cmd, rest)?;
             let fig = o.figure.unwrap_or(4);
             let format = o.format.clone().unwrap_or_else(|| "svg".into());
             let d = design(&o.scenario)?;
-            let out = simulate::simulate(&d).map_err(|e| fail(&e, None))?;
+            let sim = simulate::simulate(&d).map_err(|e| fail(&e, None))?;
             let path = o
                 .out
                 .clone()
                 .unwrap_or_else(|| format!("figure{fig}.{format}"));
-            crate::plot::write_file(&out, &o.scenario, fig, &format, &path)
+            crate::plot::write_file(&sim, &o.scenario, fig, &format, &path)
                 .map_err(|e| fail(&e, None))?;
-            eprintln!("wrote {path}");
+            say(&format!("wrote {path}"));
         }
-        "help" | "--help" | "-h" => println!("{USAGE}"),
+        "help" | "--help" | "-h" => put(writeln!(out, "{USAGE}"))?,
         other => return Err(usage_error(&format!("unknown command '{other}'"))),
     }
     Ok(())
 }
 
+/// The arguments as text; one that is not UTF-8 is a usage error, not a panic.
+fn utf8_args(args: impl Iterator<Item = OsString>) -> Result<Vec<String>, ExitCode> {
+    args.enumerate()
+        .map(|(i, a)| {
+            a.into_string().map_err(|a| {
+                usage_error(&format!(
+                    "argument {} is not valid UTF-8: {}",
+                    i + 1,
+                    a.to_string_lossy()
+                ))
+            })
+        })
+        .collect()
+}
+
 pub fn main() -> ExitCode {
-    match run(std::env::args().skip(1).collect()) {
+    let mut out = BufWriter::new(io::stdout().lock());
+    let result = utf8_args(std::env::args_os().skip(1))
+        .and_then(|args| run(&args, &mut out))
+        .and_then(|()| put(out.flush()));
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(code) => code,
     }

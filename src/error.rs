@@ -68,7 +68,7 @@ impl Error {
     /// Moves the span right by `offset` bytes (the text had a prefix removed).
     pub fn shifted(mut self, offset: usize) -> Error {
         if let Some((a, b)) = self.span {
-            self.span = Some((a + offset, b + offset));
+            self.span = Some((a.saturating_add(offset), b.saturating_add(offset)));
         }
         self
     }
@@ -93,15 +93,62 @@ impl Error {
     }
 
     /// Two lines for a terminal: the input, and carets under the offending range.
+    ///
+    /// Any span is accepted: it is ordered, clamped to the text, and widened to
+    /// whole characters (a span inside a character marks that character). A text
+    /// longer than [`MARK_WIDTH`] characters is cut to a window around the span,
+    /// with `…` on each cut side. Columns count characters, not bytes.
     pub fn marked(&self, text: &str) -> Option<String> {
         let (a, b) = self.span?;
-        let a = a.min(text.len());
-        let b = b.clamp(a, text.len());
-        let pad = text[..a].chars().count();
-        let width = text[a..b].chars().count().max(1);
-        Some(format!("{text}\n{}{}", " ".repeat(pad), "^".repeat(width)))
+        let (a, b) = (a.min(b), a.max(b));
+        // Character indices: `ca` floors `a`, `cb` ceils `b`.
+        let ca = text
+            .char_indices()
+            .take_while(|&(i, c)| i + c.len_utf8() <= a)
+            .count();
+        let cb = text.char_indices().take_while(|&(i, _)| i < b).count();
+        // A tab or newline would move the carets off their characters.
+        let chars: Vec<char> = text
+            .chars()
+            .map(|c| if c.is_control() { ' ' } else { c })
+            .collect();
+        let n = chars.len();
+        let (start, end) = if n <= MARK_WIDTH {
+            (0, n)
+        } else {
+            // Room for the two ellipses; centre the span, or show its start when it is wide.
+            let w = MARK_WIDTH - 2;
+            let len = cb - ca;
+            let start = if len + 2 * MARK_CONTEXT <= w {
+                ca.saturating_sub((w - len) / 2)
+            } else {
+                ca.saturating_sub(MARK_CONTEXT)
+            };
+            let start = start.min(n - w);
+            (start, start + w)
+        };
+        let lo = ca.clamp(start, end);
+        let hi = cb.clamp(lo, end);
+        let cut_left = start > 0;
+        let mut line = String::new();
+        if cut_left {
+            line.push('…');
+        }
+        line.extend(&chars[start..end]);
+        if end < n {
+            line.push('…');
+        }
+        let pad = usize::from(cut_left) + (lo - start);
+        let width = (hi - lo).max(1);
+        Some(format!("{line}\n{}{}", " ".repeat(pad), "^".repeat(width)))
     }
 }
+
+/// Texts up to this many characters are shown whole by [`Error::marked`];
+/// longer ones are cut to a window this wide, ellipses included.
+pub const MARK_WIDTH: usize = 80;
+/// Characters kept before a span too wide to centre in the window.
+const MARK_CONTEXT: usize = 10;
 
 impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {

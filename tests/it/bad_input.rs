@@ -146,3 +146,34 @@ check! {
         assert!(count > 3000);
     }
 }
+
+check! {
+    fn errors_in_multibyte_text_mark_their_place_without_panic() {
+        // Every string up to length 3 over characters of one to four bytes.
+        let alphabet: Vec<char> = "s1(+^é✓😀−\t".chars().collect();
+        let mut texts = vec![String::new()];
+        for _ in 0..3 {
+            let longer: Vec<String> = texts
+                .iter()
+                .flat_map(|t| alphabet.iter().map(move |&c| format!("{t}{c}")))
+                .collect();
+            texts.extend(longer);
+            texts.dedup();
+        }
+        let mut marked = 0;
+        for text in &texts {
+            for e in [parse(text).err(), ftc_playground::signal::parse(text).err()]
+                .into_iter()
+                .flatten()
+            {
+                if let Some(m) = e.marked(text) {
+                    let (line, carets) = m.split_once('\n').expect("two lines");
+                    assert_eq!(line.chars().count(), text.chars().count(), "{text:?}");
+                    assert!(carets.trim_start().starts_with('^'), "{text:?}: {m}");
+                    marked += 1;
+                }
+            }
+        }
+        assert!(marked > 500, "{marked}");
+    }
+}

@@ -1,8 +1,14 @@
 //! The `ftc` binary: output formats, exit codes, error lines.
 
-use std::process::Command;
+use std::ffi::OsStr;
+use std::io::Read;
+use std::process::{Command, Stdio};
 
 fn ftc(args: &[&str]) -> (i32, String, String) {
+    ftc_os(&args.iter().map(OsStr::new).collect::<Vec<_>>())
+}
+
+fn ftc_os(args: &[&OsStr]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_ftc"))
         .args(args)
         .output()
@@ -12,6 +18,18 @@ fn ftc(args: &[&str]) -> (i32, String, String) {
         String::from_utf8_lossy(&out.stdout).into(),
         String::from_utf8_lossy(&out.stderr).into(),
     )
+}
+
+/// A usage or input error: exit 2, nothing on stdout, no panic, `phrases` in the message.
+fn refused(args: &[&str], phrases: &[&str]) {
+    let (code, out, err) = ftc(args);
+    assert_eq!(code, 2, "{args:?}: {err}");
+    assert!(out.is_empty(), "{args:?}: {out}");
+    assert!(err.starts_with("error: "), "{args:?}: {err}");
+    assert!(!err.contains("panicked"), "{args:?}: {err}");
+    for p in phrases {
+        assert!(err.contains(p), "{args:?}: {err:?} lacks {p:?}");
+    }
 }
 
 check! {
@@ -76,5 +94,142 @@ check! {
         assert_eq!(code, 0);
         let v: serde_json::Value = serde_json::from_str(&out).unwrap();
         assert!(v["metrics"]["predicted_error_amplitude"].as_f64().unwrap() > 0.0);
+    }
+}
+
+check! {
+    fn a_closed_pipe_ends_quietly_with_success() {
+        // The default scenario's CSV is megabytes, far more than a pipe holds.
+        for args in [&["simulate"][..], &["simulate", "--format", "json"]] {
+            let mut child = Command::new(env!("CARGO_BIN_EXE_ftc"))
+                .args(args)
+                .stdout(Stdio::piped())
+                .stderr(Stdio::piped())
+                .spawn()
+                .expect("ftc starts");
+            let mut stdout = child.stdout.take().expect("piped");
+            let mut head = [0u8; 16];
+            stdout.read_exact(&mut head).expect("output starts");
+            drop(stdout); // as `head -c 16` does
+            let out = child.wait_with_output().expect("ftc ends");
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert!(out.status.success(), "{args:?}: {:?} {err}", out.status);
+            assert!(err.is_empty(), "{args:?}: {err}");
+        }
+    }
+}
+
+check! {
+    fn a_failed_write_is_an_error() {
+        let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") else {
+            return; // no /dev/full on this system
+        };
+        let out = Command::new(env!("CARGO_BIN_EXE_ftc"))
+            .args(["simulate", "--t-end", "2", "--fault-time", "1"])
+            .stdout(full)
+            .output()
+            .expect("ftc runs");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.starts_with("error: cannot write output: "), "{err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}
+
+check! {
+    fn numeric_flags_are_bounded() {
+        for reps in ["18446744073709551615", "99999999999999999999999", "0", "-1", "100001", "2.5", "", "x"] {
+            refused(&["bench", "--reps", reps], &["--reps", "1 to 100000"]);
+        }
+        for fig in ["99999999999", "4294967296", "0", "1", "7", "-4", "", "four"] {
+            refused(&["plot", "--figure", fig], &["--figure", "2 to 6"]);
+        }
+        let (code, out, err) = ftc(&["bench", "--reps", "1", "--t-end", "1", "--fault-time", "0.5", "--dt", "0.01"]);
+        assert_eq!(code, 0, "{err}");
+        assert!(serde_json::from_str::<serde_json::Value>(&out).is_ok(), "{out}");
+    }
+}
+
+check! {
+    fn odd_arguments_are_usage_errors() {
+        refused(&[], &["no command given", "usage:"]);
+        refused(&[""], &["unknown command ''"]);
+        refused(&["frobnicate"], &["unknown command 'frobnicate'"]);
+        refused(&["analyze"], &["one expression"]);
+        refused(&["analyze", "s", "s"], &["one expression"]);
+        refused(&["simulate", "--g1"], &["--g1 needs a value"]);
+        refused(&["simulate", "--g1", "--g2", "1"], &["--g1 needs a value"]);
+        refused(&["simulate", "--t-end", "--dt=0.1"], &["--t-end needs a value"]);
+        refused(&["simulate", "--bogus"], &["unknown flag --bogus"]);
+        refused(&["simulate", "--bogus", "1"], &["unknown flag --bogus"]);
+        refused(&["simulate", "--"], &["unexpected argument '--'"]);
+        refused(&["simulate", "foo"], &["unexpected argument 'foo'"]);
+        refused(&["simulate", "-x"], &["unexpected argument '-x'"]);
+        refused(&["report", "--format", "json"], &["report does not take --format"]);
+        refused(&["simulate", "--reps", "3"], &["simulate does not take --reps"]);
+        refused(&["simulate", "--format", ""], &["unknown format ''"]);
+        refused(&["simulate", "--format", "xml"], &["unknown format 'xml'"]);
+        refused(&["plot", "--out", ""], &["--out needs a file name"]);
+        refused(&["plot", "--out="], &["--out needs a file name"]);
+        refused(&["simulate", "--fault-time", ""], &["fault_time: '' is not a number"]);
+        refused(&["simulate", "--g1", ""], &["g1: ", "empty"]);
+        refused(&["simulate", "--g1", "1/(s−1"], &["g1: ", "^"]);
+        refused(&["simulate", "--fault-mode", ""], &["unknown fault mode"]);
+        // `--flag=value` is the same as `--flag value`.
+        let short = ["--t-end", "1", "--fault-time", "0.5", "--dt", "0.1"];
+        let (code, spaced, _) = ftc(&[&["simulate"][..], &short].concat());
+        assert_eq!(code, 0);
+        let (code, joined, _) = ftc(&["simulate", "--t-end=1", "--fault-time=0.5", "--dt=0.1"]);
+        assert_eq!(code, 0);
+        assert_eq!(spaced, joined);
+        // Help anywhere is help, on stdout.
+        for args in [&["help"][..], &["--help"], &["simulate", "--help"], &["bench", "-h"]] {
+            let (code, out, err) = ftc(args);
+            assert_eq!(code, 0, "{args:?}: {err}");
+            assert!(out.starts_with("usage:"), "{args:?}: {out}");
+        }
+    }
+}
+
+#[cfg(unix)]
+check! {
+    fn arguments_that_are_not_utf8_are_refused() {
+        use std::os::unix::ffi::OsStrExt;
+        let bad = OsStr::from_bytes(b"1/(s+\xff)");
+        for args in [&[OsStr::new("analyze"), bad][..], &[OsStr::new("simulate"), OsStr::new("--g1"), bad]] {
+            let (code, out, err) = ftc_os(args);
+            assert_eq!(code, 2, "{err}");
+            assert!(out.is_empty());
+            assert!(err.starts_with("error: argument ") && err.contains("not valid UTF-8"), "{err}");
+            assert!(!err.contains("panicked"), "{err}");
+        }
+    }
+}
+
+check! {
+    fn scenario_files_that_cannot_be_read_are_errors() {
+        let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli-scenario");
+        std::fs::create_dir_all(&dir).unwrap();
+        let d = dir.to_str().unwrap();
+        refused(&["simulate", "--scenario", d], &["scenario: ", "is a directory"]);
+        refused(&["simulate", "--scenario", "/no/such/file.json"], &["scenario: cannot read /no/such/file.json"]);
+        refused(&["simulate", "--scenario", ""], &["scenario: cannot read"]);
+        let huge = dir.join("huge.json");
+        std::fs::write(&huge, vec![b' '; (1 << 20) + 1]).unwrap();
+        refused(&["simulate", "--scenario", huge.to_str().unwrap()], &["larger than 1 MiB"]);
+        let latin1 = dir.join("latin1.json");
+        std::fs::write(&latin1, b"{\"g1\": \"\xe9\"}").unwrap();
+        refused(&["simulate", "--scenario", latin1.to_str().unwrap()], &["not UTF-8"]);
+        let broken = dir.join("broken.json");
+        std::fs::write(&broken, "{\"g1\": ").unwrap();
+        refused(&["report", "--scenario", broken.to_str().unwrap()], &["scenario: ", "not valid"]);
+        // Exactly 1 MiB is still read (and here is a valid scenario padded with spaces).
+        let padded = dir.join("padded.json");
+        let mut text = b"{\"t_end\": 1, \"fault_time\": 0.5, \"dt\": 0.1}".to_vec();
+        text.resize(1 << 20, b' ');
+        std::fs::write(&padded, text).unwrap();
+        let (code, out, err) = ftc(&["report", "--scenario", padded.to_str().unwrap()]);
+        assert_eq!(code, 0, "{err}");
+        assert!(out.contains("\"samples\": 11"), "{out}");
     }
 }

@@ -22,6 +22,7 @@ macro_rules! check {
 }
 
 mod bad_input;
+mod caret;
 #[cfg(not(target_arch = "wasm32"))]
 mod cli;
 mod closed_form;
