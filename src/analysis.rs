@@ -23,6 +23,8 @@ pub struct Analysis {
     pub cancelled: Vec<[f64; 2]>,
     /// Cancelled roots in the closed right half plane: hidden unstable modes.
     pub hidden_unstable: Vec<[f64; 2]>,
+    /// [zero, pole] pairs within 0.1 % of each other that were not cancelled.
+    pub near_cancellations: Vec<[[f64; 2]; 2]>,
 }
 
 pub fn analyze(g: &Tf) -> Analysis {
@@ -40,5 +42,10 @@ pub fn analyze(g: &Tf) -> Analysis {
         dc_gain: g.dc_gain(),
         cancelled: roots_json(g.cancelled()),
         hidden_unstable: roots_json(&g.hidden_unstable()),
+        near_cancellations: g
+            .near_cancellations()
+            .iter()
+            .map(|(z, p)| [[z.re, z.im], [p.re, p.im]])
+            .collect(),
     }
 }

@@ -238,6 +238,17 @@ impl Design {
                     ),
                 );
             }
+            if let Some((z, p)) = g.near_cancellations().first() {
+                warn(
+                    field,
+                    format!(
+                        "{name} has a zero at {} and a pole at {} within 0.1 % of each other, kept apart: they do not \
+                         cancel to double precision, and the response near them is sensitive to every digit",
+                        list(&[*z]),
+                        list(&[*p])
+                    ),
+                );
+            }
             let hidden = g.hidden_unstable();
             if !hidden.is_empty() {
                 warn(

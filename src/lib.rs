@@ -14,6 +14,7 @@ pub mod error;
 pub mod expr;
 pub mod plot;
 pub mod poly;
+pub mod roots;
 pub mod scenario;
 pub mod signal;
 pub mod simulate;

@@ -83,12 +83,21 @@ impl Poly {
             .fold(C64::new(0.0, 0.0), |acc, &a| acc * s + a)
     }
 
+    /// The sum; a leading coefficient that is rounding noise of a cancellation
+    /// (`(s+1) - s` in floating point) is dropped, judged against its own two
+    /// terms, so a small but real one (`1e-16 s^2`) stays.
     pub fn add(&self, o: &Poly) -> Poly {
         let n = self.c.len().max(o.c.len());
-        let c = (0..n)
-            .map(|i| self.c.get(i).unwrap_or(&0.0) + o.c.get(i).unwrap_or(&0.0))
-            .collect();
-        Poly::from_asc(c).cleaned()
+        let term = |p: &Poly, i: usize| p.c.get(i).copied().unwrap_or(0.0);
+        let mut c: Vec<f64> = (0..n).map(|i| term(self, i) + term(o, i)).collect();
+        while let Some(i) = c.len().checked_sub(1) {
+            let scale = term(self, i).abs() + term(o, i).abs();
+            if c[i] != 0.0 && c[i].abs() > 4.0 * f64::EPSILON * scale {
+                break;
+            }
+            c.pop();
+        }
+        Poly::from_asc(c)
     }
     pub fn sub(&self, o: &Poly) -> Poly {
         self.add(&o.scale(-1.0))
@@ -147,19 +156,6 @@ impl Poly {
         self.c.iter().map(|a| a.abs()).sum()
     }
 
-    /// Drops a leading coefficient that is rounding noise left by a subtraction
-    /// (`(s+1) - s` computed in floating point), so no spurious root at infinity appears.
-    fn cleaned(mut self) -> Poly {
-        let tol = 8.0 * f64::EPSILON * self.norm1();
-        while self.c.len() > 1 && self.c.last().is_some_and(|a| a.abs() <= tol) {
-            self.c.pop();
-        }
-        if self.c.len() == 1 && self.c[0] == 0.0 {
-            self.c.clear();
-        }
-        self
-    }
-
     /// All roots, with multiplicity: complex pairs exactly conjugate, real roots
     /// with zero imaginary part, sorted by real part then imaginary part (upper first).
     pub fn roots(&self) -> Vec<C64> {
@@ -170,125 +166,12 @@ impl Poly {
         c.drain(..zeros);
         roots.extend(std::iter::repeat(C64::new(0.0, 0.0)).take(zeros));
         let p = Poly::from_asc(c);
-        let n = p.degree();
-        if p.is_zero() || n == 0 {
-            sort_roots(&mut roots);
-            return roots;
+        if !p.is_zero() && p.degree() > 0 {
+            roots.extend(crate::roots::find(&p.c));
         }
-        let lead = p.lead();
-        let mut m = DMatrix::<f64>::zeros(n, n);
-        for j in 0..n {
-            m[(0, j)] = -p.c[n - 1 - j] / lead;
-        }
-        for i in 1..n {
-            m[(i, i - 1)] = 1.0;
-        }
-        balance(&mut m);
-        let raw: Vec<C64> = m.complex_eigenvalues().iter().copied().collect();
-        let mut found = cluster(raw, &p);
-        roots.append(&mut found);
         sort_roots(&mut roots);
         roots
     }
-}
-
-/// Newton steps on a computed eigenvalue while they make |p(z)| smaller.
-fn refine(p: &Poly, dp: &Poly, mut z: C64) -> C64 {
-    let mut fz = p.eval_c(z).norm();
-    for _ in 0..30 {
-        let d = dp.eval_c(z);
-        if d.norm() == 0.0 {
-            break;
-        }
-        let next = z - p.eval_c(z) / d;
-        let fnext = p.eval_c(next).norm();
-        if !(fnext < fz) {
-            break;
-        }
-        z = next;
-        fz = fnext;
-    }
-    z
-}
-
-/// Replaces each cluster of computed roots (a multiple root comes out as a small
-/// ring) by its mean, which is accurate where the members are not, and makes
-/// complex pairs exact conjugates.
-fn cluster(raw: Vec<C64>, p: &Poly) -> Vec<C64> {
-    let n = raw.len();
-    let mut group = vec![usize::MAX; n];
-    let mut groups: Vec<Vec<usize>> = Vec::new();
-    for i in 0..n {
-        if group[i] != usize::MAX {
-            continue;
-        }
-        let g = groups.len();
-        let mut members = vec![i];
-        group[i] = g;
-        let mut k = 0;
-        while k < members.len() {
-            let zi = raw[members[k]];
-            for j in 0..n {
-                if group[j] == usize::MAX && (raw[j] - zi).norm() <= 1e-3 * zi.norm().max(1.0) {
-                    group[j] = g;
-                    members.push(j);
-                }
-            }
-            k += 1;
-        }
-        groups.push(members);
-    }
-    let mut out = Vec::with_capacity(n);
-    for members in &groups {
-        let mean = members.iter().map(|&i| raw[i]).sum::<C64>() / members.len() as f64;
-        // Distinct close roots leave p(mean) well above rounding level; a true
-        // multiple root does not.
-        let scale: f64 = p
-            .asc()
-            .iter()
-            .enumerate()
-            .map(|(i, c)| c.abs() * mean.norm().powi(i as i32))
-            .sum();
-        let multiple = members.len() > 1 && p.eval_c(mean).norm() <= 64.0 * f64::EPSILON * scale;
-        // Newton sharpens simple roots; near a multiple root it only wanders.
-        let dp = p.derivative();
-        for &i in members {
-            out.push(if multiple {
-                mean
-            } else {
-                refine(p, &dp, raw[i])
-            });
-        }
-    }
-    // Real roots: an imaginary part at rounding level is noise.
-    for z in out.iter_mut() {
-        if z.im.abs() <= 1e-12 * z.norm().max(1e-300) {
-            z.im = 0.0;
-        }
-    }
-    // Pair each root above the axis with the nearest one below, and make them exact conjugates.
-    let mut used = vec![false; out.len()];
-    for i in 0..out.len() {
-        if used[i] || out[i].im <= 0.0 {
-            continue;
-        }
-        let best = (0..out.len())
-            .filter(|&j| !used[j] && j != i && out[j].im < 0.0)
-            .min_by(|&a, &b| {
-                let da = (out[a] - out[i].conj()).norm();
-                let db = (out[b] - out[i].conj()).norm();
-                da.total_cmp(&db)
-            });
-        if let Some(j) = best {
-            let re = 0.5 * (out[i].re + out[j].re);
-            let im = 0.5 * (out[i].im - out[j].im);
-            out[i] = C64::new(re, im);
-            out[j] = C64::new(re, -im);
-            used[i] = true;
-            used[j] = true;
-        }
-    }
-    out
 }
 
 pub fn sort_roots(r: &mut [C64]) {

@@ -228,17 +228,18 @@ impl System {
         &self.modes[mode.index()]
     }
 
-    /// Eigenvalues of the loop (reference generators left out) in a mode.
-    pub fn loop_poles(&self, mode: Mode) -> Vec<C64> {
+    /// Eigenvalues of the loop (reference generators left out) in a mode;
+    /// `None` when the capped eigenvalue iteration gave up.
+    pub fn loop_poles(&self, mode: Mode) -> Option<Vec<C64>> {
         let m = &self.lti(mode).m;
         let keep: Vec<usize> = (0..m.nrows()).filter(|i| !self.exo.contains(i)).collect();
         if keep.is_empty() {
-            return Vec::new();
+            return Some(Vec::new());
         }
         let sub = DMatrix::from_fn(keep.len(), keep.len(), |i, j| m[(keep[i], keep[j])]);
-        let mut p: Vec<C64> = sub.complex_eigenvalues().iter().copied().collect();
+        let mut p = crate::roots::eigenvalues(sub)?;
         crate::poly::sort_roots(&mut p);
-        p
+        Some(p)
     }
 }
 
@@ -797,8 +798,17 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
     }
     let metrics = metrics(design, &traces, kf, u2_after_fault);
     let mut warnings = design.warnings.clone();
-    let healthy_poles = sys.loop_poles(Mode::HEALTHY);
-    let faulted_poles = sys.loop_poles(Mode::FAULTED);
+    let mut poles = |mode: Mode, name: &str| {
+        sys.loop_poles(mode).unwrap_or_else(|| {
+            warnings.push(Warning {
+                field: String::new(),
+                message: format!("the loop's poles {name} the fault could not be computed (the eigenvalue iteration did not converge); the traces are unaffected"),
+            });
+            Vec::new()
+        })
+    };
+    let healthy_poles = poles(Mode::HEALTHY, "before");
+    let faulted_poles = poles(Mode::FAULTED, "after");
     if design.mismatch_g1() || design.mismatch_g2() {
         for (name, poles) in [("before", &healthy_poles), ("after", &faulted_poles)] {
             let bad: Vec<C64> = poles.iter().copied().filter(|p| p.re >= 0.0).collect();

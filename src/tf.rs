@@ -10,9 +10,40 @@ use crate::ss::Ss;
 /// realisations lose all accuracy in double precision.
 pub const MAX_DEGREE: usize = 40;
 
-/// Two roots closer than this (relative) are taken as one common factor
-/// (MATLAB's minreal uses sqrt(eps) in the same role).
+/// Two roots closer than this, relative to their own size, are taken as one
+/// common factor (MATLAB's minreal uses sqrt(eps) in the same role, absolutely).
 const CANCEL_TOL: f64 = 1e-7;
+/// Closer than this, relative, but not cancelled: reported as a near-cancellation.
+const NEAR_TOL: f64 = 1e-3;
+
+/// Points on the imaginary axis at the scale of the roots, away from all of
+/// them, where a cancellation must leave the value unchanged; s = 0 too
+/// (the DC gain) unless a root is near it.
+fn test_points(num: &Poly, den: &Poly) -> Vec<C64> {
+    let roots: Vec<C64> = num.roots().into_iter().chain(den.roots()).collect();
+    let mut sizes: Vec<f64> = roots
+        .iter()
+        .map(|r| r.norm())
+        .filter(|&m| m > 0.0)
+        .collect();
+    sizes.push(1.0);
+    let far = |s: C64| {
+        roots
+            .iter()
+            .all(|r| (r - s).norm() > 1e-3 * r.norm().max(s.norm()))
+    };
+    let mut pts: Vec<C64> = sizes
+        .iter()
+        .flat_map(|&m| [0.37 * m, 1.9 * m])
+        .map(|w| C64::new(0.0, w))
+        .filter(|&s| far(s))
+        .collect();
+    pts.truncate(6);
+    if far(C64::new(0.0, 0.0)) {
+        pts.push(C64::new(0.0, 0.0));
+    }
+    pts
+}
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Tf {
@@ -20,6 +51,8 @@ pub struct Tf {
     den: Poly,
     /// Roots removed from numerator and denominator together by normalisation.
     cancelled: Vec<C64>,
+    /// (zero, pole) pairs close enough to look common but not cancelled.
+    near: Vec<(C64, C64)>,
 }
 
 /// python-control's constructor name: numerator and denominator highest power first.
@@ -94,6 +127,10 @@ fn eval(e: &Expr) -> Result<(Poly, Poly)> {
         Node::Add(a, b) | Node::Sub(a, b) => {
             let (an, ad) = eval(a)?;
             let (bn, bd) = eval(b)?;
+            if ad != bd {
+                degree_bound(e, an.degree() + bd.degree(), ad.degree() + bd.degree())?;
+                degree_bound(e, bn.degree() + ad.degree(), 0)?;
+            }
             let bn = if matches!(e.node, Node::Sub(..)) {
                 bn.scale(-1.0)
             } else {
@@ -108,6 +145,7 @@ fn eval(e: &Expr) -> Result<(Poly, Poly)> {
         Node::Mul(a, b) => {
             let (an, ad) = eval(a)?;
             let (bn, bd) = eval(b)?;
+            degree_bound(e, an.degree() + bn.degree(), ad.degree() + bd.degree())?;
             (an.mul(&bn), ad.mul(&bd))
         }
         Node::Div(a, b) => {
@@ -120,11 +158,14 @@ fn eval(e: &Expr) -> Result<(Poly, Poly)> {
                     "division by zero: this divisor is zero",
                 ));
             }
+            degree_bound(e, an.degree() + bd.degree(), ad.degree() + bn.degree())?;
             (an.mul(&bd), ad.mul(&bn))
         }
         Node::Pow(a, p) => {
             let n = integer_exponent(p)?;
             let (an, ad) = eval(a)?;
+            let k = n.unsigned_abs() as usize;
+            degree_bound(e, an.degree() * k, ad.degree() * k)?;
             if n >= 0 {
                 (an.pow(n as u32), ad.pow(n as u32))
             } else {
@@ -139,6 +180,25 @@ fn eval(e: &Expr) -> Result<(Poly, Poly)> {
             }
         }
     })
+}
+
+/// Intermediate degrees may pass [`MAX_DEGREE`] (factors that cancel later)
+/// but not this: the bound is checked before a product or power is expanded,
+/// so no text costs more than a few products of this size.
+const MAX_INTERMEDIATE_DEGREE: usize = 4 * MAX_DEGREE;
+
+fn degree_bound(e: &Expr, num: usize, den: usize) -> Result<()> {
+    if num.max(den) > MAX_INTERMEDIATE_DEGREE {
+        return Err(Error::at(
+            ErrorKind::Limit,
+            e.span,
+            format!(
+                "this part expands to degree {}: the limit is {MAX_DEGREE}, since double precision cannot represent more faithfully",
+                num.max(den)
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// The exponent must be a constant integer of modest size.
@@ -192,6 +252,7 @@ impl Tf {
             num,
             den,
             cancelled: Vec::new(),
+            near: Vec::new(),
         };
         if tf.num.is_zero() {
             tf.den = Poly::constant(1.0);
@@ -209,9 +270,16 @@ impl Tf {
             num: Poly::constant(k),
             den: Poly::constant(1.0),
             cancelled: Vec::new(),
+            near: Vec::new(),
         }
     }
 
+    /// Cancels each zero that matches a pole within [`CANCEL_TOL`] of the
+    /// roots' own size, one factor per match, so multiplicities are kept
+    /// (`(s+1)^6/(s+1)^7` is `1/(s+1)`). A pair within [`NEAR_TOL`] is not
+    /// cancelled but recorded. A right-half-plane zero never meets a left-half-plane
+    /// pole here, and a cancellation that would move the value at the test points
+    /// (a pole or zero thrown away) is refused.
     fn cancel_common_roots(&mut self) {
         let zeros = self.num.roots();
         let mut poles = self.den.roots();
@@ -220,27 +288,46 @@ impl Tf {
             if z.im < 0.0 {
                 continue; // the upper member of a pair stands for both
             }
-            let hit = poles
-                .iter()
-                .position(|p| (p - z).norm() <= CANCEL_TOL * p.norm().max(1.0));
-            if let Some(i) = hit {
-                let p = poles.remove(i);
-                if p.im != 0.0 || z.im != 0.0 {
-                    if let Some(j) = poles
-                        .iter()
-                        .position(|q| (q - p.conj()).norm() <= CANCEL_TOL * p.norm().max(1.0))
-                    {
-                        poles.remove(j);
-                    }
-                    common.push(C64::new(
-                        0.5 * (p.re + z.re),
-                        0.5 * (p.im.abs() + z.im.abs()),
-                    ));
+            let rel = |p: &C64| {
+                let size = p.norm().max(z.norm());
+                if size == 0.0 {
+                    0.0
                 } else {
-                    common.push(C64::new(0.5 * (p.re + z.re), 0.0));
+                    (p - z).norm() / size
                 }
+            };
+            let same_side = |p: &C64| (p.re < 0.0) == (z.re < 0.0);
+            let best = poles
+                .iter()
+                .enumerate()
+                .filter(|(_, p)| same_side(p) && (p.im >= 0.0))
+                .min_by(|a, b| rel(a.1).total_cmp(&rel(b.1)))
+                .map(|(i, p)| (i, rel(p)));
+            let Some((i, d)) = best else { continue };
+            if d > CANCEL_TOL {
+                if d <= NEAR_TOL {
+                    self.near.push((z, poles[i]));
+                }
+                continue;
+            }
+            let p = poles.remove(i);
+            if p.im != 0.0 || z.im != 0.0 {
+                if let Some(j) = poles.iter().position(|q| *q == p.conj()) {
+                    poles.remove(j);
+                }
+                common.push(C64::new(
+                    0.5 * (p.re + z.re),
+                    0.5 * (p.im.abs() + z.im.abs()),
+                ));
+            } else {
+                common.push(C64::new(0.5 * (p.re + z.re), 0.0));
             }
         }
+        let probes = test_points(&self.num, &self.den);
+        let before: Vec<C64> = probes
+            .iter()
+            .map(|&s| self.num.eval_c(s) / self.den.eval_c(s))
+            .collect();
         for r in common {
             let factor = if r.im == 0.0 {
                 Poly::from_asc(vec![-r.re, 1.0])
@@ -252,6 +339,14 @@ impl Tf {
             else {
                 continue;
             };
+            let moved = probes.iter().zip(&before).any(|(&s, v)| {
+                let w = n.eval_c(s) / d.eval_c(s);
+                !((w - v).norm() <= 1e-6 * v.norm())
+            });
+            if moved {
+                self.near.push((r, r));
+                continue;
+            }
             self.num = n;
             self.den = d;
             self.cancelled.push(r);
@@ -277,6 +372,11 @@ impl Tf {
     }
     pub fn cancelled(&self) -> &[C64] {
         &self.cancelled
+    }
+    /// (zero, pole) pairs that nearly cancel but were kept: a pole-zero pair
+    /// within 0.1 % of each other, or a factor whose removal would change the value.
+    pub fn near_cancellations(&self) -> &[(C64, C64)] {
+        &self.near
     }
     /// Cancelled roots with Re ≥ 0: modes that the input-output map hides but
     /// that still grow inside any realisation of the unsimplified expression.
@@ -367,6 +467,7 @@ impl Tf {
             num: self.num.scale(k),
             den: self.den.clone(),
             cancelled: self.cancelled.clone(),
+            near: self.near.clone(),
         }
     }
 
