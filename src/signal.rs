@@ -28,22 +28,63 @@ pub struct Signal {
 }
 
 /// The generator of a signal: `z' = a z`, value `c·z`, `z(0) = z0`, and
-/// `jumps` (time, state index): the state steps up by one at that time.
+/// `jumps` (time, state index, amount): the state steps by that amount then.
+/// All steps of a signal share one state, so the loop's size does not grow
+/// with their number.
 #[derive(Clone, Debug)]
 pub struct Generator {
     pub a: DMatrix<f64>,
     pub c: DVector<f64>,
     pub z0: DVector<f64>,
-    pub jumps: Vec<(f64, usize)>,
+    pub jumps: Vec<(f64, usize, f64)>,
 }
 
 const EXPECTED: &str = "a number, t, sin(...), cos(...), exp(...), step(...) or '('";
+
+/// Most terms a reference may have after like terms are merged: each
+/// sinusoid or exponential adds states to the loop.
+pub const MAX_TERMS: usize = 64;
+/// Most distinct steps a reference may have: each is an event of the run.
+pub const MAX_STEPS: usize = 10_000;
 
 /// Reads text such as `sin(0.4*pi*t)` or `r1(t) = 0.5 step(t-3) + cos(2t)`.
 pub fn parse(text: &str) -> Result<Signal> {
     let (offset, body) = expr::strip_label(text, "t");
     let e = expr::parse(body, &["t", "pi"], EXPECTED).map_err(|e| e.shifted(offset))?;
     let s = eval(&e).map_err(|e| e.shifted(offset))?;
+    let whole = (offset, text.len());
+    let finite = s.terms.iter().all(|(k, b)| {
+        k.is_finite()
+            && match *b {
+                Basis::One | Basis::Ramp => true,
+                Basis::Step(t0) => t0.is_finite(),
+                Basis::Sin(w, p) => w.is_finite() && p.is_finite(),
+                Basis::Exp(a) => a.is_finite(),
+            }
+    });
+    if !finite {
+        return Err(Error::at(
+            ErrorKind::Math,
+            whole,
+            "a number in this reference overflows double precision: use smaller numbers",
+        ));
+    }
+    let steps = s
+        .terms
+        .iter()
+        .filter(|(_, b)| matches!(b, Basis::Step(_)))
+        .count();
+    let others = s.terms.len() - steps;
+    if others > MAX_TERMS || steps > MAX_STEPS {
+        return Err(Error::at(
+            ErrorKind::Limit,
+            whole,
+            format!(
+                "this reference has {others} terms and {steps} steps: at most {MAX_TERMS} terms besides steps and \
+                 {MAX_STEPS} steps are allowed; merge or drop some"
+            ),
+        ));
+    }
     Ok(s)
 }
 
@@ -149,20 +190,28 @@ impl Signal {
     }
 
     pub fn generator(&self) -> Generator {
+        let has_steps = self.terms.iter().any(|(_, b)| matches!(b, Basis::Step(_)));
         let n: usize = self
             .terms
             .iter()
             .map(|(_, b)| match b {
                 Basis::Ramp | Basis::Sin(..) => 2,
+                Basis::Step(_) => 0,
                 _ => 1,
             })
-            .sum();
+            .sum::<usize>()
+            + has_steps as usize;
         let mut g = Generator {
             a: DMatrix::zeros(n, n),
             c: DVector::zeros(n),
             z0: DVector::zeros(n),
             jumps: Vec::new(),
         };
+        // The shared step state comes last: 1 in the output, its jumps the amounts.
+        let steps = n - has_steps as usize;
+        if has_steps {
+            g.c[steps] = 1.0;
+        }
         let mut i = 0;
         for &(k, b) in &self.terms {
             match b {
@@ -179,13 +228,11 @@ impl Signal {
                     i += 2;
                 }
                 Basis::Step(t0) => {
-                    g.c[i] = k;
                     if t0 <= 0.0 {
-                        g.z0[i] = 1.0;
+                        g.z0[steps] += k;
                     } else {
-                        g.jumps.push((t0, i));
+                        g.jumps.push((t0, steps, k));
                     }
-                    i += 1;
                 }
                 Basis::Sin(w, p) => {
                     // z = [sin(w t + p), cos(w t + p)]

@@ -1,0 +1,264 @@
+//! Exact simulation of the loop of FIGURE1.md.
+//!
+//! Plant, model copies, estimator, compensator and reference generators form
+//! one autonomous linear system `z' = M z` per mode (healthy or faulted,
+//! compensation on or off). Between events the state is carried by the matrix
+//! exponential `e^{M dt}`, so every sample is the continuous-time solution up
+//! to rounding; the fault time and the references' step times are events taken
+//! exactly, wherever they fall between samples. The fault acts for t > t_f:
+//! the sample at t_f shows the left limit.
+
+//!
+//! Code map: `mod.rs` builds the loop per mode ([`System`]); `stepper.rs`
+//! carries a state through time and events; `kernel.rs` holds the fixed-size
+//! stepping loops; `run.rs` is the one place where the four runs share work;
+//! `traces.rs` and `metrics.rs` are what comes out.
+
+mod kernel;
+mod metrics;
+mod run;
+mod stepper;
+mod traces;
+
+pub use metrics::{fit_amplitude, Metrics};
+pub use run::{last_sample_at_or_before, simulate, simulate_with, LoopPoles, Outcome};
+pub use stepper::Stepper;
+pub use traces::{Traces, CSV_COLUMNS};
+
+use crate::design::Design;
+use crate::error::Result;
+use crate::poly::C64;
+use crate::scenario::FaultMode;
+use crate::ss::{Diagram, Lti, Sig, Ss};
+use nalgebra::{DMatrix, DVector};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Mode {
+    pub faulted: bool,
+    pub compensate: bool,
+}
+
+impl Mode {
+    fn index(self) -> usize {
+        self.faulted as usize * 2 + self.compensate as usize
+    }
+    pub const HEALTHY: Mode = Mode {
+        faulted: false,
+        compensate: true,
+    };
+    pub const FAULTED: Mode = Mode {
+        faulted: true,
+        compensate: true,
+    };
+    /// The uncompensated runs: F̂ = 0.
+    pub const HEALTHY_UNCOMPENSATED: Mode = Mode {
+        faulted: false,
+        compensate: false,
+    };
+    pub const FAULTED_UNCOMPENSATED: Mode = Mode {
+        faulted: true,
+        compensate: false,
+    };
+}
+
+/// The named signals of the loop.
+#[derive(Clone, Copy, Debug)]
+pub struct Wires {
+    pub r1: Sig,
+    pub r2: Sig,
+    pub u1: Sig,
+    pub u2: Sig,
+    pub y: Sig,
+    pub d_hat: Sig,
+    /// Output of the model of G1 driven by u1: L⁻¹[G1 u1].
+    pub g1u1: Sig,
+    /// Output of the real plant 2: L⁻¹[G2 u2].
+    pub g2u2: Sig,
+    /// What the fault removes from y: unbroken plant-1 output minus what still arrives.
+    pub lost: Sig,
+}
+
+impl Wires {
+    /// The signals of the run with the fault, in the order of [`Traces::fault_run`].
+    pub(super) fn fault_run(&self) -> [Sig; 8] {
+        [
+            self.r1, self.r2, self.y, self.d_hat, self.g1u1, self.g2u2, self.u2, self.lost,
+        ]
+    }
+}
+
+/// The loop compiled for its four modes; the state layout is the same in all
+/// of them, so a state carries over when the mode changes.
+#[derive(Clone, Debug)]
+pub struct System {
+    modes: Vec<Lti>,
+    pub wires: Wires,
+    /// (time, state index, amount): reference steps within the horizon, sorted.
+    jumps: Vec<(f64, usize, f64)>,
+    /// States of the reference generators, which are not part of the loop's dynamics.
+    exo: Vec<usize>,
+}
+
+fn generator_block(
+    d: &mut Diagram,
+    g: &crate::signal::Generator,
+    jumps: &mut Vec<(f64, usize, f64)>,
+    exo: &mut Vec<usize>,
+) -> Sig {
+    let n = g.a.nrows();
+    let ss = Ss {
+        a: g.a.clone(),
+        b: DVector::zeros(n),
+        c: g.c.clone(),
+        d: 0.0,
+    };
+    let (sig, off) = d.block(ss, g.z0.clone(), Vec::new());
+    jumps.extend(g.jumps.iter().map(|&(t, i, k)| (t, off + i, k)));
+    exo.extend(off..off + n);
+    sig
+}
+
+/// The diagram for one mode. Copies that provably carry the same signal (a
+/// model equal to its plant, fed the same input in every mode) are one block,
+/// so model-minus-plant terms cancel exactly and their states are not doubled.
+type Compiled = (Diagram, Wires, Vec<(f64, usize, f64)>, Vec<usize>);
+
+fn diagram(design: &Design, mode: Mode) -> Result<Compiled> {
+    let sc = &design.scenario;
+    let ss = |g: &crate::tf::Tf, field: &str| {
+        g.to_ss()
+            .map(|s| s.balanced())
+            .map_err(|e| e.in_field(field))
+    };
+    let zeros = |g: &Ss| DVector::zeros(g.order());
+    let mut d = Diagram::new();
+    let mut jumps = Vec::new();
+    let mut exo = Vec::new();
+    let r1 = generator_block(&mut d, &design.r1.generator(), &mut jumps, &mut exo);
+    let r2 = if design.r2 == design.r1 {
+        r1
+    } else {
+        generator_block(&mut d, &design.r2.generator(), &mut jumps, &mut exo)
+    };
+    let u1 = d.sum(vec![(1.0, r1)]);
+    let sev = sc.severity;
+    let actuator = if mode.faulted && sc.fault_mode == FaultMode::ActuatorLoss {
+        1.0 - sev
+    } else {
+        1.0
+    };
+    let output = if mode.faulted && sc.fault_mode == FaultMode::OutputLoss {
+        1.0 - sev
+    } else {
+        1.0
+    };
+
+    let p1 = ss(&design.plant_g1, "plant_g1")?;
+    let (shadow, _) = d.block(p1.clone(), zeros(&p1), vec![(1.0, u1)]);
+    let actual = if sc.fault_mode == FaultMode::ActuatorLoss && sev != 0.0 {
+        d.block(p1.clone(), zeros(&p1), vec![(actuator, u1)]).0
+    } else {
+        shadow
+    };
+    let g1m = if design.mismatch_g1() {
+        let m1 = ss(&design.g1, "g1")?;
+        d.block(m1.clone(), zeros(&m1), vec![(1.0, u1)]).0
+    } else {
+        shadow
+    };
+    let u2 = d.pending();
+    let p2 = ss(&design.plant_g2, "plant_g2")?;
+    let (g2p, _) = d.block(p2.clone(), zeros(&p2), vec![(1.0, u2)]);
+    let g2m = if design.mismatch_g2() {
+        let m2 = ss(&design.g2, "g2")?;
+        d.block(m2.clone(), zeros(&m2), vec![(1.0, u2)]).0
+    } else {
+        g2p
+    };
+    let y = d.sum(vec![(output, actual), (1.0, g2p)]);
+    // eq. (1) with Theorem 3.1's F1, F2: d̂ = (1+Q)(G1 u1 + G2 u2 - y)
+    let e = d.sum(vec![(1.0, g1m), (1.0, g2m), (-1.0, y)]);
+    let d_hat = if design.q_est.is_zero() {
+        e
+    } else {
+        let qs = ss(&design.q_est, "Q")?;
+        let (qe, _) = d.block(qs.clone(), zeros(&qs), vec![(1.0, e)]);
+        d.sum(vec![(1.0, e), (1.0, qe)])
+    };
+    // eq. (35): u2 = r2 + (q/G2) d̂, switched off in the uncompensated runs
+    let gate = if mode.compensate { 1.0 } else { 0.0 };
+    let ks = ss(&design.compensator, "q")?;
+    let (k, _) = d.block(ks.clone(), zeros(&ks), vec![(gate, d_hat)]);
+    d.define(u2, vec![(1.0, r2), (gate, k)]);
+    let lost = d.sum(vec![(1.0, shadow), (-output, actual)]);
+    let wires = Wires {
+        r1,
+        r2,
+        u1,
+        u2,
+        y,
+        d_hat,
+        g1u1: g1m,
+        g2u2: g2p,
+        lost,
+    };
+    // A step after the horizon never acts: dropped here, at no cost per sample.
+    jumps.retain(|j| j.0 <= sc.t_end);
+    jumps.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Ok((d, wires, jumps, exo))
+}
+
+impl System {
+    pub fn new(design: &Design) -> Result<System> {
+        let mut modes = Vec::with_capacity(4);
+        let mut wires = None;
+        let mut jumps = Vec::new();
+        let mut exo = Vec::new();
+        // An ill-posed loop runs through q's and the plants' direct feedthroughs.
+        let field = if design.mismatch_g2() {
+            "plant_g2"
+        } else {
+            "q"
+        };
+        for i in 0..4 {
+            let mode = Mode {
+                faulted: i >= 2,
+                compensate: i % 2 == 1,
+            };
+            let (d, w, j, x) = diagram(design, mode)?;
+            modes.push(d.compile().map_err(|e| e.in_field(field))?);
+            wires = Some(w);
+            jumps = j;
+            exo = x;
+        }
+        let wires = wires.expect("four modes were built");
+        Ok(System {
+            modes,
+            wires,
+            jumps,
+            exo,
+        })
+    }
+
+    pub fn states(&self) -> usize {
+        self.modes[0].m.nrows()
+    }
+
+    pub fn lti(&self, mode: Mode) -> &Lti {
+        &self.modes[mode.index()]
+    }
+
+    /// Eigenvalues of the loop (reference generators left out) in a mode;
+    /// `None` when the capped eigenvalue iteration gave up.
+    pub fn loop_poles(&self, mode: Mode) -> Option<Vec<C64>> {
+        let m = &self.lti(mode).m;
+        let keep: Vec<usize> = (0..m.nrows()).filter(|i| !self.exo.contains(i)).collect();
+        if keep.is_empty() {
+            return Some(Vec::new());
+        }
+        let sub = DMatrix::from_fn(keep.len(), keep.len(), |i, j| m[(keep[i], keep[j])]);
+        let mut p = crate::roots::eigenvalues(sub)?;
+        crate::poly::sort_roots(&mut p);
+        Some(p)
+    }
+}

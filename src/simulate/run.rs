@@ -1,0 +1,177 @@
+//! The batch run of a scenario: the one place where the four runs (fault
+//! compensated, nominal, fault uncompensated, broken throughout) share work.
+
+use super::metrics::{metrics, Metrics};
+use super::{Mode, Stepper, System, Traces};
+use crate::design::{Design, Warning};
+use crate::error::{Error, ErrorKind, Result};
+use crate::poly::C64;
+use serde::Serialize;
+
+#[derive(Clone, Debug, Serialize)]
+pub struct LoopPoles {
+    pub healthy: Vec<[f64; 2]>,
+    pub faulted: Vec<[f64; 2]>,
+}
+
+/// A finished simulation.
+#[derive(Clone, Debug, Serialize)]
+pub struct Outcome {
+    pub traces: Traces,
+    pub metrics: Metrics,
+    /// Design warnings plus what the simulation found (an unstable loop).
+    pub warnings: Vec<Warning>,
+    pub loop_poles: LoopPoles,
+    /// Index of the last sample at or before the fault time.
+    pub fault_index: usize,
+    pub states: usize,
+}
+
+/// Index of the last grid point k dt ≤ t; saturates for t far beyond any
+/// grid a run can have, so every caller's loop stays bounded.
+pub fn last_sample_at_or_before(t: f64, dt: f64) -> usize {
+    let q = (t / dt).floor();
+    // Below 2^52 consecutive integers are exact doubles, and a quarter of
+    // usize (32 bits on wasm) leaves room for the k + 1 below.
+    let cap = ((1u64 << 52) as f64).min((usize::MAX / 4) as f64);
+    if !(q < cap) {
+        return if q.is_nan() { 0 } else { usize::MAX };
+    }
+    let mut k = q.max(0.0) as usize;
+    while k > 0 && k as f64 * dt > t {
+        k -= 1;
+    }
+    while ((k + 1) as f64) * dt <= t {
+        k += 1;
+    }
+    k
+}
+
+/// The three runs of a scenario (fault compensated, nominal, fault
+/// uncompensated) plus the plant broken throughout, with every trace.
+pub fn simulate(design: &Design) -> Result<Outcome> {
+    let sys = System::new(design)?;
+    simulate_with(design, &sys)
+}
+
+pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
+    let sc = &design.scenario;
+    if let Some(e) = sc.check_numbers().into_iter().next() {
+        return Err(e);
+    }
+    let n = sc.samples();
+    let dt = sc.dt;
+    let tf = sc.fault_time;
+    let kf = last_sample_at_or_before(tf, dt).min(n - 1);
+    let w = sys.wires;
+
+    // Nominal run up to the fault: the fault run shares it, and so does the
+    // uncompensated run when d̂ is identically zero before the fault.
+    let mut tr = Traces::default();
+    for v in tr.fault_run() {
+        v.reserve_exact(n);
+    }
+    let mut nominal = Stepper::new(sys, Mode::HEALTHY);
+    nominal.record(0, kf, dt, &w.fault_run(), &mut tr.fault_run());
+    nominal.advance_to(tf.max(nominal.time()));
+    let at_fault = nominal.clone();
+    let u2_after_fault = {
+        let mut right = at_fault.clone();
+        right.set_mode(Mode::FAULTED);
+        (tf < sc.t_end).then(|| right.value(w.u2))
+    };
+    let (k0, k1) = (kf + 1, n - 1);
+    let has_suffix = k0 <= k1;
+    let with_prefix = |v: &Vec<f64>| {
+        let mut c = Vec::with_capacity(n);
+        c.extend_from_slice(v);
+        c
+    };
+    tr.y_nominal = with_prefix(&tr.y);
+    tr.d_hat_normal = with_prefix(&tr.d_hat);
+    let shared = !design.mismatch_g1() && !design.mismatch_g2();
+    let mut u_run = if shared {
+        tr.y_uncompensated = with_prefix(&tr.y);
+        at_fault.clone()
+    } else {
+        let mut u = Stepper::new(sys, Mode::HEALTHY_UNCOMPENSATED);
+        u.record(0, kf, dt, &[w.y], &mut [&mut tr.y_uncompensated]);
+        u.advance_to(tf.max(u.time()));
+        u
+    };
+    if has_suffix {
+        nominal.record_last(
+            k0,
+            k1,
+            dt,
+            &[w.y, w.d_hat],
+            &mut [&mut tr.y_nominal, &mut tr.d_hat_normal],
+        );
+        let mut faulty = at_fault;
+        faulty.set_mode(Mode::FAULTED);
+        faulty.record_last(k0, k1, dt, &w.fault_run(), &mut tr.fault_run());
+        u_run.set_mode(Mode::FAULTED_UNCOMPENSATED);
+        u_run.record_last(k0, k1, dt, &[w.y], &mut [&mut tr.y_uncompensated]);
+    }
+    let broken = Stepper::new(sys, Mode::FAULTED);
+    broken.record_last(0, n - 1, dt, &[w.d_hat], &mut [&mut tr.d_hat_broken]);
+    tr.t = (0..n).map(|k| k as f64 * dt).collect();
+    tr.u1 = tr.r1.clone();
+    let traces = tr;
+    // Every trace of every run is finite, or the run is an error.
+    let overflowed = super::traces::ALL_COLUMNS.iter().find_map(|&name| {
+        let col = traces.column(name)?;
+        let k = col.iter().position(|v| !v.is_finite())?;
+        Some((name, k))
+    });
+    if let Some((name, k)) = overflowed {
+        return Err(Error::new(
+            ErrorKind::Math,
+            format!(
+                "the simulation overflowed: {name} grows beyond double precision by t = {} s (an unstable block, \
+                 loop or reference); shorten the horizon or fix the unstable part",
+                crate::tf::fmt_num(k as f64 * dt)
+            ),
+        )
+        .in_field("t_end"));
+    }
+    let metrics = metrics(design, &traces, kf, u2_after_fault);
+    let mut warnings = design.warnings.clone();
+    let mut poles = |mode: Mode, name: &str| {
+        sys.loop_poles(mode).unwrap_or_else(|| {
+            warnings.push(Warning {
+                field: String::new(),
+                message: format!("the loop's poles {name} the fault could not be computed (the eigenvalue iteration did not converge); the traces are unaffected"),
+            });
+            Vec::new()
+        })
+    };
+    let healthy_poles = poles(Mode::HEALTHY, "before");
+    let faulted_poles = poles(Mode::FAULTED, "after");
+    if design.mismatch_g1() || design.mismatch_g2() {
+        for (name, poles) in [("before", &healthy_poles), ("after", &faulted_poles)] {
+            let bad: Vec<C64> = poles.iter().copied().filter(|p| p.re >= 0.0).collect();
+            if !bad.is_empty() {
+                warnings.push(Warning {
+                    field: if design.mismatch_g2() { "plant_g2" } else { "plant_g1" }.into(),
+                    message: format!(
+                        "with the real plant differing from the model, the u2–d̂ loop (loop gain q(1+Q)(1 − G2real/G2model)) \
+                         is unstable {name} the fault: poles at {}",
+                        crate::design::list(&bad)
+                    ),
+                });
+            }
+        }
+    }
+    Ok(Outcome {
+        traces,
+        metrics,
+        warnings,
+        loop_poles: LoopPoles {
+            healthy: crate::design::roots_json(&healthy_poles),
+            faulted: crate::design::roots_json(&faulted_poles),
+        },
+        fault_index: kf,
+        states: sys.states(),
+    })
+}

@@ -1,0 +1,115 @@
+//! Every trace of a scenario and its CSV form.
+
+use serde::Serialize;
+
+/// Every trace of the playground, sampled at t = k dt.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Traces {
+    pub t: Vec<f64>,
+    pub r1: Vec<f64>,
+    pub r2: Vec<f64>,
+    pub u1: Vec<f64>,
+    pub u2: Vec<f64>,
+    pub y: Vec<f64>,
+    pub y_nominal: Vec<f64>,
+    pub y_uncompensated: Vec<f64>,
+    pub d_hat: Vec<f64>,
+    pub g1u1: Vec<f64>,
+    pub g2u2: Vec<f64>,
+    /// What the fault removes from y (run with the fault at t_f).
+    pub lost: Vec<f64>,
+    /// d̂ with the plant normal throughout (the paper's Figure 2).
+    pub d_hat_normal: Vec<f64>,
+    /// d̂ with the plant broken from t = 0 (the paper's Figure 3).
+    pub d_hat_broken: Vec<f64>,
+}
+
+/// The CSV columns of `ftc simulate`, in order.
+pub const CSV_COLUMNS: [&str; 11] = [
+    "t",
+    "r1",
+    "r2",
+    "u1",
+    "u2",
+    "y",
+    "y_nominal",
+    "y_uncompensated",
+    "d_hat",
+    "g1u1",
+    "g2u2",
+];
+
+/// Every trace's name, for checks that walk them all.
+pub const ALL_COLUMNS: [&str; 14] = [
+    "t",
+    "r1",
+    "r2",
+    "u1",
+    "u2",
+    "y",
+    "y_nominal",
+    "y_uncompensated",
+    "d_hat",
+    "g1u1",
+    "g2u2",
+    "lost",
+    "d_hat_normal",
+    "d_hat_broken",
+];
+
+impl Traces {
+    /// The traces the run with the fault fills, in the order of [`Wires::fault_run`].
+    pub(super) fn fault_run(&mut self) -> [&mut Vec<f64>; 8] {
+        [
+            &mut self.r1,
+            &mut self.r2,
+            &mut self.y,
+            &mut self.d_hat,
+            &mut self.g1u1,
+            &mut self.g2u2,
+            &mut self.u2,
+            &mut self.lost,
+        ]
+    }
+
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        Some(match name {
+            "t" => &self.t,
+            "r1" => &self.r1,
+            "r2" => &self.r2,
+            "u1" => &self.u1,
+            "u2" => &self.u2,
+            "y" => &self.y,
+            "y_nominal" => &self.y_nominal,
+            "y_uncompensated" => &self.y_uncompensated,
+            "d_hat" => &self.d_hat,
+            "g1u1" => &self.g1u1,
+            "g2u2" => &self.g2u2,
+            "lost" => &self.lost,
+            "d_hat_normal" => &self.d_hat_normal,
+            "d_hat_broken" => &self.d_hat_broken,
+            _ => return None,
+        })
+    }
+
+    /// CSV with the header [`CSV_COLUMNS`]; every value in shortest round-trip form.
+    pub fn to_csv(&self) -> String {
+        let cols: Vec<&[f64]> = CSV_COLUMNS
+            .iter()
+            .map(|c| self.column(c).unwrap_or(&[]))
+            .collect();
+        let mut s = String::with_capacity(self.t.len() * 200);
+        s.push_str(&CSV_COLUMNS.join(","));
+        s.push('\n');
+        for k in 0..self.t.len() {
+            for (i, c) in cols.iter().enumerate() {
+                if i > 0 {
+                    s.push(',');
+                }
+                s.push_str(&format!("{:?}", c[k]));
+            }
+            s.push('\n');
+        }
+        s
+    }
+}
