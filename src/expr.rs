@@ -193,6 +193,23 @@ fn lex(text: &str) -> Result<Vec<Token>> {
     Ok(out)
 }
 
+/// Most factors in one product: a product is a left-leaning chain, and
+/// evaluation recurses along it.
+const MAX_FACTORS: usize = 100;
+
+fn balanced_sum(mut items: Vec<Expr>) -> Expr {
+    if items.len() == 1 {
+        return items.pop().expect("one item");
+    }
+    let right = items.split_off(items.len() / 2);
+    let (a, b) = (balanced_sum(items), balanced_sum(right));
+    let span = (a.span.0, b.span.1);
+    Expr {
+        node: Node::Add(Box::new(a), Box::new(b)),
+        span,
+    }
+}
+
 struct Parser<'a> {
     toks: Vec<Token>,
     pos: usize,
@@ -267,27 +284,34 @@ impl Parser<'_> {
         Ok(())
     }
 
+    /// A sum is built as a balanced tree of additions (a − b as a + (−b), the
+    /// same number in IEEE arithmetic), so a long sum such as a reference of
+    /// many steps nests log₂(n) deep, not n: evaluation recurses on the tree.
     fn expr(&mut self) -> Result<Expr> {
-        let mut lhs = self.term()?;
+        let mut items = vec![self.term()?];
         loop {
             let op = self.peek().tok.clone();
             if op != Tok::Plus && op != Tok::Minus {
-                return Ok(lhs);
+                break;
             }
-            self.next();
+            let sign = self.next();
             let rhs = self.term()?;
-            let span = (lhs.span.0, rhs.span.1);
-            let node = if op == Tok::Plus {
-                Node::Add(Box::new(lhs), Box::new(rhs))
+            items.push(if op == Tok::Plus {
+                rhs
             } else {
-                Node::Sub(Box::new(lhs), Box::new(rhs))
-            };
-            lhs = Expr { node, span };
+                let span = (sign.span.0, rhs.span.1);
+                Expr {
+                    node: Node::Neg(Box::new(rhs)),
+                    span,
+                }
+            });
         }
+        Ok(balanced_sum(items))
     }
 
     fn term(&mut self) -> Result<Expr> {
         let mut lhs = self.unary()?;
+        let mut factors = 1;
         loop {
             let t = self.peek().tok.clone();
             let (is_div, explicit) = match t {
@@ -298,6 +322,14 @@ impl Parser<'_> {
             };
             if explicit {
                 self.next();
+            }
+            factors += 1;
+            if factors > MAX_FACTORS {
+                return Err(Error::at(
+                    ErrorKind::Limit,
+                    self.peek().span,
+                    format!("more than {MAX_FACTORS} factors in one product: group them in parentheses or shorten it"),
+                ));
             }
             let rhs = self.unary()?;
             let span = (lhs.span.0, rhs.span.1);

@@ -10,6 +10,9 @@
 //! - `simulation`: the loop against closed forms, the paper's figures, metrics, limits.
 //! - `scenario_io`: JSON and URL fragment round trips.
 //! - `drawing`: decimation and the native figure files.
+//! - `fuzz`: generated text through the whole path, text → design → simulation.
+//! - `identities`: Theorem 3.2 over random scenarios against closed forms; linearity,
+//!   time shift, severity, sample step.
 //! - `cli`: the `ftc` binary (native only: it starts processes).
 
 macro_rules! check {
@@ -27,6 +30,8 @@ mod caret;
 mod cli;
 mod closed_form;
 mod drawing;
+mod fuzz;
+mod identities;
 mod poly_roots;
 mod scenario_io;
 mod signals;
