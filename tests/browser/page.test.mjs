@@ -220,3 +220,41 @@ test('canvases follow the device pixel ratio and the window width', async () => 
   assert.equal(w2, 2 * cw2);
   await browser.close();
 });
+
+test("issue 8's inputs answer within a second in the page, each on its field", async () => {
+  // Each of these used to freeze the page for good or draw NaN.
+  const cases = [
+    ['#g1=1/(s%5E4%2B1)', 'g1', /unstable/],
+    ['#g1=1/((s%5E2%2B1)(s%5E2%2B4))', 'g1', /unstable/],
+    ['#q=1/(s%5E6%2B1)', 'q', /unstable/],
+    // r1 is zero throughout: q changes nothing, r2 does.
+    ['#r1=step(t-5e6)', null, null, ['r2(t)', 'cos(t)']],
+    ['#r1=step(t-1e17)&fault_time=2&t_end=3', null, null, ['r2(t)', 'cos(t)']],
+    ['#r1=step(t-1)&fault_time=2&t_end=3', null, null],
+    ['#g1=(((s%5E40)%5E40)%5E40)', 'g1', /degree/, ['G1(s)', '(s+3)/((s+1)(s+2))']],
+    ['#g1=(s%2B1)%5E6%2F(s%2B1)%5E7', null, null],
+    ['#g2=(s-1e-8)%2F((s%2B1e-8)(s%2B1))', 'g2', /minimum phase/],
+  ];
+  for (const [hash, field, message, fix = ['q(s)', '1/(0.2s+1)']] of cases) {
+    const { page, problems } = await open(context, base, '/app/' + hash);
+    const t0 = Date.now();
+    await framesAtLeast(page, '.ftc', 1);
+    // The page answers: an evaluation round-trips through the main thread quickly.
+    const elapsed = Date.now() - t0;
+    assert.ok(elapsed < 5000, `${hash}: first frame after ${elapsed} ms`);
+    const probe = Date.now();
+    await page.evaluate(() => 1);
+    assert.ok(Date.now() - probe < 1000, `${hash}: the page is responsive`);
+    if (field) {
+      assert.match(await page.locator(`.ftc-field[data-field=${field}] .ftc-msg`).textContent(), message, hash);
+    }
+    // No NaN reaches the metrics.
+    assert.doesNotMatch(await page.textContent('.ftc-metrics'), /NaN/, hash);
+    // The next edit works.
+    const before = await fingerprint(page, '.ftc');
+    await edit(page, fix[0], fix[1]);
+    assert.notEqual(await fingerprint(page, '.ftc'), before, `${hash}: the next edit redraws`);
+    assert.deepEqual(problems, [], hash);
+    await page.close();
+  }
+});
