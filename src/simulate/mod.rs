@@ -23,7 +23,7 @@ mod traces;
 pub use metrics::{fit_amplitude, Metrics};
 pub use run::{last_sample_at_or_before, simulate, simulate_with, LoopPoles, Outcome};
 pub use stepper::Stepper;
-pub use traces::{Traces, CSV_COLUMNS};
+pub use traces::{Traces, ALL_COLUMNS, CSV_COLUMNS};
 
 use crate::design::Design;
 use crate::error::Result;

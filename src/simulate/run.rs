@@ -119,7 +119,7 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
     tr.u1 = tr.r1.clone();
     let traces = tr;
     // Every trace of every run is finite, or the run is an error.
-    let overflowed = super::traces::ALL_COLUMNS.iter().find_map(|&name| {
+    let overflowed = super::ALL_COLUMNS.iter().find_map(|&name| {
         let col = traces.column(name)?;
         let k = col.iter().position(|v| !v.is_finite())?;
         Some((name, k))

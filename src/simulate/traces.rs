@@ -24,22 +24,7 @@ pub struct Traces {
     pub d_hat_broken: Vec<f64>,
 }
 
-/// The CSV columns of `ftc simulate`, in order.
-pub const CSV_COLUMNS: [&str; 11] = [
-    "t",
-    "r1",
-    "r2",
-    "u1",
-    "u2",
-    "y",
-    "y_nominal",
-    "y_uncompensated",
-    "d_hat",
-    "g1u1",
-    "g2u2",
-];
-
-/// Every trace's name, for checks that walk them all.
+/// Every trace's name: the CSV columns of `ftc simulate` first, in order.
 pub const ALL_COLUMNS: [&str; 14] = [
     "t",
     "r1",
@@ -56,6 +41,9 @@ pub const ALL_COLUMNS: [&str; 14] = [
     "d_hat_normal",
     "d_hat_broken",
 ];
+
+/// The CSV columns of `ftc simulate`, in order.
+pub const CSV_COLUMNS: &[&str] = ALL_COLUMNS.split_at(11).0;
 
 impl Traces {
     /// The traces the run with the fault fills, in the order of [`Wires::fault_run`].

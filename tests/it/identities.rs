@@ -203,7 +203,7 @@ fn finite_within_a_second(sc: &Scenario) -> Traces {
     let tr = traces(sc);
     #[cfg(not(target_arch = "wasm32"))]
     assert!(start.elapsed().as_secs_f64() < 1.0, "took {:?}: {sc:?}", start.elapsed());
-    for name in ftc_playground::simulate::CSV_COLUMNS.iter().chain(&["lost", "d_hat_normal", "d_hat_broken"]) {
+    for name in ftc_playground::simulate::ALL_COLUMNS {
         assert!(tr.column(name).unwrap().iter().all(|v| v.is_finite()), "{name} not finite: {sc:?}");
     }
     tr
