@@ -66,6 +66,14 @@ impl Poly {
     pub fn degree(&self) -> usize {
         self.c.len().saturating_sub(1)
     }
+    /// The same polynomial with its leading coefficient exactly 1 (for one
+    /// that is 1 up to rounding).
+    pub fn with_lead_one(mut self) -> Poly {
+        if let Some(l) = self.c.last_mut() {
+            *l = 1.0;
+        }
+        self
+    }
     pub fn lead(&self) -> f64 {
         self.c.last().copied().unwrap_or(0.0)
     }
@@ -120,6 +128,32 @@ impl Poly {
     pub fn pow(&self, n: u32) -> Poly {
         (0..n).fold(Poly::constant(1.0), |acc, _| acc.mul(self))
     }
+    /// The quotient by a factor known to divide (a common root found by
+    /// normalisation), computed in the stable direction: from the highest power
+    /// down when the factor's roots are small, from the constant term up (by
+    /// dividing the reversed polynomials) when they are large, so the rounding
+    /// does not grow by |root| at each coefficient.
+    pub fn deflate(&self, f: &Poly) -> Option<Poly> {
+        if f.is_zero() || self.is_zero() || f.c.len() > self.c.len() {
+            return None;
+        }
+        if f.c[0].abs() <= f.lead().abs() {
+            return self.div_rem(f).map(|(q, _)| q);
+        }
+        // Roots at zero stay where they are: s^z p(s) / f(s) = s^z (p / f).
+        let z = self.c.iter().take_while(|&&a| a == 0.0).count();
+        let body = &self.c[z..];
+        if body.len() < f.c.len() {
+            return None;
+        }
+        let rev = |c: &[f64]| Poly { c: c.iter().rev().copied().collect() };
+        let (q, _) = rev(body).div_rem(&rev(&f.c))?;
+        let len = body.len() - f.c.len() + 1;
+        let mut out = vec![0.0; z];
+        out.extend((0..len).map(|i| q.c.get(len - 1 - i).copied().unwrap_or(0.0)));
+        Some(Poly::from_asc(out))
+    }
+
     /// Quotient and remainder; `None` when dividing by the zero polynomial.
     pub fn div_rem(&self, d: &Poly) -> Option<(Poly, Poly)> {
         if d.is_zero() {

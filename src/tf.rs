@@ -262,6 +262,8 @@ impl Tf {
         let lead = tf.den.lead();
         tf.num = tf.num.scale(1.0 / lead);
         tf.den = tf.den.scale(1.0 / lead);
+        // 49·fl(1/49) is not 1: the leading coefficient is set, as the realisation assumes.
+        tf.den = tf.den.with_lead_one();
         Ok(tf)
     }
 
@@ -297,19 +299,22 @@ impl Tf {
                 }
             };
             let same_side = |p: &C64| (p.re < 0.0) == (z.re < 0.0);
-            let best = poles
-                .iter()
-                .enumerate()
-                .filter(|(_, p)| same_side(p) && (p.im >= 0.0))
-                .min_by(|a, b| rel(a.1).total_cmp(&rel(b.1)))
-                .map(|(i, p)| (i, rel(p)));
-            let Some((i, d)) = best else { continue };
-            if d > CANCEL_TOL {
-                if d <= NEAR_TOL {
+            let nearest = |side: bool| {
+                poles
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, p)| p.im >= 0.0 && (!side || same_side(p)))
+                    .min_by(|a, b| rel(a.1).total_cmp(&rel(b.1)))
+                    .map(|(i, p)| (i, rel(p)))
+            };
+            let cancel = nearest(true).filter(|&(_, d)| d <= CANCEL_TOL);
+            let Some((i, _)) = cancel else {
+                // Not cancelled; close to a pole (on either side of the axis) is worth a word.
+                if let Some((i, _)) = nearest(false).filter(|&(_, d)| d <= NEAR_TOL) {
                     self.near.push((z, poles[i]));
                 }
                 continue;
-            }
+            };
             let p = poles.remove(i);
             if p.im != 0.0 || z.im != 0.0 {
                 if let Some(j) = poles.iter().position(|q| *q == p.conj()) {
@@ -334,9 +339,7 @@ impl Tf {
             } else {
                 Poly::from_asc(vec![r.norm_sqr(), -2.0 * r.re, 1.0])
             };
-            let (Some((n, _)), Some((d, _))) =
-                (self.num.div_rem(&factor), self.den.div_rem(&factor))
-            else {
+            let (Some(n), Some(d)) = (self.num.deflate(&factor), self.den.deflate(&factor)) else {
                 continue;
             };
             let moved = probes.iter().zip(&before).any(|(&s, v)| {

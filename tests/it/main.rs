@@ -5,6 +5,8 @@
 //! - `closed_form`: hand-derived responses (residues) the simulations are checked against.
 //! - `poly_roots`: roots against the roots of products we expanded.
 //! - `tf_engine`: parsing, normal form, cancellation, analysis, realisation.
+//! - `tf_table`: a table of tricky transfer functions against closed-form roots and gains.
+//! - `properties`: proptest properties of random transfer functions (native only).
 //! - `bad_input`: the table of inputs that must give a clear error, never a panic.
 //! - `signals`: reference signals and their generators.
 //! - `simulation`: the loop against closed forms, the paper's figures, metrics, limits.
@@ -33,7 +35,10 @@ mod drawing;
 mod fuzz;
 mod identities;
 mod poly_roots;
+#[cfg(not(target_arch = "wasm32"))]
+mod properties;
 mod scenario_io;
 mod signals;
 mod simulation;
 mod tf_engine;
+mod tf_table;
