@@ -5,7 +5,7 @@ use crate::design::roots_json;
 use crate::tf::Tf;
 use serde::Serialize;
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, serde::Deserialize)]
 pub struct Analysis {
     pub num: Vec<f64>,
     pub den: Vec<f64>,

@@ -11,7 +11,7 @@ use crate::tf::{self, Tf};
 use serde::Serialize;
 
 /// A design concern that does not stop the simulation.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct Warning {
     pub field: String,
     pub message: String,
@@ -19,7 +19,7 @@ pub struct Warning {
 
 /// One block's facts, for the design panel and `ftc report`: its name, the
 /// field it comes from, its normal form as text, and `ftc analyze`'s facts.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, serde::Deserialize)]
 pub struct BlockFacts {
     pub name: String,
     pub field: String,

@@ -7,7 +7,7 @@
 use std::fmt;
 
 /// What went wrong, coarsely: callers branch on these through the predicates.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ErrorKind {
     /// The text could not be read as an expression.
@@ -25,7 +25,7 @@ pub enum ErrorKind {
 }
 
 /// A user-facing error: field, byte range into that field's text, message.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Error {
     pub kind: ErrorKind,
     /// The input the error belongs to ("G1", "q", "r1", "dt", ...); empty when

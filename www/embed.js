@@ -7,6 +7,7 @@ function load() {
   if (!ready) {
     ready = import(new URL('ftc-playground.js', base).href).then(async (m) => {
       await m.default({ module_or_path: new URL('ftc-playground_bg.wasm', base) });
+      m.set_worker_url(new URL('worker.js', base).href);
       return m;
     });
   }

@@ -6,7 +6,7 @@ use crate::poly::C64;
 use serde::Serialize;
 
 /// Numbers that summarise the recovery after the fault.
-#[derive(Clone, Debug, Default, Serialize)]
+#[derive(Clone, Debug, Default, Serialize, serde::Deserialize)]
 pub struct Metrics {
     pub max_error_compensated: f64,
     pub rms_error_compensated: f64,

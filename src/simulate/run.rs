@@ -8,7 +8,7 @@ use crate::error::{Error, ErrorKind, Result};
 use crate::poly::C64;
 use serde::Serialize;
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, serde::Deserialize)]
 pub struct LoopPoles {
     pub healthy: Vec<[f64; 2]>,
     pub faulted: Vec<[f64; 2]>,

@@ -1,19 +1,25 @@
 //! The only module that touches the DOM. It mounts any number of independent
 //! playground handles on one page: the full playground (`mount_playground`)
-//! and embedded widgets (`mount_widget`), each re-simulating and redrawing in
-//! the next animation frame after an edit.
+//! and embedded widgets (`mount_widget`). An edit sends the handle's texts to
+//! the engine's worker (`engine.rs`, `worker.rs`), which simulates and draws;
+//! the answer's bitmaps are copied onto the handle's canvases and its panel
+//! data written into the page. The main thread never simulates.
 //!
 //! Text from users, attributes and the URL only ever reaches the page through
 //! `textContent` and input values, never as markup.
 
-use crate::design::Design;
+mod canvas;
+mod engine;
+mod worker;
+
+pub use engine::set_worker_url;
+pub use worker::worker_message;
+
 use crate::error::Error;
 use crate::plot::{self, Figure};
 use crate::scenario::{FaultMode, Scenario, FIELDS};
-use crate::simulate::{simulate, Outcome};
-use plotters::prelude::IntoDrawingArea;
-use plotters_canvas::CanvasBackend;
 use std::cell::RefCell;
+use worker::{scenario_from, PanelData, Payload};
 use std::collections::HashMap;
 use std::rc::Rc;
 use wasm_bindgen::prelude::*;
@@ -87,17 +93,28 @@ struct Dom {
 #[derive(Default)]
 struct State {
     texts: HashMap<String, String>,
-    last: Option<(Rc<Outcome>, Scenario)>,
+    /// A scenario has simulated: there are plots to keep (marked stale) on an error.
+    simulated: bool,
     stale: bool,
+    /// The request the engine is working on for this handle, and when it was sent.
+    in_flight: Option<(u32, f64)>,
+    /// Edits arrived while a request was in flight: send again when it answers.
+    dirty: bool,
+    /// The field edited last: a request that takes too long is reported there.
+    last_field: Option<&'static str>,
+    /// A CSV export waits for this request's answer.
+    csv_wanted: Option<u32>,
+    /// What the messages and warnings were last written from.
+    notes_key: String,
+    /// CSS widths of the canvases' containers, from the resize observer.
+    widths: Vec<f64>,
+    /// The URL is written when an edit is committed, or once typing pauses.
+    url_timer: Option<i32>,
+    /// The metrics last shown, row by row.
+    metric_rows: Vec<(String, String)>,
     frame_pending: bool,
     resimulate: bool,
     edit_time: Option<f64>,
-    /// The fields the design panel was last built from; dragging the fault
-    /// time leaves them unchanged, and the table is not rebuilt.
-    panel_key: String,
-    /// What each canvas last showed (size, staleness, the fields it depends on):
-    /// a canvas whose key is unchanged is not redrawn.
-    drawn: Vec<String>,
     /// The history entry of the edit in progress exists: typing replaces it,
     /// and a committed edit (change event) closes it, so Back undoes one edit.
     entry_open: bool,
@@ -607,8 +624,13 @@ fn mount(root: Element, opts: Options, texts: HashMap<String, String>) -> usize 
         listen(s, "change", move |_| on_slider(id, &s3.value(), true));
     }
     // Redraw (without re-simulating) when the handle's width changes.
+    // The widths are read here, where layout is fresh, and not in the frame,
+    // where reading them would force a layout after every edit.
     let on_resize = Closure::<dyn FnMut(js_sys::Array)>::new(move |_| {
-        with_instance(id, |_, st, id| schedule(st, id, false));
+        with_instance(id, |dom, st, id| {
+            st.widths = dom.canvases.iter().map(|(_, c)| parent_width(c)).collect();
+            schedule(st, id, false)
+        });
     });
     if let Ok(ro) = web_sys::ResizeObserver::new(on_resize.as_ref().unchecked_ref()) {
         ro.observe(&root);
@@ -627,6 +649,7 @@ fn mount(root: Element, opts: Options, texts: HashMap<String, String>) -> usize 
 fn on_edit(id: usize, field: &'static str, commit: bool) {
     with_instance(id, |dom, st, id| {
         st.edit_time = Some(perf_now());
+        st.last_field = Some(field);
         if let Some(e) = dom.inputs.get(field) {
             let v = input_value(e);
             if field == "fault_time" {
@@ -651,6 +674,7 @@ fn on_edit(id: usize, field: &'static str, commit: bool) {
 fn on_slider(id: usize, value: &str, commit: bool) {
     with_instance(id, |dom, st, id| {
         st.edit_time = Some(perf_now());
+        st.last_field = Some("fault_time");
         if let Some(e) = dom.inputs.get("fault_time") {
             set_input_value(e, value);
         }
@@ -662,7 +686,9 @@ fn on_slider(id: usize, value: &str, commit: bool) {
     });
 }
 
-/// Coalesces bursts of edits into one re-simulation in the next animation frame.
+/// Coalesces the edits of one event task into one request, sent as soon as
+/// the task ends (a microtask, not the next animation frame: the worker
+/// starts a frame earlier, and the page's frame does no work of ours).
 fn schedule(st: &mut State, id: usize, resimulate: bool) {
     st.resimulate |= resimulate;
     if st.frame_pending {
@@ -671,155 +697,259 @@ fn schedule(st: &mut State, id: usize, resimulate: bool) {
     st.frame_pending = true;
     let cb = Closure::once_into_js(move || frame(id));
     if let Some(w) = web_sys::window() {
-        let _ = w.request_animation_frame(cb.unchecked_ref());
+        w.queue_microtask(cb.unchecked_ref());
     }
 }
 
-/// The scenario from the current texts, or every field error.
-fn scenario_from(texts: &HashMap<String, String>) -> Result<Scenario, Vec<Error>> {
-    let mut sc = Scenario::default();
-    let mut errs = Vec::new();
-    for f in FIELDS {
-        if let Some(v) = texts.get(f) {
-            if let Err(e) = sc.set(f, v) {
-                errs.push(e);
+/// Sends the handle's texts to the engine, or marks them to be sent when the
+/// request in flight answers.
+fn frame(id: usize) {
+    with_instance(id, |dom, st, id| {
+        st.frame_pending = false;
+        if st.in_flight.is_some() {
+            st.dirty = true;
+            return;
+        }
+        let t0 = perf_now();
+        let dpr = web_sys::window()
+            .map(|w| w.device_pixel_ratio())
+            .unwrap_or(1.0)
+            .max(1.0);
+        let plots = js_sys::Array::new();
+        for (i, (fig, _)) in dom.canvases.iter().enumerate() {
+            let (w, h) = canvas_size(dom, st, i, dpr);
+            plots.push(&js_sys::Array::of3(&fig.key().into(), &w.into(), &h.into()));
+        }
+        let msg = js_sys::Object::new();
+        let put = |k: &str, v: &JsValue| {
+            let _ = js_sys::Reflect::set(&msg, &k.into(), v);
+        };
+        put("kind", &"run".into());
+        put("handle", &(id as u32).into());
+        put("texts", &serde_json::to_string(&st.texts).unwrap_or_default().into());
+        put("plots", &plots);
+        put("dpr", &dpr.into());
+        put("resimulate", &st.resimulate.into());
+        st.resimulate = false;
+        match engine::post(&msg) {
+            Some(seq) => {
+                st.in_flight = Some((seq, perf_now()));
+                engine::watch(id, seq);
+            }
+            None => {
+                dom.status.set_text_content(Some(
+                    "The simulator could not start: this browser may not run module workers.",
+                ));
             }
         }
-    }
-    if errs.is_empty() {
-        Ok(sc)
-    } else {
-        Err(errs)
+        dom.root
+            .set_attribute("data-send-ms", &format!("{:.2}", perf_now() - t0))
+            .ok();
+    });
+}
+
+fn parent_width(canvas: &HtmlCanvasElement) -> f64 {
+    canvas.parent_element().map(|p| p.client_width()).unwrap_or(600).max(200) as f64
+}
+
+/// The device-pixel size a canvas is drawn at: its container's width (as the
+/// resize observer last saw it), a fixed height.
+fn canvas_size(dom: &Dom, st: &State, i: usize, dpr: f64) -> (u32, u32) {
+    let parent_w = match st.widths.get(i) {
+        Some(&w) => w,
+        None => parent_width(&dom.canvases[i].1),
+    };
+    let css_h = if dom.opts.compact { 200.0 } else { 260.0 };
+    ((parent_w * dpr).round() as u32, (css_h * dpr).round() as u32)
+}
+
+fn get(o: &JsValue, k: &str) -> JsValue {
+    js_sys::Reflect::get(o, &JsValue::from_str(k)).unwrap_or(JsValue::UNDEFINED)
+}
+
+/// A message from the engine's worker.
+fn on_reply(data: JsValue) {
+    let kind = get(&data, "kind").as_string().unwrap_or_default();
+    let id = get(&data, "handle").as_f64().unwrap_or(-1.0);
+    let seq = get(&data, "seq").as_f64().unwrap_or(-1.0) as u32;
+    match kind.as_str() {
+        "result" if id >= 0.0 => on_result(id as usize, seq, &data),
+        "csv" if id >= 0.0 => with_instance(id as usize, |_, st, _| {
+            if st.csv_wanted.take().is_some() {
+                let text = get(&data, "text").as_string().unwrap_or_default();
+                download_text(&text, "text/csv", "ftc-traces.csv");
+            }
+        }),
+        "panic" => {
+            let msg = get(&data, "message").as_string().unwrap_or_default();
+            engine::restart();
+            show_status_everywhere(&format!(
+                "Something went wrong inside the simulator ({msg}). Edit any field to try again."
+            ));
+        }
+        _ => {}
     }
 }
 
-fn frame(id: usize) {
-    with_instance(id, |dom, st, _| {
+fn on_result(id: usize, seq: u32, data: &JsValue) {
+    with_instance(id, |dom, st, id| {
+        if st.in_flight.map(|(s, _)| s) != Some(seq) {
+            return; // an answer to an abandoned request
+        }
         let start = perf_now();
-        st.frame_pending = false;
-        if st.resimulate {
-            st.resimulate = false;
-            let result = scenario_from(&st.texts).and_then(|sc| {
-                let d = Design::build(&sc)?;
-                let out = simulate(&d).map_err(|e| vec![e])?;
-                Ok((d, out, sc))
-            });
-            clear_messages(dom);
-            match result {
-                Ok((d, out, sc)) => {
+        let sent_at = st.in_flight.take().map(|(_, t)| t).unwrap_or(start);
+        let dpr = web_sys::window()
+            .map(|w| w.device_pixel_ratio())
+            .unwrap_or(1.0)
+            .max(1.0);
+        if let Some(p) = get(data, "payload").as_string() {
+            // Messages and warnings are rewritten only when they change: a drag of
+            // the fault time changes the plots and metrics, not the notes.
+            let notes = match serde_json::from_str::<Payload>(&p) {
+                Ok(Payload::Ok(panel)) => Some((serde_json::to_string(&panel.warnings).unwrap_or_default(), Payload::Ok(panel))),
+                Ok(errs) => Some((format!("{:?}|{}", st.texts, p), errs)),
+                Err(_) => None,
+            };
+            let Some((notes_key, payload)) = notes else { return };
+            let rewrite = notes_key != st.notes_key;
+            if rewrite {
+                clear_messages(dom);
+                st.notes_key = notes_key;
+            }
+            match Ok::<Payload, ()>(payload) {
+                Ok(Payload::Ok(panel)) => {
                     st.stale = false;
-                    let key: String = [
-                        "g1",
-                        "g2",
-                        "q",
-                        "Q",
-                        "plant_g1",
-                        "plant_g2",
-                        "fault_mode",
-                        "severity",
-                    ]
-                    .iter()
-                    .map(|f| sc.get(f))
-                    .collect::<Vec<_>>()
-                    .join("\u{1f}");
-                    let rebuild_panel = key != st.panel_key;
-                    st.panel_key = key;
-                    show_design(dom, &d, &out, rebuild_panel);
-                    st.last = Some((Rc::new(out), sc));
+                    st.simulated = true;
+                    show_design(dom, st, &panel, rewrite);
                     if dom.opts.full {
-                        push_url(st);
+                        url_soon(st, id);
                     }
                 }
-                Err(errs) => {
+                Ok(Payload::Errors(errs)) => {
                     st.stale = true;
-                    show_errors(dom, st, &errs);
+                    if rewrite {
+                        show_errors(dom, st, &errs);
+                    }
                 }
+                Err(()) => {}
             }
         }
-        let drawn = perf_now();
-        draw_all(dom, st);
+        for pair in js_sys::Array::from(&get(data, "bitmaps")).iter() {
+            let pair = js_sys::Array::from(&pair);
+            let i = pair.get(0).as_f64().unwrap_or(-1.0);
+            let Ok(bitmap) = pair.get(1).dyn_into::<web_sys::ImageBitmap>() else {
+                continue;
+            };
+            if let Some((_, canvas)) = (i >= 0.0).then(|| dom.canvases.get(i as usize)).flatten() {
+                blit(dom, canvas, &bitmap, dpr);
+            }
+            bitmap.close();
+        }
+        dom.root.class_list().toggle_with_force("ftc-stale", st.stale).ok();
         let end = perf_now();
-        dom.root
-            .set_attribute("data-simulate-ms", &format!("{:.2}", drawn - start))
-            .ok();
-        dom.root
-            .set_attribute("data-draw-ms", &format!("{:.2}", end - drawn))
-            .ok();
-        let work = end - start;
-        let total = st.edit_time.take().map(|t| end - t);
-        dom.root
-            .set_attribute("data-frame-ms", &format!("{work:.2}"))
-            .ok();
-        if let Some(t) = total {
-            dom.root
-                .set_attribute("data-edit-to-pixels-ms", &format!("{t:.2}"))
-                .ok();
+        let work = get(data, "work_ms").as_f64().unwrap_or(0.0);
+        dom.root.set_attribute("data-worker-ms", &format!("{work:.2}")).ok();
+        let sim = get(data, "simulate_ms").as_f64().unwrap_or(0.0);
+        dom.root.set_attribute("data-simulate-ms", &format!("{sim:.2}")).ok();
+        dom.root.set_attribute("data-round-trip-ms", &format!("{:.2}", end - sent_at)).ok();
+        dom.root.set_attribute("data-frame-ms", &format!("{:.2}", end - start)).ok();
+        if let Some(t) = st.edit_time.take() {
+            dom.root.set_attribute("data-edit-to-pixels-ms", &format!("{:.2}", end - t)).ok();
         }
         let n = dom
             .root
             .get_attribute("data-frames")
             .and_then(|v| v.parse::<u64>().ok())
             .unwrap_or(0);
-        dom.root
-            .set_attribute("data-frames", &(n + 1).to_string())
-            .ok();
+        dom.root.set_attribute("data-frames", &(n + 1).to_string()).ok();
+        if st.dirty {
+            st.dirty = false;
+            schedule(st, id, false);
+        }
     });
 }
 
-fn draw_all(dom: &Dom, st: &mut State) {
-    let Some((out, sc)) = &st.last else { return };
-    let dpr = web_sys::window()
-        .map(|w| w.device_pixel_ratio())
-        .unwrap_or(1.0)
-        .max(1.0);
-    st.drawn.resize(dom.canvases.len(), String::new());
-    for (i, (fig, canvas)) in dom.canvases.iter().enumerate() {
-        let parent_w = canvas
-            .parent_element()
-            .map(|p| p.client_width())
-            .unwrap_or(600)
-            .max(200) as f64;
+/// Copies a bitmap from the worker onto a canvas of the page, resizing the
+/// canvas to it; the page's canvases stay readable (PNG export, tests).
+fn blit(dom: &Dom, canvas: &HtmlCanvasElement, bitmap: &web_sys::ImageBitmap, dpr: f64) {
+    let (w, h) = (bitmap.width(), bitmap.height());
+    if canvas.width() != w || canvas.height() != h {
+        canvas.set_width(w);
+        canvas.set_height(h);
+        let style = canvas.style();
+        let _ = style.set_property("width", &format!("{}px", (w as f64 / dpr).round()));
         let css_h = if dom.opts.compact { 200.0 } else { 260.0 };
-        let (w, h) = (
-            (parent_w * dpr).round() as u32,
-            (css_h * dpr).round() as u32,
-        );
-        if canvas.width() != w || canvas.height() != h {
-            canvas.set_width(w);
-            canvas.set_height(h);
-            let style = canvas.style();
-            let _ = style.set_property("width", &format!("{parent_w}px"));
-            let _ = style.set_property("height", &format!("{css_h}px"));
-        }
-        // Figures 2 and 3 (plant normal, plant broken throughout) do not depend on
-        // the fault time: dragging the slider leaves them as they are.
-        let independent_of_tf = matches!(fig, Figure::EstimatorNormal | Figure::EstimatorBroken);
-        let fields: Vec<String> = FIELDS
-            .iter()
-            .filter(|f| !(independent_of_tf && **f == "fault_time"))
-            .map(|f| sc.get(f))
-            .collect();
-        let key = format!("{w}x{h}|{}|{}", st.stale, fields.join("\u{1f}"));
-        if st.drawn[i] == key {
-            continue;
-        }
-        st.drawn[i] = key;
-        let Some(backend) = MeasuredCanvas::new(canvas) else {
-            continue;
-        };
-        let area = backend.into_drawing_area();
-        let t0 = perf_now();
-        if let Err(e) = plot::draw(&area, *fig, out, sc, dpr, st.stale) {
-            dom.status.set_text_content(Some(&e.to_string()));
-        }
-        canvas
-            .set_attribute("data-draw-ms", &format!("{:.2}", perf_now() - t0))
-            .ok();
+        let _ = style.set_property("height", &format!("{css_h}px"));
     }
-    dom.root
-        .class_list()
-        .toggle_with_force("ftc-stale", st.stale)
-        .ok();
+    let Ok(Some(ctx)) = canvas.get_context("2d") else { return };
+    let Ok(ctx) = ctx.dyn_into::<web_sys::CanvasRenderingContext2d>() else { return };
+    ctx.clear_rect(0.0, 0.0, w as f64, h as f64);
+    let _ = ctx.draw_image_with_image_bitmap(bitmap, 0.0, 0.0);
+}
+
+/// Whether handle `id` still waits for request `seq` (the watchdog asks).
+fn still_waiting(id: usize, seq: u32) -> bool {
+    let mut waiting = false;
+    with_instance(id, |_, st, _| waiting = st.in_flight.map(|(s, _)| s) == Some(seq));
+    waiting
+}
+
+/// The worker is gone: no handle waits any more; those with edits pending send again.
+fn on_worker_lost(why: &str) {
+    let n = REGISTRY.with(|r| r.borrow().len());
+    for id in 0..n {
+        with_instance(id, |dom, st, id| {
+            if st.in_flight.take().is_some() && !why.is_empty() {
+                dom.status.set_text_content(Some(&format!("{why}; edit any field to try again.")));
+            }
+            if st.dirty {
+                st.dirty = false;
+                st.resimulate = true;
+                schedule(st, id, true);
+            }
+        });
+    }
+}
+
+/// The request of handle `id` took longer than the budget: its plots stay,
+/// marked stale, and the field edited last says so.
+fn on_timeout(id: usize) {
+    with_instance(id, |dom, st, _| {
+        st.stale = true;
+        st.resimulate = true;
+        st.dirty = false;
+        st.notes_key.clear();
+        dom.root.class_list().toggle_with_force("ftc-stale", true).ok();
+        clear_messages(dom);
+        let msg = format!(
+            "this took too long (over {} s) and was stopped: try a larger sample step, a shorter horizon or a \
+             simpler expression",
+            engine::BUDGET_MS / 1000
+        );
+        let target = st.last_field.and_then(|f| dom.messages.get(f));
+        match target {
+            Some(m) => {
+                append(m, &text(&document(), "div", "ftc-error", &msg));
+                if let Some(i) = st.last_field.and_then(|f| dom.inputs.get(f)) {
+                    i.set_attribute("aria-invalid", "true").ok();
+                }
+            }
+            None => dom.status.set_text_content(Some(&format!("The simulation {msg}."))),
+        }
+        let n = dom.root.get_attribute("data-frames").and_then(|v| v.parse::<u64>().ok()).unwrap_or(0);
+        dom.root.set_attribute("data-frames", &(n + 1).to_string()).ok();
+    });
+}
+
+fn show_status_everywhere(msg: &str) {
+    web_sys::console::error_1(&msg.into());
+    if let Ok(list) = document().query_selector_all(".ftc-status") {
+        for i in 0..list.length() {
+            if let Some(n) = list.item(i) {
+                n.set_text_content(Some(msg));
+            }
+        }
+    }
 }
 
 fn clear_messages(dom: &Dom) {
@@ -919,9 +1049,9 @@ fn roots_text(r: &[[f64; 2]]) -> String {
         .join(", ")
 }
 
-fn show_design(dom: &Dom, d: &Design, out: &Outcome, rebuild_panel: bool) {
+fn show_design(dom: &Dom, st: &mut State, out: &PanelData, notes: bool) {
     let doc = document();
-    for w in &out.warnings {
+    for w in out.warnings.iter().filter(|_| notes) {
         // Under its field too, where the field has an input.
         if let Some(m) = dom.messages.get(w.field.as_str()) {
             append(m, &text(&doc, "div", "ftc-warn-inline", &w.message));
@@ -935,7 +1065,7 @@ fn show_design(dom: &Dom, d: &Design, out: &Outcome, rebuild_panel: bool) {
         append(&li, &text(&doc, "span", "", &w.message));
         append(&dom.warnings, &li);
     }
-    if let Some(p) = dom.panel.as_ref().filter(|_| rebuild_panel) {
+    if let (Some(p), Some(blocks)) = (&dom.panel, &out.blocks) {
         while p.child_element_count() > 1 {
             if let Some(c) = p.last_element_child() {
                 c.remove();
@@ -955,7 +1085,7 @@ fn show_design(dom: &Dom, d: &Design, out: &Outcome, rebuild_panel: bool) {
             append(&head, &text(&doc, "th", "", h));
         }
         append(&table, &head);
-        for b in d.blocks() {
+        for b in blocks {
             let tr = el(&doc, "tr", "");
             tr.set_attribute("data-field", &b.field).ok();
             for c in [
@@ -986,13 +1116,9 @@ fn show_design(dom: &Dom, d: &Design, out: &Outcome, rebuild_panel: bool) {
         append(p, &lp);
     }
     if let Some(m) = &dom.metrics {
-        m.set_text_content(None);
         let mm = &out.metrics;
-        let dl = el(&doc, "dl", "");
-        let row = |k: &str, v: String| {
-            append(&dl, &text(&doc, "dt", "", k));
-            append(&dl, &text(&doc, "dd", "", &v));
-        };
+        let mut rows: Vec<(&str, String)> = Vec::new();
+        let mut row = |k: &'static str, v: String| rows.push((k, v));
         row(
             "max |y − y_nominal| after the fault",
             format!(
@@ -1028,8 +1154,29 @@ fn show_design(dom: &Dom, d: &Design, out: &Outcome, rebuild_panel: bool) {
         if let Some(u) = mm.u2_after_fault {
             row("u2 just after the fault, u2(t_f+)", fmt(u));
         }
-        append(m, &text(&doc, "h2", "", "After the fault"));
-        append(m, &dl);
+        // The same rows as last time: only the values that changed are rewritten.
+        let same_rows = st.metric_rows.len() == rows.len()
+            && st.metric_rows.iter().zip(&rows).all(|(a, b)| a.0 == b.0);
+        let dds = m.query_selector_all("dd").ok();
+        if let Some(dds) = dds.filter(|d| same_rows && d.length() as usize == rows.len()) {
+            for (i, (old, new)) in st.metric_rows.iter().zip(&rows).enumerate() {
+                if old.1 != new.1 {
+                    if let Some(dd) = dds.item(i as u32) {
+                        dd.set_text_content(Some(&new.1));
+                    }
+                }
+            }
+        } else {
+            m.set_text_content(None);
+            let dl = el(&doc, "dl", "");
+            for (k, v) in &rows {
+                append(&dl, &text(&doc, "dt", "", k));
+                append(&dl, &text(&doc, "dd", "", v));
+            }
+            append(m, &text(&doc, "h2", "", "After the fault"));
+            append(m, &dl);
+        }
+        st.metric_rows = rows.into_iter().map(|(k, v)| (k.to_string(), v)).collect();
     }
 }
 
@@ -1037,7 +1184,35 @@ fn yes(b: bool) -> String {
     if b { "yes" } else { "no" }.into()
 }
 
-fn push_url(st: &mut State) {
+/// Writes the URL now when an edit starts or is committed, and otherwise
+/// once typing or dragging pauses: a history write costs the main thread
+/// more than the rest of a frame's work.
+fn url_soon(st: &mut State, id: usize) {
+    let Some(w) = web_sys::window() else { return };
+    let pending = st.url_timer.take();
+    if let Some(t) = pending {
+        w.clear_timeout_with_handle(t);
+    }
+    if !st.entry_open {
+        // A commit while a write was pending finishes the open entry; otherwise
+        // this edit opens a new one.
+        push_url(st, pending.is_some());
+        return;
+    }
+    let cb = Closure::once_into_js(move || {
+        with_instance(id, |_, st, _| {
+            st.url_timer = None;
+            push_url(st, true);
+        })
+    });
+    st.url_timer = w
+        .set_timeout_with_callback_and_timeout_and_arguments_0(cb.unchecked_ref(), 300)
+        .ok();
+}
+
+/// Writes the scenario into the URL: a new history entry when no edit's entry
+/// is open (and `replace` is false), else over the open one.
+fn push_url(st: &mut State, replace: bool) {
     let Ok(sc) = scenario_from(&st.texts) else {
         return;
     };
@@ -1057,8 +1232,10 @@ fn push_url(st: &mut State) {
     } else {
         want
     };
-    let push = !st.entry_open;
-    st.entry_open = true;
+    let push = !st.entry_open && !replace;
+    if push {
+        st.entry_open = true;
+    }
     if let Ok(h) = win.history() {
         let _ = if push {
             h.push_state_with_url(&JsValue::NULL, "", Some(&url))
@@ -1177,10 +1354,13 @@ fn download_text(content: &str, mime: &str, name: &str) {
 }
 
 fn export(id: usize, what: &str) {
-    with_instance(id, |dom, st, _| match what {
+    with_instance(id, |dom, st, id| match what {
         "csv" => {
-            if let Some((out, _)) = &st.last {
-                download_text(&out.traces.to_csv(), "text/csv", "ftc-traces.csv");
+            if st.simulated {
+                let msg = js_sys::Object::new();
+                let _ = js_sys::Reflect::set(&msg, &"kind".into(), &"csv".into());
+                let _ = js_sys::Reflect::set(&msg, &"handle".into(), &(id as u32).into());
+                st.csv_wanted = engine::post(&msg);
             }
         }
         "json" => {
@@ -1205,132 +1385,6 @@ fn export(id: usize, what: &str) {
         }
         _ => {}
     });
-}
-
-/// plotters-canvas drawing, with text measured by the canvas itself (and
-/// cached) instead of plotters' default, which inserts a styled span into the
-/// page for every label: slow, and blocked by the Content-Security-Policy.
-struct MeasuredCanvas {
-    inner: CanvasBackend,
-    ctx: web_sys::CanvasRenderingContext2d,
-}
-
-thread_local! {
-    static TEXT_SIZES: RefCell<HashMap<(String, String), (u32, u32)>> = RefCell::new(HashMap::new());
-}
-
-impl MeasuredCanvas {
-    fn new(canvas: &HtmlCanvasElement) -> Option<MeasuredCanvas> {
-        let ctx = canvas.get_context("2d").ok()??.dyn_into().ok()?;
-        Some(MeasuredCanvas {
-            inner: CanvasBackend::with_canvas_object(canvas.clone())?,
-            ctx,
-        })
-    }
-}
-
-use plotters_backend::{
-    BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingBackend, DrawingErrorKind,
-};
-
-impl DrawingBackend for MeasuredCanvas {
-    type ErrorType = <CanvasBackend as DrawingBackend>::ErrorType;
-    fn get_size(&self) -> (u32, u32) {
-        self.inner.get_size()
-    }
-    fn ensure_prepared(&mut self) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
-        self.inner.ensure_prepared()
-    }
-    fn present(&mut self) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
-        self.inner.present()
-    }
-    fn draw_pixel(
-        &mut self,
-        p: BackendCoord,
-        c: BackendColor,
-    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
-        self.inner.draw_pixel(p, c)
-    }
-    fn draw_line<S: BackendStyle>(
-        &mut self,
-        a: BackendCoord,
-        b: BackendCoord,
-        s: &S,
-    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
-        self.inner.draw_line(a, b, s)
-    }
-    fn draw_rect<S: BackendStyle>(
-        &mut self,
-        a: BackendCoord,
-        b: BackendCoord,
-        s: &S,
-        fill: bool,
-    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
-        self.inner.draw_rect(a, b, s, fill)
-    }
-    fn draw_path<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(
-        &mut self,
-        p: I,
-        s: &S,
-    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
-        self.inner.draw_path(p, s)
-    }
-    fn draw_circle<S: BackendStyle>(
-        &mut self,
-        c: BackendCoord,
-        r: u32,
-        s: &S,
-        fill: bool,
-    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
-        self.inner.draw_circle(c, r, s, fill)
-    }
-    fn fill_polygon<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(
-        &mut self,
-        v: I,
-        s: &S,
-    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
-        self.inner.fill_polygon(v, s)
-    }
-    fn draw_text<T: BackendTextStyle>(
-        &mut self,
-        text: &str,
-        style: &T,
-        pos: BackendCoord,
-    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
-        self.inner.draw_text(text, style, pos)
-    }
-    fn estimate_text_size<T: BackendTextStyle>(
-        &self,
-        text: &str,
-        style: &T,
-    ) -> Result<(u32, u32), DrawingErrorKind<Self::ErrorType>> {
-        // The same font string plotters-canvas draws with.
-        let font = format!(
-            "{} {}px {}",
-            style.style().as_str(),
-            style.size(),
-            style.family().as_str()
-        );
-        let key = (text.to_string(), font);
-        if let Some(v) = TEXT_SIZES.with(|m| m.borrow().get(&key).copied()) {
-            return Ok(v);
-        }
-        self.ctx.set_font(&key.1);
-        let width = self
-            .ctx
-            .measure_text(text)
-            .map(|m| m.width())
-            .unwrap_or(0.0);
-        let v = (width.ceil() as u32, (style.size() * 1.2).ceil() as u32);
-        TEXT_SIZES.with(|m| {
-            let mut m = m.borrow_mut();
-            if m.len() > 20_000 {
-                m.clear();
-            }
-            m.insert(key, v);
-        });
-        Ok(v)
-    }
 }
 
 /// The wasm twin of `ftc bench`, for node: the paper's scenario re-simulated

@@ -1,0 +1,259 @@
+//! A plotters backend on an `OffscreenCanvas` in the engine's worker: the
+//! drawing of plotters-canvas (which only takes a page's canvas element), with
+//! text measured by the canvas and cached, never by inserting a styled span
+//! into a page (slow, and blocked by the Content-Security-Policy).
+
+use plotters_backend::text_anchor::{HPos, VPos};
+use plotters_backend::{
+    BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingBackend, DrawingErrorKind,
+    FontTransform,
+};
+use std::cell::RefCell;
+use std::collections::HashMap;
+use wasm_bindgen::{JsCast, JsValue};
+use web_sys::{OffscreenCanvas, OffscreenCanvasRenderingContext2d};
+
+pub struct OffscreenBackend {
+    size: (u32, u32),
+    ctx: OffscreenCanvasRenderingContext2d,
+    /// The stroke style of the path being collected: consecutive lines of one
+    /// style (a dashed curve is hundreds of them) are stroked once, not each.
+    pending: Option<(String, f64)>,
+}
+
+#[derive(Debug)]
+pub struct CanvasError(String);
+
+impl std::fmt::Display for CanvasError {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        write!(f, "canvas error: {}", self.0)
+    }
+}
+impl std::error::Error for CanvasError {}
+
+fn error_cast(e: JsValue) -> DrawingErrorKind<CanvasError> {
+    DrawingErrorKind::DrawingError(CanvasError(format!("{e:?}")))
+}
+
+thread_local! {
+    static TEXT_SIZES: RefCell<HashMap<(String, String), (u32, u32)>> = RefCell::new(HashMap::new());
+}
+
+fn color(c: BackendColor) -> String {
+    let (r, g, b) = c.rgb;
+    format!("rgba({r},{g},{b},{})", c.alpha)
+}
+
+impl OffscreenBackend {
+    pub fn new(canvas: &OffscreenCanvas) -> Option<OffscreenBackend> {
+        let ctx = canvas.get_context("2d").ok()??.dyn_into().ok()?;
+        Some(OffscreenBackend {
+            size: (canvas.width(), canvas.height()),
+            ctx,
+            pending: None,
+        })
+    }
+
+    fn line_style(&mut self, s: &impl BackendStyle) {
+        self.flush();
+        self.ctx.set_stroke_style_str(&color(s.color()));
+        self.ctx.set_line_width(s.stroke_width() as f64);
+    }
+
+    /// Strokes the collected path, if any.
+    fn flush(&mut self) {
+        if self.pending.take().is_some() {
+            self.ctx.stroke();
+        }
+    }
+
+    /// Continues the collected path when `s` is its style, else starts one.
+    fn stroke_into(&mut self, s: &impl BackendStyle) {
+        let style = (color(s.color()), s.stroke_width() as f64);
+        if self.pending.as_ref() != Some(&style) {
+            self.flush();
+            self.ctx.set_stroke_style_str(&style.0);
+            self.ctx.set_line_width(style.1);
+            self.ctx.begin_path();
+            self.pending = Some(style);
+        }
+    }
+}
+
+/// Horizontal and vertical lines on pixel centres, as plotters-canvas draws them.
+fn on_pixels(a: BackendCoord, b: BackendCoord) -> ((f64, f64), (f64, f64)) {
+    let (mut a, mut b) = ((a.0 as f64, a.1 as f64), (b.0 as f64, b.1 as f64));
+    if a.0 == b.0 {
+        a.0 -= 0.5;
+        b.0 -= 0.5;
+    }
+    if a.1 == b.1 {
+        a.1 -= 0.5;
+        b.1 -= 0.5;
+    }
+    (a, b)
+}
+
+type DrawResult = Result<(), DrawingErrorKind<CanvasError>>;
+
+impl DrawingBackend for OffscreenBackend {
+    type ErrorType = CanvasError;
+    fn get_size(&self) -> (u32, u32) {
+        self.size
+    }
+    fn ensure_prepared(&mut self) -> DrawResult {
+        Ok(())
+    }
+    fn present(&mut self) -> DrawResult {
+        self.flush();
+        Ok(())
+    }
+    fn draw_pixel(&mut self, p: BackendCoord, c: BackendColor) -> DrawResult {
+        self.flush();
+        if c.alpha > 0.0 {
+            self.ctx.set_fill_style_str(&color(c));
+            self.ctx.fill_rect(p.0 as f64, p.1 as f64, 1.0, 1.0);
+        }
+        Ok(())
+    }
+    fn draw_line<S: BackendStyle>(&mut self, a: BackendCoord, b: BackendCoord, s: &S) -> DrawResult {
+        if s.color().alpha > 0.0 {
+            let (a, b) = on_pixels(a, b);
+            self.stroke_into(s);
+            self.ctx.move_to(a.0, a.1);
+            self.ctx.line_to(b.0, b.1);
+        }
+        Ok(())
+    }
+    fn draw_rect<S: BackendStyle>(&mut self, a: BackendCoord, b: BackendCoord, s: &S, fill: bool) -> DrawResult {
+        if s.color().alpha == 0.0 {
+            return Ok(());
+        }
+        let (x, y, w, h) = (a.0 as f64, a.1 as f64, (b.0 - a.0) as f64, (b.1 - a.1) as f64);
+        self.flush();
+        if fill {
+            self.ctx.set_fill_style_str(&color(s.color()));
+            self.ctx.fill_rect(x, y, w, h);
+        } else {
+            self.line_style(s);
+            self.ctx.stroke_rect(x, y, w, h);
+        }
+        Ok(())
+    }
+    fn draw_path<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(&mut self, path: I, s: &S) -> DrawResult {
+        if s.color().alpha == 0.0 {
+            return Ok(());
+        }
+        let mut path = path.into_iter();
+        if let Some(p) = path.next() {
+            self.stroke_into(s);
+            self.ctx.move_to(p.0 as f64, p.1 as f64);
+            for p in path {
+                self.ctx.line_to(p.0 as f64, p.1 as f64);
+            }
+        }
+        Ok(())
+    }
+    fn fill_polygon<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(&mut self, v: I, s: &S) -> DrawResult {
+        if s.color().alpha == 0.0 {
+            return Ok(());
+        }
+        let mut v = v.into_iter();
+        self.flush();
+        self.ctx.begin_path();
+        if let Some(p) = v.next() {
+            self.ctx.set_fill_style_str(&color(s.color()));
+            self.ctx.move_to(p.0 as f64, p.1 as f64);
+            for p in v {
+                self.ctx.line_to(p.0 as f64, p.1 as f64);
+            }
+            self.ctx.close_path();
+        }
+        self.ctx.fill();
+        Ok(())
+    }
+    fn draw_circle<S: BackendStyle>(&mut self, c: BackendCoord, r: u32, s: &S, fill: bool) -> DrawResult {
+        if s.color().alpha == 0.0 {
+            return Ok(());
+        }
+        self.flush();
+        if fill {
+            self.ctx.set_fill_style_str(&color(s.color()));
+        } else {
+            self.line_style(s);
+        }
+        self.ctx.begin_path();
+        self.ctx
+            .arc(c.0 as f64, c.1 as f64, r as f64, 0.0, std::f64::consts::TAU)
+            .map_err(error_cast)?;
+        if fill {
+            self.ctx.fill();
+        } else {
+            self.ctx.stroke();
+        }
+        Ok(())
+    }
+    fn draw_text<T: BackendTextStyle>(&mut self, text: &str, style: &T, pos: BackendCoord) -> DrawResult {
+        let c = style.color();
+        if c.alpha == 0.0 {
+            return Ok(());
+        }
+        self.flush();
+        let turn = match style.transform() {
+            FontTransform::None => 0.0,
+            FontTransform::Rotate90 => 0.5,
+            FontTransform::Rotate180 => 1.0,
+            FontTransform::Rotate270 => 1.5,
+        } * std::f64::consts::PI;
+        let (mut x, mut y) = (pos.0 as f64, pos.1 as f64);
+        if turn != 0.0 {
+            self.ctx.save();
+            self.ctx.translate(x, y).map_err(error_cast)?;
+            self.ctx.rotate(turn).map_err(error_cast)?;
+            (x, y) = (0.0, 0.0);
+        }
+        self.ctx.set_text_baseline(match style.anchor().v_pos {
+            VPos::Top => "top",
+            VPos::Center => "middle",
+            VPos::Bottom => "bottom",
+        });
+        self.ctx.set_text_align(match style.anchor().h_pos {
+            HPos::Left => "start",
+            HPos::Right => "end",
+            HPos::Center => "center",
+        });
+        self.ctx.set_fill_style_str(&color(c));
+        self.ctx.set_font(&font(style));
+        self.ctx.fill_text(text, x, y).map_err(error_cast)?;
+        if turn != 0.0 {
+            self.ctx.restore();
+        }
+        Ok(())
+    }
+    fn estimate_text_size<T: BackendTextStyle>(
+        &self,
+        text: &str,
+        style: &T,
+    ) -> Result<(u32, u32), DrawingErrorKind<CanvasError>> {
+        let key = (text.to_string(), font(style));
+        if let Some(v) = TEXT_SIZES.with(|m| m.borrow().get(&key).copied()) {
+            return Ok(v);
+        }
+        self.ctx.set_font(&key.1);
+        let width = self.ctx.measure_text(text).map(|m| m.width()).unwrap_or(0.0);
+        let v = (width.ceil() as u32, (style.size() * 1.2).ceil() as u32);
+        TEXT_SIZES.with(|m| {
+            let mut m = m.borrow_mut();
+            if m.len() > 20_000 {
+                m.clear();
+            }
+            m.insert(key, v);
+        });
+        Ok(v)
+    }
+}
+
+/// The CSS font string plotters' style names.
+fn font<T: BackendTextStyle>(style: &T) -> String {
+    format!("{} {}px {}", style.style().as_str(), style.size(), style.family().as_str())
+}

@@ -1,0 +1,106 @@
+//! The page's side of the worker protocol: one dedicated Worker per page,
+//! shared by every handle, with a watchdog. A request still unanswered after
+//! [`BUDGET_MS`] is abandoned: the worker is terminated and a fresh one
+//! started, and the handle that asked shows that its last edit took too long.
+//! Each handle has at most one request in flight; edits made meanwhile are
+//! coalesced into the next one (the latest texts win).
+
+use std::cell::RefCell;
+use wasm_bindgen::prelude::*;
+use wasm_bindgen::JsCast;
+use web_sys::{MessageEvent, Worker, WorkerOptions, WorkerType};
+
+/// How long a request may take before the worker is replaced.
+pub(super) const BUDGET_MS: i32 = 2000;
+
+struct Engine {
+    worker: Worker,
+}
+
+thread_local! {
+    /// Numbers requests across workers, so an answer is matched to its request.
+    static SEQ: std::cell::Cell<u32> = const { std::cell::Cell::new(0) };
+    static URL: RefCell<Option<String>> = const { RefCell::new(None) };
+    static ENGINE: RefCell<Option<Engine>> = const { RefCell::new(None) };
+}
+
+/// Where www/worker.js is: set by the loader (main.js, embed.js) before mounting.
+#[wasm_bindgen]
+pub fn set_worker_url(url: String) {
+    URL.with(|u| *u.borrow_mut() = Some(url));
+}
+
+fn start() -> Option<Engine> {
+    let url = URL.with(|u| u.borrow().clone())?;
+    let opts = WorkerOptions::new();
+    opts.set_type(WorkerType::Module);
+    let worker = Worker::new_with_options(&url, &opts).ok()?;
+    let on_message = Closure::<dyn FnMut(MessageEvent)>::new(|e: MessageEvent| super::on_reply(e.data()));
+    worker.set_onmessage(Some(on_message.as_ref().unchecked_ref()));
+    on_message.forget();
+    // A worker that dies (a trap after a panic, a failed load) is replaced at the next request.
+    let on_error = Closure::<dyn FnMut(web_sys::Event)>::new(|_| {
+        super::on_worker_lost("the simulator stopped unexpectedly");
+        ENGINE.with(|e| {
+            if let Some(old) = e.borrow_mut().take() {
+                old.worker.terminate();
+            }
+        });
+    });
+    worker.set_onerror(Some(on_error.as_ref().unchecked_ref()));
+    on_error.forget();
+    Some(Engine { worker })
+}
+
+/// Sends a message to the worker (starting it if needed); returns its sequence number.
+pub(super) fn post(msg: &js_sys::Object) -> Option<u32> {
+    ENGINE.with(|e| {
+        let mut e = e.borrow_mut();
+        if e.is_none() {
+            *e = start();
+        }
+        let engine = e.as_ref()?;
+        let seq = SEQ.with(|s| {
+            s.set(s.get() + 1);
+            s.get()
+        });
+        let _ = js_sys::Reflect::set(msg, &"seq".into(), &seq.into());
+        engine.worker.post_message(msg).ok()?;
+        Some(seq)
+    })
+}
+
+/// Arms the watchdog for request `seq` of handle `id`.
+pub(super) fn watch(id: usize, seq: u32) {
+    let cb = Closure::once_into_js(move || {
+        if super::still_waiting(id, seq) {
+            restart();
+            super::on_timeout(id);
+        }
+    });
+    if let Some(w) = web_sys::window() {
+        let _ = w.set_timeout_with_callback_and_timeout_and_arguments_0(cb.unchecked_ref(), BUDGET_MS);
+    }
+}
+
+/// Terminates the worker; the next request starts a fresh one.
+pub(super) fn restart() {
+    ENGINE.with(|e| {
+        if let Some(old) = e.borrow_mut().take() {
+            old.worker.terminate();
+        }
+    });
+    super::on_worker_lost("");
+}
+
+/// Tells the worker a handle is gone, so it frees the handle's canvases and outcome.
+pub(super) fn release(id: usize) {
+    let o = js_sys::Object::new();
+    let _ = js_sys::Reflect::set(&o, &"kind".into(), &"release".into());
+    let _ = js_sys::Reflect::set(&o, &"handle".into(), &(id as u32).into());
+    ENGINE.with(|e| {
+        if let Some(engine) = e.borrow().as_ref() {
+            let _ = engine.worker.post_message(&o);
+        }
+    });
+}

@@ -1,0 +1,266 @@
+//! The engine's side of the worker protocol: it runs in a dedicated Worker
+//! (www/worker.js loads this same wasm), designs and simulates each request,
+//! draws the plots that changed on OffscreenCanvases and sends them back as
+//! ImageBitmaps with the design panel's data. The page's main thread never
+//! simulates and never rasterises a plot; a frozen computation freezes only
+//! this worker, which the page's watchdog replaces.
+//!
+//! Messages in: `{kind: "run", handle, seq, texts, plots: [[key, w, h]], dpr,
+//! resimulate}` and `{kind: "csv", handle, seq}`. Out: `{kind: "result", handle,
+//! seq, payload, bitmaps: [[index, bitmap]], work_ms}`, `{kind: "csv", handle,
+//! seq, text}` and `{kind: "panic", message}`.
+
+use super::canvas::OffscreenBackend;
+use crate::design::{BlockFacts, Design, Warning};
+use crate::error::Error;
+use crate::plot::{self, Figure};
+use crate::scenario::{Scenario, FIELDS};
+use crate::simulate::{simulate, LoopPoles, Metrics, Outcome};
+use plotters::prelude::IntoDrawingArea;
+use serde::{Deserialize, Serialize};
+use std::cell::RefCell;
+use std::collections::HashMap;
+use wasm_bindgen::prelude::*;
+use wasm_bindgen::JsCast;
+use web_sys::{DedicatedWorkerGlobalScope, OffscreenCanvas};
+
+/// What the page shows besides the plots.
+#[derive(Serialize, Deserialize)]
+pub(super) struct PanelData {
+    pub warnings: Vec<Warning>,
+    /// Only when the design changed since the handle's last answer: a drag of
+    /// the fault time does not resend (nor make the page rebuild) the table.
+    pub blocks: Option<Vec<BlockFacts>>,
+    pub loop_poles: LoopPoles,
+    pub states: usize,
+    pub metrics: Metrics,
+}
+
+#[derive(Serialize, Deserialize)]
+pub(super) enum Payload {
+    Ok(PanelData),
+    Errors(Vec<Error>),
+}
+
+#[derive(Default)]
+struct Handle {
+    /// The last scenario that simulated, and its outcome: redrawn marked stale
+    /// while the inputs have an error.
+    last: Option<(Outcome, Scenario)>,
+    canvases: Vec<Option<OffscreenCanvas>>,
+    /// What each canvas last showed; an unchanged key is not redrawn.
+    drawn: Vec<String>,
+    /// The design fields of the last answer's block table.
+    design_key: String,
+}
+
+thread_local! {
+    static HANDLES: RefCell<HashMap<u32, Handle>> = RefCell::new(HashMap::new());
+}
+
+fn scope() -> DedicatedWorkerGlobalScope {
+    js_sys::global().unchecked_into()
+}
+
+fn get(o: &JsValue, k: &str) -> JsValue {
+    js_sys::Reflect::get(o, &JsValue::from_str(k)).unwrap_or(JsValue::UNDEFINED)
+}
+
+fn set(o: &js_sys::Object, k: &str, v: &JsValue) {
+    let _ = js_sys::Reflect::set(o, &JsValue::from_str(k), v);
+}
+
+fn now() -> f64 {
+    scope().performance().map(|p| p.now()).unwrap_or(0.0)
+}
+
+fn install_panic_hook() {
+    use std::sync::Once;
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        std::panic::set_hook(Box::new(|info| {
+            let o = js_sys::Object::new();
+            set(&o, "kind", &"panic".into());
+            set(&o, "message", &info.to_string().into());
+            let _ = scope().post_message(&o);
+        }));
+    });
+}
+
+/// The scenario from a handle's texts, or every field's error.
+pub(super) fn scenario_from(texts: &HashMap<String, String>) -> Result<Scenario, Vec<Error>> {
+    let mut sc = Scenario::default();
+    let mut errs = Vec::new();
+    for f in FIELDS {
+        if let Some(v) = texts.get(f) {
+            if let Err(e) = sc.set(f, v) {
+                errs.push(e);
+            }
+        }
+    }
+    if errs.is_empty() {
+        Ok(sc)
+    } else {
+        Err(errs)
+    }
+}
+
+/// One message from the page.
+#[wasm_bindgen]
+pub fn worker_message(msg: JsValue) {
+    install_panic_hook();
+    let kind = get(&msg, "kind").as_string().unwrap_or_default();
+    let handle = get(&msg, "handle").as_f64().unwrap_or(0.0) as u32;
+    let seq = get(&msg, "seq");
+    match kind.as_str() {
+        "run" => run(handle, seq, &msg),
+        "csv" => {
+            let text = HANDLES.with(|h| {
+                h.borrow()
+                    .get(&handle)
+                    .and_then(|s| s.last.as_ref().map(|(o, _)| o.traces.to_csv()))
+                    .unwrap_or_default()
+            });
+            let o = js_sys::Object::new();
+            set(&o, "kind", &"csv".into());
+            set(&o, "handle", &handle.into());
+            set(&o, "seq", &seq);
+            set(&o, "text", &text.into());
+            let _ = scope().post_message(&o);
+        }
+        "release" => {
+            HANDLES.with(|h| h.borrow_mut().remove(&handle));
+        }
+        _ => {}
+    }
+}
+
+fn run(handle: u32, seq: JsValue, msg: &JsValue) {
+    let start = now();
+    let texts: HashMap<String, String> = get(msg, "texts")
+        .as_string()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .unwrap_or_default();
+    let resimulate = get(msg, "resimulate").as_bool().unwrap_or(true);
+    let dpr = get(msg, "dpr").as_f64().unwrap_or(1.0).max(1.0);
+    let plots: Vec<(Figure, u32, u32)> = js_sys::Array::from(&get(msg, "plots"))
+        .iter()
+        .filter_map(|p| {
+            let p = js_sys::Array::from(&p);
+            let fig = Figure::from_key(&p.get(0).as_string()?)?;
+            Some((fig, p.get(1).as_f64()? as u32, p.get(2).as_f64()? as u32))
+        })
+        .collect();
+    let payload = HANDLES.with(|h| {
+        let mut h = h.borrow_mut();
+        let st = h.entry(handle).or_default();
+        let mut stale = false;
+        let payload = if resimulate || st.last.is_none() {
+            match scenario_from(&texts).and_then(|sc| {
+                let d = Design::build(&sc)?;
+                let out = simulate(&d).map_err(|e| vec![e])?;
+                Ok((d, out, sc))
+            }) {
+                Ok((d, out, sc)) => {
+                    let key: Vec<String> = ["g1", "g2", "q", "Q", "plant_g1", "plant_g2", "fault_mode", "severity"]
+                        .iter()
+                        .map(|f| sc.get(f))
+                        .collect();
+                    let key = key.join("\u{1f}");
+                    let changed = key != st.design_key;
+                    st.design_key = key;
+                    let panel = PanelData {
+                        warnings: out.warnings.clone(),
+                        blocks: changed.then(|| d.blocks()),
+                        loop_poles: out.loop_poles.clone(),
+                        states: out.states,
+                        metrics: out.metrics.clone(),
+                    };
+                    st.last = Some((out, sc));
+                    Some(Payload::Ok(panel))
+                }
+                Err(errs) => {
+                    stale = true;
+                    Some(Payload::Errors(errs))
+                }
+            }
+        } else {
+            None
+        };
+        let simulated = now();
+        let bitmaps = draw(st, &plots, dpr, stale);
+        (payload, bitmaps, simulated)
+    });
+    let (payload, bitmaps, simulated) = payload;
+    let o = js_sys::Object::new();
+    set(&o, "kind", &"result".into());
+    set(&o, "handle", &handle.into());
+    set(&o, "seq", &seq);
+    if let Some(p) = payload {
+        set(&o, "payload", &serde_json::to_string(&p).unwrap_or_default().into());
+    }
+    let list = js_sys::Array::new();
+    let transfer = js_sys::Array::new();
+    for (i, b) in bitmaps {
+        let pair = js_sys::Array::of2(&(i as u32).into(), &b);
+        list.push(&pair);
+        transfer.push(&b);
+    }
+    set(&o, "bitmaps", &list);
+    set(&o, "work_ms", &(now() - start).into());
+    set(&o, "simulate_ms", &(simulated - start).into());
+    let _ = scope().post_message_with_transfer(&o, &transfer);
+}
+
+/// Draws each plot whose inputs changed since it was last drawn; returns the
+/// bitmaps by plot index.
+fn draw(st: &mut Handle, plots: &[(Figure, u32, u32)], dpr: f64, stale: bool) -> Vec<(usize, JsValue)> {
+    let Some((out, sc)) = &st.last else {
+        return Vec::new();
+    };
+    st.canvases.resize(plots.len(), None);
+    st.drawn.resize(plots.len(), String::new());
+    let mut bitmaps = Vec::new();
+    for (i, &(fig, w, h)) in plots.iter().enumerate() {
+        if w == 0 || h == 0 {
+            continue;
+        }
+        // Figures 2 and 3 (plant normal, plant broken throughout) do not depend on
+        // the fault time: dragging the slider leaves them as they are.
+        let independent_of_tf = matches!(fig, Figure::EstimatorNormal | Figure::EstimatorBroken);
+        let fields: Vec<String> = FIELDS
+            .iter()
+            .filter(|f| !(independent_of_tf && **f == "fault_time"))
+            .map(|f| sc.get(f))
+            .collect();
+        let key = format!("{}|{w}x{h}|{stale}|{}", fig.key(), fields.join("\u{1f}"));
+        if st.drawn[i] == key {
+            continue;
+        }
+        let canvas = match &st.canvases[i] {
+            Some(c) => c.clone(),
+            None => match OffscreenCanvas::new(w, h) {
+                Ok(c) => c,
+                Err(_) => continue,
+            },
+        };
+        if canvas.width() != w || canvas.height() != h {
+            canvas.set_width(w);
+            canvas.set_height(h);
+        }
+        st.canvases[i] = Some(canvas.clone());
+        let Some(backend) = OffscreenBackend::new(&canvas) else {
+            continue;
+        };
+        let area = backend.into_drawing_area();
+        if plot::draw(&area, fig, out, sc, dpr, stale).is_err() {
+            continue;
+        }
+        drop(area);
+        if let Ok(b) = canvas.transfer_to_image_bitmap() {
+            st.drawn[i] = key;
+            bitmaps.push((i, b.into()));
+        }
+    }
+    bitmaps
+}
