@@ -102,6 +102,8 @@ struct State {
     dirty: bool,
     /// The field edited last: a request that takes too long is reported there.
     last_field: Option<&'static str>,
+    /// A committed edit (change event) waits for its answer to close the history entry.
+    commit_pending: bool,
     /// A CSV export waits for this request's answer.
     csv_wanted: Option<u32>,
     /// What the messages and warnings were last written from.
@@ -666,7 +668,7 @@ fn on_edit(id: usize, field: &'static str, commit: bool) {
         }
         schedule(st, id, true);
         if commit {
-            st.entry_open = false;
+            st.commit_pending = true;
         }
     });
 }
@@ -681,7 +683,7 @@ fn on_slider(id: usize, value: &str, commit: bool) {
         st.texts.insert("fault_time".into(), value.to_string());
         schedule(st, id, true);
         if commit {
-            st.entry_open = false;
+            st.commit_pending = true;
         }
     });
 }
@@ -1184,25 +1186,26 @@ fn yes(b: bool) -> String {
     if b { "yes" } else { "no" }.into()
 }
 
-/// Writes the URL now when an edit starts or is committed, and otherwise
-/// once typing or dragging pauses: a history write costs the main thread
-/// more than the rest of a frame's work.
+/// Writes the URL now when an edit starts (a new history entry) or once the
+/// committed edit's answer is in (closing the entry, so the next edit opens
+/// another), and otherwise once typing or dragging pauses: a history write
+/// costs the main thread more than the rest of a frame's work.
 fn url_soon(st: &mut State, id: usize) {
     let Some(w) = web_sys::window() else { return };
-    let pending = st.url_timer.take();
-    if let Some(t) = pending {
+    if let Some(t) = st.url_timer.take() {
         w.clear_timeout_with_handle(t);
     }
-    if !st.entry_open {
-        // A commit while a write was pending finishes the open entry; otherwise
-        // this edit opens a new one.
-        push_url(st, pending.is_some());
+    let committed = st.commit_pending && st.in_flight.is_none() && !st.dirty;
+    if committed || !st.entry_open {
+        push_url(st, !st.entry_open);
+        st.entry_open = !committed;
+        st.commit_pending = false;
         return;
     }
     let cb = Closure::once_into_js(move || {
         with_instance(id, |_, st, _| {
             st.url_timer = None;
-            push_url(st, true);
+            push_url(st, false);
         })
     });
     st.url_timer = w
@@ -1210,9 +1213,8 @@ fn url_soon(st: &mut State, id: usize) {
         .ok();
 }
 
-/// Writes the scenario into the URL: a new history entry when no edit's entry
-/// is open (and `replace` is false), else over the open one.
-fn push_url(st: &mut State, replace: bool) {
+/// Writes the scenario into the URL: a new history entry, or over the current one.
+fn push_url(st: &State, push: bool) {
     let Ok(sc) = scenario_from(&st.texts) else {
         return;
     };
@@ -1232,10 +1234,6 @@ fn push_url(st: &mut State, replace: bool) {
     } else {
         want
     };
-    let push = !st.entry_open && !replace;
-    if push {
-        st.entry_open = true;
-    }
     if let Ok(h) = win.history() {
         let _ = if push {
             h.push_state_with_url(&JsValue::NULL, "", Some(&url))
@@ -1264,6 +1262,8 @@ fn restore_from_url(id: usize) {
 
 fn load_scenario(id: usize, sc: &Scenario) {
     with_instance(id, |dom, st, id| {
+        // A loaded scenario is a committed edit: its answer closes the history entry.
+        st.commit_pending = true;
         st.texts = scenario_texts(sc);
         for (f, e) in &dom.inputs {
             set_input_value(e, &sc.get(f));
