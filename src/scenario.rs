@@ -60,6 +60,9 @@ pub struct Scenario {
 
 /// Most samples a run may have: 5e6 samples of 11 traces is about 440 MB.
 pub const MAX_SAMPLES: usize = 5_000_000;
+/// Most samples a run in the page may have: 14 traces of 500,000 samples are
+/// 56 MB in the worker; the command line goes to [`MAX_SAMPLES`].
+pub const PAGE_MAX_SAMPLES: usize = 500_000;
 
 impl Default for Scenario {
     fn default() -> Scenario {
@@ -112,6 +115,23 @@ impl Scenario {
     /// Number of samples on the grid 0, dt, 2dt, … ≤ t_end.
     pub fn samples(&self) -> usize {
         ((self.t_end / self.dt) * (1.0 + 4.0 * f64::EPSILON)).floor() as usize + 1
+    }
+
+    /// The page's memory budget, on the field that sets it.
+    pub fn check_page_budget(&self) -> Result<()> {
+        let n = self.samples();
+        if n > PAGE_MAX_SAMPLES {
+            return Err(Error::new(
+                ErrorKind::Limit,
+                format!(
+                    "{n} samples requested; the page simulates at most {PAGE_MAX_SAMPLES}: make the step at least {} s \
+                     or the horizon shorter (ftc simulate on the command line goes to {MAX_SAMPLES})",
+                    crate::tf::fmt_num(self.t_end / (PAGE_MAX_SAMPLES - 1) as f64)
+                ),
+            )
+            .in_field("dt"));
+        }
+        Ok(())
     }
 
     /// Checks the numeric fields; every problem, not only the first.

@@ -1,6 +1,8 @@
 // The embeddable widget: <script type="module" src=".../embed.js"></script>, then
 // <ftc-playground g1="..." q="..." fault-time="10" plots="fig4,recovery" inputs="q,fault_time">.
-// Each element is an independent handle; the wasm is loaded once per page.
+// Each element is an independent handle, drawn in its own shadow root with its own
+// styles (widget.css), so it neither restyles its host page nor is restyled by it.
+// The wasm is loaded once per page, and one worker simulates for every widget.
 const base = new URL('.', import.meta.url);
 let ready = null;
 function load() {
@@ -16,11 +18,29 @@ function load() {
 
 class FtcPlayground extends HTMLElement {
   connectedCallback() {
-    if (this.mounted) return;
-    this.mounted = true;
-    load().then((m) => m.mount_widget(this)).catch((e) => {
-      this.textContent = 'The FTC widget could not start: ' + e;
+    if (this.starting || this.handle !== undefined) return;
+    this.starting = true;
+    const shadow = this.shadowRoot || this.attachShadow({ mode: 'open' });
+    const css = document.createElement('link');
+    css.rel = 'stylesheet';
+    css.href = new URL('widget.css', base).href;
+    const box = document.createElement('div');
+    shadow.replaceChildren(css, box);
+    load().then((m) => {
+      this.starting = false;
+      // Removed again before the wasm was ready: nothing to mount.
+      if (this.isConnected) this.handle = m.mount_widget(this, box);
+    }).catch((e) => {
+      this.starting = false;
+      box.textContent = 'The FTC widget could not start: ' + e;
     });
+  }
+
+  disconnectedCallback() {
+    if (this.handle === undefined) return;
+    const h = this.handle;
+    this.handle = undefined;
+    load().then((m) => m.unmount_widget(h));
   }
 }
 

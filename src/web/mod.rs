@@ -77,6 +77,11 @@ fn unit(field: &str) -> &'static str {
 /// Element handles; fixed once mounted.
 struct Dom {
     root: Element,
+    /// The element the page placed: the widget's custom element (whose shadow
+    /// root holds `root`), or `root` itself for the full page. It carries the
+    /// handle's data-* figures (frames, timings) for tests and benchmarks.
+    host: Element,
+    resize: RefCell<Option<web_sys::ResizeObserver>>,
     inputs: HashMap<&'static str, Element>,
     messages: HashMap<&'static str, Element>,
     slider: Option<HtmlInputElement>,
@@ -128,7 +133,8 @@ struct Entry {
 }
 
 thread_local! {
-    static REGISTRY: RefCell<Vec<Entry>> = const { RefCell::new(Vec::new()) };
+    /// Every handle by id; a removed widget leaves `None`.
+    static REGISTRY: RefCell<Vec<Option<Entry>>> = const { RefCell::new(Vec::new()) };
 }
 
 fn document() -> Document {
@@ -161,7 +167,7 @@ fn with_instance(id: usize, f: impl FnOnce(&Rc<Dom>, &mut State, usize)) {
     let found = REGISTRY.with(|r| {
         r.try_borrow()
             .ok()
-            .and_then(|v| v.get(id).map(|e| (e.dom.clone(), e.state.clone())))
+            .and_then(|v| v.get(id).and_then(|e| e.as_ref()).map(|e| (e.dom.clone(), e.state.clone())))
     });
     let Some((dom, state)) = found else { return };
     let poisoned = state.try_borrow_mut().is_err();
@@ -174,7 +180,7 @@ fn with_instance(id: usize, f: impl FnOnce(&Rc<Dom>, &mut State, usize)) {
             }));
             REGISTRY.with(|r| {
                 if let Ok(mut v) = r.try_borrow_mut() {
-                    if let Some(e) = v.get_mut(id) {
+                    if let Some(Some(e)) = v.get_mut(id) {
                         e.state = fresh.clone();
                     }
                 }
@@ -261,7 +267,7 @@ pub fn mount_playground(root: Element) -> Result<(), JsValue> {
         Ok(s) => (s, None),
         Err(e) => (Scenario::default(), Some(e)),
     };
-    let id = mount(root, opts, scenario_texts(&sc));
+    let id = mount(root.clone(), root, opts, scenario_texts(&sc));
     if let Some(e) = err {
         note(
             id,
@@ -288,12 +294,14 @@ fn scenario_texts(sc: &Scenario) -> HashMap<String, String> {
     FIELDS.iter().map(|f| (f.to_string(), sc.get(f))).collect()
 }
 
-/// An embedded widget: the scenario and what to show come from the element's
-/// attributes (g1, g2, q, estimator-q, r1, r2, fault-time, mode, severity,
-/// plant-g1, plant-g2, t-end, dt; plots, inputs, compact, readonly).
+/// An embedded widget into `root` (inside the custom element's shadow root):
+/// the scenario and what to show come from the attributes of `host`, the
+/// custom element (g1, g2, q, estimator-q, r1, r2, fault-time, mode,
+/// severity, plant-g1, plant-g2, t-end, dt; plots, inputs, compact, readonly).
+/// Returns the handle, for [`unmount_widget`].
 #[wasm_bindgen]
-pub fn mount_widget(root: Element) -> Result<(), JsValue> {
-    let attr = |n: &str| root.get_attribute(n);
+pub fn mount_widget(host: Element, root: Element) -> Result<u32, JsValue> {
+    let attr = |n: &str| host.get_attribute(n);
     let mut texts = scenario_texts(&Scenario::default());
     for (a, f) in [
         ("g1", "g1"),
@@ -363,15 +371,37 @@ pub fn mount_widget(root: Element) -> Result<(), JsValue> {
         readonly: attr("readonly").is_some(),
         full: false,
     };
-    let id = mount(root, opts, texts);
+    let id = mount(host, root, opts, texts);
     if !unknown.is_empty() {
         note(id, &unknown.join("; "));
     }
-    Ok(())
+    Ok(id as u32)
+}
+
+/// A widget removed from its page: its elements (and with them every listener
+/// on them) go, its resize observer is disconnected, and the worker forgets
+/// its canvases and outcome.
+#[wasm_bindgen]
+pub fn unmount_widget(id: u32) {
+    let id = id as usize;
+    let entry = REGISTRY.with(|r| r.try_borrow_mut().ok().and_then(|mut v| v.get_mut(id).and_then(Option::take)));
+    if let Some(e) = entry {
+        if let Some(ro) = e.dom.resize.borrow_mut().take() {
+            ro.disconnect();
+        }
+        e.dom.root.set_text_content(None);
+        engine::release(id);
+    }
+}
+
+/// How many handles are mounted now (for the tests of widget removal).
+#[wasm_bindgen]
+pub fn mounted_handles() -> u32 {
+    REGISTRY.with(|r| r.borrow().iter().filter(|e| e.is_some()).count() as u32)
 }
 
 /// Builds the handle's DOM and registers it; returns its id.
-fn mount(root: Element, opts: Options, texts: HashMap<String, String>) -> usize {
+fn mount(host: Element, root: Element, opts: Options, texts: HashMap<String, String>) -> usize {
     install_panic_hook();
     let doc = document();
     let id = REGISTRY.with(|r| r.borrow().len());
@@ -592,6 +622,8 @@ fn mount(root: Element, opts: Options, texts: HashMap<String, String>) -> usize 
 
     let dom = Rc::new(Dom {
         root: root.clone(),
+        host,
+        resize: RefCell::new(None),
         inputs,
         messages,
         slider,
@@ -609,10 +641,10 @@ fn mount(root: Element, opts: Options, texts: HashMap<String, String>) -> usize 
         ..State::default()
     }));
     REGISTRY.with(|r| {
-        r.borrow_mut().push(Entry {
+        r.borrow_mut().push(Some(Entry {
             dom: dom.clone(),
             state,
-        })
+        }))
     });
 
     for (&field, input) in &dom.inputs {
@@ -636,7 +668,7 @@ fn mount(root: Element, opts: Options, texts: HashMap<String, String>) -> usize 
     });
     if let Ok(ro) = web_sys::ResizeObserver::new(on_resize.as_ref().unchecked_ref()) {
         ro.observe(&root);
-        std::mem::forget(ro);
+        *dom.resize.borrow_mut() = Some(ro);
     }
     on_resize.forget();
     with_instance(id, |dom, st, id| {
@@ -744,7 +776,7 @@ fn frame(id: usize) {
                 ));
             }
         }
-        dom.root
+        dom.host
             .set_attribute("data-send-ms", &format!("{:.2}", perf_now() - t0))
             .ok();
     });
@@ -850,20 +882,18 @@ fn on_result(id: usize, seq: u32, data: &JsValue) {
         dom.root.class_list().toggle_with_force("ftc-stale", st.stale).ok();
         let end = perf_now();
         let work = get(data, "work_ms").as_f64().unwrap_or(0.0);
-        dom.root.set_attribute("data-worker-ms", &format!("{work:.2}")).ok();
+        dom.host.set_attribute("data-worker-ms", &format!("{work:.2}")).ok();
         let sim = get(data, "simulate_ms").as_f64().unwrap_or(0.0);
-        dom.root.set_attribute("data-simulate-ms", &format!("{sim:.2}")).ok();
-        dom.root.set_attribute("data-round-trip-ms", &format!("{:.2}", end - sent_at)).ok();
-        dom.root.set_attribute("data-frame-ms", &format!("{:.2}", end - start)).ok();
+        dom.host.set_attribute("data-simulate-ms", &format!("{sim:.2}")).ok();
+        dom.host.set_attribute("data-round-trip-ms", &format!("{:.2}", end - sent_at)).ok();
+        dom.host.set_attribute("data-frame-ms", &format!("{:.2}", end - start)).ok();
         if let Some(t) = st.edit_time.take() {
-            dom.root.set_attribute("data-edit-to-pixels-ms", &format!("{:.2}", end - t)).ok();
+            dom.host.set_attribute("data-edit-to-pixels-ms", &format!("{:.2}", end - t)).ok();
         }
-        let n = dom
-            .root
-            .get_attribute("data-frames")
+        let n = dom.host.get_attribute("data-frames")
             .and_then(|v| v.parse::<u64>().ok())
             .unwrap_or(0);
-        dom.root.set_attribute("data-frames", &(n + 1).to_string()).ok();
+        dom.host.set_attribute("data-frames", &(n + 1).to_string()).ok();
         if st.dirty {
             st.dirty = false;
             schedule(st, id, false);
@@ -928,18 +958,20 @@ fn on_timeout(id: usize) {
              simpler expression",
             engine::BUDGET_MS / 1000
         );
-        let target = st.last_field.and_then(|f| dom.messages.get(f));
+        // Loaded from a link, nothing was edited: the sample step sets the cost.
+        let field = st.last_field.unwrap_or("dt");
+        let target = dom.messages.get(field);
         match target {
             Some(m) => {
                 append(m, &text(&document(), "div", "ftc-error", &msg));
-                if let Some(i) = st.last_field.and_then(|f| dom.inputs.get(f)) {
+                if let Some(i) = dom.inputs.get(field) {
                     i.set_attribute("aria-invalid", "true").ok();
                 }
             }
             None => dom.status.set_text_content(Some(&format!("The simulation {msg}."))),
         }
-        let n = dom.root.get_attribute("data-frames").and_then(|v| v.parse::<u64>().ok()).unwrap_or(0);
-        dom.root.set_attribute("data-frames", &(n + 1).to_string()).ok();
+        let n = dom.host.get_attribute("data-frames").and_then(|v| v.parse::<u64>().ok()).unwrap_or(0);
+        dom.host.set_attribute("data-frames", &(n + 1).to_string()).ok();
     });
 }
 

@@ -157,6 +157,13 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
         let mut stale = false;
         let payload = if resimulate || st.last.is_none() {
             match scenario_from(&texts).and_then(|sc| {
+                let mut errs = sc.check_numbers();
+                if errs.is_empty() {
+                    errs.extend(sc.check_page_budget().err());
+                }
+                if !errs.is_empty() {
+                    return Err(errs);
+                }
                 let d = Design::build(&sc)?;
                 let out = simulate(&d).map_err(|e| vec![e])?;
                 Ok((d, out, sc))
