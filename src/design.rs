@@ -216,6 +216,16 @@ impl Design {
                 message,
             })
         };
+        if sc.fault_time > sc.t_end {
+            warn(
+                "fault_time",
+                format!(
+                    "the fault time {} s is after the horizon {} s: the plant stays normal throughout the run",
+                    crate::tf::fmt_num(sc.fault_time),
+                    crate::tf::fmt_num(sc.t_end)
+                ),
+            );
+        }
         for (field, name, g) in [
             ("g1", "G1", &g1),
             ("g2", "G2", &g2),

@@ -60,6 +60,17 @@ pub struct Scenario {
 
 /// Most samples a run may have: 5e6 samples of 11 traces is about 440 MB.
 pub const MAX_SAMPLES: usize = 5_000_000;
+/// A step to suggest: up to two significant digits, never below `x`.
+fn round_up(x: f64) -> f64 {
+    if !(x.is_finite() && x > 0.0) {
+        return x;
+    }
+    let unit = 10f64.powf(x.log10().floor() - 1.0);
+    let r = (x / unit).ceil() * unit;
+    // Rounding in the product may land a hair below x.
+    if r < x { r + unit } else { r }
+}
+
 /// Most samples a run in the page may have: 14 traces of 500,000 samples are
 /// 56 MB in the worker; the command line goes to [`MAX_SAMPLES`].
 pub const PAGE_MAX_SAMPLES: usize = 500_000;
@@ -126,7 +137,7 @@ impl Scenario {
                 format!(
                     "{n} samples requested; the page simulates at most {PAGE_MAX_SAMPLES}: make the step at least {} s \
                      or the horizon shorter (ftc simulate on the command line goes to {MAX_SAMPLES})",
-                    crate::tf::fmt_num(self.t_end / (PAGE_MAX_SAMPLES - 1) as f64)
+                    crate::tf::fmt_num(round_up(self.t_end / (PAGE_MAX_SAMPLES - 1) as f64))
                 ),
             )
             .in_field("dt"));
@@ -164,20 +175,19 @@ impl Scenario {
                     format!(
                         "{:.0} samples requested, at most {MAX_SAMPLES} are allowed: make the step at least {} s or the horizon shorter",
                         n.floor() + 1.0,
-                        crate::tf::fmt_num(self.t_end / (MAX_SAMPLES - 1) as f64)
+                        crate::tf::fmt_num(round_up(self.t_end / (MAX_SAMPLES - 1) as f64))
                     ),
                 ));
             }
         }
-        if !self.fault_time.is_finite()
-            || self.fault_time < 0.0
-            || (self.t_end.is_finite() && self.fault_time > self.t_end)
-        {
+        // A fault after the horizon is allowed (the plant stays normal in view,
+        // a design warning says so): shortening the horizon is no error.
+        if !self.fault_time.is_finite() || self.fault_time < 0.0 {
             errs.push(limit(
                 "fault_time",
                 format!(
-                    "the fault time {} is outside the horizon [0, {}]: pick a time inside it",
-                    self.fault_time, self.t_end
+                    "the fault time must be a number of seconds, 0 or more, not {}",
+                    self.fault_time
                 ),
             ));
         }

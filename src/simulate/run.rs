@@ -61,7 +61,8 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
     }
     let n = sc.samples();
     let dt = sc.dt;
-    let tf = sc.fault_time;
+    // A fault after the horizon never acts: the runs stop at the horizon.
+    let tf = sc.fault_time.min(sc.t_end);
     let kf = last_sample_at_or_before(tf, dt).min(n - 1);
     let w = sys.wires;
 

@@ -74,8 +74,9 @@ pub(super) fn post(msg: &js_sys::Object) -> Option<u32> {
 pub(super) fn watch(id: usize, seq: u32) {
     let cb = Closure::once_into_js(move || {
         if super::still_waiting(id, seq) {
-            restart();
+            // The handle gives up first, so the restart does not send its request again.
             super::on_timeout(id);
+            restart();
         }
     });
     if let Some(w) = web_sys::window() {

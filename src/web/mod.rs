@@ -107,6 +107,9 @@ struct State {
     dirty: bool,
     /// The field edited last: a request that takes too long is reported there.
     last_field: Option<&'static str>,
+    /// The texts of the request in flight, and those the watchdog gave up on.
+    sent_texts: String,
+    gave_up: Option<String>,
     /// A committed edit (change event) waits for its answer to close the history entry.
     commit_pending: bool,
     /// A CSV export waits for this request's answer.
@@ -754,13 +757,19 @@ fn frame(id: usize) {
             let (w, h) = canvas_size(dom, st, i, dpr);
             plots.push(&js_sys::Array::of3(&fig.key().into(), &w.into(), &h.into()));
         }
+        let texts = serde_json::to_string(&st.texts).unwrap_or_default();
+        // The texts the watchdog gave up on are not sent again: an edit must change them.
+        if st.gave_up.as_deref() == Some(texts.as_str()) {
+            return;
+        }
         let msg = js_sys::Object::new();
         let put = |k: &str, v: &JsValue| {
             let _ = js_sys::Reflect::set(&msg, &k.into(), v);
         };
         put("kind", &"run".into());
         put("handle", &(id as u32).into());
-        put("texts", &serde_json::to_string(&st.texts).unwrap_or_default().into());
+        put("texts", &texts.as_str().into());
+        st.sent_texts = texts;
         put("plots", &plots);
         put("dpr", &dpr.into());
         put("resimulate", &st.resimulate.into());
@@ -926,17 +935,20 @@ fn still_waiting(id: usize, seq: u32) -> bool {
     waiting
 }
 
-/// The worker is gone: no handle waits any more; those with edits pending send again.
+/// The worker is gone, and with it every request it held: each handle that
+/// was waiting, or had edits pending, asks the next worker again.
 fn on_worker_lost(why: &str) {
     let n = REGISTRY.with(|r| r.borrow().len());
     for id in 0..n {
         with_instance(id, |dom, st, id| {
-            if st.in_flight.take().is_some() && !why.is_empty() {
+            let lost = st.in_flight.take().is_some();
+            if lost && !why.is_empty() {
                 dom.status.set_text_content(Some(&format!("{why}; edit any field to try again.")));
+                st.notes_key.clear();
+                return;
             }
-            if st.dirty {
+            if lost || st.dirty {
                 st.dirty = false;
-                st.resimulate = true;
                 schedule(st, id, true);
             }
         });
@@ -946,11 +958,16 @@ fn on_worker_lost(why: &str) {
 /// The request of handle `id` took longer than the budget: its plots stay,
 /// marked stale, and the field edited last says so.
 fn on_timeout(id: usize) {
-    with_instance(id, |dom, st, _| {
+    with_instance(id, |dom, st, id| {
         st.stale = true;
         st.resimulate = true;
-        st.dirty = false;
+        st.in_flight = None;
         st.notes_key.clear();
+        st.gave_up = Some(std::mem::take(&mut st.sent_texts));
+        // Edits made while it ran are new texts: they are sent to the next worker.
+        if std::mem::take(&mut st.dirty) {
+            schedule(st, id, true);
+        }
         dom.root.class_list().toggle_with_force("ftc-stale", true).ok();
         clear_messages(dom);
         let msg = format!(

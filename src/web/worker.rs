@@ -158,7 +158,7 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
         let payload = if resimulate || st.last.is_none() {
             match scenario_from(&texts).and_then(|sc| {
                 let mut errs = sc.check_numbers();
-                if errs.is_empty() {
+                if !errs.iter().any(|e| e.field == "dt" || e.field == "t_end") {
                     errs.extend(sc.check_page_budget().err());
                 }
                 if !errs.is_empty() {

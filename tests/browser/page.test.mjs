@@ -258,3 +258,106 @@ test("issue 8's inputs answer within a second in the page, each on its field", a
     await page.close();
   }
 });
+
+test("issue 10's links: each answers at once, says what is wrong on its field, and the next edit recovers", async () => {
+  const cases = [
+    // [fragment, field with the message, message, the edit that recovers]
+    ['#g1=1/(s%5E4%2B1)', 'g1', /unstable/, ['G1(s)', '(s+3)/((s+1)(s+2))']],
+    ['#r1=step(t-5e6)', null, null, ['r2(t)', 'cos(t)']],
+    ['#t_end=4.999999&dt=0.000001', 'dt', /at most 500000/, ['Sample step', '0.001']],
+    ['#g1=(((s%5E40)%5E40)%5E40)', 'g1', /degree/, ['G1(s)', '(s+3)/((s+1)(s+2))']],
+    // Slow on purpose, and legitimately: 500,000 samples of a loop with two
+    // degree-40 plants (about 90 states) take many seconds; the watchdog stops
+    // it after 2 s and the page says so on the sample step.
+    ['#g1=1/(s%2B1)%5E40&plant_g1=1.1/(s%2B1)%5E40&t_end=99.9&dt=0.0002', 'dt', /took too long/, ['Sample step', '0.01']],
+  ];
+  for (const [hash, field, message, fix] of cases) {
+    const { page, problems } = await open(context, base, '/app/' + hash);
+    // The main thread answers within a second while the worker computes.
+    for (let i = 0; i < 3; i++) {
+      const t0 = Date.now();
+      await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => r())));
+      assert.ok(Date.now() - t0 < 1000, `${hash}: a frame within 1 s`);
+    }
+    await framesAtLeast(page, '.ftc', 1);
+    if (field) {
+      const msg = page.locator(`.ftc-field[data-field=${field}] .ftc-msg`);
+      assert.match(await msg.textContent(), message, hash);
+    }
+    const n = Number(await page.$eval('.ftc', (e) => e.getAttribute('data-frames')));
+    await edit(page, fix[0], fix[1]);
+    await framesAtLeast(page, '.ftc', n + 1);
+    if (field) assert.doesNotMatch(await page.locator(`.ftc-field[data-field=${field}] .ftc-msg`).textContent(), message, `${hash}: cleared`);
+    assert.ok(!(await page.$eval('.ftc', (e) => e.classList.contains('ftc-stale'))), `${hash}: fresh plots`);
+    for (const k of await inked(page, '.ftc')) assert.ok(k > 2000, `${hash}: drawn`);
+    assert.deepEqual(problems.filter((p) => !/took too long/.test(p)), [], hash);
+    await page.close();
+  }
+});
+
+test('widgets share one worker, and a removed widget leaves nothing behind', async () => {
+  const { page, problems } = await open(context, base, '/site/two-widgets.html');
+  for (const id of ['#a', '#b', '#ro', '#bad']) await framesAtLeast(page, id, 1);
+  assert.equal(page.workers().length, 1, 'one worker for four widgets');
+  const cdp = await page.context().newCDPSession(page);
+  const listeners = async (expr) => {
+    const { result } = await cdp.send('Runtime.evaluate', { expression: expr });
+    return (await cdp.send('DOMDebugger.getEventListeners', { objectId: result.objectId })).listeners.length;
+  };
+  const before = [await listeners('window'), await listeners('document')];
+  const mounted = () => page.evaluate(async () => (await import('/app/ftc-playground.js')).mounted_handles());
+  const n0 = await mounted();
+  // A widget added and removed again.
+  await page.evaluate(() => {
+    const w = document.createElement('ftc-playground');
+    w.id = 'temp';
+    w.setAttribute('plots', 'fig4');
+    w.setAttribute('inputs', 'q');
+    document.body.append(w);
+  });
+  await framesAtLeast(page, '#temp', 1);
+  assert.equal(await mounted(), n0 + 1);
+  const input = await page.evaluateHandle(() => document.querySelector('#temp').shadowRoot.querySelector('input'));
+  assert.ok((await input.evaluate((i) => i.isConnected)), 'the widget has its input');
+  await page.evaluate(() => document.querySelector('#temp').remove());
+  await page.waitForFunction(async () => (await import('/app/ftc-playground.js')).mounted_handles() === 3);
+  assert.equal(await mounted(), n0);
+  assert.ok(!(await input.evaluate((i) => i.isConnected)), 'its elements, and their listeners, are gone');
+  assert.deepEqual([await listeners('window'), await listeners('document')], before, 'no listener on window or document');
+  // The others still work.
+  const a0 = await fingerprint(page, '#a');
+  await edit(page, 'q(s)', '1/(0.4s+1)', '#a');
+  assert.notEqual(await fingerprint(page, '#a'), a0);
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
+test('a widget neither restyles its host page nor is restyled by it', async () => {
+  // The host's computed styles without the widget, then with it.
+  const probe = () => [...document.querySelectorAll('body, h1, #host-h2, #host-label, #host-p')].map((e) => {
+    const c = getComputedStyle(e);
+    return [c.fontFamily, c.fontSize, c.color, c.textTransform, c.width, c.margin].join('|');
+  }).join('\n');
+  const { page: bare } = await open(context, base, '/site/hostile-host.html');
+  await bare.evaluate(() => customElements.whenDefined('ftc-playground'));
+  const { page, problems } = await open(context, base, '/site/hostile-host.html');
+  await framesAtLeast(page, '#w', 1);
+  const without = await bare.evaluate(() => { document.querySelector('#w').remove(); return 0; }).then(() => bare.evaluate(probe));
+  const withWidget = await page.evaluate(probe);
+  assert.equal(withWidget, without, 'the host is styled as without the widget');
+  // The widget's label keeps its case and font, its inputs their size, its canvas its width.
+  const label = page.locator('#w').getByText('q(s)', { exact: true });
+  const st = await label.evaluate((e) => { const c = getComputedStyle(e); return { t: c.textTransform, f: c.fontFamily, w: c.fontWeight, s: c.fontSize, l: c.letterSpacing }; });
+  assert.equal(st.t, 'none');
+  assert.doesNotMatch(st.f, /Georgia/);
+  assert.equal(st.s, '15px');
+  assert.equal(st.l, 'normal');
+  const inputSize = await page.locator('#w').getByLabel('q(s)', { exact: true }).evaluate((e) => getComputedStyle(e).fontSize);
+  assert.equal(inputSize, '14px');
+  const cw = await page.$eval('#w', (e) => e.shadowRoot.querySelector('canvas').getBoundingClientRect().width);
+  assert.ok(cw > 300, `canvas width ${cw}`);
+  assert.equal(await page.locator('#w').getByLabel('q(s)', { exact: true }).count(), 1, 'accessible names reach into the widget');
+  assert.deepEqual(problems, []);
+  await bare.close();
+  await page.close();
+});

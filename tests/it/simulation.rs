@@ -231,8 +231,7 @@ check! {
             (Scenario { dt: -1.0, ..Scenario::default() }, "dt", "positive"),
             (Scenario { t_end: 0.0, ..Scenario::default() }, "t_end", "positive"),
             (Scenario { t_end: f64::NAN, ..Scenario::default() }, "t_end", "positive"),
-            (Scenario { fault_time: 25.0, ..Scenario::default() }, "fault_time", "outside the horizon"),
-            (Scenario { fault_time: -1.0, ..Scenario::default() }, "fault_time", "outside the horizon"),
+            (Scenario { fault_time: -1.0, ..Scenario::default() }, "fault_time", "0 or more"),
             (Scenario { severity: 1.5, ..Scenario::default() }, "severity", "[0, 1]"),
         ];
         for (sc, field, phrase) in cases {
@@ -310,5 +309,20 @@ check! {
         let errs = Design::build(&sc).unwrap_err();
         assert!(errs.iter().any(|e| e.field == "g1" && e.is_syntax()), "{errs:?}");
         assert!(errs.iter().any(|e| e.field == "q" && e.is_design()), "{errs:?}");
+    }
+}
+
+check! {
+    fn a_fault_after_the_horizon_leaves_the_plant_normal() {
+        // Shortening the horizon below the fault time is no error: nothing breaks in view.
+        let sc = Scenario { t_end: 3.0, fault_time: 10.0, ..Scenario::default() };
+        let d = Design::build(&sc).expect("a valid scenario");
+        assert!(d.warnings.iter().any(|w| w.field == "fault_time" && w.message.contains("after the horizon")));
+        let out = simulate(&d).expect("simulates");
+        for (k, &t) in out.traces.t.iter().enumerate().step_by(11) {
+            assert!((out.traces.y[k] - Paper::y_nominal(t)).abs() < 1e-10, "y at {t}");
+        }
+        assert!(out.traces.d_hat.iter().all(|v| *v == 0.0));
+        assert_eq!(out.metrics.u2_after_fault, None);
     }
 }
