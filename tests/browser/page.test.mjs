@@ -361,3 +361,44 @@ test('a widget neither restyles its host page nor is restyled by it', async () =
   await bare.close();
   await page.close();
 });
+
+test('the page as `bash .ci/x serve` serves it (trunk serve) loads with no console error', { timeout: 240000 }, async () => {
+  const { spawn } = await import('node:child_process');
+  const path = await import('node:path');
+  const root = path.resolve(path.dirname(new URL(import.meta.url).pathname), '../..');
+  const port = 18000 + Math.floor(Math.random() * 1000);
+  const serve = spawn('trunk', ['serve', '--release', '--port', String(port)], { cwd: root, stdio: ['ignore', 'pipe', 'pipe'], detached: true });
+  let log = '';
+  serve.stdout.on('data', (d) => { log += d; });
+  serve.stderr.on('data', (d) => { log += d; });
+  try {
+    const url = `http://127.0.0.1:${port}/`;
+    const deadline = Date.now() + 200000;
+    for (;;) {
+      try { const r = await fetch(url); if (r.ok && (await r.text()).includes('main.js')) break; } catch {}
+      if (Date.now() > deadline || serve.exitCode !== null) throw new Error('trunk serve did not come up:\n' + log);
+      await new Promise((r) => setTimeout(r, 500));
+    }
+    const page = await context.newPage();
+    const problems = [];
+    page.on('console', (m) => { if (m.type() === 'error' || /Content Security Policy|Refused/.test(m.text())) problems.push(m.text()); });
+    page.on('pageerror', (e) => problems.push(e.message));
+    await page.goto(url);
+    await framesAtLeast(page, '.ftc', 1);
+    for (const n of await inked(page, '.ftc')) assert.ok(n > 2000);
+    assert.deepEqual(problems, []);
+    await page.close();
+  } finally {
+    try { process.kill(-serve.pid, 'SIGTERM'); } catch {}
+  }
+});
+
+test('on a 390-px phone the page fits its width', async () => {
+  const page = await context.newPage();
+  await page.setViewportSize({ width: 390, height: 844 });
+  await page.goto(base + '/app/');
+  await framesAtLeast(page, '.ftc', 1);
+  const w = await page.evaluate(() => document.documentElement.scrollWidth);
+  assert.ok(w <= 390, `the page is ${w} px wide`);
+  await page.close();
+});
