@@ -1,47 +1,74 @@
-// Edit-to-pixels benchmark in headless Chromium (README, "Performance"): drags the
-// fault-time slider over 60 positions on the paper's example, then types 30 values
-// of q(s), and prints the work per frame (re-simulate and redraw) and the time from
-// the input event to finished pixels (which also waits for the next animation frame).
+// The page's cost per edit in headless Chromium (README, "Performance"), measured
+// from outside the page and printed beside the page's own figures:
+// - main-thread busy per edit: Chromium's own Performance metrics (CDP TaskDuration
+//   before and after each edit), less the cost of the probe itself (idle frames);
+// - input to changed pixels: a canvas the edit changes, polled every animation frame;
+// - the worker's time per request and the page's own main-thread time (data-* figures).
+// Edits: the fault time (40 values), q(s) (30), G1(s) (20), on the paper's example,
+// at 1400 × 1000, as ../shared/bench/edit_cost.mjs does.
 import { serve, launch, open, framesAtLeast } from './harness.mjs';
 
 const { server, base } = await serve();
 const context = await launch();
 const { page } = await open(context, base, '/app/');
+await page.setViewportSize({ width: 1400, height: 1000 });
 await framesAtLeast(page, '.ftc', 1);
-const slider = page.getByLabel('Fault time (slider)');
-const work = [];
-const total = [];
-const sim = [];
-const draw = [];
-for (let i = 0; i < 60; i++) {
-  const n = Number(await page.$eval('.ftc', (e) => e.getAttribute('data-frames')));
-  await slider.fill(String(2 + (i * 16) / 59));
-  await framesAtLeast(page, '.ftc', n + 1);
-  const [w, t, s, d] = await page.$eval('.ftc', (e) => ['data-frame-ms', 'data-edit-to-pixels-ms', 'data-simulate-ms', 'data-draw-ms'].map((a) => Number(e.getAttribute(a))));
-  if (i >= 5) { work.push(w); total.push(t); sim.push(s); draw.push(d); } // the first frames include compilation
+await page.waitForTimeout(1500);
+const cdp = await context.newCDPSession(page);
+await cdp.send('Performance.enable');
+const busy = async () => 1000 * (await cdp.send('Performance.getMetrics')).metrics.find((x) => x.name === 'TaskDuration').value;
+const frames = () => page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(() => r()))));
+const med = (a) => { const b = [...a].sort((x, y) => x - y); return b.length ? b[Math.floor(b.length / 2)] : null; };
+const own = (name) => page.$eval('.ftc', (e, n) => Number(e.getAttribute(n)), name);
+
+// Arms a poll of the recovery plot (the fourth canvas): resolves with the time to its first change.
+const armLatency = () => page.evaluate(() => {
+  const cs = [...document.querySelectorAll('canvas')];
+  const c = cs[Math.min(3, cs.length - 1)];
+  const sig = () => { const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data; let h = 0; for (let i = 0; i < d.length; i += 16) h = (h * 31 + d[i] + d[i + 1] * 7 + d[i + 2] * 13) % 1000000007; return h; };
+  const before = sig();
+  window.__lat = new Promise((resolve) => {
+    const t0 = performance.now(); let n = 0;
+    const tick = () => { if (sig() !== before) resolve(performance.now() - t0); else if (++n > 120) resolve(null); else requestAnimationFrame(tick); };
+    requestAnimationFrame(tick);
+  });
+});
+
+const idle = [];
+for (let i = 0; i < 20; i++) { await frames(); const b0 = await busy(); await frames(); await frames(); idle.push((await busy()) - b0); }
+const probe = med(idle);
+
+async function measure(label, values, locator) {
+  const per = [], lat = [], worker = [], page_ms = [];
+  for (let i = 0; i < values.length; i++) {
+    await frames();
+    const b0 = await busy();
+    await locator.fill(values[i]);
+    await frames(); await frames();
+    if (i >= 3) { per.push((await busy()) - b0 - probe); worker.push(await own('data-worker-ms')); page_ms.push(await own('data-frame-ms')); }
+  }
+  for (let i = 0; i < values.length; i++) {
+    await frames();
+    await armLatency();
+    await locator.fill(values[(i + 1) % values.length]);
+    const l = await page.evaluate(() => window.__lat);
+    if (i >= 3 && l !== null) lat.push(l);
+  }
+  const row = {
+    edit: label,
+    main_thread_ms_median_browser: +med(per).toFixed(2),
+    main_thread_ms_max_browser: +Math.max(...per).toFixed(2),
+    input_to_changed_pixels_ms_median: lat.length ? +med(lat).toFixed(1) : null,
+    worker_ms_median_page: +med(worker).toFixed(2),
+    main_thread_ms_median_page: +med(page_ms).toFixed(2),
+  };
+  console.log(JSON.stringify(row));
+  return row;
 }
-const med = (a) => [...a].sort((x, y) => x - y)[Math.floor(a.length / 2)];
-// Typing into q(s): every plot depends on q, so all five redraw.
-const q = page.getByLabel('q(s)', { exact: true });
-const full = [];
-for (let i = 0; i < 30; i++) {
-  const n = Number(await page.$eval('.ftc', (e) => e.getAttribute('data-frames')));
-  await q.fill(`1/(${(0.005 + i * 0.002).toFixed(3)}s+1)`);
-  await framesAtLeast(page, '.ftc', n + 1);
-  if (i >= 3) full.push(Number(await page.$eval('.ftc', (e) => e.getAttribute('data-frame-ms'))));
-}
-console.log(JSON.stringify({
-  typing_q_work_per_frame_median_ms: med(full),
-  typing_q_work_per_frame_max_ms: Math.max(...full),
-}));
-console.log(JSON.stringify({
-  frames: work.length,
-  work_per_frame_median_ms: med(work),
-  work_per_frame_max_ms: Math.max(...work),
-  simulate_and_panel_median_ms: med(sim),
-  draw_five_plots_median_ms: med(draw),
-  edit_to_pixels_median_ms: med(total),
-  edit_to_pixels_max_ms: Math.max(...total),
-}));
+
+console.log(JSON.stringify({ probe_cost_ms: +probe.toFixed(2) }));
+await measure('fault time', Array.from({ length: 40 }, (_, i) => String((2 + i * 0.4).toFixed(2))), page.getByLabel('Fault time', { exact: true }));
+await measure('q(s)', Array.from({ length: 30 }, (_, i) => `1/(${(0.005 + i * 0.002).toFixed(3)}s+1)`), page.getByLabel('q(s)', { exact: true }));
+await measure('G1(s)', Array.from({ length: 20 }, (_, i) => `(s+${(3 + i * 0.1).toFixed(1)})/((s+1)(s+2))`), page.getByLabel('G1(s)', { exact: true }));
 await context.close();
 server.close();
