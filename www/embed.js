@@ -7,9 +7,12 @@ const base = new URL('.', import.meta.url);
 let ready = null;
 function load() {
   if (!ready) {
-    ready = import(new URL('ftc-playground.js', base).href).then(async (m) => {
+    ready = Promise.all([
+      import(new URL('ftc-playground.js', base).href),
+      import(new URL('worker-factory.js', base).href),
+    ]).then(async ([m, f]) => {
       await m.default({ module_or_path: new URL('ftc-playground_bg.wasm', base) });
-      m.set_worker_url(new URL('worker.js', base).href);
+      m.set_worker_factory(f.workerFactory(base));
       return m;
     });
   }

@@ -20,6 +20,9 @@ struct Engine {
 thread_local! {
     /// Numbers requests across workers, so an answer is matched to its request.
     static SEQ: std::cell::Cell<u32> = const { std::cell::Cell::new(0) };
+    /// Makes the worker: a function from the loader, which creates it from a
+    /// Trusted Types script URL where the page enforces Trusted Types.
+    static FACTORY: RefCell<Option<js_sys::Function>> = const { RefCell::new(None) };
     static URL: RefCell<Option<String>> = const { RefCell::new(None) };
     static ENGINE: RefCell<Option<Engine>> = const { RefCell::new(None) };
 }
@@ -30,11 +33,26 @@ pub fn set_worker_url(url: String) {
     URL.with(|u| *u.borrow_mut() = Some(url));
 }
 
-fn start() -> Option<Engine> {
+/// How to make the worker, set by the loader instead of a URL: a function
+/// returning a new module Worker (www/main.js and embed.js make it from a
+/// Trusted Types policy, so the page can require Trusted Types).
+#[wasm_bindgen]
+pub fn set_worker_factory(make: js_sys::Function) {
+    FACTORY.with(|f| *f.borrow_mut() = Some(make));
+}
+
+fn new_worker() -> Option<Worker> {
+    if let Some(make) = FACTORY.with(|f| f.borrow().clone()) {
+        return make.call0(&JsValue::NULL).ok()?.dyn_into().ok();
+    }
     let url = URL.with(|u| u.borrow().clone())?;
     let opts = WorkerOptions::new();
     opts.set_type(WorkerType::Module);
-    let worker = Worker::new_with_options(&url, &opts).ok()?;
+    Worker::new_with_options(&url, &opts).ok()
+}
+
+fn start() -> Option<Engine> {
+    let worker = new_worker()?;
     let on_message = Closure::<dyn FnMut(MessageEvent)>::new(|e: MessageEvent| super::on_reply(e.data()));
     worker.set_onmessage(Some(on_message.as_ref().unchecked_ref()));
     on_message.forget();

@@ -12,7 +12,7 @@ mod canvas;
 mod engine;
 mod worker;
 
-pub use engine::set_worker_url;
+pub use engine::{set_worker_factory, set_worker_url};
 pub use worker::worker_message;
 
 use crate::error::Error;
@@ -760,6 +760,7 @@ fn frame(id: usize) {
         let texts = serde_json::to_string(&st.texts).unwrap_or_default();
         // The texts the watchdog gave up on are not sent again: an edit must change them.
         if st.gave_up.as_deref() == Some(texts.as_str()) {
+            dom.host.set_attribute("data-busy", "0").ok();
             return;
         }
         let msg = js_sys::Object::new();
@@ -777,6 +778,7 @@ fn frame(id: usize) {
         match engine::post(&msg) {
             Some(seq) => {
                 st.in_flight = Some((seq, perf_now()));
+                dom.host.set_attribute("data-busy", "1").ok();
                 engine::watch(id, seq);
             }
             None => {
@@ -907,6 +909,9 @@ fn on_result(id: usize, seq: u32, data: &JsValue) {
             st.dirty = false;
             schedule(st, id, false);
         }
+        // 0 once nothing more is asked or on its way: tests wait for it.
+        let busy = st.in_flight.is_some() || st.frame_pending;
+        dom.host.set_attribute("data-busy", if busy { "1" } else { "0" }).ok();
     });
 }
 
@@ -964,6 +969,7 @@ fn on_timeout(id: usize) {
         st.in_flight = None;
         st.notes_key.clear();
         st.gave_up = Some(std::mem::take(&mut st.sent_texts));
+        dom.host.set_attribute("data-busy", "0").ok();
         // Edits made while it ran are new texts: they are sent to the next worker.
         if std::mem::take(&mut st.dirty) {
             schedule(st, id, true);

@@ -16,13 +16,14 @@ after(async () => {
   server?.close();
 });
 
-/// Types into a field and waits for the frame that follows.
+/// Types into a field and waits until the handle has answered everything it was asked.
 async function edit(page, label, value, sel = '.ftc') {
   const n = Number(await page.$eval(sel, (e) => e.getAttribute('data-frames') || 0));
   const input = page.locator(sel).getByLabel(label, { exact: true });
   await input.fill(value);
   await input.dispatchEvent('change');
   await framesAtLeast(page, sel, n + 1);
+  await page.waitForFunction((s) => document.querySelector(s)?.getAttribute('data-busy') === '0', sel, { timeout: 20000 });
 }
 
 test('the page loads with no console error and every plot draws', async () => {
@@ -367,7 +368,7 @@ test('the page as `bash .ci/x serve` serves it (trunk serve) loads with no conso
   const path = await import('node:path');
   const root = path.resolve(path.dirname(new URL(import.meta.url).pathname), '../..');
   const port = 18000 + Math.floor(Math.random() * 1000);
-  const serve = spawn('trunk', ['serve', '--release', '--port', String(port)], { cwd: root, stdio: ['ignore', 'pipe', 'pipe'], detached: true });
+  const serve = spawn('trunk', ['serve', '--release', '--port', String(port), '--dist', 'target/serve-dist'], { cwd: root, stdio: ['ignore', 'pipe', 'pipe'], detached: true });
   let log = '';
   serve.stdout.on('data', (d) => { log += d; });
   serve.stderr.on('data', (d) => { log += d; });
