@@ -146,7 +146,9 @@ impl Poly {
         if body.len() < f.c.len() {
             return None;
         }
-        let rev = |c: &[f64]| Poly { c: c.iter().rev().copied().collect() };
+        let rev = |c: &[f64]| Poly {
+            c: c.iter().rev().copied().collect(),
+        };
         let (q, _) = rev(body).div_rem(&rev(&f.c))?;
         let len = body.len() - f.c.len() + 1;
         let mut out = vec![0.0; z];

@@ -68,7 +68,11 @@ fn round_up(x: f64) -> f64 {
     let unit = 10f64.powf(x.log10().floor() - 1.0);
     let r = (x / unit).ceil() * unit;
     // Rounding in the product may land a hair below x.
-    if r < x { r + unit } else { r }
+    if r < x {
+        r + unit
+    } else {
+        r
+    }
 }
 
 /// Most samples a run in the page may have: 14 traces of 500,000 samples are

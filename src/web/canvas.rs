@@ -116,7 +116,12 @@ impl DrawingBackend for OffscreenBackend {
         }
         Ok(())
     }
-    fn draw_line<S: BackendStyle>(&mut self, a: BackendCoord, b: BackendCoord, s: &S) -> DrawResult {
+    fn draw_line<S: BackendStyle>(
+        &mut self,
+        a: BackendCoord,
+        b: BackendCoord,
+        s: &S,
+    ) -> DrawResult {
         if s.color().alpha > 0.0 {
             let (a, b) = on_pixels(a, b);
             self.stroke_into(s);
@@ -125,11 +130,22 @@ impl DrawingBackend for OffscreenBackend {
         }
         Ok(())
     }
-    fn draw_rect<S: BackendStyle>(&mut self, a: BackendCoord, b: BackendCoord, s: &S, fill: bool) -> DrawResult {
+    fn draw_rect<S: BackendStyle>(
+        &mut self,
+        a: BackendCoord,
+        b: BackendCoord,
+        s: &S,
+        fill: bool,
+    ) -> DrawResult {
         if s.color().alpha == 0.0 {
             return Ok(());
         }
-        let (x, y, w, h) = (a.0 as f64, a.1 as f64, (b.0 - a.0) as f64, (b.1 - a.1) as f64);
+        let (x, y, w, h) = (
+            a.0 as f64,
+            a.1 as f64,
+            (b.0 - a.0) as f64,
+            (b.1 - a.1) as f64,
+        );
         self.flush();
         if fill {
             self.ctx.set_fill_style_str(&color(s.color()));
@@ -140,7 +156,11 @@ impl DrawingBackend for OffscreenBackend {
         }
         Ok(())
     }
-    fn draw_path<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(&mut self, path: I, s: &S) -> DrawResult {
+    fn draw_path<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(
+        &mut self,
+        path: I,
+        s: &S,
+    ) -> DrawResult {
         if s.color().alpha == 0.0 {
             return Ok(());
         }
@@ -154,7 +174,11 @@ impl DrawingBackend for OffscreenBackend {
         }
         Ok(())
     }
-    fn fill_polygon<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(&mut self, v: I, s: &S) -> DrawResult {
+    fn fill_polygon<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(
+        &mut self,
+        v: I,
+        s: &S,
+    ) -> DrawResult {
         if s.color().alpha == 0.0 {
             return Ok(());
         }
@@ -172,7 +196,13 @@ impl DrawingBackend for OffscreenBackend {
         self.ctx.fill();
         Ok(())
     }
-    fn draw_circle<S: BackendStyle>(&mut self, c: BackendCoord, r: u32, s: &S, fill: bool) -> DrawResult {
+    fn draw_circle<S: BackendStyle>(
+        &mut self,
+        c: BackendCoord,
+        r: u32,
+        s: &S,
+        fill: bool,
+    ) -> DrawResult {
         if s.color().alpha == 0.0 {
             return Ok(());
         }
@@ -193,7 +223,12 @@ impl DrawingBackend for OffscreenBackend {
         }
         Ok(())
     }
-    fn draw_text<T: BackendTextStyle>(&mut self, text: &str, style: &T, pos: BackendCoord) -> DrawResult {
+    fn draw_text<T: BackendTextStyle>(
+        &mut self,
+        text: &str,
+        style: &T,
+        pos: BackendCoord,
+    ) -> DrawResult {
         let c = style.color();
         if c.alpha == 0.0 {
             return Ok(());
@@ -240,7 +275,11 @@ impl DrawingBackend for OffscreenBackend {
             return Ok(v);
         }
         self.ctx.set_font(&key.1);
-        let width = self.ctx.measure_text(text).map(|m| m.width()).unwrap_or(0.0);
+        let width = self
+            .ctx
+            .measure_text(text)
+            .map(|m| m.width())
+            .unwrap_or(0.0);
         let v = (width.ceil() as u32, (style.size() * 1.2).ceil() as u32);
         TEXT_SIZES.with(|m| {
             let mut m = m.borrow_mut();
@@ -255,5 +294,10 @@ impl DrawingBackend for OffscreenBackend {
 
 /// The CSS font string plotters' style names.
 fn font<T: BackendTextStyle>(style: &T) -> String {
-    format!("{} {}px {}", style.style().as_str(), style.size(), style.family().as_str())
+    format!(
+        "{} {}px {}",
+        style.style().as_str(),
+        style.size(),
+        style.family().as_str()
+    )
 }

@@ -53,7 +53,8 @@ fn new_worker() -> Option<Worker> {
 
 fn start() -> Option<Engine> {
     let worker = new_worker()?;
-    let on_message = Closure::<dyn FnMut(MessageEvent)>::new(|e: MessageEvent| super::on_reply(e.data()));
+    let on_message =
+        Closure::<dyn FnMut(MessageEvent)>::new(|e: MessageEvent| super::on_reply(e.data()));
     worker.set_onmessage(Some(on_message.as_ref().unchecked_ref()));
     on_message.forget();
     // A worker that dies (a trap after a panic, a failed load) is replaced at the next request.
@@ -98,7 +99,8 @@ pub(super) fn watch(id: usize, seq: u32) {
         }
     });
     if let Some(w) = web_sys::window() {
-        let _ = w.set_timeout_with_callback_and_timeout_and_arguments_0(cb.unchecked_ref(), BUDGET_MS);
+        let _ =
+            w.set_timeout_with_callback_and_timeout_and_arguments_0(cb.unchecked_ref(), BUDGET_MS);
     }
 }
 

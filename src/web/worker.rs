@@ -169,10 +169,19 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
                 Ok((d, out, sc))
             }) {
                 Ok((d, out, sc)) => {
-                    let key: Vec<String> = ["g1", "g2", "q", "Q", "plant_g1", "plant_g2", "fault_mode", "severity"]
-                        .iter()
-                        .map(|f| sc.get(f))
-                        .collect();
+                    let key: Vec<String> = [
+                        "g1",
+                        "g2",
+                        "q",
+                        "Q",
+                        "plant_g1",
+                        "plant_g2",
+                        "fault_mode",
+                        "severity",
+                    ]
+                    .iter()
+                    .map(|f| sc.get(f))
+                    .collect();
                     let key = key.join("\u{1f}");
                     let changed = key != st.design_key;
                     st.design_key = key;
@@ -204,7 +213,11 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
     set(&o, "handle", &handle.into());
     set(&o, "seq", &seq);
     if let Some(p) = payload {
-        set(&o, "payload", &serde_json::to_string(&p).unwrap_or_default().into());
+        set(
+            &o,
+            "payload",
+            &serde_json::to_string(&p).unwrap_or_default().into(),
+        );
     }
     let list = js_sys::Array::new();
     let transfer = js_sys::Array::new();
@@ -221,7 +234,12 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
 
 /// Draws each plot whose inputs changed since it was last drawn; returns the
 /// bitmaps by plot index.
-fn draw(st: &mut Handle, plots: &[(Figure, u32, u32)], dpr: f64, stale: bool) -> Vec<(usize, JsValue)> {
+fn draw(
+    st: &mut Handle,
+    plots: &[(Figure, u32, u32)],
+    dpr: f64,
+    stale: bool,
+) -> Vec<(usize, JsValue)> {
     let Some((out, sc)) = &st.last else {
         return Vec::new();
     };

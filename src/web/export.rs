@@ -1,0 +1,66 @@
+//! Downloads: the traces as CSV (from the worker), the scenario as JSON, a
+//! plot as PNG, and the link.
+
+use super::*;
+
+pub(super) fn download_url(url: &str, name: &str) {
+    let doc = document();
+    let a = el(&doc, "a", "");
+    a.set_attribute("href", url).ok();
+    a.set_attribute("download", name).ok();
+    if let Some(body) = doc.body() {
+        let _ = body.append_child(&a);
+        if let Some(h) = a.dyn_ref::<HtmlElement>() {
+            h.click();
+        }
+        a.remove();
+    }
+}
+
+pub(super) fn download_text(content: &str, mime: &str, name: &str) {
+    let parts = js_sys::Array::of1(&JsValue::from_str(content));
+    let opts = web_sys::BlobPropertyBag::new();
+    opts.set_type(mime);
+    let Ok(blob) = web_sys::Blob::new_with_str_sequence_and_options(&parts, &opts) else {
+        return;
+    };
+    let Ok(url) = web_sys::Url::create_object_url_with_blob(&blob) else {
+        return;
+    };
+    download_url(&url, name);
+    let _ = web_sys::Url::revoke_object_url(&url);
+}
+
+pub(super) fn export(id: usize, what: &str) {
+    with_instance(id, |dom, st, id| match what {
+        "csv" => {
+            if st.simulated {
+                let msg = js_sys::Object::new();
+                let _ = js_sys::Reflect::set(&msg, &"kind".into(), &"csv".into());
+                let _ = js_sys::Reflect::set(&msg, &"handle".into(), &(id as u32).into());
+                st.csv_wanted = engine::post(&msg);
+            }
+        }
+        "json" => {
+            if let Ok(sc) = scenario_from(&st.texts) {
+                download_text(&sc.to_json(), "application/json", "ftc-scenario.json");
+            }
+        }
+        "link" => {
+            let href = web_sys::window()
+                .and_then(|w| w.location().href().ok())
+                .unwrap_or_default();
+            if let Some(l) = &dom.link {
+                l.set_value(&href);
+                l.select();
+            }
+            if let Some(w) = web_sys::window() {
+                let _ = w.navigator().clipboard().write_text(&href);
+            }
+            dom.status.set_text_content(Some(
+                "Link copied (it is also in the box beside the button).",
+            ));
+        }
+        _ => {}
+    });
+}

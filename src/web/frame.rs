@@ -1,0 +1,379 @@
+//! The edit loop of a handle: an edit becomes a request to the engine's
+//! worker, the answer becomes pixels and panel; the watchdog's outcomes.
+
+use super::*;
+
+pub(super) fn on_edit(id: usize, field: &'static str, commit: bool) {
+    with_instance(id, |dom, st, id| {
+        st.edit_time = Some(perf_now());
+        st.last_field = Some(field);
+        if let Some(e) = dom.inputs.get(field) {
+            let v = input_value(e);
+            if field == "fault_time" {
+                if let Some(s) = &dom.slider {
+                    s.set_value(&v);
+                }
+            }
+            if field == "t_end" {
+                if let Some(s) = &dom.slider {
+                    s.set_max(&v);
+                }
+            }
+            st.texts.insert(field.to_string(), v);
+        }
+        schedule(st, id, true);
+        if commit {
+            st.commit_pending = true;
+        }
+    });
+}
+
+pub(super) fn on_slider(id: usize, value: &str, commit: bool) {
+    with_instance(id, |dom, st, id| {
+        st.edit_time = Some(perf_now());
+        st.last_field = Some("fault_time");
+        if let Some(e) = dom.inputs.get("fault_time") {
+            set_input_value(e, value);
+        }
+        st.texts.insert("fault_time".into(), value.to_string());
+        schedule(st, id, true);
+        if commit {
+            st.commit_pending = true;
+        }
+    });
+}
+
+/// Coalesces the edits of one event task into one request, sent as soon as
+/// the task ends (a microtask, not the next animation frame: the worker
+/// starts a frame earlier, and the page's frame does no work of ours).
+pub(super) fn schedule(st: &mut State, id: usize, resimulate: bool) {
+    st.resimulate |= resimulate;
+    if st.frame_pending {
+        return;
+    }
+    st.frame_pending = true;
+    let cb = Closure::once_into_js(move || frame(id));
+    if let Some(w) = web_sys::window() {
+        w.queue_microtask(cb.unchecked_ref());
+    }
+}
+
+/// Sends the handle's texts to the engine, or marks them to be sent when the
+/// request in flight answers.
+pub(super) fn frame(id: usize) {
+    with_instance(id, |dom, st, id| {
+        st.frame_pending = false;
+        if st.in_flight.is_some() {
+            st.dirty = true;
+            return;
+        }
+        let t0 = perf_now();
+        let dpr = web_sys::window()
+            .map(|w| w.device_pixel_ratio())
+            .unwrap_or(1.0)
+            .max(1.0);
+        let plots = js_sys::Array::new();
+        for (i, (fig, _)) in dom.canvases.iter().enumerate() {
+            let (w, h) = canvas_size(dom, st, i, dpr);
+            plots.push(&js_sys::Array::of3(&fig.key().into(), &w.into(), &h.into()));
+        }
+        let texts = serde_json::to_string(&st.texts).unwrap_or_default();
+        // The texts the watchdog gave up on are not sent again: an edit must change them.
+        if st.gave_up.as_deref() == Some(texts.as_str()) {
+            dom.host.set_attribute("data-busy", "0").ok();
+            return;
+        }
+        let msg = js_sys::Object::new();
+        let put = |k: &str, v: &JsValue| {
+            let _ = js_sys::Reflect::set(&msg, &k.into(), v);
+        };
+        put("kind", &"run".into());
+        put("handle", &(id as u32).into());
+        put("texts", &texts.as_str().into());
+        st.sent_texts = texts;
+        put("plots", &plots);
+        put("dpr", &dpr.into());
+        put("resimulate", &st.resimulate.into());
+        st.resimulate = false;
+        match engine::post(&msg) {
+            Some(seq) => {
+                st.in_flight = Some((seq, perf_now()));
+                dom.host.set_attribute("data-busy", "1").ok();
+                engine::watch(id, seq);
+            }
+            None => {
+                dom.status.set_text_content(Some(
+                    "The simulator could not start: this browser may not run module workers.",
+                ));
+            }
+        }
+        dom.host
+            .set_attribute("data-send-ms", &format!("{:.2}", perf_now() - t0))
+            .ok();
+    });
+}
+
+pub(super) fn parent_width(canvas: &HtmlCanvasElement) -> f64 {
+    canvas
+        .parent_element()
+        .map(|p| p.client_width())
+        .unwrap_or(600)
+        .max(200) as f64
+}
+
+/// The device-pixel size a canvas is drawn at: its container's width (as the
+/// resize observer last saw it), a fixed height.
+pub(super) fn canvas_size(dom: &Dom, st: &State, i: usize, dpr: f64) -> (u32, u32) {
+    let parent_w = match st.widths.get(i) {
+        Some(&w) => w,
+        None => parent_width(&dom.canvases[i].1),
+    };
+    let css_h = if dom.opts.compact { 200.0 } else { 260.0 };
+    (
+        (parent_w * dpr).round() as u32,
+        (css_h * dpr).round() as u32,
+    )
+}
+
+pub(super) fn get(o: &JsValue, k: &str) -> JsValue {
+    js_sys::Reflect::get(o, &JsValue::from_str(k)).unwrap_or(JsValue::UNDEFINED)
+}
+
+/// A message from the engine's worker.
+pub(super) fn on_reply(data: JsValue) {
+    let kind = get(&data, "kind").as_string().unwrap_or_default();
+    let id = get(&data, "handle").as_f64().unwrap_or(-1.0);
+    let seq = get(&data, "seq").as_f64().unwrap_or(-1.0) as u32;
+    match kind.as_str() {
+        "result" if id >= 0.0 => on_result(id as usize, seq, &data),
+        "csv" if id >= 0.0 => with_instance(id as usize, |_, st, _| {
+            if st.csv_wanted.take().is_some() {
+                let text = get(&data, "text").as_string().unwrap_or_default();
+                download_text(&text, "text/csv", "ftc-traces.csv");
+            }
+        }),
+        "panic" => {
+            let msg = get(&data, "message").as_string().unwrap_or_default();
+            engine::restart();
+            show_status_everywhere(&format!(
+                "Something went wrong inside the simulator ({msg}). Edit any field to try again."
+            ));
+        }
+        _ => {}
+    }
+}
+
+pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
+    with_instance(id, |dom, st, id| {
+        if st.in_flight.map(|(s, _)| s) != Some(seq) {
+            return; // an answer to an abandoned request
+        }
+        let start = perf_now();
+        let sent_at = st.in_flight.take().map(|(_, t)| t).unwrap_or(start);
+        let dpr = web_sys::window()
+            .map(|w| w.device_pixel_ratio())
+            .unwrap_or(1.0)
+            .max(1.0);
+        if let Some(p) = get(data, "payload").as_string() {
+            // Messages and warnings are rewritten only when they change: a drag of
+            // the fault time changes the plots and metrics, not the notes.
+            let notes = match serde_json::from_str::<Payload>(&p) {
+                Ok(Payload::Ok(panel)) => Some((
+                    serde_json::to_string(&panel.warnings).unwrap_or_default(),
+                    Payload::Ok(panel),
+                )),
+                Ok(errs) => Some((format!("{:?}|{}", st.texts, p), errs)),
+                Err(_) => None,
+            };
+            let Some((notes_key, payload)) = notes else {
+                return;
+            };
+            let rewrite = notes_key != st.notes_key;
+            if rewrite {
+                clear_messages(dom);
+                st.notes_key = notes_key;
+            }
+            match Ok::<Payload, ()>(payload) {
+                Ok(Payload::Ok(panel)) => {
+                    st.stale = false;
+                    st.simulated = true;
+                    show_design(dom, st, &panel, rewrite);
+                    if dom.opts.full {
+                        url_soon(st, id);
+                    }
+                }
+                Ok(Payload::Errors(errs)) => {
+                    st.stale = true;
+                    if rewrite {
+                        show_errors(dom, st, &errs);
+                    }
+                }
+                Err(()) => {}
+            }
+        }
+        for pair in js_sys::Array::from(&get(data, "bitmaps")).iter() {
+            let pair = js_sys::Array::from(&pair);
+            let i = pair.get(0).as_f64().unwrap_or(-1.0);
+            let Ok(bitmap) = pair.get(1).dyn_into::<web_sys::ImageBitmap>() else {
+                continue;
+            };
+            if let Some((_, canvas)) = (i >= 0.0).then(|| dom.canvases.get(i as usize)).flatten() {
+                blit(dom, canvas, &bitmap, dpr);
+            }
+            bitmap.close();
+        }
+        dom.root
+            .class_list()
+            .toggle_with_force("ftc-stale", st.stale)
+            .ok();
+        let end = perf_now();
+        let work = get(data, "work_ms").as_f64().unwrap_or(0.0);
+        dom.host
+            .set_attribute("data-worker-ms", &format!("{work:.2}"))
+            .ok();
+        let sim = get(data, "simulate_ms").as_f64().unwrap_or(0.0);
+        dom.host
+            .set_attribute("data-simulate-ms", &format!("{sim:.2}"))
+            .ok();
+        dom.host
+            .set_attribute("data-round-trip-ms", &format!("{:.2}", end - sent_at))
+            .ok();
+        dom.host
+            .set_attribute("data-frame-ms", &format!("{:.2}", end - start))
+            .ok();
+        if let Some(t) = st.edit_time.take() {
+            dom.host
+                .set_attribute("data-edit-to-pixels-ms", &format!("{:.2}", end - t))
+                .ok();
+        }
+        let n = dom
+            .host
+            .get_attribute("data-frames")
+            .and_then(|v| v.parse::<u64>().ok())
+            .unwrap_or(0);
+        dom.host
+            .set_attribute("data-frames", &(n + 1).to_string())
+            .ok();
+        if st.dirty {
+            st.dirty = false;
+            schedule(st, id, false);
+        }
+        // 0 once nothing more is asked or on its way: tests wait for it.
+        let busy = st.in_flight.is_some() || st.frame_pending;
+        dom.host
+            .set_attribute("data-busy", if busy { "1" } else { "0" })
+            .ok();
+    });
+}
+
+/// Copies a bitmap from the worker onto a canvas of the page, resizing the
+/// canvas to it; the page's canvases stay readable (PNG export, tests).
+pub(super) fn blit(dom: &Dom, canvas: &HtmlCanvasElement, bitmap: &web_sys::ImageBitmap, dpr: f64) {
+    let (w, h) = (bitmap.width(), bitmap.height());
+    if canvas.width() != w || canvas.height() != h {
+        canvas.set_width(w);
+        canvas.set_height(h);
+        let style = canvas.style();
+        let _ = style.set_property("width", &format!("{}px", (w as f64 / dpr).round()));
+        let css_h = if dom.opts.compact { 200.0 } else { 260.0 };
+        let _ = style.set_property("height", &format!("{css_h}px"));
+    }
+    let Ok(Some(ctx)) = canvas.get_context("2d") else {
+        return;
+    };
+    let Ok(ctx) = ctx.dyn_into::<web_sys::CanvasRenderingContext2d>() else {
+        return;
+    };
+    ctx.clear_rect(0.0, 0.0, w as f64, h as f64);
+    let _ = ctx.draw_image_with_image_bitmap(bitmap, 0.0, 0.0);
+}
+
+/// Whether handle `id` still waits for request `seq` (the watchdog asks).
+pub(super) fn still_waiting(id: usize, seq: u32) -> bool {
+    let mut waiting = false;
+    with_instance(id, |_, st, _| {
+        waiting = st.in_flight.map(|(s, _)| s) == Some(seq)
+    });
+    waiting
+}
+
+/// The worker is gone, and with it every request it held: each handle that
+/// was waiting, or had edits pending, asks the next worker again.
+pub(super) fn on_worker_lost(why: &str) {
+    let n = REGISTRY.with(|r| r.borrow().len());
+    for id in 0..n {
+        with_instance(id, |dom, st, id| {
+            let lost = st.in_flight.take().is_some();
+            if lost && !why.is_empty() {
+                dom.status
+                    .set_text_content(Some(&format!("{why}; edit any field to try again.")));
+                st.notes_key.clear();
+                return;
+            }
+            if lost || st.dirty {
+                st.dirty = false;
+                schedule(st, id, true);
+            }
+        });
+    }
+}
+
+/// The request of handle `id` took longer than the budget: its plots stay,
+/// marked stale, and the field edited last says so.
+pub(super) fn on_timeout(id: usize) {
+    with_instance(id, |dom, st, id| {
+        st.stale = true;
+        st.resimulate = true;
+        st.in_flight = None;
+        st.notes_key.clear();
+        st.gave_up = Some(std::mem::take(&mut st.sent_texts));
+        dom.host.set_attribute("data-busy", "0").ok();
+        // Edits made while it ran are new texts: they are sent to the next worker.
+        if std::mem::take(&mut st.dirty) {
+            schedule(st, id, true);
+        }
+        dom.root
+            .class_list()
+            .toggle_with_force("ftc-stale", true)
+            .ok();
+        clear_messages(dom);
+        let msg = format!(
+            "this took too long (over {} s) and was stopped: try a larger sample step, a shorter horizon or a \
+             simpler expression",
+            engine::BUDGET_MS / 1000
+        );
+        // Loaded from a link, nothing was edited: the sample step sets the cost.
+        let field = st.last_field.unwrap_or("dt");
+        let target = dom.messages.get(field);
+        match target {
+            Some(m) => {
+                append(m, &text(&document(), "div", "ftc-error", &msg));
+                if let Some(i) = dom.inputs.get(field) {
+                    i.set_attribute("aria-invalid", "true").ok();
+                }
+            }
+            None => dom
+                .status
+                .set_text_content(Some(&format!("The simulation {msg}."))),
+        }
+        let n = dom
+            .host
+            .get_attribute("data-frames")
+            .and_then(|v| v.parse::<u64>().ok())
+            .unwrap_or(0);
+        dom.host
+            .set_attribute("data-frames", &(n + 1).to_string())
+            .ok();
+    });
+}
+
+pub(super) fn show_status_everywhere(msg: &str) {
+    web_sys::console::error_1(&msg.into());
+    if let Ok(list) = document().query_selector_all(".ftc-status") {
+        for i in 0..list.length() {
+            if let Some(n) = list.item(i) {
+                n.set_text_content(Some(msg));
+            }
+        }
+    }
+}

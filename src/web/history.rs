@@ -1,0 +1,143 @@
+//! The scenario in the URL fragment and the browser's history: links restore
+//! it, Back and Forward step through committed edits; presets load scenarios.
+
+use super::*;
+
+/// Writes the URL now when an edit starts (a new history entry) or once the
+/// committed edit's answer is in (closing the entry, so the next edit opens
+/// another), and otherwise once typing or dragging pauses: a history write
+/// costs the main thread more than the rest of a frame's work.
+pub(super) fn url_soon(st: &mut State, id: usize) {
+    let Some(w) = web_sys::window() else { return };
+    if let Some(t) = st.url_timer.take() {
+        w.clear_timeout_with_handle(t);
+    }
+    let committed = st.commit_pending && st.in_flight.is_none() && !st.dirty;
+    if committed || !st.entry_open {
+        push_url(st, !st.entry_open);
+        st.entry_open = !committed;
+        st.commit_pending = false;
+        return;
+    }
+    let cb = Closure::once_into_js(move || {
+        with_instance(id, |_, st, _| {
+            st.url_timer = None;
+            push_url(st, false);
+        })
+    });
+    st.url_timer = w
+        .set_timeout_with_callback_and_timeout_and_arguments_0(cb.unchecked_ref(), 300)
+        .ok();
+}
+
+/// Writes the scenario into the URL: a new history entry, or over the current one.
+pub(super) fn push_url(st: &State, push: bool) {
+    let Ok(sc) = scenario_from(&st.texts) else {
+        return;
+    };
+    let frag = sc.to_fragment();
+    let Some(win) = web_sys::window() else { return };
+    let current = win.location().hash().unwrap_or_default();
+    let want = if frag.is_empty() {
+        String::new()
+    } else {
+        format!("#{frag}")
+    };
+    if current.trim_start_matches('#') == want.trim_start_matches('#') {
+        return;
+    }
+    let url = if want.is_empty() {
+        win.location().pathname().unwrap_or_default()
+    } else {
+        want
+    };
+    if let Ok(h) = win.history() {
+        let _ = if push {
+            h.push_state_with_url(&JsValue::NULL, "", Some(&url))
+        } else {
+            h.replace_state_with_url(&JsValue::NULL, "", Some(&url))
+        };
+    }
+}
+
+pub(super) fn restore_from_url(id: usize) {
+    let hash = web_sys::window()
+        .and_then(|w| w.location().hash().ok())
+        .unwrap_or_default();
+    let (sc, err) = match Scenario::from_fragment(&hash) {
+        Ok(s) => (s, None),
+        Err(e) => (Scenario::default(), Some(e)),
+    };
+    load_scenario(id, &sc);
+    if let Some(e) = err {
+        note(
+            id,
+            &format!("The link's scenario was not valid ({e}); showing the paper's example."),
+        );
+    }
+}
+
+pub(super) fn load_scenario(id: usize, sc: &Scenario) {
+    with_instance(id, |dom, st, id| {
+        // A loaded scenario is a committed edit: its answer closes the history entry.
+        st.commit_pending = true;
+        st.texts = scenario_texts(sc);
+        for (f, e) in &dom.inputs {
+            set_input_value(e, &sc.get(f));
+        }
+        if let Some(s) = &dom.slider {
+            s.set_max(&sc.get("t_end"));
+            s.set_value(&sc.get("fault_time"));
+        }
+        open_mismatch_if_set(dom, sc);
+        st.edit_time = Some(perf_now());
+        schedule(st, id, true);
+    });
+}
+
+/// A real plant that differs from the model should not hide in a closed section.
+pub(super) fn open_mismatch_if_set(dom: &Dom, sc: &Scenario) {
+    if !sc.plant_g1.trim().is_empty() || !sc.plant_g2.trim().is_empty() {
+        if let Ok(Some(d)) = dom.root.query_selector(".ftc-advanced") {
+            d.set_attribute("open", "").ok();
+        }
+    }
+}
+
+/// (name, changes to the paper's example)
+pub(super) const PRESETS: &[(&str, &[(&str, &str)])] = &[
+    ("The paper's example (section 5)", &[]),
+    ("Slow q: larger residual error", &[("q", "1/(0.5s+1)")]),
+    (
+        "Non-minimum-phase G2 (warning)",
+        &[("g2", "(-s+6)/((s+4)(s+5))"), ("t_end", "12")],
+    ),
+    ("Q ≠ 0: d̂ = (1+Q)G1u1 (Theorem 3.2)", &[("Q", "0.5/(s+10)")]),
+    (
+        "Plant–model mismatch",
+        &[
+            ("plant_g1", "1.3(s+3)/((s+1)(s+2.5))"),
+            ("plant_g2", "1.1(s+6)/((s+4)(s+5))"),
+        ],
+    ),
+    ("Partial fault: 40 % output loss", &[("severity", "0.4")]),
+    (
+        "Actuator loss with a step reference",
+        &[
+            ("fault_mode", "actuator-loss"),
+            ("r1", "step(t-1) + 0.3*sin(2t)"),
+        ],
+    ),
+];
+
+pub(super) fn apply_preset(id: usize, i: usize) {
+    let Some((_, changes)) = PRESETS.get(i) else {
+        return;
+    };
+    let mut sc = Scenario::default();
+    for (f, v) in changes.iter() {
+        let _ = sc.set(f, v);
+    }
+    with_instance(id, |_, st, _| st.entry_open = false);
+    load_scenario(id, &sc);
+}

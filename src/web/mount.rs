@@ -1,0 +1,444 @@
+//! Mounting handles: the full playground, widgets (into a shadow root, from
+//! their attributes), their removal; the DOM each is built from.
+
+use super::*;
+
+/// The full playground into `root`: every input, every plot, the design
+/// panel, presets, exports and the scenario in the URL fragment.
+#[wasm_bindgen]
+pub fn mount_playground(root: Element) -> Result<(), JsValue> {
+    let opts = Options {
+        plots: plot::ALL.to_vec(),
+        inputs: FIELDS.to_vec(),
+        compact: false,
+        readonly: false,
+        full: true,
+    };
+    let hash = web_sys::window()
+        .and_then(|w| w.location().hash().ok())
+        .unwrap_or_default();
+    let (sc, err) = match Scenario::from_fragment(&hash) {
+        Ok(s) => (s, None),
+        Err(e) => (Scenario::default(), Some(e)),
+    };
+    let id = mount(root.clone(), root, opts, scenario_texts(&sc));
+    if let Some(e) = err {
+        note(
+            id,
+            &format!("The link's scenario was not valid ({e}); showing the paper's example."),
+        );
+    }
+    let win = web_sys::window().ok_or("no window")?;
+    let on_pop = Closure::<dyn FnMut(web_sys::Event)>::new(move |_| restore_from_url(id));
+    win.add_event_listener_with_callback("popstate", on_pop.as_ref().unchecked_ref())?;
+    win.add_event_listener_with_callback("hashchange", on_pop.as_ref().unchecked_ref())?;
+    on_pop.forget();
+    Ok(())
+}
+
+/// A message that stays until the page reloads (the status line is rewritten every frame).
+pub(super) fn note(id: usize, msg: &str) {
+    with_instance(id, |dom, _, _| {
+        let n = text(&document(), "p", "ftc-status ftc-note", msg);
+        let _ = dom.root.prepend_with_node_1(&n);
+    });
+}
+
+pub(super) fn scenario_texts(sc: &Scenario) -> HashMap<String, String> {
+    FIELDS.iter().map(|f| (f.to_string(), sc.get(f))).collect()
+}
+
+/// An embedded widget into `root` (inside the custom element's shadow root):
+/// the scenario and what to show come from the attributes of `host`, the
+/// custom element (g1, g2, q, estimator-q, r1, r2, fault-time, mode,
+/// severity, plant-g1, plant-g2, t-end, dt; plots, inputs, compact, readonly).
+/// Returns the handle, for [`unmount_widget`].
+#[wasm_bindgen]
+pub fn mount_widget(host: Element, root: Element) -> Result<u32, JsValue> {
+    let attr = |n: &str| host.get_attribute(n);
+    let mut texts = scenario_texts(&Scenario::default());
+    for (a, f) in [
+        ("g1", "g1"),
+        ("g2", "g2"),
+        ("q", "q"),
+        ("estimator-q", "Q"),
+        ("r1", "r1"),
+        ("r2", "r2"),
+        ("fault-time", "fault_time"),
+        ("mode", "fault_mode"),
+        ("severity", "severity"),
+        ("plant-g1", "plant_g1"),
+        ("plant-g2", "plant_g2"),
+        ("t-end", "t_end"),
+        ("dt", "dt"),
+    ] {
+        if let Some(v) = attr(a) {
+            texts.insert(f.to_string(), v);
+        }
+    }
+    let mut unknown = Vec::new();
+    let plots: Vec<Figure> = match attr("plots") {
+        Some(p) => p
+            .split(',')
+            .filter(|k| !k.trim().is_empty())
+            .filter_map(|k| {
+                let f = Figure::from_key(k);
+                if f.is_none() {
+                    unknown.push(format!(
+                        "plots: unknown plot '{}' (use fig2, fig3, fig4, recovery, effort)",
+                        k.trim()
+                    ));
+                }
+                f
+            })
+            .collect(),
+        None => vec![Figure::Output, Figure::Recovery],
+    };
+    let inputs: Vec<&'static str> = match attr("inputs") {
+        Some(p) => p
+            .split(',')
+            .filter(|k| !k.trim().is_empty())
+            .filter_map(|k| {
+                let k = k.trim();
+                let k = match k {
+                    "estimator-q" => "Q",
+                    "fault-time" => "fault_time",
+                    "mode" => "fault_mode",
+                    "t-end" => "t_end",
+                    "plant-g1" => "plant_g1",
+                    "plant-g2" => "plant_g2",
+                    other => other,
+                };
+                let f = FIELDS.iter().copied().find(|f| *f == k);
+                if f.is_none() {
+                    unknown.push(format!("inputs: unknown input '{k}'"));
+                }
+                f
+            })
+            .collect(),
+        None => vec!["fault_time"],
+    };
+    let opts = Options {
+        plots,
+        inputs,
+        compact: attr("compact").is_some(),
+        readonly: attr("readonly").is_some(),
+        full: false,
+    };
+    let id = mount(host, root, opts, texts);
+    if !unknown.is_empty() {
+        note(id, &unknown.join("; "));
+    }
+    Ok(id as u32)
+}
+
+/// A widget removed from its page: its elements (and with them every listener
+/// on them) go, its resize observer is disconnected, and the worker forgets
+/// its canvases and outcome.
+#[wasm_bindgen]
+pub fn unmount_widget(id: u32) {
+    let id = id as usize;
+    let entry = REGISTRY.with(|r| {
+        r.try_borrow_mut()
+            .ok()
+            .and_then(|mut v| v.get_mut(id).and_then(Option::take))
+    });
+    if let Some(e) = entry {
+        if let Some(ro) = e.dom.resize.borrow_mut().take() {
+            ro.disconnect();
+        }
+        e.dom.root.set_text_content(None);
+        engine::release(id);
+    }
+}
+
+/// How many handles are mounted now (for the tests of widget removal).
+#[wasm_bindgen]
+pub fn mounted_handles() -> u32 {
+    REGISTRY.with(|r| r.borrow().iter().filter(|e| e.is_some()).count() as u32)
+}
+
+/// Builds the handle's DOM and registers it; returns its id.
+pub(super) fn mount(
+    host: Element,
+    root: Element,
+    opts: Options,
+    texts: HashMap<String, String>,
+) -> usize {
+    install_panic_hook();
+    let doc = document();
+    let id = REGISTRY.with(|r| r.borrow().len());
+    root.set_text_content(None);
+    root.class_list().add_1("ftc").ok();
+    if opts.compact {
+        root.class_list().add_1("ftc-compact").ok();
+    }
+    let status = text(&doc, "p", "ftc-status", "");
+    status.set_attribute("role", "status").ok();
+    let form = el(&doc, "div", "ftc-inputs");
+    let mut inputs = HashMap::new();
+    let mut messages = HashMap::new();
+    let mut slider = None;
+    let mut advanced: Option<Element> = None;
+    for &field in &opts.inputs {
+        let container = if field.starts_with("plant_") && opts.full {
+            advanced
+                .get_or_insert_with(|| {
+                    let d = el(&doc, "details", "ftc-advanced");
+                    append(
+                        &d,
+                        &text(
+                            &doc,
+                            "summary",
+                            "",
+                            "Real plant differing from the model (mismatch)",
+                        ),
+                    );
+                    d
+                })
+                .clone()
+        } else {
+            form.clone()
+        };
+        let wrap = el(&doc, "div", "ftc-field");
+        wrap.set_attribute("data-field", field).ok();
+        let input_id = format!("ftc{id}-{field}");
+        let lab = text(&doc, "label", "", label(field));
+        lab.set_attribute("for", &input_id).ok();
+        append(&wrap, &lab);
+        let value = texts.get(field).cloned().unwrap_or_default();
+        let input: Element = if field == "fault_mode" {
+            let s = el(&doc, "select", "");
+            for m in [FaultMode::OutputLoss, FaultMode::ActuatorLoss] {
+                let o = text(
+                    &doc,
+                    "option",
+                    "",
+                    match m {
+                        FaultMode::OutputLoss => "output loss (plant 1's output lost)",
+                        FaultMode::ActuatorLoss => "actuator loss (u1 lost)",
+                    },
+                );
+                o.set_attribute("value", m.name()).ok();
+                append(&s, &o);
+            }
+            s
+        } else {
+            let i = el(&doc, "input", "");
+            let numeric = matches!(field, "fault_time" | "severity" | "t_end" | "dt");
+            i.set_attribute("type", if numeric { "number" } else { "text" })
+                .ok();
+            i.set_attribute("spellcheck", "false").ok();
+            i.set_attribute("autocomplete", "off").ok();
+            if field == "severity" {
+                i.set_attribute("step", "0.05").ok();
+                i.set_attribute("min", "0").ok();
+                i.set_attribute("max", "1").ok();
+            }
+            if field == "fault_time" || field == "t_end" {
+                i.set_attribute("step", "any").ok();
+            }
+            if field == "dt" {
+                i.set_attribute("step", "any").ok();
+            }
+            if field.starts_with("plant_") {
+                i.set_attribute("placeholder", "same as the model").ok();
+            }
+            i
+        };
+        input.set_id(&input_id);
+        input
+            .set_attribute("aria-describedby", &format!("{input_id}-msg"))
+            .ok();
+        if opts.readonly {
+            input.set_attribute("disabled", "").ok();
+        }
+        set_input_value(&input, &value);
+        append(&wrap, &input);
+        let u = unit(field);
+        if !u.is_empty() {
+            append(&wrap, &text(&doc, "span", "ftc-unit", u));
+        }
+        if field == "fault_time" {
+            let s = el(&doc, "input", "ftc-slider");
+            s.set_attribute("type", "range").ok();
+            s.set_attribute("min", "0").ok();
+            s.set_attribute("step", "any").ok();
+            s.set_attribute("aria-label", "Fault time (slider)").ok();
+            if opts.readonly {
+                s.set_attribute("disabled", "").ok();
+            }
+            let s: HtmlInputElement = s.unchecked_into();
+            s.set_max(texts.get("t_end").map(String::as_str).unwrap_or("20"));
+            s.set_value(&value);
+            append(&wrap, &s);
+            slider = Some(s);
+        }
+        let msg = el(&doc, "div", "ftc-msg");
+        msg.set_id(&format!("{input_id}-msg"));
+        msg.set_attribute("aria-live", "polite").ok();
+        append(&wrap, &msg);
+        append(&container, &wrap);
+        inputs.insert(field, input);
+        messages.insert(field, msg);
+    }
+
+    // The mismatch section goes last, whatever the order of the fields.
+    if let Some(d) = &advanced {
+        append(&form, d);
+    }
+    let mut link = None;
+    let toolbar = el(&doc, "div", "ftc-toolbar");
+    if opts.full {
+        let presets = el(&doc, "select", "ftc-presets");
+        presets.set_id(&format!("ftc{id}-preset"));
+        let lab = text(&doc, "label", "", "Preset");
+        lab.set_attribute("for", &format!("ftc{id}-preset")).ok();
+        append(&toolbar, &lab);
+        let blank = text(&doc, "option", "", "choose a preset…");
+        blank.set_attribute("value", "").ok();
+        append(&presets, &blank);
+        for (i, (name, _)) in PRESETS.iter().enumerate() {
+            let o = text(&doc, "option", "", name);
+            o.set_attribute("value", &i.to_string()).ok();
+            append(&presets, &o);
+        }
+        append(&toolbar, &presets);
+        listen(&presets, "change", move |ev| {
+            let v = ev
+                .target()
+                .and_then(|t| t.dyn_into::<HtmlSelectElement>().ok())
+                .map(|s| s.value())
+                .unwrap_or_default();
+            if let Ok(i) = v.parse::<usize>() {
+                apply_preset(id, i);
+            }
+        });
+        for (name, what) in [
+            ("Download CSV", "csv"),
+            ("Download scenario JSON", "json"),
+            ("Copy link", "link"),
+        ] {
+            let b = text(&doc, "button", "", name);
+            b.set_attribute("type", "button").ok();
+            let what = what.to_string();
+            listen(&b, "click", move |_| export(id, &what));
+            append(&toolbar, &b);
+        }
+        let l = el(&doc, "input", "ftc-link");
+        l.set_attribute("readonly", "").ok();
+        l.set_attribute("aria-label", "Link to this scenario").ok();
+        let l: HtmlInputElement = l.unchecked_into();
+        append(&toolbar, &l);
+        link = Some(l);
+    }
+
+    let plots = el(&doc, "div", "ftc-plots");
+    let mut canvases = Vec::new();
+    for &fig in &opts.plots {
+        let fig_el = el(&doc, "figure", "ftc-plot");
+        fig_el.set_attribute("data-plot", fig.key()).ok();
+        let c = el(&doc, "canvas", "");
+        c.set_attribute("role", "img").ok();
+        c.set_attribute("aria-label", fig.title()).ok();
+        let c: HtmlCanvasElement = c.unchecked_into();
+        append(&fig_el, &c);
+        if opts.full {
+            let b = text(&doc, "button", "ftc-png", "PNG");
+            b.set_attribute("type", "button").ok();
+            b.set_attribute("aria-label", &format!("Download {} as PNG", fig.title()))
+                .ok();
+            let cc = c.clone();
+            let key = fig.key();
+            listen(&b, "click", move |_| {
+                if let Ok(url) = cc.to_data_url() {
+                    download_url(&url, &format!("ftc-{key}.png"));
+                }
+            });
+            append(&fig_el, &b);
+        }
+        append(&plots, &fig_el);
+        canvases.push((fig, c));
+    }
+
+    let warnings = el(&doc, "ul", "ftc-warnings");
+    let (panel, metrics) = if opts.full {
+        let p = el(&doc, "section", "ftc-panel");
+        append(&p, &text(&doc, "h2", "", "Design"));
+        let m = el(&doc, "div", "ftc-metrics");
+        (Some(p), Some(m))
+    } else {
+        (None, None)
+    };
+
+    append(&root, &status);
+    append(&root, &form);
+    if opts.full {
+        append(&root, &toolbar);
+    }
+    append(&root, &warnings);
+    append(&root, &plots);
+    if let (Some(p), Some(m)) = (&panel, &metrics) {
+        append(&root, m);
+        append(&root, p);
+    }
+
+    let dom = Rc::new(Dom {
+        root: root.clone(),
+        host,
+        resize: RefCell::new(None),
+        inputs,
+        messages,
+        slider,
+        canvases,
+        status,
+        panel,
+        metrics,
+        warnings,
+        link,
+        opts,
+    });
+    let state = Rc::new(RefCell::new(State {
+        texts,
+        resimulate: true,
+        ..State::default()
+    }));
+    REGISTRY.with(|r| {
+        r.borrow_mut().push(Some(Entry {
+            dom: dom.clone(),
+            state,
+        }))
+    });
+
+    for (&field, input) in &dom.inputs {
+        listen(input, "input", move |_| on_edit(id, field, false));
+        listen(input, "change", move |_| on_edit(id, field, true));
+    }
+    if let Some(s) = &dom.slider {
+        let s2 = s.clone();
+        listen(s, "input", move |_| on_slider(id, &s2.value(), false));
+        let s3 = s.clone();
+        listen(s, "change", move |_| on_slider(id, &s3.value(), true));
+    }
+    // Redraw (without re-simulating) when the handle's width changes.
+    // The widths are read here, where layout is fresh, and not in the frame,
+    // where reading them would force a layout after every edit.
+    let on_resize = Closure::<dyn FnMut(js_sys::Array)>::new(move |_| {
+        with_instance(id, |dom, st, id| {
+            st.widths = dom.canvases.iter().map(|(_, c)| parent_width(c)).collect();
+            schedule(st, id, false)
+        });
+    });
+    if let Ok(ro) = web_sys::ResizeObserver::new(on_resize.as_ref().unchecked_ref()) {
+        ro.observe(&root);
+        *dom.resize.borrow_mut() = Some(ro);
+    }
+    on_resize.forget();
+    with_instance(id, |dom, st, id| {
+        if let Ok(sc) = scenario_from(&st.texts) {
+            open_mismatch_if_set(dom, &sc);
+        }
+        schedule(st, id, true)
+    });
+    id
+}

@@ -1,0 +1,236 @@
+//! What a handle writes besides its plots: errors under their fields with the
+//! offending text marked, warnings, the design table, the metrics.
+
+use super::*;
+
+pub(super) fn clear_messages(dom: &Dom) {
+    for (f, m) in &dom.messages {
+        m.set_text_content(None);
+        if let Some(i) = dom.inputs.get(f) {
+            i.remove_attribute("aria-invalid").ok();
+        }
+    }
+    dom.status.set_text_content(None);
+    dom.warnings.set_text_content(None);
+}
+
+/// The message under its field, the offending range marked; errors on fields
+/// without a visible input go to the status line with the same marking.
+pub(super) fn show_errors(dom: &Dom, st: &State, errs: &[Error]) {
+    let doc = document();
+    let mut status_parts: Vec<Element> = Vec::new();
+    for e in errs {
+        let field = e.field.as_str();
+        let value = st.texts.get(field).cloned().unwrap_or_default();
+        let block = el(&doc, "div", "ftc-error");
+        if dom.messages.contains_key(field) {
+            append(&block, &text(&doc, "span", "", &e.message));
+        } else {
+            let name = if label(field).is_empty() {
+                field
+            } else {
+                label(field)
+            };
+            append(
+                &block,
+                &text(&doc, "span", "", &format!("{name}: {}", e.message)),
+            );
+        }
+        if let Some((a, b)) = e.span {
+            let a = floor_char(&value, a);
+            let b = floor_char(&value, b.max(a)).max(a);
+            let code = el(&doc, "code", "ftc-excerpt");
+            append(&code, &text(&doc, "span", "", &value[..a]));
+            let marked = if a == b { " " } else { &value[a..b] };
+            append(&code, &text(&doc, "mark", "", marked));
+            append(&code, &text(&doc, "span", "", &value[b..]));
+            append(&block, &code);
+        }
+        match dom.messages.get(field) {
+            Some(m) => {
+                append(m, &block);
+                if let Some(i) = dom.inputs.get(field) {
+                    i.set_attribute("aria-invalid", "true").ok();
+                }
+            }
+            None => status_parts.push(block),
+        }
+    }
+    for p in status_parts {
+        append(&dom.status, &p);
+    }
+}
+
+pub(super) fn floor_char(s: &str, mut i: usize) -> usize {
+    i = i.min(s.len());
+    while !s.is_char_boundary(i) {
+        i -= 1;
+    }
+    i
+}
+
+pub(super) fn fmt(v: f64) -> String {
+    if v == 0.0 {
+        "0".into()
+    } else if v.abs() >= 1e-3 && v.abs() < 1e4 {
+        format!("{v:.4}")
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
+pub(super) fn roots_text(r: &[[f64; 2]]) -> String {
+    if r.is_empty() {
+        return "none".into();
+    }
+    r.iter()
+        .map(|z| {
+            if z[1] == 0.0 {
+                fmt(z[0])
+            } else {
+                format!(
+                    "{} {} {}j",
+                    fmt(z[0]),
+                    if z[1] < 0.0 { "−" } else { "+" },
+                    fmt(z[1].abs())
+                )
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+pub(super) fn show_design(dom: &Dom, st: &mut State, out: &PanelData, notes: bool) {
+    let doc = document();
+    for w in out.warnings.iter().filter(|_| notes) {
+        // Under its field too, where the field has an input.
+        if let Some(m) = dom.messages.get(w.field.as_str()) {
+            append(m, &text(&doc, "div", "ftc-warn-inline", &w.message));
+        }
+        let li = el(&doc, "li", "ftc-warning");
+        li.set_attribute("data-field", &w.field).ok();
+        append(
+            &li,
+            &text(&doc, "strong", "", &format!("{}: ", label(&w.field))),
+        );
+        append(&li, &text(&doc, "span", "", &w.message));
+        append(&dom.warnings, &li);
+    }
+    if let (Some(p), Some(blocks)) = (&dom.panel, &out.blocks) {
+        while p.child_element_count() > 1 {
+            if let Some(c) = p.last_element_child() {
+                c.remove();
+            }
+        }
+        let table = el(&doc, "table", "ftc-blocks");
+        let head = el(&doc, "tr", "");
+        for h in [
+            "block",
+            "transfer function",
+            "poles",
+            "zeros",
+            "stable",
+            "proper",
+            "minimum phase",
+        ] {
+            append(&head, &text(&doc, "th", "", h));
+        }
+        append(&table, &head);
+        for b in blocks {
+            let tr = el(&doc, "tr", "");
+            tr.set_attribute("data-field", &b.field).ok();
+            for c in [
+                b.name.clone(),
+                b.text.clone(),
+                roots_text(&b.facts.poles),
+                roots_text(&b.facts.zeros),
+                yes(b.facts.stable),
+                yes(b.facts.proper),
+                yes(b.facts.minimum_phase),
+            ] {
+                append(&tr, &text(&doc, "td", "", &c));
+            }
+            append(&table, &tr);
+        }
+        append(p, &table);
+        let lp = text(
+            &doc,
+            "p",
+            "",
+            &format!(
+                "Loop poles (reference generators excluded) before the fault: {}; after: {}. {} states in the simulated loop.",
+                roots_text(&out.loop_poles.healthy),
+                roots_text(&out.loop_poles.faulted),
+                out.states
+            ),
+        );
+        append(p, &lp);
+    }
+    if let Some(m) = &dom.metrics {
+        let mm = &out.metrics;
+        let mut rows: Vec<(&str, String)> = Vec::new();
+        let mut row = |k: &'static str, v: String| rows.push((k, v));
+        row(
+            "max |y − y_nominal| after the fault",
+            format!(
+                "{} compensated, {} uncompensated",
+                fmt(mm.max_error_compensated),
+                fmt(mm.max_error_uncompensated)
+            ),
+        );
+        row(
+            "RMS of y − y_nominal after the fault",
+            format!(
+                "{} compensated, {} uncompensated",
+                fmt(mm.rms_error_compensated),
+                fmt(mm.rms_error_uncompensated)
+            ),
+        );
+        row(
+            "steady-state error amplitude",
+            match (mm.predicted_error_amplitude, mm.measured_error_amplitude) {
+                (Some(p), Some(me)) => format!("predicted {} (A·s·|q(1+Q) − 1|·|G1| at ω), measured {} over the last period", fmt(p), fmt(me)),
+                (Some(p), None) => format!("predicted {}; the horizon ends less than a period after the fault", fmt(p)),
+                _ => "no prediction: r1 is not a single sinusoid, or the plant differs from the model".into(),
+            },
+        );
+        row(
+            "max |d̂ − lost output| after the fault",
+            fmt(mm.max_estimate_error),
+        );
+        row(
+            "peak |u2| over the samples",
+            format!("{} at t = {} s", fmt(mm.peak_u2), fmt(mm.peak_u2_time)),
+        );
+        if let Some(u) = mm.u2_after_fault {
+            row("u2 just after the fault, u2(t_f+)", fmt(u));
+        }
+        // The same rows as last time: only the values that changed are rewritten.
+        let same_rows = st.metric_rows.len() == rows.len()
+            && st.metric_rows.iter().zip(&rows).all(|(a, b)| a.0 == b.0);
+        let dds = m.query_selector_all("dd").ok();
+        if let Some(dds) = dds.filter(|d| same_rows && d.length() as usize == rows.len()) {
+            for (i, (old, new)) in st.metric_rows.iter().zip(&rows).enumerate() {
+                if old.1 != new.1 {
+                    if let Some(dd) = dds.item(i as u32) {
+                        dd.set_text_content(Some(&new.1));
+                    }
+                }
+            }
+        } else {
+            m.set_text_content(None);
+            let dl = el(&doc, "dl", "");
+            for (k, v) in &rows {
+                append(&dl, &text(&doc, "dt", "", k));
+                append(&dl, &text(&doc, "dd", "", v));
+            }
+            append(m, &text(&doc, "h2", "", "After the fault"));
+            append(m, &dl);
+        }
+        st.metric_rows = rows.into_iter().map(|(k, v)| (k.to_string(), v)).collect();
+    }
+}
+
+pub(super) fn yes(b: bool) -> String {
+    if b { "yes" } else { "no" }.into()
+}
