@@ -19,9 +19,9 @@ impl Rng {
 /// Pieces a person types, fragments of both grammars, and characters that
 /// are not in either (multi-byte among them).
 const PIECES: &[&str] = &[
-    "s", "t", "1", "0.01", "2", "3.5e-3", "1e8", "(", ")", "+", "-", "*", "/", "^", "^2", "^-1", "**", "pi",
-    "sin(", "cos(", "exp(", "step(", "t-1", "2t", "(s+1)", "(s^2+1)", "0.01s+1", " ", "é", "−", "✓", "😀", ",", "=",
-    "G1(s)=", "e", "j", "1e400", "0", ".", "^40", "s^4+1",
+    "s", "t", "1", "0.01", "2", "3.5e-3", "1e8", "(", ")", "+", "-", "*", "/", "^", "^2", "^-1",
+    "**", "pi", "sin(", "cos(", "exp(", "step(", "t-1", "2t", "(s+1)", "(s^2+1)", "0.01s+1", " ",
+    "é", "−", "✓", "😀", ",", "=", "G1(s)=", "e", "j", "1e400", "0", ".", "^40", "s^4+1",
 ];
 
 fn text(rng: &mut Rng) -> String {
@@ -38,11 +38,18 @@ fn number(rng: &mut Rng) -> String {
 fn near_valid(rng: &mut Rng, signal: bool) -> String {
     let mut t = if signal {
         let terms = ["sin(_t)", "cos(_t+1)", "step(t-_)", "_*t", "exp(-_*t)", "_"];
-        (0..1 + rng.below(4)).map(|_| terms[rng.below(terms.len())].replace('_', &number(rng))).collect::<Vec<_>>().join("+")
+        (0..1 + rng.below(4))
+            .map(|_| terms[rng.below(terms.len())].replace('_', &number(rng)))
+            .collect::<Vec<_>>()
+            .join("+")
     } else {
         let factors = ["(s+_)", "(s^2+_s+_)", "(_s+1)", "s", "(s-_)"];
-        let num: String = (0..rng.below(3)).map(|_| factors[rng.below(factors.len())].replace('_', &number(rng))).collect();
-        let den: String = (0..1 + rng.below(4)).map(|_| factors[rng.below(factors.len())].replace('_', &number(rng))).collect();
+        let num: String = (0..rng.below(3))
+            .map(|_| factors[rng.below(factors.len())].replace('_', &number(rng)))
+            .collect();
+        let den: String = (0..1 + rng.below(4))
+            .map(|_| factors[rng.below(factors.len())].replace('_', &number(rng)))
+            .collect();
         format!("{}{num}/({den})", number(rng))
     };
     if rng.below(3) == 0 {
@@ -70,14 +77,21 @@ fn through(sc: &Scenario) -> bool {
             Ok(out) => {
                 for name in ftc_playground::simulate::CSV_COLUMNS {
                     let col = out.traces.column(name).unwrap();
-                    assert!(col.iter().all(|v| v.is_finite()), "{name} not finite for {sc:?}");
+                    assert!(
+                        col.iter().all(|v| v.is_finite()),
+                        "{name} not finite for {sc:?}"
+                    );
                 }
                 true
             }
         },
     };
     #[cfg(not(target_arch = "wasm32"))]
-    assert!(start.elapsed().as_secs_f64() < 1.0, "{:?} for {sc:?}", start.elapsed());
+    assert!(
+        start.elapsed().as_secs_f64() < 1.0,
+        "{:?} for {sc:?}",
+        start.elapsed()
+    );
     simulated
 }
 

@@ -25,18 +25,26 @@ impl Rng {
 
 fn traces(sc: &Scenario) -> Traces {
     let d = Design::build(sc).unwrap_or_else(|e| panic!("{e:?}\n{sc:?}"));
-    simulate(&d).unwrap_or_else(|e| panic!("{e}\n{sc:?}")).traces
+    simulate(&d)
+        .unwrap_or_else(|e| panic!("{e}\n{sc:?}"))
+        .traces
 }
 
 fn factors(roots: &[f64]) -> String {
-    roots.iter().map(|p| format!("(s+{})", -p)).collect::<Vec<_>>().join("")
+    roots
+        .iter()
+        .map(|p| format!("(s+{})", -p))
+        .collect::<Vec<_>>()
+        .join("")
 }
 
 /// A random stable, minimum-phase block with simple real poles, written as
 /// text, and its (gain, zeros, poles) for the closed forms.
 fn block(rng: &mut Rng, poles: usize, zeros: usize) -> (String, f64, Vec<f64>, Vec<f64>) {
     // Separated poles: one in each octave, so partial fractions are well conditioned.
-    let p: Vec<f64> = (0..poles).map(|i| -rng.range(0.6, 1.4) * 2f64.powi(i as i32)).collect();
+    let p: Vec<f64> = (0..poles)
+        .map(|i| -rng.range(0.6, 1.4) * 2f64.powi(i as i32))
+        .collect();
     let z: Vec<f64> = (0..zeros).map(|_| -rng.range(0.3, 8.0)).collect();
     let k = rng.range(0.5, 3.0);
     let text = format!("{k}{}/({})", factors(&z), factors(&p));
@@ -83,7 +91,10 @@ check! {
 }
 
 fn max_diff(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
 }
 
 fn base() -> Scenario {
@@ -202,9 +213,16 @@ fn finite_within_a_second(sc: &Scenario) -> Traces {
     let start = std::time::Instant::now();
     let tr = traces(sc);
     #[cfg(not(target_arch = "wasm32"))]
-    assert!(start.elapsed().as_secs_f64() < 1.0, "took {:?}: {sc:?}", start.elapsed());
+    assert!(
+        start.elapsed().as_secs_f64() < 1.0,
+        "took {:?}: {sc:?}",
+        start.elapsed()
+    );
     for name in ftc_playground::simulate::ALL_COLUMNS {
-        assert!(tr.column(name).unwrap().iter().all(|v| v.is_finite()), "{name} not finite: {sc:?}");
+        assert!(
+            tr.column(name).unwrap().iter().all(|v| v.is_finite()),
+            "{name} not finite: {sc:?}"
+        );
     }
     tr
 }
