@@ -19,8 +19,7 @@ const NEAR_TOL: f64 = 1e-3;
 /// Points on the imaginary axis at the scale of the roots, away from all of
 /// them, where a cancellation must leave the value unchanged; s = 0 too
 /// (the DC gain) unless a root is near it.
-fn test_points(num: &Poly, den: &Poly) -> Vec<C64> {
-    let roots: Vec<C64> = num.roots().into_iter().chain(den.roots()).collect();
+fn test_points(roots: &[C64]) -> Vec<C64> {
     let mut sizes: Vec<f64> = roots
         .iter()
         .map(|r| r.norm())
@@ -285,6 +284,7 @@ impl Tf {
     fn cancel_common_roots(&mut self) {
         let zeros = self.num.roots();
         let mut poles = self.den.roots();
+        let all_roots: Vec<C64> = zeros.iter().chain(&poles).copied().collect();
         let mut common = Vec::new();
         for z in zeros {
             if z.im < 0.0 {
@@ -328,7 +328,10 @@ impl Tf {
                 common.push(C64::new(0.5 * (p.re + z.re), 0.0));
             }
         }
-        let probes = test_points(&self.num, &self.den);
+        if common.is_empty() {
+            return;
+        }
+        let probes = test_points(&all_roots);
         let before: Vec<C64> = probes
             .iter()
             .map(|&s| self.num.eval_c(s) / self.den.eval_c(s))
