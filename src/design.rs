@@ -196,6 +196,37 @@ impl Design {
         };
         let plant_g1 = pg1.unwrap_or_else(|| g1.clone());
         let plant_g2 = pg2.unwrap_or_else(|| g2.clone());
+        // Poles beyond MAX_RATE put time scales into one exact step that double
+        // precision cannot hold apart (and q/G2's poles are G2's zeros and q's poles).
+        for (field, g) in [
+            ("g1", &g1),
+            ("g2", &g2),
+            ("q", &q),
+            ("Q", &q_est),
+            ("plant_g1", &plant_g1),
+            ("plant_g2", &plant_g2),
+        ]
+        .into_iter()
+        .chain(compensator.iter().map(|c| ("q", c)))
+        {
+            let typed = !field.starts_with("plant") || !sc.get(field).trim().is_empty();
+            let fastest = g.poles().iter().map(|p| p.norm()).fold(0.0, f64::max);
+            if typed && fastest > crate::signal::MAX_RATE && !errs.iter().any(|e| e.field == field)
+            {
+                errs.push(
+                    Error::new(
+                        ErrorKind::Limit,
+                        format!(
+                            "a pole of magnitude {} per second is faster than the simulation resolves (at most {:e}): \
+                             use slower dynamics, or leave the fast part out (a static gain)",
+                            crate::tf::fmt_num(fastest),
+                            crate::signal::MAX_RATE
+                        ),
+                    )
+                    .in_field(field),
+                );
+            }
+        }
         if !errs.is_empty() {
             return Err(errs);
         }

@@ -207,13 +207,23 @@ pub fn find(asc: &[f64]) -> Vec<C64> {
     let n = asc.len() - 1;
     // An exact power-of-two scale keeps the largest coefficient near 1.
     let big = asc.iter().fold(0.0f64, |m, a| m.max(a.abs()));
-    let scale = 2f64.powi(-(big.log2().round() as i32));
+    let mut scale = 2f64.powi(-(big.log2().round() as i32));
+    // Unless that would underflow the end coefficients (1e-200 s^2 + 1e200).
+    if !(asc[0] * scale != 0.0 && asc[n] * scale != 0.0 && scale.is_finite()) {
+        scale = 1.0;
+    }
     let asc: Vec<f64> = asc.iter().map(|a| a * scale).collect();
     if n == 1 {
         return vec![C64::new(-asc[0] / asc[1], 0.0)];
     }
     let tol = rounding_tol(n);
     let mut z = initial(&asc);
+    // The hull has n points whenever a_0 and a_n are nonzero; any shortfall is
+    // filled on the unit circle, so no root goes missing.
+    while z.len() < n {
+        let k = z.len() as f64;
+        z.push(C64::from_polar(1.0, 0.7 + 2.1 * k));
+    }
     let mut done = vec![false; n];
     let mut last = vec![f64::INFINITY; n];
     for _ in 0..MAX_SWEEPS {

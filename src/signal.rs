@@ -46,6 +46,10 @@ const EXPECTED: &str = "a number, t, sin(...), cos(...), exp(...), step(...) or 
 pub const MAX_TERMS: usize = 64;
 /// Most distinct steps a reference may have: each is an event of the run.
 pub const MAX_STEPS: usize = 10_000;
+/// The fastest rate (1/s) of an exponential or sinusoid a reference may have:
+/// beyond it one exact step of the loop mixes time scales too far apart for
+/// double precision (ARCHITECTURE.md, "Numerical guarantees").
+pub const MAX_RATE: f64 = 1e9;
 
 /// Reads text such as `sin(0.4*pi*t)` or `r1(t) = 0.5 step(t-3) + cos(2t)`.
 pub fn parse(text: &str) -> Result<Signal> {
@@ -67,6 +71,26 @@ pub fn parse(text: &str) -> Result<Signal> {
             ErrorKind::Math,
             whole,
             "a number in this reference overflows double precision: use smaller numbers",
+        ));
+    }
+    let fastest = s
+        .terms
+        .iter()
+        .map(|(_, b)| match *b {
+            Basis::Sin(w, _) => w.abs(),
+            Basis::Exp(a) => a.abs(),
+            _ => 0.0,
+        })
+        .fold(0.0, f64::max);
+    if fastest > MAX_RATE {
+        return Err(Error::at(
+            ErrorKind::Limit,
+            whole,
+            format!(
+                "a rate of {} per second is faster than the simulation resolves (at most {MAX_RATE:e}): \
+                 use a slower exponential or sinusoid",
+                crate::tf::fmt_num(fastest)
+            ),
         ));
     }
     let steps = s

@@ -263,6 +263,24 @@ impl Tf {
         tf.den = tf.den.scale(1.0 / lead);
         // 49·fl(1/49) is not 1: the leading coefficient is set, as the realisation assumes.
         tf.den = tf.den.with_lead_one();
+        // A tiny leading coefficient (1e-320 s + 1) makes the monic form overflow,
+        // or a root (bounded by Cauchy's 1 + max |a_i / a_n|) beyond double precision.
+        let cauchy = |p: &Poly| {
+            p.asc()
+                .iter()
+                .map(|a| (a / p.lead()).abs())
+                .fold(0.0, f64::max)
+        };
+        if !tf.num.is_finite()
+            || !tf.den.is_finite()
+            || (!tf.num.is_zero() && !cauchy(&tf.num).is_finite())
+        {
+            return Err(Error::new(
+                ErrorKind::Math,
+                "a coefficient or a root overflows double precision (a leading coefficient is tiny beside the \
+                 others): use numbers of more similar sizes",
+            ));
+        }
         Ok(tf)
     }
 
@@ -307,7 +325,15 @@ impl Tf {
                     .min_by(|a, b| rel(a.1).total_cmp(&rel(b.1)))
                     .map(|(i, p)| (i, rel(p)))
             };
-            let cancel = nearest(true).filter(|&(_, d)| d <= CANCEL_TOL);
+            // Close relative to the roots' size, and to their distance from the axis:
+            // a lightly damped pair shapes the response within that distance, so
+            // (s²+2e-12s+1)/(s²+1.8e-7s+1) is a notch, not 1. Equal to rounding always cancels.
+            let damping = |i: usize| poles[i].re.abs().max(z.re.abs());
+            let cancel = nearest(true).filter(|&(i, d)| {
+                d <= CANCEL_TOL
+                    && (d <= 64.0 * f64::EPSILON
+                        || d * poles[i].norm().max(z.norm()) <= 1e-6 * damping(i))
+            });
             let Some((i, _)) = cancel else {
                 // Not cancelled; close to a pole (on either side of the axis) is worth a word.
                 if let Some((i, _)) = nearest(false).filter(|&(_, d)| d <= NEAR_TOL) {

@@ -122,7 +122,10 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
     // Every trace of every run is finite, or the run is an error. The test is
     // a fold without early exit over blocks, which the compiler vectorises;
     // only a trace that fails is searched for the first bad sample.
-    let finite = |col: &[f64]| col.chunks(256).all(|c| c.iter().fold(true, |ok, v| ok & v.is_finite()));
+    let finite = |col: &[f64]| {
+        col.chunks(256)
+            .all(|c| c.iter().fold(true, |ok, v| ok & v.is_finite()))
+    };
     let overflowed = super::ALL_COLUMNS.iter().find_map(|&name| {
         let col = traces.column(name)?;
         if finite(col) {
@@ -154,6 +157,27 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
     };
     let healthy_poles = poles(Mode::HEALTHY, "before");
     let faulted_poles = poles(Mode::FAULTED, "after");
+    // One exact step holds every time scale of the loop; when the fastest is far
+    // beyond the sample step the slow traces lose digits (about 1e-15 times the
+    // ratio, measured), so the run says so.
+    let fastest = healthy_poles
+        .iter()
+        .chain(&faulted_poles)
+        .map(|p| p.norm())
+        .fold(0.0, f64::max);
+    let stiffness = fastest * dt;
+    if stiffness > 1e5 {
+        warnings.push(Warning {
+            field: "dt".into(),
+            message: format!(
+                "the loop is stiff: its fastest mode is about {} times the sample rate (a pole of magnitude {} per second), so the slow traces may be off \
+                 by about {}; slower fast parts (q, Q, plants) keep the run exact",
+                crate::tf::fmt_num(stiffness.round()),
+                crate::tf::fmt_num(fastest),
+                crate::tf::fmt_num((1e-15 * stiffness).max(1e-15))
+            ),
+        });
+    }
     if design.mismatch_g1() || design.mismatch_g2() {
         for (name, poles) in [("before", &healthy_poles), ("after", &faulted_poles)] {
             let bad: Vec<C64> = poles.iter().copied().filter(|p| p.re >= 0.0).collect();

@@ -307,3 +307,42 @@ check! {
         }
     }
 }
+
+check! {
+    fn fast_modes_tiny_coefficients_and_notches_are_answered_right() {
+        // A decay of 1e38 per second or a pole at -1e40 once hung the matrix exponential.
+        let e = Design::build(&Scenario { r1: "exp(-1e38*t)".into(), ..Scenario::default() }).unwrap_err();
+        assert!(e.iter().any(|e| e.field == "r1" && e.message.contains("faster than")), "{e:?}");
+        let e = Design::build(&Scenario { g1: "1/(s+1e40)".into(), ..Scenario::default() }).unwrap_err();
+        assert!(e.iter().any(|e| e.field == "g1" && e.message.contains("faster than")), "{e:?}");
+        // At the limit, with one long step (‖M τ‖ about 1e11), the run is bounded and exact:
+        // G1 = 1e9/(s+1e9) is 1 to double precision after the first sample.
+        let sc = Scenario {
+            g1: "1e9/(s+1e9)".into(),
+            r1: "1".into(),
+            r2: "0".into(),
+            t_end: 1000.0,
+            dt: 100.0,
+            fault_time: 2000.0,
+            ..Scenario::default()
+        };
+        let tr = finite_within_a_second(&sc);
+        assert!(tr.g1u1[1..].iter().all(|v| (v - 1.0).abs() < 1e-9), "{:?}", &tr.g1u1[..3]);
+        // Leading coefficients tiny beside the others: an error, not a panic or null.
+        for text in ["1/(1e-200 s^2+1e200)", "1/(1e-320 s+1)", "1e-320 s + 1", "1e300/(1e-10 s + 1)"] {
+            let e = ftc_playground::parse_tf(text).unwrap_err();
+            assert!(e.message.contains("overflows"), "{text}: {e}");
+        }
+        // A lightly damped pair 9e-8 apart is a notch (|G(j)| = 1.1e-5), not the constant 1.
+        let g = ftc_playground::parse_tf("(s^2+2e-12 s+1)/(s^2+1.8e-7 s+1)").unwrap();
+        assert!(g.cancelled().is_empty() && g.near_cancellations().len() == 1);
+        let at_one = g.freq_response(1.0).norm();
+        assert!((at_one - 2e-12 / 1.8e-7).abs() < 1e-9, "{at_one}");
+        // A stiff loop says so on the sample step.
+        let sc = Scenario { q: "1e8/(s+1e8)".into(), t_end: 2.0, dt: 0.01, fault_time: 1.0, ..Scenario::default() };
+        let out = simulate(&Design::build(&sc).unwrap()).unwrap();
+        assert!(out.warnings.iter().any(|w| w.field == "dt" && w.message.contains("stiff")));
+        let calm = simulate(&Design::build(&Scenario::default()).unwrap()).unwrap();
+        assert!(!calm.warnings.iter().any(|w| w.message.contains("stiff")));
+    }
+}
