@@ -246,14 +246,7 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
                 .set_attribute("data-edit-to-pixels-ms", &format!("{:.2}", end - t))
                 .ok();
         }
-        let n = dom
-            .host
-            .get_attribute("data-frames")
-            .and_then(|v| v.parse::<u64>().ok())
-            .unwrap_or(0);
-        dom.host
-            .set_attribute("data-frames", &(n + 1).to_string())
-            .ok();
+        count_frame(dom);
         if st.dirty {
             st.dirty = false;
             schedule(st, id, false);
@@ -356,14 +349,7 @@ pub(super) fn on_timeout(id: usize) {
                 .status
                 .set_text_content(Some(&format!("The simulation {msg}."))),
         }
-        let n = dom
-            .host
-            .get_attribute("data-frames")
-            .and_then(|v| v.parse::<u64>().ok())
-            .unwrap_or(0);
-        dom.host
-            .set_attribute("data-frames", &(n + 1).to_string())
-            .ok();
+        count_frame(dom);
     });
 }
 
@@ -376,4 +362,17 @@ pub(super) fn show_status_everywhere(msg: &str) {
             }
         }
     }
+}
+
+/// One more answer shown (a result or the watchdog's word): tests and
+/// benchmarks wait on the handle's `data-frames`.
+fn count_frame(dom: &Dom) {
+    let n = dom
+        .host
+        .get_attribute("data-frames")
+        .and_then(|v| v.parse::<u64>().ok())
+        .unwrap_or(0);
+    dom.host
+        .set_attribute("data-frames", &(n + 1).to_string())
+        .ok();
 }

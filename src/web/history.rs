@@ -60,14 +60,19 @@ pub(super) fn push_url(st: &State, push: bool) {
     }
 }
 
-pub(super) fn restore_from_url(id: usize) {
+/// The scenario in the page's URL fragment, or the paper's example and why.
+pub(super) fn scenario_from_url() -> (Scenario, Option<Error>) {
     let hash = web_sys::window()
         .and_then(|w| w.location().hash().ok())
         .unwrap_or_default();
-    let (sc, err) = match Scenario::from_fragment(&hash) {
+    match Scenario::from_fragment(&hash) {
         Ok(s) => (s, None),
         Err(e) => (Scenario::default(), Some(e)),
-    };
+    }
+}
+
+pub(super) fn restore_from_url(id: usize) {
+    let (sc, err) = scenario_from_url();
     load_scenario(id, &sc);
     if let Some(e) = err {
         note(

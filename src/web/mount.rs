@@ -14,13 +14,7 @@ pub fn mount_playground(root: Element) -> Result<(), JsValue> {
         readonly: false,
         full: true,
     };
-    let hash = web_sys::window()
-        .and_then(|w| w.location().hash().ok())
-        .unwrap_or_default();
-    let (sc, err) = match Scenario::from_fragment(&hash) {
-        Ok(s) => (s, None),
-        Err(e) => (Scenario::default(), Some(e)),
-    };
+    let (sc, err) = super::history::scenario_from_url();
     let id = mount(root.clone(), root, opts, scenario_texts(&sc));
     if let Some(e) = err {
         note(
