@@ -119,13 +119,8 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
     tr.t = (0..n).map(|k| k as f64 * dt).collect();
     tr.u1 = tr.r1.clone();
     let traces = tr;
-    // Every trace of every run is finite, or the run is an error. The test is
-    // a fold without early exit over blocks, which the compiler vectorises;
-    // only a trace that fails is searched for the first bad sample.
-    let finite = |col: &[f64]| {
-        col.chunks(256)
-            .all(|c| c.iter().fold(true, |ok, v| ok & v.is_finite()))
-    };
+    // Every trace of every run is finite, or the run is an error.
+    let finite = super::traces::all_finite;
     let overflowed = super::ALL_COLUMNS.iter().find_map(|&name| {
         let col = traces.column(name)?;
         if finite(col) {

@@ -101,3 +101,14 @@ impl Traces {
         s
     }
 }
+
+/// Whether every value is finite, in integer arithmetic the compiler
+/// vectorises: a value is not finite when its exponent bits are all ones, and
+/// adding one to such an exponent carries into the sign bit.
+pub(super) fn all_finite(values: &[f64]) -> bool {
+    const EXP: u64 = 0x7ff0_0000_0000_0000;
+    let carry = values
+        .iter()
+        .fold(0u64, |acc, v| acc | ((v.to_bits() & EXP) + (1u64 << 52)));
+    carry & (1u64 << 63) == 0
+}
