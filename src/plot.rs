@@ -168,7 +168,33 @@ fn range(curves: &[Curve]) -> (f64, f64) {
         return (-1.0, 1.0);
     }
     let span = (hi - lo).max(1e-9 * hi.abs().max(lo.abs())).max(1e-12);
-    (lo - 0.06 * span, hi + 0.06 * span)
+    let (lo, hi) = (lo - 0.06 * span, hi + 0.06 * span);
+    // Outward to a multiple of a twentieth of a power of ten: small changes of
+    // the data (dragging the fault time) leave the axes, and their cached
+    // drawing, as they are.
+    let unit = 10f64.powf((hi - lo).log10().floor()) / 20.0;
+    if !(unit.is_finite() && unit > 0.0) {
+        return (lo, hi);
+    }
+    ((lo / unit).floor() * unit, (hi / unit).ceil() * unit)
+}
+
+/// What a call of [`draw_layer`] draws: everything, or the static layer
+/// (background, caption, axes, grid, labels) and the rest separately, so a
+/// canvas whose axes did not change redraws only its curves on a cached copy.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Layer {
+    All,
+    Static,
+    Curves,
+}
+
+/// What the static layer of `fig` depends on: equal keys, equal axes.
+pub fn static_key(fig: Figure, o: &Outcome) -> String {
+    let (curves, _) = curves(fig, o);
+    let (y0, y1) = range(&curves);
+    let t_end = o.traces.t.last().copied().unwrap_or(1.0);
+    format!("{}|{t_end:e}|{y0:e}|{y1:e}", fig.key())
 }
 
 fn draw_error<E: std::error::Error>(e: E) -> Error {
@@ -185,21 +211,44 @@ pub fn draw<DB: DrawingBackend>(
     scale: f64,
     stale: bool,
 ) -> Result<()> {
+    draw_layer(area, fig, o, sc, scale, stale, Layer::All)
+}
+
+/// [`draw`], one layer of it. The curves layer lays out the chart exactly as
+/// the static one (the caption drawn transparent), so the two superpose.
+pub fn draw_layer<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    fig: Figure,
+    o: &Outcome,
+    sc: &Scenario,
+    scale: f64,
+    stale: bool,
+    layer: Layer,
+) -> Result<()> {
     let (curves, ylabel) = curves(fig, o);
     let tr = &o.traces;
-    area.fill(&WHITE).map_err(draw_error)?;
+    let statics = layer != Layer::Curves;
+    if statics {
+        area.fill(&WHITE).map_err(draw_error)?;
+    }
     let px = |v: f64| (v * scale).round() as u32;
     let font = |size: f64| ("sans-serif", size * scale).into_font();
     let t_end = tr.t.last().copied().unwrap_or(1.0).max(1e-9);
     let (y0, y1) = range(&curves);
+    let caption = if statics {
+        font(13.0).color(&BLACK)
+    } else {
+        font(13.0).color(&TRANSPARENT)
+    };
     let mut chart = ChartBuilder::on(area)
-        .caption(fig.title(), font(13.0))
+        .caption(fig.title(), caption)
         .margin(px(8.0))
         .x_label_area_size(px(34.0))
         .y_label_area_size(px(56.0))
         .build_cartesian_2d(0.0..t_end, y0..y1)
         .map_err(draw_error)?;
-    chart
+    if statics {
+        chart
         .configure_mesh()
         .x_desc("t [s]")
         .y_desc(ylabel)
@@ -210,6 +259,10 @@ pub fn draw<DB: DrawingBackend>(
         .bold_line_style(RGBColor(215, 215, 215))
         .draw()
         .map_err(draw_error)?;
+    }
+    if layer == Layer::Static {
+        return area.present().map_err(draw_error);
+    }
     let columns = chart.plotting_area().dim_in_pixel().0 as usize;
     let width = px(1.6).max(1);
     let mut legend: Vec<(&str, RGBColor, bool)> = Vec::new();

@@ -13,7 +13,7 @@
 use super::canvas::OffscreenBackend;
 use crate::design::{BlockFacts, Design, Warning};
 use crate::error::Error;
-use crate::plot::{self, Figure};
+use crate::plot::{self, Figure, Layer};
 use crate::scenario::{Scenario, FIELDS};
 use crate::simulate::{simulate, LoopPoles, Metrics, Outcome};
 use plotters::prelude::IntoDrawingArea;
@@ -52,6 +52,8 @@ struct Handle {
     drawn: Vec<String>,
     /// The design fields of the last answer's block table.
     design_key: String,
+    /// Each plot's static layer (axes, grid, labels), drawn once for its key.
+    statics: Vec<Option<(String, OffscreenCanvas)>>,
 }
 
 thread_local! {
@@ -245,6 +247,7 @@ fn draw(
     };
     st.canvases.resize(plots.len(), None);
     st.drawn.resize(plots.len(), String::new());
+    st.statics.resize(plots.len(), None);
     let mut bitmaps = Vec::new();
     for (i, &(fig, w, h)) in plots.iter().enumerate() {
         if w == 0 || h == 0 {
@@ -274,11 +277,35 @@ fn draw(
             canvas.set_height(h);
         }
         st.canvases[i] = Some(canvas.clone());
+        // The static layer from its cache, drawn anew only when the axes change.
+        let skey = format!("{}|{w}x{h}|{dpr}", plot::static_key(fig, out));
+        let cached = match &st.statics[i] {
+            Some((k, c)) if *k == skey => Some(c.clone()),
+            _ => OffscreenCanvas::new(w, h).ok().filter(|c| {
+                OffscreenBackend::new(c).is_some_and(|b| {
+                    plot::draw_layer(&b.into_drawing_area(), fig, out, sc, dpr, stale, Layer::Static).is_ok()
+                })
+            }),
+        };
+        let Some(statics) = cached else { continue };
+        st.statics[i] = Some((skey, statics.clone()));
+        let Some(ctx) = canvas
+            .get_context("2d")
+            .ok()
+            .flatten()
+            .and_then(|c| c.dyn_into::<web_sys::OffscreenCanvasRenderingContext2d>().ok())
+        else {
+            continue;
+        };
+        ctx.clear_rect(0.0, 0.0, w as f64, h as f64);
+        if ctx.draw_image_with_offscreen_canvas(&statics, 0.0, 0.0).is_err() {
+            continue;
+        }
         let Some(backend) = OffscreenBackend::new(&canvas) else {
             continue;
         };
         let area = backend.into_drawing_area();
-        if plot::draw(&area, fig, out, sc, dpr, stale).is_err() {
+        if plot::draw_layer(&area, fig, out, sc, dpr, stale, Layer::Curves).is_err() {
             continue;
         }
         drop(area);
