@@ -96,13 +96,10 @@ fn own_flags(cmd: &str) -> &'static [&'static str] {
 
 /// The scenario field a flag sets (`--fault-time` sets `fault_time`), if it is one.
 fn field_of(name: &str) -> Option<String> {
-    let field = match name {
-        "Q" => "Q".to_string(),
-        other => other.replace('-', "_"),
-    };
-    crate::scenario::FIELDS
-        .contains(&field.as_str())
-        .then_some(field)
+    let f = crate::scenario::FIELD_TABLE
+        .iter()
+        .find(|f| f.flag.trim_start_matches('-') == name)?;
+    Some(f.key.to_string())
 }
 
 fn is_flag(cmd: &str, name: &str) -> bool {

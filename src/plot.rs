@@ -249,16 +249,16 @@ pub fn draw_layer<DB: DrawingBackend>(
         .map_err(draw_error)?;
     if statics {
         chart
-        .configure_mesh()
-        .x_desc("t [s]")
-        .y_desc(ylabel)
-        .label_style(font(11.0))
-        .axis_desc_style(font(11.0))
-        .max_light_lines(1)
-        .light_line_style(RGBColor(238, 238, 238))
-        .bold_line_style(RGBColor(215, 215, 215))
-        .draw()
-        .map_err(draw_error)?;
+            .configure_mesh()
+            .x_desc("t [s]")
+            .y_desc(ylabel)
+            .label_style(font(11.0))
+            .axis_desc_style(font(11.0))
+            .max_light_lines(1)
+            .light_line_style(RGBColor(238, 238, 238))
+            .bold_line_style(RGBColor(215, 215, 215))
+            .draw()
+            .map_err(draw_error)?;
     }
     if layer == Layer::Static {
         return area.present().map_err(draw_error);

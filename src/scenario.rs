@@ -99,22 +99,107 @@ impl Default for Scenario {
     }
 }
 
-/// The names of the fields, as the errors, the page and the URL use them.
-pub const FIELDS: [&str; 13] = [
-    "g1",
-    "g2",
-    "q",
-    "Q",
-    "r1",
-    "r2",
-    "fault_time",
-    "fault_mode",
-    "severity",
-    "plant_g1",
-    "plant_g2",
-    "t_end",
-    "dt",
+/// One input of a scenario, described once for every front end: its key (JSON,
+/// URL fragment, error fields), the page's label (also the input's accessible
+/// name), its unit, the widget attribute and the command-line flag.
+#[derive(Clone, Copy, Debug)]
+pub struct Field {
+    pub key: &'static str,
+    pub label: &'static str,
+    pub unit: &'static str,
+    pub attr: &'static str,
+    pub flag: &'static str,
+    /// A number (the page shows a number input), not an expression.
+    pub numeric: bool,
+}
+
+const fn field(
+    key: &'static str,
+    label: &'static str,
+    unit: &'static str,
+    attr: &'static str,
+    flag: &'static str,
+    numeric: bool,
+) -> Field {
+    Field {
+        key,
+        label,
+        unit,
+        attr,
+        flag,
+        numeric,
+    }
+}
+
+/// Every field, in the order the page shows them.
+pub const FIELD_TABLE: [Field; 13] = [
+    field("g1", "G1(s)", "", "g1", "--g1", false),
+    field("g2", "G2(s)", "", "g2", "--g2", false),
+    field("q", "q(s)", "", "q", "--q", false),
+    field("Q", "Q(s)", "", "estimator-q", "--Q", false),
+    field("r1", "r1(t)", "", "r1", "--r1", false),
+    field("r2", "r2(t)", "", "r2", "--r2", false),
+    field(
+        "fault_time",
+        "Fault time",
+        "s",
+        "fault-time",
+        "--fault-time",
+        true,
+    ),
+    field(
+        "fault_mode",
+        "Fault mode",
+        "",
+        "mode",
+        "--fault-mode",
+        false,
+    ),
+    field(
+        "severity",
+        "Severity",
+        "1 = total loss",
+        "severity",
+        "--severity",
+        true,
+    ),
+    field(
+        "plant_g1",
+        "Real G1(s)",
+        "",
+        "plant-g1",
+        "--plant-g1",
+        false,
+    ),
+    field(
+        "plant_g2",
+        "Real G2(s)",
+        "",
+        "plant-g2",
+        "--plant-g2",
+        false,
+    ),
+    field("t_end", "Horizon", "s", "t-end", "--t-end", true),
+    field("dt", "Sample step", "s", "dt", "--dt", true),
 ];
+
+/// The keys of [`FIELD_TABLE`], in its order.
+pub const FIELDS: [&str; 13] = {
+    let mut keys = [""; 13];
+    let mut i = 0;
+    while i < 13 {
+        keys[i] = FIELD_TABLE[i].key;
+        i += 1;
+    }
+    keys
+};
+
+/// A field by its key, its widget attribute or its flag (without the dashes).
+pub fn find_field(name: &str) -> Option<&'static Field> {
+    FIELD_TABLE
+        .iter()
+        .find(|f| f.key == name || f.attr == name || f.flag.trim_start_matches('-') == name)
+}
 
 impl Scenario {
     pub fn from_json(text: &str) -> Result<Scenario> {

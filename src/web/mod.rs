@@ -62,30 +62,15 @@ struct Options {
 
 /// Labels that are also the inputs' accessible names.
 fn label(field: &str) -> &'static str {
-    match field {
-        "g1" => "G1(s)",
-        "g2" => "G2(s)",
-        "q" => "q(s)",
-        "Q" => "Q(s)",
-        "r1" => "r1(t)",
-        "r2" => "r2(t)",
-        "fault_time" => "Fault time",
-        "fault_mode" => "Fault mode",
-        "severity" => "Severity",
-        "t_end" => "Horizon",
-        "dt" => "Sample step",
-        "plant_g1" => "Real G1(s)",
-        "plant_g2" => "Real G2(s)",
-        _ => "",
-    }
+    crate::scenario::find_field(field)
+        .map(|f| f.label)
+        .unwrap_or("")
 }
 
 fn unit(field: &str) -> &'static str {
-    match field {
-        "fault_time" | "t_end" | "dt" => "s",
-        "severity" => "1 = total loss",
-        _ => "",
-    }
+    crate::scenario::find_field(field)
+        .map(|f| f.unit)
+        .unwrap_or("")
 }
 
 /// Element handles; fixed once mounted.

@@ -51,23 +51,9 @@ pub(super) fn scenario_texts(sc: &Scenario) -> HashMap<String, String> {
 pub fn mount_widget(host: Element, root: Element) -> Result<u32, JsValue> {
     let attr = |n: &str| host.get_attribute(n);
     let mut texts = scenario_texts(&Scenario::default());
-    for (a, f) in [
-        ("g1", "g1"),
-        ("g2", "g2"),
-        ("q", "q"),
-        ("estimator-q", "Q"),
-        ("r1", "r1"),
-        ("r2", "r2"),
-        ("fault-time", "fault_time"),
-        ("mode", "fault_mode"),
-        ("severity", "severity"),
-        ("plant-g1", "plant_g1"),
-        ("plant-g2", "plant_g2"),
-        ("t-end", "t_end"),
-        ("dt", "dt"),
-    ] {
-        if let Some(v) = attr(a) {
-            texts.insert(f.to_string(), v);
+    for f in &crate::scenario::FIELD_TABLE {
+        if let Some(v) = attr(f.attr) {
+            texts.insert(f.key.to_string(), v);
         }
     }
     let mut unknown = Vec::new();
@@ -94,16 +80,8 @@ pub fn mount_widget(host: Element, root: Element) -> Result<u32, JsValue> {
             .filter(|k| !k.trim().is_empty())
             .filter_map(|k| {
                 let k = k.trim();
-                let k = match k {
-                    "estimator-q" => "Q",
-                    "fault-time" => "fault_time",
-                    "mode" => "fault_mode",
-                    "t-end" => "t_end",
-                    "plant-g1" => "plant_g1",
-                    "plant-g2" => "plant_g2",
-                    other => other,
-                };
-                let f = FIELDS.iter().copied().find(|f| *f == k);
+                // A field's key or its attribute name (fault_time or fault-time).
+                let f = crate::scenario::find_field(k).map(|f| f.key);
                 if f.is_none() {
                     unknown.push(format!("inputs: unknown input '{k}'"));
                 }
@@ -219,7 +197,7 @@ pub(super) fn mount(
             s
         } else {
             let i = el(&doc, "input", "");
-            let numeric = matches!(field, "fault_time" | "severity" | "t_end" | "dt");
+            let numeric = crate::scenario::find_field(field).is_some_and(|f| f.numeric);
             i.set_attribute("type", if numeric { "number" } else { "text" })
                 .ok();
             i.set_attribute("spellcheck", "false").ok();

@@ -283,22 +283,32 @@ fn draw(
             Some((k, c)) if *k == skey => Some(c.clone()),
             _ => OffscreenCanvas::new(w, h).ok().filter(|c| {
                 OffscreenBackend::new(c).is_some_and(|b| {
-                    plot::draw_layer(&b.into_drawing_area(), fig, out, sc, dpr, stale, Layer::Static).is_ok()
+                    plot::draw_layer(
+                        &b.into_drawing_area(),
+                        fig,
+                        out,
+                        sc,
+                        dpr,
+                        stale,
+                        Layer::Static,
+                    )
+                    .is_ok()
                 })
             }),
         };
         let Some(statics) = cached else { continue };
         st.statics[i] = Some((skey, statics.clone()));
-        let Some(ctx) = canvas
-            .get_context("2d")
-            .ok()
-            .flatten()
-            .and_then(|c| c.dyn_into::<web_sys::OffscreenCanvasRenderingContext2d>().ok())
-        else {
+        let Some(ctx) = canvas.get_context("2d").ok().flatten().and_then(|c| {
+            c.dyn_into::<web_sys::OffscreenCanvasRenderingContext2d>()
+                .ok()
+        }) else {
             continue;
         };
         ctx.clear_rect(0.0, 0.0, w as f64, h as f64);
-        if ctx.draw_image_with_offscreen_canvas(&statics, 0.0, 0.0).is_err() {
+        if ctx
+            .draw_image_with_offscreen_canvas(&statics, 0.0, 0.0)
+            .is_err()
+        {
             continue;
         }
         let Some(backend) = OffscreenBackend::new(&canvas) else {
