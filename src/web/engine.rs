@@ -24,6 +24,11 @@ thread_local! {
     /// Trusted Types script URL where the page enforces Trusted Types.
     static FACTORY: RefCell<Option<js_sys::Function>> = const { RefCell::new(None) };
     static URL: RefCell<Option<String>> = const { RefCell::new(None) };
+    /// The requests the worker holds, oldest first: it answers them in turn, so
+    /// only the oldest is running, and only its time counts against the budget.
+    static QUEUE: RefCell<std::collections::VecDeque<(usize, u32)>> = const { RefCell::new(std::collections::VecDeque::new()) };
+    /// Which arming of the watchdog is current; an older timer does nothing.
+    static ARMED: std::cell::Cell<u32> = const { std::cell::Cell::new(0) };
     static ENGINE: RefCell<Option<Engine>> = const { RefCell::new(None) };
 }
 
@@ -53,8 +58,11 @@ fn new_worker() -> Option<Worker> {
 
 fn start() -> Option<Engine> {
     let worker = new_worker()?;
-    let on_message =
-        Closure::<dyn FnMut(MessageEvent)>::new(|e: MessageEvent| super::on_reply(e.data()));
+    let on_message = Closure::<dyn FnMut(MessageEvent)>::new(|e: MessageEvent| {
+        let data = e.data();
+        answered(&data);
+        super::on_reply(data)
+    });
     worker.set_onmessage(Some(on_message.as_ref().unchecked_ref()));
     on_message.forget();
     // A worker that dies (a trap after a panic, a failed load) is replaced at the next request.
@@ -89,10 +97,28 @@ pub(super) fn post(msg: &js_sys::Object) -> Option<u32> {
     })
 }
 
-/// Arms the watchdog for request `seq` of handle `id`.
+/// Queues the watchdog for request `seq` of handle `id`: its 2 s start when
+/// the worker starts on it, after the requests before it are answered.
 pub(super) fn watch(id: usize, seq: u32) {
+    let first = QUEUE.with(|q| {
+        let mut q = q.borrow_mut();
+        q.push_back((id, seq));
+        q.len() == 1
+    });
+    if first {
+        arm(id, seq);
+    }
+}
+
+fn arm(id: usize, seq: u32) {
+    let generation = ARMED.with(|a| {
+        a.set(a.get() + 1);
+        a.get()
+    });
     let cb = Closure::once_into_js(move || {
-        if super::still_waiting(id, seq) {
+        let current = ARMED.with(|a| a.get()) == generation;
+        let head = QUEUE.with(|q| q.borrow().front().copied()) == Some((id, seq));
+        if current && head && super::still_waiting(id, seq) {
             // The handle gives up first, so the restart does not send its request again.
             super::on_timeout(id);
             restart();
@@ -104,6 +130,26 @@ pub(super) fn watch(id: usize, seq: u32) {
     }
 }
 
+/// A request was answered: the next one in the queue starts its budget now.
+fn answered(data: &JsValue) {
+    let get = |k: &str| {
+        js_sys::Reflect::get(data, &k.into())
+            .ok()
+            .and_then(|v| v.as_f64())
+    };
+    let (Some(h), Some(seq)) = (get("handle"), get("seq")) else {
+        return;
+    };
+    let next = QUEUE.with(|q| {
+        let mut q = q.borrow_mut();
+        q.retain(|&(i, s)| !(i == h as usize && s == seq as u32));
+        q.front().copied()
+    });
+    if let Some((id, seq)) = next {
+        arm(id, seq);
+    }
+}
+
 /// Terminates the worker; the next request starts a fresh one.
 pub(super) fn restart() {
     ENGINE.with(|e| {
@@ -111,6 +157,8 @@ pub(super) fn restart() {
             old.worker.terminate();
         }
     });
+    QUEUE.with(|q| q.borrow_mut().clear());
+    ARMED.with(|a| a.set(a.get() + 1));
     super::on_worker_lost("");
 }
 

@@ -91,6 +91,7 @@ pub(super) fn frame(id: usize) {
         put("handle", &(id as u32).into());
         put("texts", &texts.as_str().into());
         st.sent_texts = texts;
+        st.sent_map = st.texts.clone();
         put("plots", &plots);
         put("dpr", &dpr.into());
         put("resimulate", &st.resimulate.into());
@@ -146,10 +147,21 @@ pub(super) fn on_reply(data: JsValue) {
     let seq = get(&data, "seq").as_f64().unwrap_or(-1.0) as u32;
     match kind.as_str() {
         "result" if id >= 0.0 => on_result(id as usize, seq, &data),
-        "csv" if id >= 0.0 => with_instance(id as usize, |_, st, _| {
+        "csv" if id >= 0.0 => with_instance(id as usize, |dom, st, _| {
             if st.csv_wanted.take().is_some() {
                 let text = get(&data, "text").as_string().unwrap_or_default();
+                if text.is_empty() {
+                    dom.status.set_text_content(Some(
+                        "Nothing to export yet: no run has finished since the simulator restarted.",
+                    ));
+                    return;
+                }
                 download_text(&text, "text/csv", "ftc-traces.csv");
+                if st.stale {
+                    dom.status.set_text_content(Some(
+                        "The CSV holds the last run that simulated: the inputs have changed since (the plots are stale).",
+                    ));
+                }
             }
         }),
         "panic" => {
@@ -197,10 +209,8 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
                 Ok(Payload::Ok(panel)) => {
                     st.stale = false;
                     st.simulated = true;
+                    st.good_texts = st.sent_map.clone();
                     show_design(dom, st, &panel, rewrite);
-                    if dom.opts.full {
-                        url_soon(st, id);
-                    }
                 }
                 Ok(Payload::Errors(errs)) => {
                     st.stale = true;
@@ -250,6 +260,11 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
         if st.dirty {
             st.dirty = false;
             schedule(st, id, false);
+        }
+        // Every answer, with a payload or not (a redraw after a resize), may be the
+        // one that closes a committed edit's history entry.
+        if dom.opts.full {
+            url_soon(st, id);
         }
         // 0 once nothing more is asked or on its way: tests wait for it.
         let busy = st.in_flight.is_some() || st.frame_pending;

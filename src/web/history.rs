@@ -12,31 +12,41 @@ pub(super) fn url_soon(st: &mut State, id: usize) {
     if let Some(t) = st.url_timer.take() {
         w.clear_timeout_with_handle(t);
     }
-    let committed = st.commit_pending && st.in_flight.is_none() && !st.dirty;
-    if committed || !st.entry_open {
-        push_url(st, !st.entry_open);
-        st.entry_open = !committed;
-        st.commit_pending = false;
-        return;
+    // The answer to the committed edit itself (nothing newer asked or waiting).
+    let committed = st.commit_pending && st.in_flight.is_none() && !st.dirty && !st.frame_pending;
+    if !st.entry_open {
+        // An edit's first answer opens a new entry, if the URL changes at all.
+        st.entry_open = push_url(st, true);
+    } else if committed {
+        push_url(st, false);
+    } else {
+        let cb = Closure::once_into_js(move || {
+            with_instance(id, |_, st, _| {
+                st.url_timer = None;
+                push_url(st, false);
+            })
+        });
+        st.url_timer = w
+            .set_timeout_with_callback_and_timeout_and_arguments_0(cb.unchecked_ref(), 300)
+            .ok();
     }
-    let cb = Closure::once_into_js(move || {
-        with_instance(id, |_, st, _| {
-            st.url_timer = None;
-            push_url(st, false);
-        })
-    });
-    st.url_timer = w
-        .set_timeout_with_callback_and_timeout_and_arguments_0(cb.unchecked_ref(), 300)
-        .ok();
+    if committed {
+        st.entry_open = false;
+        st.commit_pending = false;
+    }
 }
 
 /// Writes the scenario into the URL: a new history entry, or over the current one.
-pub(super) fn push_url(st: &State, push: bool) {
-    let Ok(sc) = scenario_from(&st.texts) else {
-        return;
+/// Returns whether it wrote: the texts of the last answer that simulated are
+/// the link, never a text that did not parse.
+pub(super) fn push_url(st: &State, push: bool) -> bool {
+    let Ok(sc) = scenario_from(&st.good_texts) else {
+        return false;
     };
     let frag = sc.to_fragment();
-    let Some(win) = web_sys::window() else { return };
+    let Some(win) = web_sys::window() else {
+        return false;
+    };
     let current = win.location().hash().unwrap_or_default();
     let want = if frag.is_empty() {
         String::new()
@@ -44,20 +54,20 @@ pub(super) fn push_url(st: &State, push: bool) {
         format!("#{frag}")
     };
     if current.trim_start_matches('#') == want.trim_start_matches('#') {
-        return;
+        return false;
     }
     let url = if want.is_empty() {
         win.location().pathname().unwrap_or_default()
     } else {
         want
     };
-    if let Ok(h) = win.history() {
-        let _ = if push {
-            h.push_state_with_url(&JsValue::NULL, "", Some(&url))
-        } else {
-            h.replace_state_with_url(&JsValue::NULL, "", Some(&url))
-        };
-    }
+    let Ok(h) = win.history() else { return false };
+    let done = if push {
+        h.push_state_with_url(&JsValue::NULL, "", Some(&url))
+    } else {
+        h.replace_state_with_url(&JsValue::NULL, "", Some(&url))
+    };
+    done.is_ok()
 }
 
 /// The scenario in the page's URL fragment, or the paper's example and why.
@@ -86,6 +96,7 @@ pub(super) fn load_scenario(id: usize, sc: &Scenario) {
     with_instance(id, |dom, st, id| {
         // A loaded scenario is a committed edit: its answer closes the history entry.
         st.commit_pending = true;
+        st.last_field = None;
         st.texts = scenario_texts(sc);
         for (f, e) in &dom.inputs {
             set_input_value(e, &sc.get(f));

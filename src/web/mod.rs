@@ -106,8 +106,12 @@ struct State {
     dirty: bool,
     /// The field edited last: a request that takes too long is reported there.
     last_field: Option<&'static str>,
-    /// The texts of the request in flight, and those the watchdog gave up on.
+    /// The texts of the request in flight (as sent, and as a map), and those the
+    /// watchdog gave up on.
     sent_texts: String,
+    sent_map: HashMap<String, String>,
+    /// The texts of the last answer that simulated: what the URL and links hold.
+    good_texts: HashMap<String, String>,
     gave_up: Option<String>,
     /// A committed edit (change event) waits for its answer to close the history entry.
     commit_pending: bool,

@@ -403,3 +403,53 @@ test('on a 390-px phone the page fits its width', async () => {
   assert.ok(w <= 390, `the page is ${w} px wide`);
   await page.close();
 });
+
+test('each committed edit is one history entry, and Back after the first edit returns to the link', async () => {
+  const { page, problems } = await open(context, base, '/app/#fault_time=7.5');
+  await framesAtLeast(page, '.ftc', 1);
+  await page.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
+  const length0 = await page.evaluate(() => history.length);
+  const values = ['1/(0.3s+1)', '1/(0.2s+1)', '1/(0.1s+1)'];
+  for (const v of values) {
+    const q = page.getByLabel('q(s)', { exact: true });
+    await q.fill(v);
+    await q.press('Tab');
+    await page.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
+  }
+  assert.equal(await page.evaluate(() => history.length), length0 + values.length, 'one entry per committed edit');
+  for (const want of ['1/(0.2s+1)', '1/(0.3s+1)', '1/(0.01s+1)']) {
+    await page.goBack();
+    await page.waitForFunction((w) => document.querySelector('#ftc0-q')?.value === w, want, { timeout: 20000 });
+  }
+  assert.match(await page.evaluate(() => location.hash), /fault_time=7\.5/, 'Back ends on the link the page was opened with');
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
+test('a widget waiting behind another in the shared worker is not blamed for its time', async () => {
+  const { page, problems } = await open(context, base, '/site/two-widgets.html');
+  for (const id of ['#a', '#b']) await framesAtLeast(page, id, 1);
+  // Two heavy widgets at once: each takes over a second alone, so together well over 2 s.
+  await page.evaluate(() => {
+    for (const id of ['h1', 'h2']) {
+      const w = document.createElement('ftc-playground');
+      w.id = id;
+      for (const [k, v] of Object.entries({ g1: '1/(s+1)^40', 'plant-g1': '1.1/(s+1)^40', 't-end': '20', dt: '0.0002', plots: 'fig4', inputs: 'dt' })) w.setAttribute(k, v);
+      document.body.prepend(w);
+    }
+  });
+  for (const id of ['#h1', '#h2']) {
+    await page.waitForFunction((s) => document.querySelector(s)?.getAttribute('data-busy') === '0' && Number(document.querySelector(s).getAttribute('data-frames')) >= 1, id, { timeout: 30000 });
+  }
+  for (const id of ['#h1', '#h2']) {
+    const msg = await page.locator(id).locator('.ftc-field[data-field=dt] .ftc-msg').textContent();
+    const stale = await page.$eval(id, (e) => e.shadowRoot.querySelector('.ftc').classList.contains('ftc-stale'));
+    // Either it finished, or it really took over 2 s itself; it never waits 2 s behind the other.
+    if (/took too long/.test(msg)) continue;
+    assert.ok(!stale, `${id} drew`);
+  }
+  const both = await Promise.all(['#h1', '#h2'].map((id) => page.locator(id).locator('.ftc-field[data-field=dt] .ftc-msg').textContent()));
+  assert.ok(both.filter((m) => /took too long/.test(m)).length === 0, `neither is blamed: ${both}`);
+  assert.deepEqual(problems, []);
+  await page.close();
+});
