@@ -19,7 +19,20 @@ function load() {
   return ready;
 }
 
+// The scenario attributes (scenario::FIELD_TABLE's `attr`): a change to one of
+// them on a mounted widget is an edit of that field.
+const SCENARIO_ATTRIBUTES = ['g1', 'g2', 'q', 'estimator-q', 'r1', 'r2', 'fault-time', 'mode', 'severity',
+  'plant-g1', 'plant-g2', 't-end', 'dt'];
+
 class FtcPlayground extends HTMLElement {
+  static get observedAttributes() { return SCENARIO_ATTRIBUTES; }
+
+  attributeChangedCallback(name, old, value) {
+    if (this.handle === undefined || old === value) return;
+    const h = this.handle;
+    load().then((m) => m.set_widget_attribute(h, name, value ?? ''));
+  }
+
   connectedCallback() {
     if (this.starting || this.handle !== undefined) return;
     this.starting = true;

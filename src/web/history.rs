@@ -14,6 +14,16 @@ pub(super) fn url_soon(st: &mut State, id: usize) {
     }
     // The answer to the committed edit itself (nothing newer asked or waiting).
     let committed = st.commit_pending && st.in_flight.is_none() && !st.dirty && !st.frame_pending;
+    // Only an answer that simulated the inputs as they are now is written: one
+    // for older texts (a Back that overtook a request) would push a stale entry,
+    // and inputs with an error have no link. A committed edit still closes the entry.
+    if st.good_texts != st.texts {
+        if committed {
+            st.entry_open = false;
+            st.commit_pending = false;
+        }
+        return;
+    }
     if !st.entry_open {
         // An edit's first answer opens a new entry, if the URL changes at all.
         st.entry_open = push_url(st, true);

@@ -22,7 +22,9 @@ use frame::{
     on_edit, on_reply, on_slider, on_timeout, on_worker_lost, parent_width, schedule, still_waiting,
 };
 use history::{apply_preset, open_mismatch_if_set, restore_from_url, url_soon, PRESETS};
-pub use mount::{mount_playground, mount_widget, mounted_handles, unmount_widget};
+pub use mount::{
+    mount_playground, mount_widget, mounted_handles, set_widget_attribute, unmount_widget,
+};
 use mount::{note, scenario_texts};
 use panel::{clear_messages, show_design, show_errors};
 

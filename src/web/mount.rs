@@ -414,3 +414,21 @@ pub(super) fn mount(
     });
     id
 }
+
+/// A scenario attribute of a mounted widget changed (`el.setAttribute('q', …)`):
+/// the field takes the new text and the widget answers as to an edit. Display
+/// attributes (plots, inputs, compact, readonly) are read once, at mounting.
+#[wasm_bindgen]
+pub fn set_widget_attribute(id: u32, attr: String, value: String) {
+    let Some(f) = crate::scenario::FIELD_TABLE.iter().find(|f| f.attr == attr) else {
+        return;
+    };
+    with_instance(id as usize, |dom, st, id| {
+        if let Some(e) = dom.inputs.get(f.key) {
+            set_input_value(e, &value);
+        }
+        st.texts.insert(f.key.to_string(), value);
+        st.last_field = Some(f.key);
+        schedule(st, id, true);
+    });
+}

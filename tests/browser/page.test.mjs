@@ -419,7 +419,9 @@ test('each committed edit is one history entry, and Back after the first edit re
   assert.equal(await page.evaluate(() => history.length), length0 + values.length, 'one entry per committed edit');
   for (const want of ['1/(0.2s+1)', '1/(0.3s+1)', '1/(0.01s+1)']) {
     await page.goBack();
-    await page.waitForFunction((w) => document.querySelector('#ftc0-q')?.value === w, want, { timeout: 20000 });
+    await page.waitForFunction((w) => document.querySelector('#ftc0-q')?.value === w, want, { timeout: 5000 }).catch(async () => {
+      assert.fail(`after Back want q ${want}, have ${await page.evaluate(() => [location.hash, document.querySelector('#ftc0-q').value, history.length])}`);
+    });
   }
   assert.match(await page.evaluate(() => location.hash), /fault_time=7\.5/, 'Back ends on the link the page was opened with');
   assert.deepEqual(problems, []);
@@ -450,6 +452,21 @@ test('a widget waiting behind another in the shared worker is not blamed for its
   }
   const both = await Promise.all(['#h1', '#h2'].map((id) => page.locator(id).locator('.ftc-field[data-field=dt] .ftc-msg').textContent()));
   assert.ok(both.filter((m) => /took too long/.test(m)).length === 0, `neither is blamed: ${both}`);
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
+test("a mounted widget follows changes of its scenario attributes", async () => {
+  const { page, problems } = await open(context, base, '/site/two-widgets.html');
+  await framesAtLeast(page, '#a', 1);
+  await page.waitForFunction(() => document.querySelector('#a').getAttribute('data-busy') === '0');
+  const a0 = await fingerprint(page, '#a');
+  const n = Number(await page.$eval('#a', (e) => e.getAttribute('data-frames')));
+  await page.evaluate(() => document.querySelector('#a').setAttribute('q', '1/(0.5s+1)'));
+  await framesAtLeast(page, '#a', n + 1);
+  await page.waitForFunction(() => document.querySelector('#a').getAttribute('data-busy') === '0');
+  assert.equal(await page.locator('#a').getByLabel('q(s)', { exact: true }).inputValue(), '1/(0.5s+1)');
+  assert.notEqual(await fingerprint(page, '#a'), a0);
   assert.deepEqual(problems, []);
   await page.close();
 });
