@@ -100,8 +100,9 @@ impl<'a> Stepper<'a> {
     /// step at its own time.
     pub fn advance_to(&mut self, t: f64) {
         let all: Vec<usize> = (0..self.z.len()).collect();
-        let m = self.sys.lti(self.mode).m.clone();
-        self.advance_on(&all, &m, t);
+        // The system outlives the stepper's borrow: no copy of M is needed.
+        let sys = self.sys;
+        self.advance_on(&all, &sys.lti(self.mode).m, t);
     }
 
     /// [`advance_to`](Self::advance_to) on the states `on` only, whose block

@@ -8,7 +8,7 @@
 use std::cell::RefCell;
 use wasm_bindgen::prelude::*;
 use wasm_bindgen::JsCast;
-use web_sys::{MessageEvent, Worker, WorkerOptions, WorkerType};
+use web_sys::{MessageEvent, Worker};
 
 /// How long a request may take before the worker is replaced.
 pub(super) const BUDGET_MS: i32 = 2000;
@@ -23,7 +23,6 @@ thread_local! {
     /// Makes the worker: a function from the loader, which creates it from a
     /// Trusted Types script URL where the page enforces Trusted Types.
     static FACTORY: RefCell<Option<js_sys::Function>> = const { RefCell::new(None) };
-    static URL: RefCell<Option<String>> = const { RefCell::new(None) };
     /// The requests the worker holds, oldest first: it answers them in turn, so
     /// only the oldest is running, and only its time counts against the budget.
     static QUEUE: RefCell<std::collections::VecDeque<(usize, u32)>> = const { RefCell::new(std::collections::VecDeque::new()) };
@@ -32,13 +31,7 @@ thread_local! {
     static ENGINE: RefCell<Option<Engine>> = const { RefCell::new(None) };
 }
 
-/// Where www/worker.js is: set by the loader (main.js, embed.js) before mounting.
-#[wasm_bindgen]
-pub fn set_worker_url(url: String) {
-    URL.with(|u| *u.borrow_mut() = Some(url));
-}
-
-/// How to make the worker, set by the loader instead of a URL: a function
+/// How to make the worker, set by the loader (main.js, embed.js): a function
 /// returning a new module Worker (www/main.js and embed.js make it from a
 /// Trusted Types policy, so the page can require Trusted Types).
 #[wasm_bindgen]
@@ -47,13 +40,8 @@ pub fn set_worker_factory(make: js_sys::Function) {
 }
 
 fn new_worker() -> Option<Worker> {
-    if let Some(make) = FACTORY.with(|f| f.borrow().clone()) {
-        return make.call0(&JsValue::NULL).ok()?.dyn_into().ok();
-    }
-    let url = URL.with(|u| u.borrow().clone())?;
-    let opts = WorkerOptions::new();
-    opts.set_type(WorkerType::Module);
-    Worker::new_with_options(&url, &opts).ok()
+    let make = FACTORY.with(|f| f.borrow().clone())?;
+    make.call0(&JsValue::NULL).ok()?.dyn_into().ok()
 }
 
 fn start() -> Option<Engine> {

@@ -136,10 +136,6 @@ pub(super) fn canvas_size(dom: &Dom, st: &State, i: usize, dpr: f64) -> (u32, u3
     )
 }
 
-pub(super) fn get(o: &JsValue, k: &str) -> JsValue {
-    js_sys::Reflect::get(o, &JsValue::from_str(k)).unwrap_or(JsValue::UNDEFINED)
-}
-
 /// A message from the engine's worker.
 pub(super) fn on_reply(data: JsValue) {
     let kind = get(&data, "kind").as_string().unwrap_or_default();

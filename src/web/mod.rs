@@ -28,7 +28,7 @@ pub use mount::{
 use mount::{note, scenario_texts};
 use panel::{clear_messages, show_design, show_errors};
 
-pub use engine::{set_worker_factory, set_worker_url};
+pub use engine::set_worker_factory;
 pub use worker::worker_message;
 
 use crate::error::Error;
@@ -143,6 +143,11 @@ struct Entry {
 thread_local! {
     /// Every handle by id; a removed widget leaves `None`.
     static REGISTRY: RefCell<Vec<Option<Entry>>> = const { RefCell::new(Vec::new()) };
+}
+
+/// A property of a message object (undefined when absent).
+fn get(o: &JsValue, k: &str) -> JsValue {
+    js_sys::Reflect::get(o, &JsValue::from_str(k)).unwrap_or(JsValue::UNDEFINED)
 }
 
 fn document() -> Document {

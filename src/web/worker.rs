@@ -11,6 +11,7 @@
 //! seq, text}` and `{kind: "panic", message}`.
 
 use super::canvas::OffscreenBackend;
+use super::get;
 use crate::design::{BlockFacts, Design, Warning};
 use crate::error::Error;
 use crate::plot::{self, Figure, Layer};
@@ -62,10 +63,6 @@ thread_local! {
 
 fn scope() -> DedicatedWorkerGlobalScope {
     js_sys::global().unchecked_into()
-}
-
-fn get(o: &JsValue, k: &str) -> JsValue {
-    js_sys::Reflect::get(o, &JsValue::from_str(k)).unwrap_or(JsValue::UNDEFINED)
 }
 
 fn set(o: &js_sys::Object, k: &str, v: &JsValue) {
