@@ -11,14 +11,37 @@ use plotters_backend::{
 use std::cell::RefCell;
 use std::collections::HashMap;
 use wasm_bindgen::{JsCast, JsValue};
-use web_sys::{OffscreenCanvas, OffscreenCanvasRenderingContext2d};
+use std::fmt::Write;
+use web_sys::{OffscreenCanvas, OffscreenCanvasRenderingContext2d, Path2d};
 
 pub struct OffscreenBackend {
     size: (u32, u32),
     ctx: OffscreenCanvasRenderingContext2d,
-    /// The stroke style of the path being collected: consecutive lines of one
-    /// style (a dashed curve is hundreds of them) are stroked once, not each.
-    pending: Option<(String, f64)>,
+    /// The style of the path being collected: consecutive lines of one style (a
+    /// curve is thousands of them) are stroked once, not each.
+    pending: Option<StrokeKey>,
+    /// The collected path as SVG path data: one call into the canvas per curve,
+    /// not two per segment (each call from wasm costs more than the segment).
+    path: String,
+}
+
+/// A stroke style, compared without formatting it.
+#[derive(PartialEq, Clone, Copy)]
+struct StrokeKey {
+    rgb: (u8, u8, u8),
+    alpha: u64,
+    width: u32,
+}
+
+impl StrokeKey {
+    fn of(s: &impl BackendStyle) -> StrokeKey {
+        let c = s.color();
+        StrokeKey {
+            rgb: c.rgb,
+            alpha: c.alpha.to_bits(),
+            width: s.stroke_width(),
+        }
+    }
 }
 
 #[derive(Debug)]
@@ -45,13 +68,33 @@ fn color(c: BackendColor) -> String {
 }
 
 impl OffscreenBackend {
+    /// On a transparent canvas (a layer drawn over another).
     pub fn new(canvas: &OffscreenCanvas) -> Option<OffscreenBackend> {
         let ctx = canvas.get_context("2d").ok()??.dyn_into().ok()?;
-        Some(OffscreenBackend {
+        Some(Self::on(canvas, ctx))
+    }
+
+    /// On an opaque canvas: a plot's static layer covers it with white, and an
+    /// opaque surface is cheaper to draw onto and composite. The options count at
+    /// a canvas's first context only.
+    pub fn opaque(canvas: &OffscreenCanvas) -> Option<OffscreenBackend> {
+        let opts = js_sys::Object::new();
+        js_sys::Reflect::set(&opts, &"alpha".into(), &false.into()).ok()?;
+        let ctx = canvas
+            .get_context_with_context_options("2d", &opts)
+            .ok()??
+            .dyn_into()
+            .ok()?;
+        Some(Self::on(canvas, ctx))
+    }
+
+    fn on(canvas: &OffscreenCanvas, ctx: OffscreenCanvasRenderingContext2d) -> OffscreenBackend {
+        OffscreenBackend {
             size: (canvas.width(), canvas.height()),
             ctx,
             pending: None,
-        })
+            path: String::new(),
+        }
     }
 
     fn line_style(&mut self, s: &impl BackendStyle) {
@@ -62,21 +105,31 @@ impl OffscreenBackend {
 
     /// Strokes the collected path, if any.
     fn flush(&mut self) {
-        if self.pending.take().is_some() {
-            self.ctx.stroke();
+        if self.pending.take().is_some() && !self.path.is_empty() {
+            if let Ok(p) = Path2d::new_with_path_string(&self.path) {
+                self.ctx.stroke_with_path(&p);
+            }
         }
+        self.path.clear();
     }
 
     /// Continues the collected path when `s` is its style, else starts one.
     fn stroke_into(&mut self, s: &impl BackendStyle) {
-        let style = (color(s.color()), s.stroke_width() as f64);
-        if self.pending.as_ref() != Some(&style) {
+        let key = StrokeKey::of(s);
+        if self.pending != Some(key) {
             self.flush();
-            self.ctx.set_stroke_style_str(&style.0);
-            self.ctx.set_line_width(style.1);
-            self.ctx.begin_path();
-            self.pending = Some(style);
+            self.ctx.set_stroke_style_str(&color(s.color()));
+            self.ctx.set_line_width(s.stroke_width() as f64);
+            self.pending = Some(key);
         }
+    }
+
+    fn move_to(&mut self, x: f64, y: f64) {
+        let _ = write!(self.path, "M{x} {y}");
+    }
+
+    fn line_to(&mut self, x: f64, y: f64) {
+        let _ = write!(self.path, "L{x} {y}");
     }
 }
 
@@ -125,8 +178,8 @@ impl DrawingBackend for OffscreenBackend {
         if s.color().alpha > 0.0 {
             let (a, b) = on_pixels(a, b);
             self.stroke_into(s);
-            self.ctx.move_to(a.0, a.1);
-            self.ctx.line_to(b.0, b.1);
+            self.move_to(a.0, a.1);
+            self.line_to(b.0, b.1);
         }
         Ok(())
     }
@@ -167,9 +220,9 @@ impl DrawingBackend for OffscreenBackend {
         let mut path = path.into_iter();
         if let Some(p) = path.next() {
             self.stroke_into(s);
-            self.ctx.move_to(p.0 as f64, p.1 as f64);
+            self.move_to(p.0 as f64, p.1 as f64);
             for p in path {
-                self.ctx.line_to(p.0 as f64, p.1 as f64);
+                self.line_to(p.0 as f64, p.1 as f64);
             }
         }
         Ok(())

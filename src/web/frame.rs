@@ -127,7 +127,7 @@ pub(super) fn parent_width(canvas: &HtmlCanvasElement) -> f64 {
 pub(super) fn canvas_size(dom: &Dom, st: &State, i: usize, dpr: f64) -> (u32, u32) {
     let parent_w = match st.widths.get(i) {
         Some(&w) => w,
-        None => parent_width(&dom.canvases[i].1),
+        None => parent_width(&dom.canvases[i].1.axes),
     };
     let css_h = if dom.opts.compact { 200.0 } else { 260.0 };
     (
@@ -217,16 +217,16 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
                 Err(()) => {}
             }
         }
-        for pair in js_sys::Array::from(&get(data, "bitmaps")).iter() {
-            let pair = js_sys::Array::from(&pair);
-            let i = pair.get(0).as_f64().unwrap_or(-1.0);
-            let Ok(bitmap) = pair.get(1).dyn_into::<web_sys::ImageBitmap>() else {
+        for entry in js_sys::Array::from(&get(data, "bitmaps")).iter() {
+            let entry = js_sys::Array::from(&entry);
+            let i = entry.get(0).as_f64().unwrap_or(-1.0);
+            let axes = entry.get(1).as_bool().unwrap_or(false);
+            let Ok(bitmap) = entry.get(2).dyn_into::<web_sys::ImageBitmap>() else {
                 continue;
             };
-            if let Some((_, canvas)) = (i >= 0.0).then(|| dom.canvases.get(i as usize)).flatten() {
-                blit(dom, canvas, &bitmap, dpr);
+            if let Some((_, plot)) = (i >= 0.0).then(|| dom.canvases.get(i as usize)).flatten() {
+                blit(dom, if axes { &plot.axes } else { &plot.curves }, &bitmap, dpr);
             }
-            bitmap.close();
         }
         dom.root
             .class_list()
@@ -270,8 +270,10 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
     });
 }
 
-/// Copies a bitmap from the worker onto a canvas of the page, resizing the
-/// canvas to it; the page's canvases stay readable (PNG export, tests).
+/// Hands a bitmap from the worker to a canvas of the page, resizing the
+/// canvas to it. A "bitmaprenderer" context takes the bitmap over without a
+/// copy or a draw on the main thread; the canvas stays readable (toDataURL,
+/// drawImage: PNG export, tests).
 pub(super) fn blit(dom: &Dom, canvas: &HtmlCanvasElement, bitmap: &web_sys::ImageBitmap, dpr: f64) {
     let (w, h) = (bitmap.width(), bitmap.height());
     if canvas.width() != w || canvas.height() != h {
@@ -282,14 +284,13 @@ pub(super) fn blit(dom: &Dom, canvas: &HtmlCanvasElement, bitmap: &web_sys::Imag
         let css_h = if dom.opts.compact { 200.0 } else { 260.0 };
         let _ = style.set_property("height", &format!("{css_h}px"));
     }
-    let Ok(Some(ctx)) = canvas.get_context("2d") else {
+    let Ok(Some(ctx)) = canvas.get_context("bitmaprenderer") else {
         return;
     };
-    let Ok(ctx) = ctx.dyn_into::<web_sys::CanvasRenderingContext2d>() else {
+    let Ok(ctx) = ctx.dyn_into::<web_sys::ImageBitmapRenderingContext>() else {
         return;
     };
-    ctx.clear_rect(0.0, 0.0, w as f64, h as f64);
-    let _ = ctx.draw_image_with_image_bitmap(bitmap, 0.0, 0.0);
+    ctx.transfer_from_image_bitmap(bitmap);
 }
 
 /// Whether handle `id` still waits for request `seq` (the watchdog asks).
@@ -387,3 +388,4 @@ fn count_frame(dom: &Dom) {
         .set_attribute("data-frames", &(n + 1).to_string())
         .ok();
 }
+

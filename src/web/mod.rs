@@ -86,13 +86,35 @@ struct Dom {
     inputs: HashMap<&'static str, Element>,
     messages: HashMap<&'static str, Element>,
     slider: Option<HtmlInputElement>,
-    canvases: Vec<(Figure, HtmlCanvasElement)>,
+    canvases: Vec<(Figure, PlotCanvases)>,
     status: Element,
     panel: Option<Element>,
     metrics: Option<Element>,
     warnings: Element,
     link: Option<HtmlInputElement>,
     opts: Options,
+}
+
+/// A plot's two canvases, stacked: the static layer (axes, grid, labels) and
+/// the curves over it (transparent). Each holds a "bitmaprenderer" context.
+#[derive(Clone)]
+struct PlotCanvases {
+    axes: HtmlCanvasElement,
+    curves: HtmlCanvasElement,
+}
+
+impl PlotCanvases {
+    /// The plot as one PNG (a data URL): both layers drawn onto one canvas.
+    fn png(&self) -> Option<String> {
+        let c: HtmlCanvasElement = document().create_element("canvas").ok()?.unchecked_into();
+        c.set_width(self.axes.width());
+        c.set_height(self.axes.height());
+        let ctx: web_sys::CanvasRenderingContext2d = c.get_context("2d").ok()??.dyn_into().ok()?;
+        for layer in [&self.axes, &self.curves] {
+            ctx.draw_image_with_html_canvas_element(layer, 0.0, 0.0).ok()?;
+        }
+        c.to_data_url().ok()
+    }
 }
 
 /// What changes as the user edits.

@@ -310,27 +310,38 @@ pub(super) fn mount(
     for &fig in &opts.plots {
         let fig_el = el(&doc, "figure", "ftc-plot");
         fig_el.set_attribute("data-plot", fig.key()).ok();
-        let c = el(&doc, "canvas", "");
-        c.set_attribute("role", "img").ok();
-        c.set_attribute("aria-label", fig.title()).ok();
-        let c: HtmlCanvasElement = c.unchecked_into();
-        append(&fig_el, &c);
+        // Two canvases, one over the other: the axes change rarely, the curves on
+        // every edit, and each takes the worker's bitmap without a copy.
+        let layers = el(&doc, "div", "ftc-layers");
+        layers.set_attribute("role", "img").ok();
+        layers.set_attribute("aria-label", fig.title()).ok();
+        let layer = |class: &str| -> HtmlCanvasElement {
+            let c = el(&doc, "canvas", class);
+            c.set_attribute("aria-hidden", "true").ok();
+            append(&layers, &c);
+            c.unchecked_into()
+        };
+        let plot = PlotCanvases {
+            axes: layer("ftc-axes"),
+            curves: layer("ftc-curves"),
+        };
+        append(&fig_el, &layers);
         if opts.full {
             let b = text(&doc, "button", "ftc-png", "PNG");
             b.set_attribute("type", "button").ok();
             b.set_attribute("aria-label", &format!("Download {} as PNG", fig.title()))
                 .ok();
-            let cc = c.clone();
+            let pc = plot.clone();
             let key = fig.key();
             listen(&b, "click", move |_| {
-                if let Ok(url) = cc.to_data_url() {
+                if let Some(url) = pc.png() {
                     download_url(&url, &format!("ftc-{key}.png"));
                 }
             });
             append(&fig_el, &b);
         }
         append(&plots, &fig_el);
-        canvases.push((fig, c));
+        canvases.push((fig, plot));
     }
 
     let warnings = el(&doc, "ul", "ftc-warnings");
@@ -397,7 +408,7 @@ pub(super) fn mount(
     // where reading them would force a layout after every edit.
     let on_resize = Closure::<dyn FnMut(js_sys::Array)>::new(move |_| {
         with_instance(id, |dom, st, id| {
-            st.widths = dom.canvases.iter().map(|(_, c)| parent_width(c)).collect();
+            st.widths = dom.canvases.iter().map(|(_, c)| parent_width(&c.axes)).collect();
             schedule(st, id, false)
         });
     });

@@ -7,7 +7,8 @@
 //!
 //! Messages in: `{kind: "run", handle, seq, texts, plots: [[key, w, h]], dpr,
 //! resimulate}` and `{kind: "csv", handle, seq}`. Out: `{kind: "result", handle,
-//! seq, payload, bitmaps: [[index, bitmap]], work_ms}`, `{kind: "csv", handle,
+//! seq, payload, bitmaps: [[index, axes, bitmap]], work_ms}` (`axes`: the
+//! bitmap is the plot's static layer, else its curves), `{kind: "csv", handle,
 //! seq, text}` and `{kind: "panic", message}`.
 
 use super::canvas::OffscreenBackend;
@@ -48,13 +49,15 @@ struct Handle {
     /// The last scenario that simulated, and its outcome: redrawn marked stale
     /// while the inputs have an error.
     last: Option<(Outcome, Scenario)>,
-    canvases: Vec<Option<OffscreenCanvas>>,
-    /// What each canvas last showed; an unchanged key is not redrawn.
+    /// Each plot's canvases: its static layer (axes, grid, labels; opaque) and
+    /// its curves (transparent, and blank again after each transfer).
+    canvases: Vec<Option<(OffscreenCanvas, OffscreenCanvas)>>,
+    /// What each plot's curves last showed; an unchanged key is not redrawn.
     drawn: Vec<String>,
+    /// What each plot's static layer last showed: sent again only when it changes.
+    statics: Vec<String>,
     /// The design fields of the last answer's block table.
     design_key: String,
-    /// Each plot's static layer (axes, grid, labels), drawn once for its key.
-    statics: Vec<Option<(String, OffscreenCanvas)>>,
 }
 
 thread_local! {
@@ -220,9 +223,8 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
     }
     let list = js_sys::Array::new();
     let transfer = js_sys::Array::new();
-    for (i, b) in bitmaps {
-        let pair = js_sys::Array::of2(&(i as u32).into(), &b);
-        list.push(&pair);
+    for (i, axes, b) in bitmaps {
+        list.push(&js_sys::Array::of3(&(i as u32).into(), &axes.into(), &b));
         transfer.push(&b);
     }
     set(&o, "bitmaps", &list);
@@ -232,19 +234,19 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
 }
 
 /// Draws each plot whose inputs changed since it was last drawn; returns the
-/// bitmaps by plot index.
+/// bitmaps by plot index, with whether each is the static layer.
 fn draw(
     st: &mut Handle,
     plots: &[(Figure, u32, u32)],
     dpr: f64,
     stale: bool,
-) -> Vec<(usize, JsValue)> {
+) -> Vec<(usize, bool, JsValue)> {
     let Some((out, sc)) = &st.last else {
         return Vec::new();
     };
     st.canvases.resize(plots.len(), None);
     st.drawn.resize(plots.len(), String::new());
-    st.statics.resize(plots.len(), None);
+    st.statics.resize(plots.len(), String::new());
     let mut bitmaps = Vec::new();
     for (i, &(fig, w, h)) in plots.iter().enumerate() {
         if w == 0 || h == 0 {
@@ -262,63 +264,47 @@ fn draw(
         if st.drawn[i] == key {
             continue;
         }
-        let canvas = match &st.canvases[i] {
-            Some(c) => c.clone(),
-            None => match OffscreenCanvas::new(w, h) {
-                Ok(c) => c,
-                Err(_) => continue,
+        let (axes, curves) = match &st.canvases[i] {
+            Some(pair) => pair.clone(),
+            None => match (OffscreenCanvas::new(w, h), OffscreenCanvas::new(w, h)) {
+                (Ok(a), Ok(c)) => (a, c),
+                _ => continue,
             },
         };
-        if canvas.width() != w || canvas.height() != h {
-            canvas.set_width(w);
-            canvas.set_height(h);
+        for c in [&axes, &curves] {
+            if c.width() != w || c.height() != h {
+                c.set_width(w);
+                c.set_height(h);
+            }
         }
-        st.canvases[i] = Some(canvas.clone());
-        // The static layer from its cache, drawn anew only when the axes change.
+        st.canvases[i] = Some((axes.clone(), curves.clone()));
         let skey = format!("{}|{w}x{h}|{dpr}", plot::static_key(fig, out));
-        let cached = match &st.statics[i] {
-            Some((k, c)) if *k == skey => Some(c.clone()),
-            _ => OffscreenCanvas::new(w, h).ok().filter(|c| {
-                OffscreenBackend::new(c).is_some_and(|b| {
-                    plot::draw_layer(
-                        &b.into_drawing_area(),
-                        fig,
-                        out,
-                        sc,
-                        dpr,
-                        stale,
-                        Layer::Static,
-                    )
-                    .is_ok()
-                })
-            }),
-        };
-        let Some(statics) = cached else { continue };
-        st.statics[i] = Some((skey, statics.clone()));
-        let Some(ctx) = canvas.get_context("2d").ok().flatten().and_then(|c| {
-            c.dyn_into::<web_sys::OffscreenCanvasRenderingContext2d>()
-                .ok()
-        }) else {
-            continue;
-        };
-        ctx.clear_rect(0.0, 0.0, w as f64, h as f64);
-        if ctx
-            .draw_image_with_offscreen_canvas(&statics, 0.0, 0.0)
-            .is_err()
-        {
-            continue;
+        let mut layers = Vec::with_capacity(2);
+        if st.statics[i] != skey {
+            layers.push((true, axes, Layer::Static));
         }
-        let Some(backend) = OffscreenBackend::new(&canvas) else {
-            continue;
-        };
-        let area = backend.into_drawing_area();
-        if plot::draw_layer(&area, fig, out, sc, dpr, stale, Layer::Curves).is_err() {
-            continue;
+        layers.push((false, curves, Layer::Curves));
+        let mut ok = true;
+        for (is_axes, canvas, layer) in layers {
+            let backend = match layer {
+                Layer::Curves => OffscreenBackend::new(&canvas),
+                _ => OffscreenBackend::opaque(&canvas),
+            };
+            let drew = backend.is_some_and(|b| {
+                plot::draw_layer(&b.into_drawing_area(), fig, out, sc, dpr, stale, layer).is_ok()
+            });
+            match canvas.transfer_to_image_bitmap() {
+                Ok(b) if drew => bitmaps.push((i, is_axes, b.into())),
+                _ => ok = false,
+            }
         }
-        drop(area);
-        if let Ok(b) = canvas.transfer_to_image_bitmap() {
+        if ok {
             st.drawn[i] = key;
-            bitmaps.push((i, b.into()));
+            st.statics[i] = skey;
+        } else {
+            // Drawn again next time, both layers.
+            st.drawn[i].clear();
+            st.statics[i].clear();
         }
     }
     bitmaps

@@ -23,9 +23,10 @@ const own = (name) => page.$eval('.ftc', (e, n) => Number(e.getAttribute(n)), na
 
 // Arms a poll of the recovery plot (the fourth canvas): resolves with the time to its first change.
 const armLatency = () => page.evaluate(() => {
-  const cs = [...document.querySelectorAll('canvas')];
-  const c = cs[Math.min(3, cs.length - 1)];
-  const sig = () => { const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data; let h = 0; for (let i = 0; i < d.length; i += 16) h = (h * 31 + d[i] + d[i + 1] * 7 + d[i + 2] * 13) % 1000000007; return h; };
+  const ls = [...document.querySelectorAll('.ftc-layers')];
+  const cs = [...ls[Math.min(3, ls.length - 1)].querySelectorAll('canvas')];
+  const k = document.createElement('canvas'); const x = k.getContext('2d', { willReadFrequently: true });
+  const sig = () => { k.width = cs[0].width; k.height = cs[0].height; for (const c of cs) x.drawImage(c, 0, 0); const d = x.getImageData(0, 0, k.width, k.height).data; let h = 0; for (let i = 0; i < d.length; i += 16) h = (h * 31 + d[i] + d[i + 1] * 7 + d[i + 2] * 13) % 1000000007; return h; };
   const before = sig();
   window.__lat = new Promise((resolve) => {
     const t0 = performance.now(); let n = 0;
@@ -39,18 +40,23 @@ for (let i = 0; i < 20; i++) { await frames(); const b0 = await busy(); await fr
 const probe = med(idle);
 
 async function measure(label, values, locator) {
-  const per = [], lat = [], worker = [], page_ms = [];
+  const per = [], lat = [], worker = [], sim = [], page_ms = [];
   for (let i = 0; i < values.length; i++) {
+    // The text is selected outside the measured window, then replaced as one
+    // keyboard insertion (CDP Input.insertText: one input event, as a paste or an
+    // IME commit): the window holds the page's work, not Playwright's locator.
+    await locator.evaluate((e) => { e.focus(); e.select(); });
     await frames();
     const b0 = await busy();
-    await locator.fill(values[i]);
+    await cdp.send('Input.insertText', { text: values[i] });
     await frames(); await frames();
-    if (i >= 3) { per.push((await busy()) - b0 - probe); worker.push(await own('data-worker-ms')); page_ms.push(await own('data-frame-ms')); }
+    if (i >= 3) { per.push((await busy()) - b0 - probe); worker.push(await own('data-worker-ms')); sim.push(await own('data-simulate-ms')); page_ms.push(await own('data-frame-ms')); }
   }
   for (let i = 0; i < values.length; i++) {
     await frames();
+    await locator.evaluate((e) => { e.focus(); e.select(); });
     await armLatency();
-    await locator.fill(values[(i + 1) % values.length]);
+    await cdp.send('Input.insertText', { text: values[(i + 1) % values.length] });
     const l = await page.evaluate(() => window.__lat);
     if (i >= 3 && l !== null) lat.push(l);
   }
@@ -60,6 +66,7 @@ async function measure(label, values, locator) {
     main_thread_ms_max_browser: +Math.max(...per).toFixed(2),
     input_to_changed_pixels_ms_median: lat.length ? +med(lat).toFixed(1) : null,
     worker_ms_median_page: +med(worker).toFixed(2),
+    worker_simulate_ms_median_page: +med(sim).toFixed(2),
     main_thread_ms_median_page: +med(page_ms).toFixed(2),
   };
   console.log(JSON.stringify(row));

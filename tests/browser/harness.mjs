@@ -58,20 +58,33 @@ export async function framesAtLeast(page, sel, frames) {
   }, [sel, frames], { timeout: 20000 });
 }
 
-/// Count of non-white pixels of each canvas under `sel`.
+// A plot is two stacked canvases (static layer, curves), each holding a
+// "bitmaprenderer" context (the worker's bitmaps, taken over without a copy):
+// a plot's pixels are read by drawing its layers, in order, onto one canvas.
+// Inline in each function: the page's CSP forbids eval.
+
+/// Count of non-white pixels of each plot under `sel`.
 export async function inked(page, sel) {
-  return page.$$eval(sel + ' canvas', (cs) => cs.map((c) => {
-    const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+  return page.$$eval(sel + ' .ftc-layers', (ls) => ls.map((l) => {
+    const cs = l.querySelectorAll('canvas');
+    const k = document.createElement('canvas'); k.width = cs[0].width; k.height = cs[0].height;
+    const x = k.getContext('2d'); x.fillStyle = '#fff'; x.fillRect(0, 0, k.width, k.height);
+    for (const c of cs) x.drawImage(c, 0, 0);
+    const d = x.getImageData(0, 0, k.width, k.height).data;
     let n = 0;
     for (let i = 0; i < d.length; i += 4) if (d[i] < 250 || d[i + 1] < 250 || d[i + 2] < 250) n++;
     return n;
   }));
 }
 
-/// A cheap fingerprint of every canvas under `sel`.
+/// A cheap fingerprint of every plot under `sel`.
 export async function fingerprint(page, sel) {
-  return page.$$eval(sel + ' canvas', (cs) => cs.map((c) => {
-    const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+  return page.$$eval(sel + ' .ftc-layers', (ls) => ls.map((l) => {
+    const cs = l.querySelectorAll('canvas');
+    const k = document.createElement('canvas'); k.width = cs[0].width; k.height = cs[0].height;
+    const x = k.getContext('2d'); x.fillStyle = '#fff'; x.fillRect(0, 0, k.width, k.height);
+    for (const c of cs) x.drawImage(c, 0, 0);
+    const d = x.getImageData(0, 0, k.width, k.height).data;
     let h = 0;
     for (let i = 0; i < d.length; i += 16) h = (h * 31 + d[i]) >>> 0;
     return h;
