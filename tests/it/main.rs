@@ -27,6 +27,7 @@ macro_rules! check {
 }
 
 mod bad_input;
+mod beyond;
 mod caret;
 #[cfg(not(target_arch = "wasm32"))]
 mod cli;
