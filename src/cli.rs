@@ -22,8 +22,12 @@ const USAGE: &str = "usage:
   ftc plot --figure N [--format svg|png] [--out FILE] [FLAGS]   a figure of the paper (2, 3, 4, 5 recovery, 6 u2)
 
 FLAGS (defaults: the paper's example; --flag VALUE or --flag=VALUE)
-  --g1 E --g2 E --q E --Q E --r1 E --r2 E --fault-time T --fault-mode output-loss|actuator-loss
-  --severity S --plant-g1 E --plant-g2 E --t-end T --dt H --scenario FILE.json";
+  --g1 E --g2 E --q E --Q E --r1 E --r2 E --fault-time T
+  --fault-mode output-loss|actuator-loss|stuck|bias|drift --severity S --plant-g1 E --plant-g2 E
+  --t-end T --dt H --scenario FILE.json
+beyond the ideal loop (all off by default):
+  --fault-value V (bias offset, drift slope per s) --repair-time T --fault-when \"y > 0.9\"
+  --u2-limit U --estimator-input applied|commanded";
 
 /// `--reps` of `ftc bench`: at least one timing, and a bound so the timings fit in memory.
 const REPS: RangeInclusive<usize> = 1..=100_000;

@@ -5,6 +5,7 @@
 use crate::analysis::{analyze, Analysis};
 use crate::error::{Error, ErrorKind};
 use crate::poly::C64;
+use crate::scenario::FaultMode;
 use crate::scenario::Scenario;
 use crate::signal::{self, Signal};
 use crate::tf::{self, Tf};
@@ -323,10 +324,31 @@ impl Design {
                     .into(),
             );
         }
-        if sc.severity == 0.0 {
+        if sc.severity == 0.0 && sc.fault_mode.is_loss() {
             warn(
                 "severity",
                 "the severity is 0: the fault changes nothing".into(),
+            );
+        }
+        if !sc.fault_mode.is_loss() && sc.severity != 1.0 {
+            warn(
+                "severity",
+                format!(
+                    "the severity scales the loss modes only; a {} fault is set by its kind and the fault value",
+                    sc.fault_mode.name()
+                ),
+            );
+        }
+        if matches!(sc.fault_mode, FaultMode::Bias | FaultMode::Drift) && sc.fault_value == 0.0 {
+            warn(
+                "fault_value",
+                format!("the fault value is 0: a {} of 0 changes nothing", sc.fault_mode.name()),
+            );
+        }
+        if sc.fault_value != 0.0 && !matches!(sc.fault_mode, FaultMode::Bias | FaultMode::Drift) {
+            warn(
+                "fault_value",
+                "the fault value sets a bias or a drift; this fault mode does not use it".into(),
             );
         }
         Ok(Design {

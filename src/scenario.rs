@@ -13,6 +13,39 @@ pub enum FaultMode {
     OutputLoss,
     /// u1 stops reaching plant 1, whose output then decays by itself.
     ActuatorLoss,
+    /// Plant 1's output freezes at its value at t_f.
+    Stuck,
+    /// Plant 1's output is offset by the fault value for t > t_f.
+    Bias,
+    /// Plant 1's output is offset by the fault value times (t − t_f).
+    Drift,
+}
+
+/// Which u2 the estimator reads when the actuator saturates (`u2_limit`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum EstimatorInput {
+    /// The u2 plant 2 receives, clamp(u2, −U, U): a measured actuator output.
+    #[default]
+    Applied,
+    /// The commanded u2: the saturation error then enters d̂ through q/G2.
+    Commanded,
+}
+
+impl EstimatorInput {
+    pub fn parse(s: &str) -> Option<EstimatorInput> {
+        match s {
+            "applied" => Some(EstimatorInput::Applied),
+            "commanded" => Some(EstimatorInput::Commanded),
+            _ => None,
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            EstimatorInput::Applied => "applied",
+            EstimatorInput::Commanded => "commanded",
+        }
+    }
 }
 
 impl FaultMode {
@@ -20,6 +53,9 @@ impl FaultMode {
         match s {
             "output-loss" => Some(FaultMode::OutputLoss),
             "actuator-loss" => Some(FaultMode::ActuatorLoss),
+            "stuck" => Some(FaultMode::Stuck),
+            "bias" => Some(FaultMode::Bias),
+            "drift" => Some(FaultMode::Drift),
             _ => None,
         }
     }
@@ -27,7 +63,21 @@ impl FaultMode {
         match self {
             FaultMode::OutputLoss => "output-loss",
             FaultMode::ActuatorLoss => "actuator-loss",
+            FaultMode::Stuck => "stuck",
+            FaultMode::Bias => "bias",
+            FaultMode::Drift => "drift",
         }
+    }
+    pub const ALL: [FaultMode; 5] = [
+        FaultMode::OutputLoss,
+        FaultMode::ActuatorLoss,
+        FaultMode::Stuck,
+        FaultMode::Bias,
+        FaultMode::Drift,
+    ];
+    /// The loss modes scale with the severity; stuck, bias and drift do not.
+    pub fn is_loss(self) -> bool {
+        matches!(self, FaultMode::OutputLoss | FaultMode::ActuatorLoss)
     }
 }
 
@@ -56,6 +106,28 @@ pub struct Scenario {
     pub plant_g2: String,
     pub t_end: f64,
     pub dt: f64,
+    /// The offset of a bias fault, or the slope (per second) of a drift.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub fault_value: f64,
+    /// The fault ends here (plant 1 restored, state continuous); none: never.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub repair_time: Option<f64>,
+    /// A condition such as `y > 0.9`: the fault happens the first time it holds,
+    /// instead of at `fault_time`. Empty: off.
+    #[serde(skip_serializing_if = "String::is_empty")]
+    pub fault_when: String,
+    /// Plant 2 receives clamp(u2, −U, U); none: no limit.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub u2_limit: Option<f64>,
+    #[serde(skip_serializing_if = "is_applied")]
+    pub estimator_input: EstimatorInput,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+fn is_applied(v: &EstimatorInput) -> bool {
+    *v == EstimatorInput::Applied
 }
 
 /// Most samples a run may have: 5e6 samples of 11 traces is about 440 MB.
@@ -95,6 +167,11 @@ impl Default for Scenario {
             plant_g2: String::new(),
             t_end: 20.0,
             dt: 0.001,
+            fault_value: 0.0,
+            repair_time: None,
+            fault_when: String::new(),
+            u2_limit: None,
+            estimator_input: EstimatorInput::Applied,
         }
     }
 }
@@ -111,7 +188,32 @@ pub struct Field {
     pub flag: &'static str,
     /// A number (the page shows a number input), not an expression.
     pub numeric: bool,
+    /// Where the page shows it.
+    pub section: Section,
+    /// For a choice, its values and their labels (the page shows a menu).
+    pub choices: &'static [(&'static str, &'static str)],
 }
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Section {
+    Main,
+    /// "Real plant differing from the model".
+    Mismatch,
+    /// "Beyond the ideal loop" (issue 11): off by default.
+    Beyond,
+}
+
+const FAULT_MODES: &[(&str, &str)] = &[
+    ("output-loss", "output loss (plant 1's output lost)"),
+    ("actuator-loss", "actuator loss (u1 lost)"),
+    ("stuck", "stuck (plant 1's output frozen)"),
+    ("bias", "bias (output offset by the value)"),
+    ("drift", "drift (offset growing at the value per s)"),
+];
+const ESTIMATOR_INPUTS: &[(&str, &str)] = &[
+    ("applied", "applied u2 (as measured)"),
+    ("commanded", "commanded u2"),
+];
 
 const fn field(
     key: &'static str,
@@ -128,11 +230,22 @@ const fn field(
         attr,
         flag,
         numeric,
+        section: Section::Main,
+        choices: &[],
     }
 }
 
+const fn in_section(f: Field, section: Section) -> Field {
+    Field { section, ..f }
+}
+
+const fn with_choices(f: Field, choices: &'static [(&'static str, &'static str)]) -> Field {
+    Field { choices, ..f }
+}
+
 /// Every field, in the order the page shows them.
-pub const FIELD_TABLE: [Field; 13] = [
+pub const FIELD_COUNT: usize = 18;
+pub const FIELD_TABLE: [Field; FIELD_COUNT] = [
     field("g1", "G1(s)", "", "g1", "--g1", false),
     field("g2", "G2(s)", "", "g2", "--g2", false),
     field("q", "q(s)", "", "q", "--q", false),
@@ -147,13 +260,9 @@ pub const FIELD_TABLE: [Field; 13] = [
         "--fault-time",
         true,
     ),
-    field(
-        "fault_mode",
-        "Fault mode",
-        "",
-        "mode",
-        "--fault-mode",
-        false,
+    with_choices(
+        field("fault_mode", "Fault mode", "", "mode", "--fault-mode", false),
+        FAULT_MODES,
     ),
     field(
         "severity",
@@ -163,31 +272,81 @@ pub const FIELD_TABLE: [Field; 13] = [
         "--severity",
         true,
     ),
-    field(
-        "plant_g1",
-        "Real G1(s)",
-        "",
-        "plant-g1",
-        "--plant-g1",
-        false,
+    in_section(
+        field("plant_g1", "Real G1(s)", "", "plant-g1", "--plant-g1", false),
+        Section::Mismatch,
     ),
-    field(
-        "plant_g2",
-        "Real G2(s)",
-        "",
-        "plant-g2",
-        "--plant-g2",
-        false,
+    in_section(
+        field("plant_g2", "Real G2(s)", "", "plant-g2", "--plant-g2", false),
+        Section::Mismatch,
     ),
     field("t_end", "Horizon", "s", "t-end", "--t-end", true),
     field("dt", "Sample step", "s", "dt", "--dt", true),
+    in_section(
+        field(
+            "fault_value",
+            "Fault value",
+            "bias; per s for drift",
+            "fault-value",
+            "--fault-value",
+            true,
+        ),
+        Section::Beyond,
+    ),
+    in_section(
+        field(
+            "repair_time",
+            "Repair time",
+            "s; empty: never",
+            "repair-time",
+            "--repair-time",
+            true,
+        ),
+        Section::Beyond,
+    ),
+    in_section(
+        field(
+            "fault_when",
+            "Fault when",
+            "e.g. y > 0.9; replaces the fault time",
+            "fault-when",
+            "--fault-when",
+            false,
+        ),
+        Section::Beyond,
+    ),
+    in_section(
+        field(
+            "u2_limit",
+            "u2 limit",
+            "|u2| ≤ U; empty: none",
+            "u2-limit",
+            "--u2-limit",
+            true,
+        ),
+        Section::Beyond,
+    ),
+    in_section(
+        with_choices(
+            field(
+                "estimator_input",
+                "Estimator reads",
+                "",
+                "estimator-input",
+                "--estimator-input",
+                false,
+            ),
+            ESTIMATOR_INPUTS,
+        ),
+        Section::Beyond,
+    ),
 ];
 
 /// The keys of [`FIELD_TABLE`], in its order.
-pub const FIELDS: [&str; 13] = {
-    let mut keys = [""; 13];
+pub const FIELDS: [&str; FIELD_COUNT] = {
+    let mut keys = [""; FIELD_COUNT];
     let mut i = 0;
-    while i < 13 {
+    while i < FIELD_COUNT {
         keys[i] = FIELD_TABLE[i].key;
         i += 1;
     }
@@ -280,6 +439,36 @@ impl Scenario {
                 ),
             ));
         }
+        if !self.fault_value.is_finite() {
+            errs.push(limit(
+                "fault_value",
+                format!("the fault value must be a finite number, not {}", self.fault_value),
+            ));
+        }
+        if let Some(r) = self.repair_time {
+            if !r.is_finite() || r < 0.0 {
+                errs.push(limit(
+                    "repair_time",
+                    format!("the repair time must be a number of seconds, 0 or more, or empty for never, not {r}"),
+                ));
+            } else if self.fault_when.trim().is_empty() && r <= self.fault_time {
+                errs.push(limit(
+                    "repair_time",
+                    format!(
+                        "the repair time ({r} s) must come after the fault time ({} s); leave it empty for a fault that lasts",
+                        self.fault_time
+                    ),
+                ));
+            }
+        }
+        if let Some(u) = self.u2_limit {
+            if !(u.is_finite() && u > 0.0) {
+                errs.push(limit(
+                    "u2_limit",
+                    format!("the u2 limit must be a positive number, or empty for none, not {u}"),
+                ));
+            }
+        }
         if !(self.severity.is_finite() && (0.0..=1.0).contains(&self.severity)) {
             errs.push(limit(
                 "severity",
@@ -340,6 +529,11 @@ impl Scenario {
             "plant_g2" => self.plant_g2.clone(),
             "t_end" => format!("{}", self.t_end),
             "dt" => format!("{}", self.dt),
+            "fault_value" => format!("{}", self.fault_value),
+            "repair_time" => self.repair_time.map(|v| format!("{v}")).unwrap_or_default(),
+            "fault_when" => self.fault_when.clone(),
+            "u2_limit" => self.u2_limit.map(|v| format!("{v}")).unwrap_or_default(),
+            "estimator_input" => self.estimator_input.name().into(),
             _ => String::new(),
         }
     }
@@ -356,6 +550,14 @@ impl Scenario {
                 .in_field(field)
             })
         };
+        // An optional number: empty is off.
+        let opt = |v: &str| -> Result<Option<f64>> {
+            if v.trim().is_empty() {
+                Ok(None)
+            } else {
+                num(v).map(Some)
+            }
+        };
         match field {
             "g1" => self.g1 = value.into(),
             "g2" => self.g2 = value.into(),
@@ -369,11 +571,29 @@ impl Scenario {
             "dt" => self.dt = num(value)?,
             "plant_g1" => self.plant_g1 = value.into(),
             "plant_g2" => self.plant_g2 = value.into(),
+            "fault_value" => self.fault_value = num(value)?,
+            "repair_time" => self.repair_time = opt(value)?,
+            "u2_limit" => self.u2_limit = opt(value)?,
+            "fault_when" => self.fault_when = value.into(),
             "fault_mode" => {
                 self.fault_mode = FaultMode::parse(value.trim()).ok_or_else(|| {
-                    Error::new(
+                    Error::at(
                         ErrorKind::Format,
-                        format!("unknown fault mode '{value}': use output-loss or actuator-loss"),
+                        (0, value.len()),
+                        format!(
+                            "unknown fault mode '{value}': use one of {}",
+                            FaultMode::ALL.map(|m| m.name()).join(", ")
+                        ),
+                    )
+                    .in_field(field)
+                })?
+            }
+            "estimator_input" => {
+                self.estimator_input = EstimatorInput::parse(value.trim()).ok_or_else(|| {
+                    Error::at(
+                        ErrorKind::Format,
+                        (0, value.len()),
+                        format!("unknown estimator input '{value}': use applied or commanded"),
                     )
                     .in_field(field)
                 })?

@@ -58,7 +58,14 @@ pub(super) fn metrics(
     let sc = &design.scenario;
     let sinus = design.r1.sinusoid();
     let predicted = match sinus {
-        Some((a, w)) if !design.mismatch_g1() && !design.mismatch_g2() => {
+        // A sinusoidal steady state of the lost output: a loss that lasts, in the linear loop.
+        Some((a, w))
+            if !design.mismatch_g1()
+                && !design.mismatch_g2()
+                && sc.fault_mode.is_loss()
+                && sc.repair_time.is_none()
+                && sc.u2_limit.is_none() =>
+        {
             let q = design.q.freq_response(w);
             let qq = design.q_est.freq_response(w);
             let g1 = design.g1.freq_response(w);

@@ -97,6 +97,17 @@ pub struct System {
     jumps: Vec<(f64, usize, f64)>,
     /// States of the reference generators, which are not part of the loop's dynamics.
     exo: Vec<usize>,
+    /// What the fault does to the state at its instant (stuck, bias, drift).
+    on_fault: Vec<(usize, FaultAction)>,
+}
+
+/// A state set when the fault begins.
+#[derive(Clone, Copy, Debug)]
+pub enum FaultAction {
+    /// To a number (a bias's offset, a drift's slope; a drift's ramp to 0).
+    Set(f64),
+    /// To a signal's value at the instant (a stuck output holds plant 1's).
+    Hold(Sig),
 }
 
 fn generator_block(
@@ -121,7 +132,25 @@ fn generator_block(
 /// The diagram for one mode. Copies that provably carry the same signal (a
 /// model equal to its plant, fed the same input in every mode) are one block,
 /// so model-minus-plant terms cancel exactly and their states are not doubled.
-type Compiled = (Diagram, Wires, Vec<(f64, usize, f64)>, Vec<usize>);
+type Compiled = (
+    Diagram,
+    Wires,
+    Vec<(f64, usize, f64)>,
+    Vec<usize>,
+    Vec<(usize, FaultAction)>,
+);
+
+/// A block of `n` states with no input: z' = a z, output c z, starting at 0.
+fn free_block(d: &mut Diagram, a: DMatrix<f64>, c: DVector<f64>) -> (Sig, usize) {
+    let n = a.nrows();
+    let ss = Ss {
+        a,
+        b: DVector::zeros(n),
+        c,
+        d: 0.0,
+    };
+    d.block(ss, DVector::zeros(n), Vec::new())
+}
 
 fn diagram(design: &Design, mode: Mode) -> Result<Compiled> {
     let sc = &design.scenario;
@@ -175,7 +204,43 @@ fn diagram(design: &Design, mode: Mode) -> Result<Compiled> {
     } else {
         g2p
     };
-    let y = d.sum(vec![(output, actual), (1.0, g2p)]);
+    // Stuck, bias and drift: a state that holds plant 1's output, or an offset
+    // generator, set by the fault's actions at its instant (System::on_fault).
+    let mut on_fault = Vec::new();
+    let arriving = match sc.fault_mode {
+        FaultMode::Stuck => {
+            let (h, off) = free_block(&mut d, DMatrix::zeros(1, 1), DVector::from_element(1, 1.0));
+            on_fault.push((off, FaultAction::Hold(actual)));
+            exo.push(off);
+            mode.faulted.then(|| vec![(1.0, h)])
+        }
+        FaultMode::Bias => {
+            let (o, off) = free_block(&mut d, DMatrix::zeros(1, 1), DVector::from_element(1, 1.0));
+            on_fault.push((off, FaultAction::Set(sc.fault_value)));
+            exo.push(off);
+            mode.faulted.then(|| vec![(1.0, actual), (1.0, o)])
+        }
+        FaultMode::Drift => {
+            // (slope, ramp): ramp' = slope, both set at the fault: V and 0.
+            let a = DMatrix::from_row_slice(2, 2, &[0.0, 0.0, 1.0, 0.0]);
+            let (o, off) = free_block(&mut d, a, DVector::from_column_slice(&[0.0, 1.0]));
+            on_fault.push((off, FaultAction::Set(sc.fault_value)));
+            on_fault.push((off + 1, FaultAction::Set(0.0)));
+            exo.extend([off, off + 1]);
+            mode.faulted.then(|| vec![(1.0, actual), (1.0, o)])
+        }
+        FaultMode::OutputLoss | FaultMode::ActuatorLoss => None,
+    };
+    let (y, lost) = match arriving {
+        Some(terms) => {
+            let mut y = terms.clone();
+            y.push((1.0, g2p));
+            let mut lost: Vec<(f64, Sig)> = terms.into_iter().map(|(k, s)| (-k, s)).collect();
+            lost.push((1.0, shadow));
+            (d.sum(y), Some(lost))
+        }
+        None => (d.sum(vec![(output, actual), (1.0, g2p)]), None),
+    };
     // eq. (1) with Theorem 3.1's F1, F2: d̂ = (1+Q)(G1 u1 + G2 u2 - y)
     let e = d.sum(vec![(1.0, g1m), (1.0, g2m), (-1.0, y)]);
     let d_hat = if design.q_est.is_zero() {
@@ -190,7 +255,7 @@ fn diagram(design: &Design, mode: Mode) -> Result<Compiled> {
     let ks = ss(&design.compensator, "q")?;
     let (k, _) = d.block(ks.clone(), zeros(&ks), vec![(gate, d_hat)]);
     d.define(u2, vec![(1.0, r2), (gate, k)]);
-    let lost = d.sum(vec![(1.0, shadow), (-output, actual)]);
+    let lost = d.sum(lost.unwrap_or_else(|| vec![(1.0, shadow), (-output, actual)]));
     let wires = Wires {
         r1,
         r2,
@@ -205,7 +270,7 @@ fn diagram(design: &Design, mode: Mode) -> Result<Compiled> {
     // A step after the horizon never acts: dropped here, at no cost per sample.
     jumps.retain(|j| j.0 <= sc.t_end);
     jumps.sort_by(|a, b| a.0.total_cmp(&b.0));
-    Ok((d, wires, jumps, exo))
+    Ok((d, wires, jumps, exo, on_fault))
 }
 
 impl System {
@@ -214,6 +279,7 @@ impl System {
         let mut wires = None;
         let mut jumps = Vec::new();
         let mut exo = Vec::new();
+        let mut on_fault = Vec::new();
         // An ill-posed loop runs through q's and the plants' direct feedthroughs.
         let field = if design.mismatch_g2() {
             "plant_g2"
@@ -225,11 +291,12 @@ impl System {
                 faulted: i >= 2,
                 compensate: i % 2 == 1,
             };
-            let (d, w, j, x) = diagram(design, mode)?;
+            let (d, w, j, x, f) = diagram(design, mode)?;
             modes.push(d.compile().map_err(|e| e.in_field(field))?);
             wires = Some(w);
             jumps = j;
             exo = x;
+            on_fault = f;
         }
         let wires = wires.expect("four modes were built");
         Ok(System {
@@ -237,6 +304,7 @@ impl System {
             wires,
             jumps,
             exo,
+            on_fault,
         })
     }
 

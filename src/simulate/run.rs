@@ -47,6 +47,32 @@ pub fn last_sample_at_or_before(t: f64, dt: f64) -> usize {
     k
 }
 
+/// Records a faulted run over samples k0..=k1, repaired at `repair` if that
+/// comes before the last sample: the sample at the repair time still shows the
+/// fault (its left limit), as the sample at the fault time shows the plant normal.
+fn faulted_until_repair(
+    mut run: Stepper,
+    repair: Option<f64>,
+    k0: usize,
+    k1: usize,
+    dt: f64,
+    sigs: &[crate::ss::Sig],
+    out: &mut [&mut Vec<f64>],
+) {
+    match repair.filter(|&r| r < k1 as f64 * dt) {
+        Some(r) => {
+            let kr = last_sample_at_or_before(r, dt).clamp(k0.saturating_sub(1), k1);
+            if kr >= k0 {
+                run.record(k0, kr, dt, sigs, out);
+            }
+            run.advance_to(r.max(run.time()));
+            run.repair();
+            run.record_last(kr + 1, k1, dt, sigs, out);
+        }
+        None => run.record_last(k0, k1, dt, sigs, out),
+    }
+}
+
 /// The three runs of a scenario (fault compensated, nominal, fault
 /// uncompensated) plus the plant broken throughout, with every trace.
 pub fn simulate(design: &Design) -> Result<Outcome> {
@@ -78,7 +104,7 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
     let at_fault = nominal.clone();
     let u2_after_fault = {
         let mut right = at_fault.clone();
-        right.set_mode(Mode::FAULTED);
+        right.inject_fault();
         (tf < sc.t_end).then(|| right.value(w.u2))
     };
     let (k0, k1) = (kf + 1, n - 1);
@@ -109,12 +135,16 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
             &mut [&mut tr.y_nominal, &mut tr.d_hat_normal],
         );
         let mut faulty = at_fault;
-        faulty.set_mode(Mode::FAULTED);
-        faulty.record_last(k0, k1, dt, &w.fault_run(), &mut tr.fault_run());
-        u_run.set_mode(Mode::FAULTED_UNCOMPENSATED);
-        u_run.record_last(k0, k1, dt, &[w.y], &mut [&mut tr.y_uncompensated]);
+        faulty.inject_fault();
+        let repair = sc.repair_time.filter(|&r| r > tf);
+        faulted_until_repair(faulty, repair, k0, k1, dt, &w.fault_run(), &mut tr.fault_run());
+        u_run.set_mode(Mode::HEALTHY_UNCOMPENSATED);
+        u_run.inject_fault();
+        faulted_until_repair(u_run, repair, k0, k1, dt, &[w.y], &mut [&mut tr.y_uncompensated]);
     }
-    let broken = Stepper::new(sys, Mode::FAULTED);
+    // Figure 3: the plant broken from t = 0 (and never repaired).
+    let mut broken = Stepper::new(sys, Mode::HEALTHY);
+    broken.inject_fault();
     broken.record_last(0, n - 1, dt, &[w.d_hat], &mut [&mut tr.d_hat_broken]);
     tr.t = (0..n).map(|k| k as f64 * dt).collect();
     tr.u1 = tr.r1.clone();

@@ -87,6 +87,24 @@ impl<'a> Stepper<'a> {
     pub fn set_mode(&mut self, mode: Mode) {
         self.mode = mode;
     }
+    /// The fault begins now: its actions on the state (a stuck output's hold,
+    /// a bias's offset), then the faulted mode, compensation as it was.
+    pub fn inject_fault(&mut self) {
+        let sys = self.sys;
+        for &(i, action) in &sys.on_fault {
+            self.z[i] = match action {
+                super::FaultAction::Set(v) => v,
+                super::FaultAction::Hold(sig) => self.value(sig),
+            };
+        }
+        self.mode.faulted = true;
+    }
+
+    /// The fault ends now: plant 1 restored, the state continuous.
+    pub fn repair(&mut self) {
+        self.mode.faulted = false;
+    }
+
     /// The value of a signal now.
     pub fn value(&self, sig: Sig) -> f64 {
         self.sys

@@ -48,3 +48,100 @@ check! {
         assert_eq!((bits_hash(&paper), bits_hash(&other)), expected);
     }
 }
+
+/// Index of the first sample strictly after t.
+fn after(dt: f64, t: f64) -> usize {
+    ftc_playground::simulate::last_sample_at_or_before(t, dt) + 1
+}
+
+fn with(fields: &[(&str, &str)]) -> Scenario {
+    let mut sc = Scenario::default();
+    for (k, v) in fields {
+        sc.set(k, v).unwrap_or_else(|e| panic!("{k}: {e}"));
+    }
+    sc
+}
+
+check! {
+    fn bias_and_drift_against_their_closed_forms() {
+        // Model = plant: d̂ = −(offset) exactly, and y − y_nominal is the offset
+        // filtered by 1 − q, q = 1/(0.01s+1): V e^{−100τ} for a bias (τ = t − t_f),
+        // 0.01 V (1 − e^{−100τ}) for a drift of V per second. A fault between samples.
+        let tf = 7.3456;
+        for (mode, v) in [("bias", 0.8), ("drift", -0.35)] {
+            let sc = with(&[("fault_mode", mode), ("fault_value", &v.to_string()), ("fault_time", &tf.to_string())]);
+            let out = run(&sc);
+            let tr = &out.traces;
+            let mut worst = 0.0f64;
+            for k in 0..tr.t.len() {
+                let t = tr.t[k];
+                let tau = t - tf;
+                let (offset, err) = if t <= tf {
+                    (0.0, 0.0)
+                } else if mode == "bias" {
+                    (v, v * (-100.0 * tau).exp())
+                } else {
+                    (v * tau, 0.01 * v * (1.0 - (-100.0 * tau).exp()))
+                };
+                worst = worst.max((tr.d_hat[k] + offset).abs()).max((tr.lost[k] + offset).abs());
+                worst = worst.max((tr.y[k] - tr.y_nominal[k] - err).abs());
+                // The uncompensated loop keeps the whole offset.
+                worst = worst.max((tr.y_uncompensated[k] - tr.y_nominal[k] - offset).abs());
+            }
+            assert!(worst < 1e-11, "{mode}: worst error {worst:e}");
+        }
+    }
+}
+
+check! {
+    fn stuck_output_holds_plant_1_at_the_fault() {
+        // y = G1u1(t_f) + G2u2 after the fault, and d̂ = lost = G1u1(t) − G1u1(t_f),
+        // with G1u1 the paper's closed form.
+        let tf = 4.1234;
+        let out = run(&with(&[("fault_mode", "stuck"), ("fault_time", &tf.to_string())]));
+        let tr = &out.traces;
+        let held = crate::closed_form::Paper::g1u1(tf);
+        for k in after(0.001, tf)..tr.t.len() {
+            let lost = crate::closed_form::Paper::g1u1(tr.t[k]) - held;
+            assert!((tr.d_hat[k] - lost).abs() < 1e-10, "d̂ at {}", tr.t[k]);
+            assert!((tr.lost[k] - lost).abs() < 1e-10, "lost at {}", tr.t[k]);
+            assert!((tr.y[k] - held - tr.g2u2[k]).abs() < 1e-10, "y at {}", tr.t[k]);
+        }
+        // Figure 3 (broken from t = 0): held at plant 1's output at rest, 0.
+        for k in 0..tr.t.len() {
+            let g = crate::closed_form::Paper::g1u1(tr.t[k]);
+            assert!((tr.d_hat_broken[k] - g).abs() < 1e-10);
+        }
+    }
+}
+
+check! {
+    fn a_repaired_bias_is_the_difference_of_two_steps() {
+        // Offset V (step(t_f) − step(T)): by linearity y − y_nominal =
+        // V (e^{−100(t−t_f)} − e^{−100(t−T)}) after T, with d̂ back at 0.
+        let (tf, rt, v) = (5.0005, 9.87654, 1.5);
+        let sc = with(&[
+            ("fault_mode", "bias"),
+            ("fault_value", &v.to_string()),
+            ("fault_time", &tf.to_string()),
+            ("repair_time", &rt.to_string()),
+        ]);
+        let out = run(&sc);
+        let tr = &out.traces;
+        for k in 0..tr.t.len() {
+            let t = tr.t[k];
+            let e = |t0: f64| if t > t0 { (-100.0 * (t - t0)).exp() } else { 0.0 };
+            let step = |t0: f64| if t > t0 { 1.0 } else { 0.0 };
+            let want = v * (e(tf) - e(rt));
+            assert!((tr.y[k] - tr.y_nominal[k] - want).abs() < 1e-11, "y at {t}");
+            assert!((tr.d_hat[k] + v * (step(tf) - step(rt))).abs() < 1e-12, "d̂ at {t}");
+        }
+        // The output loss repaired: after T plant 1's output is back, and the
+        // error decays as the compensator's own transient, to nothing.
+        let sc = with(&[("fault_time", "6"), ("repair_time", "8")]);
+        let tr = run(&sc).traces;
+        assert!(tr.d_hat[after(0.001, 8.0)..].iter().all(|v| v.abs() < 1e-12));
+        let tail = (tr.y[tr.t.len() - 1] - tr.y_nominal[tr.t.len() - 1]).abs();
+        assert!(tail < 1e-12, "{tail:e}");
+    }
+}
