@@ -50,6 +50,8 @@ pub struct Design {
     /// F2 = -(1+Q) (eq. 11).
     pub f2: Tf,
     pub warnings: Vec<Warning>,
+    /// The conditional trigger (`fault_when`), which replaces the fault time.
+    pub condition: Option<crate::condition::Condition>,
 }
 
 pub fn roots_json(r: &[C64]) -> Vec<[f64; 2]> {
@@ -146,6 +148,17 @@ impl Design {
         };
         let r1 = parse_sig("r1", &sc.r1);
         let r2 = parse_sig("r2", &sc.r2);
+        let condition = if sc.fault_when.trim().is_empty() {
+            None
+        } else {
+            match crate::condition::Condition::parse(&sc.fault_when) {
+                Ok(c) => Some(c),
+                Err(e) => {
+                    errs.push(e);
+                    None
+                }
+            }
+        };
         // Checks that need only some of the fields run even when others failed to
         // parse, so that every problem shows at once.
         let improper = |field: &str, name: &str, g: &Tf| {
@@ -365,6 +378,7 @@ impl Design {
             f1,
             f2,
             warnings,
+            condition,
         })
     }
 

@@ -6,6 +6,7 @@
 //! `simulate`) never touches the DOM; `web` is the only module that does.
 
 pub mod analysis;
+pub mod condition;
 pub mod bench;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod cli;

@@ -24,12 +24,19 @@ pub struct Metrics {
     /// u2 just after the fault, u2(t_f+): the right limit, where q/G2's direct gain
     /// makes it jump; no sample shows it. `None` when the fault is at the horizon's end.
     pub u2_after_fault: Option<f64>,
+    /// When the conditional trigger (`fault_when`) fired; `None` without one or when it never held.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub triggered_fault_time: Option<f64>,
+    /// Total time the actuator spent at its limit, with a limit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub saturated_time: Option<f64>,
 }
 
 pub(super) fn metrics(
     design: &Design,
     tr: &Traces,
     kf: usize,
+    fault_time: Option<f64>,
     u2_after_fault: Option<f64>,
 ) -> Metrics {
     let n = tr.t.len();
@@ -77,7 +84,7 @@ pub(super) fn metrics(
         let period = 2.0 * std::f64::consts::PI / w;
         let t_end = tr.t[n - 1];
         let start = t_end - period;
-        if start <= sc.fault_time || start < 0.0 {
+        if fault_time.is_none_or(|tf| start <= tf) || start < 0.0 {
             return None;
         }
         let ks: Vec<usize> = (0..n).filter(|&k| tr.t[k] >= start).collect();
@@ -96,6 +103,8 @@ pub(super) fn metrics(
         peak_u2: peak,
         peak_u2_time: peak_t,
         u2_after_fault,
+        triggered_fault_time: None,
+        saturated_time: None,
     }
 }
 

@@ -14,6 +14,7 @@
 //! stepping loops; `run.rs` is the one place where the four runs share work;
 //! `traces.rs` and `metrics.rs` are what comes out.
 
+mod hybrid;
 mod kernel;
 mod metrics;
 mod run;
@@ -28,7 +29,7 @@ pub use traces::{Traces, ALL_COLUMNS, CSV_COLUMNS};
 use crate::design::Design;
 use crate::error::Result;
 use crate::poly::C64;
-use crate::scenario::FaultMode;
+use crate::scenario::{EstimatorInput, FaultMode};
 use crate::ss::{Diagram, Lti, Sig, Ss};
 use nalgebra::{DMatrix, DVector};
 
@@ -36,28 +37,48 @@ use nalgebra::{DMatrix, DVector};
 pub struct Mode {
     pub faulted: bool,
     pub compensate: bool,
+    /// The actuator of plant 2 (`u2_limit`): 0 linear, +1 held at +U, −1 at −U.
+    pub sat: i8,
 }
 
 impl Mode {
+    /// The four linear modes first (the only ones without a limit), then the
+    /// saturated ones.
     fn index(self) -> usize {
-        self.faulted as usize * 2 + self.compensate as usize
+        let base = self.faulted as usize * 2 + self.compensate as usize;
+        match self.sat {
+            0 => base,
+            s if s > 0 => 4 + base,
+            _ => 8 + base,
+        }
+    }
+    fn from_index(i: usize) -> Mode {
+        Mode {
+            faulted: i % 4 >= 2,
+            compensate: i % 2 == 1,
+            sat: [0, 1, -1][i / 4],
+        }
     }
     pub const HEALTHY: Mode = Mode {
         faulted: false,
         compensate: true,
+        sat: 0,
     };
     pub const FAULTED: Mode = Mode {
         faulted: true,
         compensate: true,
+        sat: 0,
     };
     /// The uncompensated runs: F̂ = 0.
     pub const HEALTHY_UNCOMPENSATED: Mode = Mode {
         faulted: false,
         compensate: false,
+        sat: 0,
     };
     pub const FAULTED_UNCOMPENSATED: Mode = Mode {
         faulted: true,
         compensate: false,
+        sat: 0,
     };
 }
 
@@ -76,6 +97,8 @@ pub struct Wires {
     pub g2u2: Sig,
     /// What the fault removes from y: unbroken plant-1 output minus what still arrives.
     pub lost: Sig,
+    /// The u2 plant 2 receives: clamp(u2, −U, U) with a limit, else u2.
+    pub u2_applied: Sig,
 }
 
 impl Wires {
@@ -196,11 +219,41 @@ fn diagram(design: &Design, mode: Mode) -> Result<Compiled> {
         shadow
     };
     let u2 = d.pending();
+    // With a limit, plant 2 receives ±U (a constant state, 1 throughout) while
+    // saturated; the estimator's copy of G2 reads the applied or the commanded u2.
+    let applied = match (sc.u2_limit, mode.sat) {
+        (Some(lim), s) if s != 0 => {
+            let ss1 = Ss {
+                a: DMatrix::zeros(1, 1),
+                b: DVector::zeros(1),
+                c: DVector::from_element(1, 1.0),
+                d: 0.0,
+            };
+            let (one, off) = d.block(ss1, DVector::from_element(1, 1.0), Vec::new());
+            exo.push(off);
+            d.sum(vec![(s as f64 * lim, one)])
+        }
+        (Some(_), _) => {
+            // The same state layout in every mode: the constant state exists, unused.
+            let ss1 = Ss {
+                a: DMatrix::zeros(1, 1),
+                b: DVector::zeros(1),
+                c: DVector::from_element(1, 1.0),
+                d: 0.0,
+            };
+            let (_, off) = d.block(ss1, DVector::from_element(1, 1.0), Vec::new());
+            exo.push(off);
+            d.sum(vec![(1.0, u2)])
+        }
+        (None, _) => u2,
+    };
+    let commanded = sc.u2_limit.is_some() && sc.estimator_input == EstimatorInput::Commanded;
+    let estimator_u2 = if commanded { u2 } else { applied };
     let p2 = ss(&design.plant_g2, "plant_g2")?;
-    let (g2p, _) = d.block(p2.clone(), zeros(&p2), vec![(1.0, u2)]);
-    let g2m = if design.mismatch_g2() {
+    let (g2p, _) = d.block(p2.clone(), zeros(&p2), vec![(1.0, applied)]);
+    let g2m = if design.mismatch_g2() || commanded {
         let m2 = ss(&design.g2, "g2")?;
-        d.block(m2.clone(), zeros(&m2), vec![(1.0, u2)]).0
+        d.block(m2.clone(), zeros(&m2), vec![(1.0, estimator_u2)]).0
     } else {
         g2p
     };
@@ -266,6 +319,7 @@ fn diagram(design: &Design, mode: Mode) -> Result<Compiled> {
         g1u1: g1m,
         g2u2: g2p,
         lost,
+        u2_applied: applied,
     };
     // A step after the horizon never acts: dropped here, at no cost per sample.
     jumps.retain(|j| j.0 <= sc.t_end);
@@ -286,11 +340,9 @@ impl System {
         } else {
             "q"
         };
-        for i in 0..4 {
-            let mode = Mode {
-                faulted: i >= 2,
-                compensate: i % 2 == 1,
-            };
+        let count = if design.scenario.u2_limit.is_some() { 12 } else { 4 };
+        for i in 0..count {
+            let mode = Mode::from_index(i);
             let (d, w, j, x, f) = diagram(design, mode)?;
             modes.push(d.compile().map_err(|e| e.in_field(field))?);
             wires = Some(w);
@@ -298,7 +350,7 @@ impl System {
             exo = x;
             on_fault = f;
         }
-        let wires = wires.expect("four modes were built");
+        let wires = wires.expect("the linear modes were built");
         Ok(System {
             modes,
             wires,

@@ -25,6 +25,8 @@ pub struct Outcome {
     /// Index of the last sample at or before the fault time.
     pub fault_index: usize,
     pub states: usize,
+    /// Intervals (entry, exit) with the actuator at its limit, in the run with the fault.
+    pub saturated: Vec<(f64, f64)>,
 }
 
 /// Index of the last grid point k dt ≤ t; saturates for t far beyond any
@@ -80,11 +82,21 @@ pub fn simulate(design: &Design) -> Result<Outcome> {
     simulate_with(design, &sys)
 }
 
-pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
+/// What the runs of a scenario produce, before the checks and metrics.
+struct Runs {
+    traces: Traces,
+    kf: usize,
+    u2_after_fault: Option<f64>,
+    /// When the fault happened within the horizon.
+    fault_time: Option<f64>,
+    /// Intervals with the actuator at its limit (fault run).
+    saturated: Vec<(f64, f64)>,
+}
+
+/// The linear runs: the fault at a fixed time, the mode known in advance; the
+/// four runs share the healthy prefix.
+fn linear_runs(design: &Design, sys: &System) -> Runs {
     let sc = &design.scenario;
-    if let Some(e) = sc.check_numbers().into_iter().next() {
-        return Err(e);
-    }
     let n = sc.samples();
     let dt = sc.dt;
     // A fault after the horizon never acts: the runs stop at the horizon.
@@ -146,8 +158,115 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
     let mut broken = Stepper::new(sys, Mode::HEALTHY);
     broken.inject_fault();
     broken.record_last(0, n - 1, dt, &[w.d_hat], &mut [&mut tr.d_hat_broken]);
-    tr.t = (0..n).map(|k| k as f64 * dt).collect();
+    Runs {
+        traces: tr,
+        kf,
+        u2_after_fault,
+        fault_time: (tf < sc.t_end).then_some(tf),
+        saturated: Vec::new(),
+    }
+}
+
+/// The runs with state-dependent switches (actuator limit, conditional
+/// trigger), each from t = 0 through hybrid::run.
+fn hybrid_runs(design: &Design, sys: &System) -> Result<Runs> {
+    use super::hybrid::{run, FaultAt, Policy};
+    let sc = &design.scenario;
+    let n = sc.samples();
+    let dt = sc.dt;
+    let w = sys.wires;
+    let limit = sc.u2_limit;
+    let fault = match design.condition {
+        // A condition on time is a fixed time, exactly (the first t > level is level+).
+        Some(c) if c.signal == crate::condition::Watched::T && c.above => {
+            if c.level < sc.t_end {
+                FaultAt::Time(c.level.max(0.0))
+            } else {
+                FaultAt::Never
+            }
+        }
+        Some(c) => FaultAt::When(c),
+        None if sc.fault_time < sc.t_end => FaultAt::Time(sc.fault_time),
+        None => FaultAt::Never,
+    };
+    let mut tr = Traces::default();
+    let mut sigs = w.fault_run().to_vec();
+    sigs.push(w.u2_applied);
+    let found = {
+        let [a, b, c, d, e, f, g, h] = tr.fault_run();
+        let mut out = [a, b, c, d, e, f, g, h];
+        let mut outs: Vec<&mut Vec<f64>> = out.iter_mut().map(|v| &mut **v).collect();
+        let mut applied = Vec::with_capacity(n);
+        outs.push(&mut applied);
+        let found = run(sys, Mode::HEALTHY, Policy { fault, repair: sc.repair_time, limit }, n, dt, &sigs, &mut outs)?;
+        tr.u2_applied = applied;
+        found
+    };
+    let tf = found.fault_time;
+    let fixed = tf.map_or(FaultAt::Never, FaultAt::Time);
+    run(
+        sys,
+        Mode::HEALTHY,
+        Policy { fault: FaultAt::Never, repair: None, limit },
+        n,
+        dt,
+        &[w.y, w.d_hat],
+        &mut [&mut tr.y_nominal, &mut tr.d_hat_normal],
+    )?;
+    run(
+        sys,
+        Mode::HEALTHY_UNCOMPENSATED,
+        Policy { fault: fixed, repair: sc.repair_time, limit },
+        n,
+        dt,
+        &[w.y],
+        &mut [&mut tr.y_uncompensated],
+    )?;
+    run(
+        sys,
+        Mode::HEALTHY,
+        Policy { fault: FaultAt::FromStart, repair: None, limit },
+        n,
+        dt,
+        &[w.d_hat],
+        &mut [&mut tr.d_hat_broken],
+    )?;
+    let kf = match tf {
+        Some(t) => last_sample_at_or_before(t, dt).min(n - 1),
+        None => n - 1,
+    };
+    Ok(Runs {
+        traces: tr,
+        kf,
+        u2_after_fault: found.u2_after_fault,
+        fault_time: tf,
+        saturated: found.saturated,
+    })
+}
+
+pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
+    let sc = &design.scenario;
+    if let Some(e) = sc.check_numbers().into_iter().next() {
+        return Err(e);
+    }
+    let runs = if sc.u2_limit.is_some() || design.condition.is_some() {
+        hybrid_runs(design, sys)?
+    } else {
+        linear_runs(design, sys)
+    };
+    let Runs {
+        traces: mut tr,
+        kf,
+        u2_after_fault,
+        fault_time,
+        saturated,
+    } = runs;
+    tr.t = (0..tr.y.len()).map(|k| k as f64 * sc.dt).collect();
     tr.u1 = tr.r1.clone();
+    if tr.u2_applied.is_empty() {
+        tr.u2_applied = tr.u2.clone();
+    }
+    let dt = sc.dt;
     let traces = tr;
     // Every trace of every run is finite, or the run is an error.
     let finite = super::traces::all_finite;
@@ -169,8 +288,23 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
         )
         .in_field("t_end"));
     }
-    let metrics = metrics(design, &traces, kf, u2_after_fault);
     let mut warnings = design.warnings.clone();
+    let mut metrics = metrics(design, &traces, kf, fault_time, u2_after_fault);
+    if design.condition.is_some() {
+        metrics.triggered_fault_time = fault_time;
+        if fault_time.is_none() {
+            warnings.push(Warning {
+                field: "fault_when".into(),
+                message: format!(
+                    "the condition '{}' never held before the horizon: the plant stays normal",
+                    sc.fault_when.trim()
+                ),
+            });
+        }
+    }
+    if sc.u2_limit.is_some() {
+        metrics.saturated_time = Some(saturated.iter().map(|(a, b)| b - a).sum());
+    }
     let mut poles = |mode: Mode, name: &str| {
         sys.loop_poles(mode).unwrap_or_else(|| {
             warnings.push(Warning {
@@ -228,5 +362,6 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
         },
         fault_index: kf,
         states: sys.states(),
+        saturated,
     })
 }

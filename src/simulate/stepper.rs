@@ -11,11 +11,11 @@ use nalgebra::{DMatrix, DVector};
 /// mode (inject the fault) now, read any signal.
 #[derive(Clone, Debug)]
 pub struct Stepper<'a> {
-    sys: &'a System,
-    mode: Mode,
-    z: DVector<f64>,
-    t: f64,
-    next_jump: usize,
+    pub(super) sys: &'a System,
+    pub(super) mode: Mode,
+    pub(super) z: DVector<f64>,
+    pub(super) t: f64,
+    pub(super) next_jump: usize,
 }
 
 /// A time step carried exactly: e^{M τ}.
@@ -103,6 +103,11 @@ impl<'a> Stepper<'a> {
     /// The fault ends now: plant 1 restored, the state continuous.
     pub fn repair(&mut self) {
         self.mode.faulted = false;
+    }
+
+    /// The time of the next reference step still to come, if any.
+    pub(super) fn next_jump_time(&self) -> Option<f64> {
+        self.sys.jumps.get(self.next_jump).map(|j| j.0)
     }
 
     /// The value of a signal now.

@@ -22,10 +22,12 @@ pub struct Traces {
     pub d_hat_normal: Vec<f64>,
     /// d̂ with the plant broken from t = 0 (the paper's Figure 3).
     pub d_hat_broken: Vec<f64>,
+    /// The u2 plant 2 receives: clamp(u2, −U, U) with a limit, else u2.
+    pub u2_applied: Vec<f64>,
 }
 
 /// Every trace's name: the CSV columns of `ftc simulate` first, in order.
-pub const ALL_COLUMNS: [&str; 14] = [
+pub const ALL_COLUMNS: [&str; 15] = [
     "t",
     "r1",
     "r2",
@@ -40,6 +42,7 @@ pub const ALL_COLUMNS: [&str; 14] = [
     "lost",
     "d_hat_normal",
     "d_hat_broken",
+    "u2_applied",
 ];
 
 /// The CSV columns of `ftc simulate`, in order.
@@ -76,6 +79,7 @@ impl Traces {
             "lost" => &self.lost,
             "d_hat_normal" => &self.d_hat_normal,
             "d_hat_broken" => &self.d_hat_broken,
+            "u2_applied" => &self.u2_applied,
             _ => return None,
         })
     }

@@ -14,7 +14,8 @@ fn run(sc: &Scenario) -> ftc_playground::Outcome {
 /// FNV-1a over the bits of every trace, column after column.
 fn bits_hash(out: &ftc_playground::Outcome) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for name in ALL_COLUMNS {
+    // The columns of today's main (issue 11 adds u2_applied after them).
+    for name in &ALL_COLUMNS[..14] {
         for v in out.traces.column(name).unwrap() {
             for b in v.to_bits().to_le_bytes() {
                 h ^= b as u64;
@@ -143,5 +144,52 @@ check! {
         assert!(tr.d_hat[after(0.001, 8.0)..].iter().all(|v| v.abs() < 1e-12));
         let tail = (tr.y[tr.t.len() - 1] - tr.y_nominal[tr.t.len() - 1]).abs();
         assert!(tail < 1e-12, "{tail:e}");
+    }
+}
+
+check! {
+    fn the_trigger_fires_where_the_closed_form_crosses() {
+        // y > 0.9 on the paper's example: y_nominal = G1u1 + G2r2 in closed form
+        // crosses 0.9 first near 1.196 s; the found time is that root to 1e-12.
+        let out = run(&with(&[("fault_when", "y > 0.9")]));
+        let t = out.metrics.triggered_fault_time.expect("the condition holds at 1.196 s");
+        let y = crate::closed_form::Paper::y_nominal;
+        assert!((y(t) - 0.9).abs() < 1e-11, "y(t*) − 0.9 = {:e}", y(t) - 0.9);
+        // The first crossing: below the level on a fine grid before it.
+        assert!((0..11950).all(|k| y(k as f64 * 1e-4) < 0.9));
+        // A time condition is the fixed fault time: the hybrid and the linear runs
+        // (two stepping paths) give the same traces.
+        let a = run(&with(&[("fault_when", "t > 5.5")]));
+        let b = run(&with(&[("fault_time", "5.5")]));
+        assert_eq!(a.metrics.triggered_fault_time, Some(5.5));
+        let worst = a.traces.y.iter().zip(&b.traces.y).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
+        assert!(worst < 1e-11, "{worst:e}");
+        // Never true: no fault, and a warning on the field.
+        let c = run(&with(&[("fault_when", "y > 5")]));
+        assert_eq!(c.metrics.triggered_fault_time, None);
+        assert!(c.warnings.iter().any(|w| w.field == "fault_when"));
+        assert!(c.traces.d_hat.iter().all(|v| v.abs() < 1e-12));
+    }
+}
+
+check! {
+    fn a_limit_never_reached_is_the_linear_loop() {
+        let a = run(&with(&[("u2_limit", "1000"), ("fault_time", "7.77")]));
+        let b = run(&with(&[("fault_time", "7.77")]));
+        for (p, q) in [(&a.traces.y, &b.traces.y), (&a.traces.u2, &b.traces.u2), (&a.traces.u2_applied, &b.traces.u2)] {
+            let worst = p.iter().zip(q).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
+            assert!(worst < 1e-10, "{worst:e}");
+        }
+        assert_eq!(a.metrics.saturated_time, Some(0.0));
+        // A limit that is reached: the applied u2 never leaves ±U, and equals the
+        // command wherever the command is inside.
+        let s = run(&with(&[("u2_limit", "8")]));
+        assert!(s.metrics.saturated_time.unwrap() > 0.0);
+        for (c, a) in s.traces.u2.iter().zip(&s.traces.u2_applied) {
+            assert!(a.abs() <= 8.0 + 1e-9);
+            if c.abs() < 8.0 - 1e-9 {
+                assert!((c - a).abs() < 1e-9, "command {c} applied {a}");
+            }
+        }
     }
 }
