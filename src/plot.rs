@@ -74,7 +74,7 @@ struct Curve<'a> {
     dashed: bool,
 }
 
-fn curves<'a>(fig: Figure, o: &'a Outcome) -> (Vec<Curve<'a>>, &'static str) {
+fn curves<'a>(fig: Figure, o: &'a Outcome, sc: &Scenario) -> (Vec<Curve<'a>>, &'static str) {
     let tr = &o.traces;
     let c = |label, data: &'a [f64], color, dashed| Curve {
         label,
@@ -111,6 +111,13 @@ fn curves<'a>(fig: Figure, o: &'a Outcome) -> (Vec<Curve<'a>>, &'static str) {
                 c("y uncompensated", &tr.y_uncompensated, ORANGE_, true),
             ],
             "output",
+        ),
+        Figure::Effort if sc.u2_limit.is_some() => (
+            vec![
+                c("u2 commanded", &tr.u2, BLUE_, false),
+                c("u2 applied", &tr.u2_applied, ORANGE_, true),
+            ],
+            "input u2",
         ),
         Figure::Effort => (vec![c("u2", &tr.u2, BLUE_, false)], "input u2"),
     }
@@ -190,8 +197,8 @@ pub enum Layer {
 }
 
 /// What the static layer of `fig` depends on: equal keys, equal axes.
-pub fn static_key(fig: Figure, o: &Outcome) -> String {
-    let (curves, _) = curves(fig, o);
+pub fn static_key(fig: Figure, o: &Outcome, sc: &Scenario) -> String {
+    let (curves, _) = curves(fig, o, sc);
     let (y0, y1) = range(&curves);
     let t_end = o.traces.t.last().copied().unwrap_or(1.0);
     format!("{}|{t_end:e}|{y0:e}|{y1:e}", fig.key())
@@ -225,7 +232,7 @@ pub fn draw_layer<DB: DrawingBackend>(
     stale: bool,
     layer: Layer,
 ) -> Result<()> {
-    let (curves, ylabel) = curves(fig, o);
+    let (curves, ylabel) = curves(fig, o, sc);
     let tr = &o.traces;
     let statics = layer != Layer::Curves;
     if statics {
@@ -286,18 +293,54 @@ pub fn draw_layer<DB: DrawingBackend>(
         }
         legend.push((c.label, color, c.dashed));
     }
-    // The fault time, on every figure that has one (Figures 2 and 3 have none).
-    if matches!(fig, Figure::Output | Figure::Recovery | Figure::Effort) && sc.fault_time <= t_end {
-        let tf = sc.fault_time;
+    let over_time = matches!(fig, Figure::Output | Figure::Recovery | Figure::Effort);
+    // The actuator's limit ±U and, shaded, where it holds u2 there.
+    if let (Figure::Effort, Some(u)) = (fig, sc.u2_limit) {
+        for &(a, b) in &o.saturated {
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(a, y0), (b.max(a + t_end * 1e-3), y1)],
+                    FAULT_.mix(0.12).filled(),
+                )))
+                .map_err(draw_error)?;
+        }
+        for level in [u, -u] {
+            if level > y0 && level < y1 {
+                chart
+                    .draw_series(DashedLineSeries::new(
+                        vec![(0.0, level), (t_end, level)],
+                        px(5.0) as i32,
+                        px(3.0) as i32,
+                        GRAY_.stroke_width(px(1.0).max(1)),
+                    ))
+                    .map_err(draw_error)?;
+            }
+        }
+        legend.push(("±U (shaded: saturated)", GRAY_, true));
+    }
+    // The fault time (fixed or found by the trigger) and the repair time, on
+    // every figure over the fault run (Figures 2 and 3 have none).
+    let marks = [
+        (o.fault_time, "fault", FAULT_),
+        (
+            sc.repair_time.filter(|&r| o.fault_time.is_some_and(|f| r > f)),
+            "repair",
+            RGBColor(30, 140, 60),
+        ),
+    ];
+    for (at, label, color) in marks {
+        let Some(t) = at.filter(|&t| over_time && t <= t_end) else {
+            continue;
+        };
         chart
             .draw_series(DashedLineSeries::new(
-                vec![(tf, y0), (tf, y1)],
+                vec![(t, y0), (t, y1)],
                 px(3.0) as i32,
                 px(3.0) as i32,
-                FAULT_.stroke_width(px(1.0).max(1)),
+                color.stroke_width(px(1.0).max(1)),
             ))
             .map_err(draw_error)?;
-        legend.push(("fault", FAULT_, true));
+        legend.push((label, color, true));
     }
     draw_legend(chart.plotting_area(), &legend, scale)?;
     if stale {

@@ -27,6 +27,8 @@ pub struct Outcome {
     pub states: usize,
     /// Intervals (entry, exit) with the actuator at its limit, in the run with the fault.
     pub saturated: Vec<(f64, f64)>,
+    /// When the fault happened within the horizon (the fixed time or the trigger's).
+    pub fault_time: Option<f64>,
 }
 
 /// Index of the last grid point k dt ≤ t; saturates for t far beyond any
@@ -363,5 +365,6 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
         fault_index: kf,
         states: sys.states(),
         saturated,
+        fault_time,
     })
 }

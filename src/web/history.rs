@@ -122,10 +122,21 @@ pub(super) fn load_scenario(id: usize, sc: &Scenario) {
 }
 
 /// A real plant that differs from the model should not hide in a closed section.
+/// Opens each section of inputs (mismatch, beyond the ideal loop) that holds a
+/// field the scenario sets away from its default.
 pub(super) fn open_mismatch_if_set(dom: &Dom, sc: &Scenario) {
-    if !sc.plant_g1.trim().is_empty() || !sc.plant_g2.trim().is_empty() {
-        if let Ok(Some(d)) = dom.root.query_selector(".ftc-advanced") {
-            d.set_attribute("open", "").ok();
+    let d = Scenario::default();
+    for (name, section) in [
+        ("mismatch", crate::scenario::Section::Mismatch),
+        ("beyond", crate::scenario::Section::Beyond),
+    ] {
+        let set = crate::scenario::FIELD_TABLE
+            .iter()
+            .any(|f| f.section == section && sc.get(f.key) != d.get(f.key));
+        if set {
+            if let Ok(Some(e)) = dom.root.query_selector(&format!(".ftc-advanced[data-section={name}]")) {
+                e.set_attribute("open", "").ok();
+            }
         }
     }
 }
@@ -153,6 +164,24 @@ pub(super) const PRESETS: &[(&str, &[(&str, &str)])] = &[
             ("fault_mode", "actuator-loss"),
             ("r1", "step(t-1) + 0.3*sin(2t)"),
         ],
+    ),
+    (
+        "Bias: plant 1's output offset by 0.5",
+        &[("fault_mode", "bias"), ("fault_value", "0.5")],
+    ),
+    (
+        "Drift: an offset growing at 0.1 per s",
+        &[("fault_mode", "drift"), ("fault_value", "0.1")],
+    ),
+    (
+        "Stuck output, repaired at 15 s",
+        &[("fault_mode", "stuck"), ("repair_time", "15")],
+    ),
+    ("Fault when y first exceeds 0.9", &[("fault_when", "y > 0.9")]),
+    ("Saturated actuator, |u2| ≤ 3", &[("u2_limit", "3")]),
+    (
+        "Saturated actuator: estimator reads the command",
+        &[("u2_limit", "3"), ("estimator_input", "commanded")],
     ),
 ];
 

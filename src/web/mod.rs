@@ -33,7 +33,7 @@ pub use worker::worker_message;
 
 use crate::error::Error;
 use crate::plot::{self, Figure};
-use crate::scenario::{FaultMode, Scenario, FIELDS};
+use crate::scenario::{Scenario, Section, FIELDS};
 use std::cell::RefCell;
 use std::collections::HashMap;
 use std::rc::Rc;

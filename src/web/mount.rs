@@ -151,24 +151,29 @@ pub(super) fn mount(
     let mut inputs = HashMap::new();
     let mut messages = HashMap::new();
     let mut slider = None;
-    let mut advanced: Option<Element> = None;
+    // Fields outside the main section go into closed <details>, one per section.
+    let mut sections: Vec<(Section, Element)> = Vec::new();
     for &field in &opts.inputs {
-        let container = if field.starts_with("plant_") && opts.full {
-            advanced
-                .get_or_insert_with(|| {
+        let section = crate::scenario::find_field(field).map_or(Section::Main, |f| f.section);
+        let container = if section != Section::Main && opts.full {
+            match sections.iter().find(|(s, _)| *s == section) {
+                Some((_, d)) => d.clone(),
+                None => {
                     let d = el(&doc, "details", "ftc-advanced");
-                    append(
-                        &d,
-                        &text(
-                            &doc,
-                            "summary",
-                            "",
-                            "Real plant differing from the model (mismatch)",
-                        ),
-                    );
+                    d.set_attribute("data-section", match section {
+                        Section::Mismatch => "mismatch",
+                        _ => "beyond",
+                    })
+                    .ok();
+                    let title = match section {
+                        Section::Mismatch => "Real plant differing from the model (mismatch)",
+                        _ => "Beyond the ideal loop: fault kinds, repair, trigger, actuator limit",
+                    };
+                    append(&d, &text(&doc, "summary", "", title));
+                    sections.push((section, d.clone()));
                     d
-                })
-                .clone()
+                }
+            }
         } else {
             form.clone()
         };
@@ -179,19 +184,12 @@ pub(super) fn mount(
         lab.set_attribute("for", &input_id).ok();
         append(&wrap, &lab);
         let value = texts.get(field).cloned().unwrap_or_default();
-        let input: Element = if field == "fault_mode" {
+        let choices = crate::scenario::find_field(field).map_or(&[][..], |f| f.choices);
+        let input: Element = if !choices.is_empty() {
             let s = el(&doc, "select", "");
-            for m in [FaultMode::OutputLoss, FaultMode::ActuatorLoss] {
-                let o = text(
-                    &doc,
-                    "option",
-                    "",
-                    match m {
-                        FaultMode::OutputLoss => "output loss (plant 1's output lost)",
-                        FaultMode::ActuatorLoss => "actuator loss (u1 lost)",
-                    },
-                );
-                o.set_attribute("value", m.name()).ok();
+            for (value, name) in choices {
+                let o = text(&doc, "option", "", name);
+                o.set_attribute("value", value).ok();
                 append(&s, &o);
             }
             s
@@ -215,6 +213,16 @@ pub(super) fn mount(
             }
             if field.starts_with("plant_") {
                 i.set_attribute("placeholder", "same as the model").ok();
+            }
+            if matches!(field, "repair_time" | "u2_limit") {
+                i.set_attribute("step", "any").ok();
+                i.set_attribute("placeholder", "none").ok();
+            }
+            if field == "fault_value" {
+                i.set_attribute("step", "any").ok();
+            }
+            if field == "fault_when" {
+                i.set_attribute("placeholder", "off (e.g. y > 0.9)").ok();
             }
             i
         };
@@ -255,8 +263,8 @@ pub(super) fn mount(
         messages.insert(field, msg);
     }
 
-    // The mismatch section goes last, whatever the order of the fields.
-    if let Some(d) = &advanced {
+    // The sections go last, whatever the order of the fields.
+    for (_, d) in &sections {
         append(&form, d);
     }
     let mut link = None;

@@ -191,7 +191,7 @@ pub(super) fn show_design(dom: &Dom, st: &mut State, out: &PanelData, notes: boo
             match (mm.predicted_error_amplitude, mm.measured_error_amplitude) {
                 (Some(p), Some(me)) => format!("predicted {} (A·s·|q(1+Q) − 1|·|G1| at ω), measured {} over the last period", fmt(p), fmt(me)),
                 (Some(p), None) => format!("predicted {}; the horizon ends less than a period after the fault", fmt(p)),
-                _ => "no prediction: r1 is not a single sinusoid, or the plant differs from the model".into(),
+                _ => "no prediction: r1 is not a single sinusoid, the plant differs from the model, or the fault is not a lasting loss in the linear loop".into(),
             },
         );
         row(
@@ -204,6 +204,18 @@ pub(super) fn show_design(dom: &Dom, st: &mut State, out: &PanelData, notes: boo
         );
         if let Some(u) = mm.u2_after_fault {
             row("u2 just after the fault, u2(t_f+)", fmt(u));
+        }
+        if !st.texts.get("fault_when").is_none_or(|w| w.trim().is_empty()) {
+            row(
+                "fault triggered at",
+                match mm.triggered_fault_time {
+                    Some(t) => format!("t = {} s", fmt(t)),
+                    None => "never (the condition did not hold)".into(),
+                },
+            );
+        }
+        if let Some(t) = mm.saturated_time {
+            row("time with u2 at its limit", format!("{} s", fmt(t)));
         }
         // The same rows as last time: only the values that changed are rewritten.
         let same_rows = st.metric_rows.len() == rows.len()

@@ -278,7 +278,7 @@ fn draw(
             }
         }
         st.canvases[i] = Some((axes.clone(), curves.clone()));
-        let skey = format!("{}|{w}x{h}|{dpr}", plot::static_key(fig, out));
+        let skey = format!("{}|{w}x{h}|{dpr}", plot::static_key(fig, out, sc));
         let mut layers = Vec::with_capacity(2);
         if st.statics[i] != skey {
             layers.push((true, axes, Layer::Static));
