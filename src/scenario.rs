@@ -21,6 +21,33 @@ pub enum FaultMode {
     Drift,
 }
 
+/// When the compensator F̂ acts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Compensate {
+    /// Always on, as in the paper's Figure 1.
+    #[default]
+    Always,
+    /// Switched on at the detector's first declaration.
+    OnDetection,
+}
+
+impl Compensate {
+    pub fn parse(s: &str) -> Option<Compensate> {
+        match s {
+            "always" => Some(Compensate::Always),
+            "on-detection" => Some(Compensate::OnDetection),
+            _ => None,
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            Compensate::Always => "always",
+            Compensate::OnDetection => "on-detection",
+        }
+    }
+}
+
 /// Which u2 the estimator reads when the actuator saturates (`u2_limit`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
@@ -121,6 +148,18 @@ pub struct Scenario {
     pub u2_limit: Option<f64>,
     #[serde(skip_serializing_if = "is_applied")]
     pub estimator_input: EstimatorInput,
+    /// The detector's threshold H on |d̂|; none: no detector.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub detect_threshold: Option<f64>,
+    /// How long |d̂| > H must hold before a fault is declared, seconds.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub detect_dwell: f64,
+    #[serde(skip_serializing_if = "is_always")]
+    pub compensate: Compensate,
+}
+
+fn is_always(v: &Compensate) -> bool {
+    *v == Compensate::Always
 }
 
 fn is_zero(v: &f64) -> bool {
@@ -172,6 +211,9 @@ impl Default for Scenario {
             fault_when: String::new(),
             u2_limit: None,
             estimator_input: EstimatorInput::Applied,
+            detect_threshold: None,
+            detect_dwell: 0.0,
+            compensate: Compensate::Always,
         }
     }
 }
@@ -210,6 +252,10 @@ const FAULT_MODES: &[(&str, &str)] = &[
     ("bias", "bias (output offset by the value)"),
     ("drift", "drift (offset growing at the value per s)"),
 ];
+const COMPENSATE: &[(&str, &str)] = &[
+    ("always", "always (the paper's Figure 1)"),
+    ("on-detection", "on detection"),
+];
 const ESTIMATOR_INPUTS: &[(&str, &str)] = &[
     ("applied", "applied u2 (as measured)"),
     ("commanded", "commanded u2"),
@@ -244,7 +290,7 @@ const fn with_choices(f: Field, choices: &'static [(&'static str, &'static str)]
 }
 
 /// Every field, in the order the page shows them.
-pub const FIELD_COUNT: usize = 18;
+pub const FIELD_COUNT: usize = 21;
 pub const FIELD_TABLE: [Field; FIELD_COUNT] = [
     field("g1", "G1(s)", "", "g1", "--g1", false),
     field("g2", "G2(s)", "", "g2", "--g2", false),
@@ -337,6 +383,35 @@ pub const FIELD_TABLE: [Field; FIELD_COUNT] = [
                 false,
             ),
             ESTIMATOR_INPUTS,
+        ),
+        Section::Beyond,
+    ),
+    in_section(
+        field(
+            "detect_threshold",
+            "Detect |d̂| >",
+            "threshold H; empty: no detector",
+            "detect-threshold",
+            "--detect-threshold",
+            true,
+        ),
+        Section::Beyond,
+    ),
+    in_section(
+        field(
+            "detect_dwell",
+            "Detect dwell",
+            "s that |d̂| > H must hold",
+            "detect-dwell",
+            "--detect-dwell",
+            true,
+        ),
+        Section::Beyond,
+    ),
+    in_section(
+        with_choices(
+            field("compensate", "Compensate", "", "compensate", "--compensate", false),
+            COMPENSATE,
         ),
         Section::Beyond,
     ),
@@ -469,6 +544,26 @@ impl Scenario {
                 ));
             }
         }
+        if let Some(h) = self.detect_threshold {
+            if !(h.is_finite() && h > 0.0) {
+                errs.push(limit(
+                    "detect_threshold",
+                    format!("the detection threshold must be a positive number, or empty for no detector, not {h}"),
+                ));
+            }
+        }
+        if !(self.detect_dwell.is_finite() && self.detect_dwell >= 0.0) {
+            errs.push(limit(
+                "detect_dwell",
+                format!("the dwell must be a number of seconds, 0 or more, not {}", self.detect_dwell),
+            ));
+        }
+        if self.compensate == Compensate::OnDetection && self.detect_threshold.is_none() {
+            errs.push(limit(
+                "compensate",
+                "compensation on detection needs a detector: set a detection threshold, or compensate always".into(),
+            ));
+        }
         if !(self.severity.is_finite() && (0.0..=1.0).contains(&self.severity)) {
             errs.push(limit(
                 "severity",
@@ -534,6 +629,9 @@ impl Scenario {
             "fault_when" => self.fault_when.clone(),
             "u2_limit" => self.u2_limit.map(|v| format!("{v}")).unwrap_or_default(),
             "estimator_input" => self.estimator_input.name().into(),
+            "detect_threshold" => self.detect_threshold.map(|v| format!("{v}")).unwrap_or_default(),
+            "detect_dwell" => format!("{}", self.detect_dwell),
+            "compensate" => self.compensate.name().into(),
             _ => String::new(),
         }
     }
@@ -575,6 +673,18 @@ impl Scenario {
             "repair_time" => self.repair_time = opt(value)?,
             "u2_limit" => self.u2_limit = opt(value)?,
             "fault_when" => self.fault_when = value.into(),
+            "detect_threshold" => self.detect_threshold = opt(value)?,
+            "detect_dwell" => self.detect_dwell = num(value)?,
+            "compensate" => {
+                self.compensate = Compensate::parse(value.trim()).ok_or_else(|| {
+                    Error::at(
+                        ErrorKind::Format,
+                        (0, value.len()),
+                        format!("unknown compensation '{value}': use always or on-detection"),
+                    )
+                    .in_field(field)
+                })?
+            }
             "fault_mode" => {
                 self.fault_mode = FaultMode::parse(value.trim()).ok_or_else(|| {
                     Error::at(

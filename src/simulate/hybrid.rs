@@ -38,6 +38,10 @@ pub(super) struct Policy {
     pub fault: FaultAt,
     pub repair: Option<f64>,
     pub limit: Option<f64>,
+    /// The detector: (threshold H, dwell D), a declaration when |d̂| > H has held for D.
+    pub detect: Option<(f64, f64)>,
+    /// F̂ off until the first declaration, then on (else as the start mode says).
+    pub on_detection: bool,
 }
 
 /// What a run found.
@@ -49,6 +53,8 @@ pub(super) struct Found {
     pub u2_after_fault: Option<f64>,
     /// Saturation intervals (entry, exit), the exit at the horizon if still saturated.
     pub saturated: Vec<(f64, f64)>,
+    /// Every declaration of the detector, in time order.
+    pub declarations: Vec<f64>,
 }
 
 /// A level crossing: g = sign·(signal − level) going from ≤ 0 to > 0.
@@ -64,6 +70,9 @@ struct Guard {
 enum Switch {
     Saturate(i8),
     Fault,
+    /// |d̂| rises above the threshold (on the side given) or falls back below it.
+    Above(i8),
+    Below,
 }
 
 struct Run<'s, 'a> {
@@ -77,6 +86,9 @@ struct Run<'s, 'a> {
     switches: usize,
     found: Found,
     sat_since: Option<f64>,
+    /// |d̂| > H since then, on that side of zero (+1: d̂ > H, −1: d̂ < −H),
+    /// and whether this episode has been declared already.
+    above: Option<(f64, i8, bool)>,
 }
 
 fn watched_sig(sys: &System, w: Watched) -> Option<Sig> {
@@ -106,13 +118,14 @@ pub(super) fn run(
     let mut r = Run {
         st: &mut st,
         policy,
-        steps: vec![None; 12],
+        steps: vec![None; 18],
         dt,
         faulted_at: None,
         repaired: false,
         switches: 0,
         found: Found::default(),
         sat_since: None,
+        above: None,
     };
     r.st.advance_to(0.0);
     if let FaultAt::FromStart = policy.fault {
@@ -162,10 +175,32 @@ impl<'s, 'a> Run<'s, 'a> {
             self.repaired = true;
             changed = true;
         }
+        if self.dwell_ends() == Some(t) {
+            self.declare();
+            changed = true;
+        }
         if changed {
             self.settle()?;
         }
         Ok(())
+    }
+
+    /// When the current episode above the threshold will be declared, if it is pending.
+    fn dwell_ends(&self) -> Option<f64> {
+        match (self.above, self.policy.detect) {
+            (Some((since, _, false)), Some((_, dwell))) => Some(since + dwell),
+            _ => None,
+        }
+    }
+
+    fn declare(&mut self) {
+        if let Some(a) = self.above.as_mut() {
+            a.2 = true;
+        }
+        self.found.declarations.push(self.st.t);
+        if self.policy.on_detection {
+            self.st.mode.compensate = true;
+        }
     }
 
     fn repair_due(&self, t: f64) -> bool {
@@ -191,6 +226,11 @@ impl<'s, 'a> Run<'s, 'a> {
                 next = next.min(r);
             }
         }
+        if let Some(te) = self.dwell_ends() {
+            if te > now {
+                next = next.min(te);
+            }
+        }
         next
     }
 
@@ -207,6 +247,21 @@ impl<'s, 'a> Run<'s, 'a> {
                 }
                 1 => g.push(Guard { sig: u2, sign: -1.0, level: u, then: Switch::Saturate(0) }),
                 _ => g.push(Guard { sig: u2, sign: 1.0, level: -u, then: Switch::Saturate(0) }),
+            }
+        }
+        if let Some((h, _)) = self.policy.detect {
+            let d = Some(sys.wires.d_hat);
+            match self.above {
+                None => {
+                    g.push(Guard { sig: d, sign: 1.0, level: h, then: Switch::Above(1) });
+                    g.push(Guard { sig: d, sign: -1.0, level: -h, then: Switch::Above(-1) });
+                }
+                Some((_, side, _)) => g.push(Guard {
+                    sig: d,
+                    sign: -(side as f64),
+                    level: side as f64 * h,
+                    then: Switch::Below,
+                }),
             }
         }
         if let (FaultAt::When(c), true) = (self.policy.fault, self.fault_pending()) {
@@ -293,6 +348,10 @@ impl<'s, 'a> Run<'s, 'a> {
                             self.repaired = true;
                             changed = true;
                         }
+                        if self.dwell_ends() == Some(next) {
+                            self.declare();
+                            changed = true;
+                        }
                     }
                     if changed {
                         self.settle()?;
@@ -361,8 +420,19 @@ impl<'s, 'a> Run<'s, 'a> {
         match to {
             Switch::Saturate(s) => self.set_sat(s),
             Switch::Fault => self.fault_now(),
+            Switch::Above(side) => self.rise(side),
+            Switch::Below => self.above = None,
         }
         self.settle()
+    }
+
+    /// |d̂| now above the threshold: an episode starts, declared at once
+    /// without a dwell.
+    fn rise(&mut self, side: i8) {
+        self.above = Some((self.st.t, side, false));
+        if self.policy.detect.is_some_and(|(_, dwell)| dwell <= 0.0) {
+            self.declare();
+        }
     }
 
     fn set_sat(&mut self, s: i8) {
@@ -393,6 +463,20 @@ impl<'s, 'a> Run<'s, 'a> {
                 if (c.above && v > c.level) || (!c.above && v < c.level) {
                     self.fault_now();
                     changed = true;
+                }
+            }
+            if let Some((h, _)) = self.policy.detect {
+                let v = self.st.value(self.st.sys.wires.d_hat);
+                match self.above {
+                    None if v.abs() > h => {
+                        self.rise(if v > 0.0 { 1 } else { -1 });
+                        changed = true;
+                    }
+                    Some((_, side, _)) if side as f64 * v <= h => {
+                        self.above = None;
+                        changed = true;
+                    }
+                    _ => {}
                 }
             }
             if let Some(u) = self.policy.limit {

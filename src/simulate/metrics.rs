@@ -30,6 +30,24 @@ pub struct Metrics {
     /// Total time the actuator spent at its limit, with a limit.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub saturated_time: Option<f64>,
+    /// The detector's findings, with a detector.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub detection: Option<Detection>,
+}
+
+/// What the detector found: |d̂| > H held for the dwell, declared.
+#[derive(Clone, Debug, Default, Serialize, serde::Deserialize)]
+pub struct Detection {
+    /// t_d, the first declaration after the fault.
+    pub detection_time: Option<f64>,
+    /// t_d − t_f.
+    pub detection_delay: Option<f64>,
+    /// Declarations before the fault.
+    pub false_alarms: usize,
+    pub declarations: Vec<f64>,
+    /// max |y − y_nominal| over the whole run, compensating always and on detection.
+    pub max_error_always: f64,
+    pub max_error_on_detection: f64,
 }
 
 pub(super) fn metrics(
@@ -71,7 +89,8 @@ pub(super) fn metrics(
                 && !design.mismatch_g2()
                 && sc.fault_mode.is_loss()
                 && sc.repair_time.is_none()
-                && sc.u2_limit.is_none() =>
+                && sc.u2_limit.is_none()
+                && sc.compensate == crate::scenario::Compensate::Always =>
         {
             let q = design.q.freq_response(w);
             let qq = design.q_est.freq_response(w);
@@ -105,6 +124,7 @@ pub(super) fn metrics(
         u2_after_fault,
         triggered_fault_time: None,
         saturated_time: None,
+        detection: None,
     }
 }
 

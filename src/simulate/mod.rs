@@ -37,47 +37,70 @@ use nalgebra::{DMatrix, DVector};
 pub struct Mode {
     pub faulted: bool,
     pub compensate: bool,
+    /// With `compensate` off: the compensator q/G2 runs on d̂ but its output is
+    /// not added to u2 (compensation on detection, before the declaration);
+    /// without it the compensator is at rest (the uncompensated runs).
+    pub standby: bool,
     /// The actuator of plant 2 (`u2_limit`): 0 linear, +1 held at +U, −1 at −U.
     pub sat: i8,
 }
 
+/// Linear modes per actuator state: faulted or not × off, on, standby.
+const PER_SAT: usize = 6;
+
 impl Mode {
-    /// The four linear modes first (the only ones without a limit), then the
-    /// saturated ones.
     fn index(self) -> usize {
-        let base = self.faulted as usize * 2 + self.compensate as usize;
-        match self.sat {
-            0 => base,
-            s if s > 0 => 4 + base,
-            _ => 8 + base,
-        }
+        let slot = match (self.compensate, self.standby) {
+            (false, false) => 0,
+            (true, _) => 1,
+            (false, true) => 2,
+        };
+        let sat = match self.sat {
+            0 => 0,
+            s if s > 0 => 1,
+            _ => 2,
+        };
+        sat * PER_SAT + self.faulted as usize * 3 + slot
     }
     fn from_index(i: usize) -> Mode {
+        let slot = i % 3;
         Mode {
-            faulted: i % 4 >= 2,
-            compensate: i % 2 == 1,
-            sat: [0, 1, -1][i / 4],
+            faulted: (i % PER_SAT) / 3 == 1,
+            compensate: slot == 1,
+            standby: slot == 2,
+            sat: [0, 1, -1][i / PER_SAT],
         }
     }
     pub const HEALTHY: Mode = Mode {
         faulted: false,
         compensate: true,
+        standby: false,
         sat: 0,
     };
     pub const FAULTED: Mode = Mode {
         faulted: true,
         compensate: true,
+        standby: false,
         sat: 0,
     };
     /// The uncompensated runs: F̂ = 0.
     pub const HEALTHY_UNCOMPENSATED: Mode = Mode {
         faulted: false,
         compensate: false,
+        standby: false,
         sat: 0,
     };
     pub const FAULTED_UNCOMPENSATED: Mode = Mode {
         faulted: true,
         compensate: false,
+        standby: false,
+        sat: 0,
+    };
+    /// Compensation on detection, before the declaration: q/G2 runs, unused.
+    pub const HEALTHY_STANDBY: Mode = Mode {
+        faulted: false,
+        compensate: false,
+        standby: true,
         sat: 0,
     };
 }
@@ -304,9 +327,11 @@ fn diagram(design: &Design, mode: Mode) -> Result<Compiled> {
         d.sum(vec![(1.0, e), (1.0, qe)])
     };
     // eq. (35): u2 = r2 + (q/G2) d̂, switched off in the uncompensated runs
+    // (the compensator at rest) and before a declaration (running, unused).
     let gate = if mode.compensate { 1.0 } else { 0.0 };
+    let feed = if mode.compensate || mode.standby { 1.0 } else { 0.0 };
     let ks = ss(&design.compensator, "q")?;
-    let (k, _) = d.block(ks.clone(), zeros(&ks), vec![(gate, d_hat)]);
+    let (k, _) = d.block(ks.clone(), zeros(&ks), vec![(feed, d_hat)]);
     d.define(u2, vec![(1.0, r2), (gate, k)]);
     let lost = d.sum(lost.unwrap_or_else(|| vec![(1.0, shadow), (-output, actual)]));
     let wires = Wires {
@@ -340,7 +365,7 @@ impl System {
         } else {
             "q"
         };
-        let count = if design.scenario.u2_limit.is_some() { 12 } else { 4 };
+        let count = if design.scenario.u2_limit.is_some() { 3 * PER_SAT } else { PER_SAT };
         for i in 0..count {
             let mode = Mode::from_index(i);
             let (d, w, j, x, f) = diagram(design, mode)?;

@@ -93,6 +93,10 @@ struct Runs {
     fault_time: Option<f64>,
     /// Intervals with the actuator at its limit (fault run).
     saturated: Vec<(f64, f64)>,
+    /// The detector's declarations (fault run).
+    declarations: Vec<f64>,
+    /// y of the fault run under the other compensation policy (with a detector).
+    other: Option<Vec<f64>>,
 }
 
 /// The linear runs: the fault at a fixed time, the mode known in advance; the
@@ -166,6 +170,8 @@ fn linear_runs(design: &Design, sys: &System) -> Runs {
         u2_after_fault,
         fault_time: (tf < sc.t_end).then_some(tf),
         saturated: Vec::new(),
+        declarations: Vec::new(),
+        other: None,
     }
 }
 
@@ -178,6 +184,10 @@ fn hybrid_runs(design: &Design, sys: &System) -> Result<Runs> {
     let dt = sc.dt;
     let w = sys.wires;
     let limit = sc.u2_limit;
+    let detect = sc.detect_threshold.map(|h| (h, sc.detect_dwell));
+    let on_detection = sc.compensate == crate::scenario::Compensate::OnDetection;
+    let start = if on_detection { Mode::HEALTHY_STANDBY } else { Mode::HEALTHY };
+    let policy = |fault, repair, detect, on_detection| Policy { fault, repair, limit, detect, on_detection };
     let fault = match design.condition {
         // A condition on time is a fixed time, exactly (the first t > level is level+).
         Some(c) if c.signal == crate::condition::Watched::T && c.above => {
@@ -200,16 +210,26 @@ fn hybrid_runs(design: &Design, sys: &System) -> Result<Runs> {
         let mut outs: Vec<&mut Vec<f64>> = out.iter_mut().map(|v| &mut **v).collect();
         let mut applied = Vec::with_capacity(n);
         outs.push(&mut applied);
-        let found = run(sys, Mode::HEALTHY, Policy { fault, repair: sc.repair_time, limit }, n, dt, &sigs, &mut outs)?;
+        let found = run(sys, start, policy(fault, sc.repair_time, detect, on_detection), n, dt, &sigs, &mut outs)?;
         tr.u2_applied = applied;
         found
+    };
+    // The other compensation policy, for the comparison of the two.
+    let other = match detect {
+        Some(_) => {
+            let mut y = Vec::with_capacity(n);
+            let other_start = if on_detection { Mode::HEALTHY } else { Mode::HEALTHY_STANDBY };
+            run(sys, other_start, policy(fault, sc.repair_time, detect, !on_detection), n, dt, &[w.y], &mut [&mut y])?;
+            Some(y)
+        }
+        None => None,
     };
     let tf = found.fault_time;
     let fixed = tf.map_or(FaultAt::Never, FaultAt::Time);
     run(
         sys,
         Mode::HEALTHY,
-        Policy { fault: FaultAt::Never, repair: None, limit },
+        policy(FaultAt::Never, None, None, false),
         n,
         dt,
         &[w.y, w.d_hat],
@@ -218,7 +238,7 @@ fn hybrid_runs(design: &Design, sys: &System) -> Result<Runs> {
     run(
         sys,
         Mode::HEALTHY_UNCOMPENSATED,
-        Policy { fault: fixed, repair: sc.repair_time, limit },
+        policy(fixed, sc.repair_time, None, false),
         n,
         dt,
         &[w.y],
@@ -227,7 +247,7 @@ fn hybrid_runs(design: &Design, sys: &System) -> Result<Runs> {
     run(
         sys,
         Mode::HEALTHY,
-        Policy { fault: FaultAt::FromStart, repair: None, limit },
+        policy(FaultAt::FromStart, None, None, false),
         n,
         dt,
         &[w.d_hat],
@@ -243,6 +263,8 @@ fn hybrid_runs(design: &Design, sys: &System) -> Result<Runs> {
         u2_after_fault: found.u2_after_fault,
         fault_time: tf,
         saturated: found.saturated,
+        declarations: found.declarations,
+        other,
     })
 }
 
@@ -251,7 +273,7 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
     if let Some(e) = sc.check_numbers().into_iter().next() {
         return Err(e);
     }
-    let runs = if sc.u2_limit.is_some() || design.condition.is_some() {
+    let runs = if sc.u2_limit.is_some() || design.condition.is_some() || sc.detect_threshold.is_some() {
         hybrid_runs(design, sys)?
     } else {
         linear_runs(design, sys)
@@ -262,6 +284,8 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
         u2_after_fault,
         fault_time,
         saturated,
+        declarations,
+        other,
     } = runs;
     tr.t = (0..tr.y.len()).map(|k| k as f64 * sc.dt).collect();
     tr.u1 = tr.r1.clone();
@@ -306,6 +330,37 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
     }
     if sc.u2_limit.is_some() {
         metrics.saturated_time = Some(saturated.iter().map(|(a, b)| b - a).sum());
+    }
+    if sc.detect_threshold.is_some() {
+        let tf = fault_time.unwrap_or(f64::INFINITY);
+        // A declaration at t_f itself follows the fault's jump of d̂ (the fault
+        // acts for t > t_f, the detector sees the right limit): a detection.
+        let detected = declarations.iter().copied().find(|&t| t >= tf);
+        let largest = |y: &[f64]| {
+            y.iter()
+                .zip(&traces.y_nominal)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max)
+        };
+        let (always, on_det) = match (&other, sc.compensate) {
+            (Some(o), crate::scenario::Compensate::Always) => (largest(&traces.y), largest(o)),
+            (Some(o), _) => (largest(o), largest(&traces.y)),
+            (None, _) => (largest(&traces.y), largest(&traces.y)),
+        };
+        metrics.detection = Some(super::metrics::Detection {
+            detection_time: detected,
+            detection_delay: detected.map(|t| t - tf),
+            false_alarms: declarations.iter().filter(|&&t| t < tf).count(),
+            declarations: declarations.clone(),
+            max_error_always: always,
+            max_error_on_detection: on_det,
+        });
+        if fault_time.is_some() && detected.is_none() {
+            warnings.push(Warning {
+                field: "detect_threshold".into(),
+                message: "the detector never declared the fault: |d̂| stays below the threshold, or not for the dwell".into(),
+            });
+        }
     }
     let mut poles = |mode: Mode, name: &str| {
         sys.loop_poles(mode).unwrap_or_else(|| {

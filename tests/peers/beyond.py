@@ -36,6 +36,10 @@ class Case:
     limit: float = None
     commanded: bool = False
     when: tuple = None  # (signal, above, level)
+    detect: tuple = None  # (threshold H, dwell D)
+    on_detection: bool = False
+    flags_extra: list = field(default_factory=list)
+    plant_g1: tuple = None
     t_end: float = 20.0
     dt: float = 0.001
     g1: tuple = cc.PAPER_G1
@@ -64,6 +68,15 @@ CASES = [
     Case("triggered", "the fault when y > 0.9 (about 1.196 s), repaired at 6 s, t_end 8",
          ["--fault-when", "y > 0.9", "--repair-time", "6", "--t-end", "8"],
          when=("y", True, 0.9), repair=6.0, t_end=8.0),
+    Case("detect_always", "a detector |d_hat| > 0.1 for 0.05 s, compensating always, plant 1 off the model (false alarms)",
+         ["--detect-threshold", "0.1", "--detect-dwell", "0.05", "--plant-g1", "1.2(s+3)/((s+1)(s+2))", "--t-end", "14"],
+         detect=(0.1, 0.05), plant_g1=(cc.P(1.2, [1, 3]), cc.P([1, 1], [1, 2])), t_end=14.0,
+         traces=["y", "d_hat", "u2", "g2u2", "lost"]),
+    Case("detect_on_detection", "the same detector switching the compensator on at its first declaration",
+         ["--detect-threshold", "0.1", "--detect-dwell", "0.05", "--compensate", "on-detection", "--fault-time", "9.9999",
+          "--t-end", "14"],
+         detect=(0.1, 0.05), on_detection=True, t_f=9.9999, t_end=14.0,
+         traces=["y", "d_hat", "u2", "g2u2", "lost"]),
 ]
 BY_NAME = {c.name: c for c in CASES}
 
@@ -86,7 +99,8 @@ def loop(c, faulted, compensate, sat):
     add = 1.0 if faulted and c.kind in ("stuck", "bias", "drift") else 0.0
     blocks = [
         ct.summing_junction(inputs=["r1"], output="u1", name="s_u1"),
-        tf(c.g1, "u1", "y1", "G1"),
+        tf(c.plant_g1 or c.g1, "u1", "y1", "G1"),
+        tf(c.g1, "u1", "y1m", "G1_model"),
         gain(keep, "y1", "y1k", "keep"),
         gain(add, "off", "offk", "add"),
         ct.summing_junction(inputs=["y1k", "offk"], output="y1o", name="s_arrive"),
@@ -95,7 +109,7 @@ def loop(c, faulted, compensate, sat):
         tf(c.g2, "u2a", "y2", "G2_plant"),
         tf(c.g2, "u2" if c.commanded else "u2a", "y2m", "G2_model"),
         ct.summing_junction(inputs=["y1o", "y2"], output="y", name="s_y"),
-        ct.summing_junction(inputs=["y1", "y2m", "-y"], output="dh", name="s_e"),
+        ct.summing_junction(inputs=["y1m", "y2m", "-y"], output="dh", name="s_e"),
         tf(k, "dh", "uc", "K"),
         gain(1.0 if compensate else 0.0, "uc", "ucg", "switch"),
         ct.summing_junction(inputs=["r2", "ucg"], output="u2", name="s_u2"),
@@ -109,19 +123,32 @@ def r(t):
     return np.array([np.sin(cc.W * t), np.sin(cc.W * t)])
 
 
-def run(c, ts, fault, compensate, repair):
+def run(c, ts, fault, compensate, repair, detecting=False):
     """The SIGNALS at ts; fault: a time, None (never), -inf (from the start) or 'when'."""
     modes = {}
 
     def mode(f, sat):
-        key = (f, sat)
+        key = (f, sat, st["comp"])
         if key not in modes:
-            modes[key] = loop(c, f, compensate, sat)
+            modes[key] = loop(c, f, st["comp"], sat)
         return modes[key]
 
-    n = mode(False, 0)[0].shape[0]
+    detect = c.detect if detecting else None
     st = {"f": fault == -np.inf, "sat": 0, "tf": 0.0 if fault == -np.inf else None,
-          "hold": 0.0, "repaired": False}
+          "hold": 0.0, "repaired": False, "above": None, "declared": [],
+          "comp": bool(compensate) and not (detect and c.on_detection)}
+    n = mode(False, 0)[0].shape[0]
+
+    def declare(t):
+        st["above"] = (st["above"][0], st["above"][1], True)
+        st["declared"].append(t)
+        if c.on_detection:
+            st["comp"] = True
+
+    def rise(t, side):
+        st["above"] = (t, side, False)
+        if detect[1] <= 0:
+            declare(t)
 
     def inputs(t):
         usat = st["sat"] * c.limit if st["sat"] else 0.0
@@ -146,6 +173,14 @@ def run(c, ts, fault, compensate, repair):
         """The mode at the right limit after a discrete change."""
         for _ in range(4):
             changed = False
+            if detect:
+                v = sig(t, z, "dh")
+                if st["above"] is None and abs(v) > detect[0]:
+                    rise(t, 1 if v > 0 else -1)
+                    changed = True
+                elif st["above"] is not None and st["above"][1] * v <= detect[0]:
+                    st["above"] = None
+                    changed = True
             if fault == "when" and st["tf"] is None:
                 name, above, level = c.when
                 v = sig(t, z, name)
@@ -181,6 +216,14 @@ def run(c, ts, fault, compensate, repair):
                 g.append((lambda t, z: u - sig(t, z, "u2"), ("sat", 0)))
             else:
                 g.append((lambda t, z: sig(t, z, "u2") + u, ("sat", 0)))
+        if detect:
+            h = detect[0]
+            if st["above"] is None:
+                g.append((lambda t, z: sig(t, z, "dh") - h, ("above", 1)))
+                g.append((lambda t, z: -h - sig(t, z, "dh"), ("above", -1)))
+            else:
+                side = st["above"][1]
+                g.append((lambda t, z: h - side * sig(t, z, "dh"), ("below", None)))
         if fault == "when" and st["tf"] is None:
             name, above, level = c.when
             g.append((lambda t, z: (1 if above else -1) * (sig(t, z, name) - level), ("fault", None)))
@@ -192,11 +235,16 @@ def run(c, ts, fault, compensate, repair):
     done_set = set()
 
     def done(s):
+        if s[0] == "dwell":
+            return False
         if s[0] == "repair":
             return st["repaired"] or not st["f"] or s[1] <= st["tf"]
         return s[0] in done_set
 
     def act(s, t, z):
+        if s[0] == "dwell":
+            declare(t)
+            return
         if s[0] == "fault":
             start_fault(t, z)
             done_set.add("fault")
@@ -213,7 +261,8 @@ def run(c, ts, fault, compensate, repair):
     for k, tk in enumerate(ts):
         if k > 0:
             while t < tk:
-                nexts = [s for s in scheduled if t < s[1] < tk and not done(s)]
+                dwell = [("dwell", st["above"][0] + detect[1])] if detect and st["above"] and not st["above"][2] else []
+                nexts = [s for s in scheduled + dwell if t < s[1] < tk and not done(s)]
                 stop = min([s[1] for s in nexts], default=tk)
                 A, B, _, _ = mode(st["f"], st["sat"])
                 gs = guards()
@@ -245,6 +294,10 @@ def run(c, ts, fault, compensate, repair):
                         print("event", what, arg, te, "from sat", st["sat"], "u2", sig(te, z, "u2"))
                     if what == "sat":
                         st["sat"] = arg
+                    elif what == "above":
+                        rise(t, arg)
+                    elif what == "below":
+                        st["above"] = None
                     else:
                         start_fault(t, z)
                     settle(t, z)
@@ -255,7 +308,8 @@ def run(c, ts, fault, compensate, repair):
                         act(s, t, z)
                 settle(t, z)
         record[k] = out(tk, z)
-        for s in scheduled:
+        dwell = [("dwell", st["above"][0] + detect[1])] if detect and st["above"] and not st["above"][2] else []
+        for s in scheduled + dwell:
             if s[1] == tk and not done(s):
                 act(s, tk, z)
                 settle(tk, z)
@@ -265,7 +319,7 @@ def run(c, ts, fault, compensate, repair):
 
 def reference(c, ts):
     fault = "when" if c.when else float(c.t_f)
-    fault_run, st = run(c, ts, fault, True, c.repair)
+    fault_run, st = run(c, ts, fault, True, c.repair, detecting=True)
     tf = st["tf"]
     fixed = float(tf) if tf is not None else None
     nominal, _ = run(c, ts, None, True, None)
@@ -275,13 +329,13 @@ def reference(c, ts):
         "y": fault_run["y"], "d_hat": fault_run["dh"], "u2": fault_run["u2"], "u2_applied": fault_run["u2a"],
         "g2u2": fault_run["y2"], "lost": fault_run["lost"], "y_nominal": nominal["y"],
         "d_hat_normal": nominal["dh"], "y_uncompensated": unc["y"], "d_hat_broken": broken["dh"],
-    }, tf
+    }, tf, st["declared"]
 
 
 def compare(c, ftc):
     got = cc.simulate(c, ftc)
     ts = np.arange(int(round(c.t_end / c.dt)) + 1) * c.dt
-    want, tf = reference(c, ts)
+    want, tf, declared = reference(c, ts)
     result = {}
     for trace in c.traces:
         g = np.asarray(got.get(trace, []), float)
@@ -290,11 +344,17 @@ def compare(c, ftc):
             result[trace] = (np.inf, 0.0)
             continue
         result[trace] = (float(np.max(np.abs(g - ref))), cc.BOUND * max(1.0, float(np.max(np.abs(ref)))))
-    if c.when:
+    if c.when or c.detect:
         import json, subprocess
         rep = subprocess.run([ftc, "report", *c.flags], capture_output=True, text=True, check=True)
-        found = json.loads(rep.stdout)["metrics"].get("triggered_fault_time")
-        result["trigger_time"] = (abs(found - tf) if found is not None and tf is not None else np.inf, 1e-12 * max(1.0, tf or 1.0))
+        metrics = json.loads(rep.stdout)["metrics"]
+        if c.when:
+            found = metrics.get("triggered_fault_time")
+            result["trigger_time"] = (abs(found - tf) if found is not None and tf is not None else np.inf, 1e-12 * max(1.0, tf or 1.0))
+        if c.detect:
+            got_d = (metrics.get("detection") or {}).get("declarations", [])
+            err = max((abs(a - b) for a, b in zip(got_d, declared)), default=0.0) if len(got_d) == len(declared) else np.inf
+            result["declarations"] = (err, 1e-12 * c.t_end)
     return result
 
 
