@@ -258,7 +258,7 @@ fn run(args: &[String], out: &mut dyn Write) -> Result<(), ExitCode> {
             let d = design(&o.scenario)?;
             let sim = simulate::simulate(&d).map_err(|e| fail(&e, None))?;
             if format == "csv" {
-                put(out.write_all(sim.traces.to_csv().as_bytes()))?;
+                put(out.write_all(sim.traces.to_csv_with(sim.csv_extra()).as_bytes()))?;
             } else {
                 put_json(out, &sim.traces, false)?;
             }

@@ -261,7 +261,7 @@ impl Design {
                 message,
             })
         };
-        if sc.fault_time > sc.t_end {
+        if sc.fault_time > sc.t_end && sc.fault_when.trim().is_empty() {
             warn(
                 "fault_time",
                 format!(
@@ -356,6 +356,18 @@ impl Design {
             warn(
                 "fault_value",
                 format!("the fault value is 0: a {} of 0 changes nothing", sc.fault_mode.name()),
+            );
+        }
+        if sc.u2_limit.is_none() && sc.estimator_input == crate::scenario::EstimatorInput::Commanded {
+            warn(
+                "estimator_input",
+                "without a u2 limit the commanded and the applied u2 are the same: set a limit to see the difference".into(),
+            );
+        }
+        if !sc.fault_when.trim().is_empty() && sc.fault_time != Scenario::default().fault_time {
+            warn(
+                "fault_time",
+                "the condition (fault when) sets the fault time: the fault time field is not used".into(),
             );
         }
         if sc.fault_value != 0.0 && !matches!(sc.fault_mode, FaultMode::Bias | FaultMode::Drift) {

@@ -85,6 +85,10 @@ struct Run<'s, 'a> {
     repaired: bool,
     switches: usize,
     found: Found,
+    /// Pieces per sample interval (see `pieces_for`).
+    pieces: usize,
+    /// The trigger may fire: not before the first sample is recorded.
+    armed: bool,
     sat_since: Option<f64>,
     /// |d̂| > H since then, on that side of zero (+1: d̂ > H, −1: d̂ < −H),
     /// and whether this episode has been declared already.
@@ -102,6 +106,31 @@ fn watched_sig(sys: &System, w: Watched) -> Option<Sig> {
         Watched::DHat => x.d_hat,
         Watched::T => return None,
     })
+}
+
+/// Most pieces a sample interval is cut into: beyond, the sample step is far
+/// too coarse for the loop's oscillations, which the run reports.
+const MAX_PIECES: usize = 64;
+
+/// Pieces per sample interval so that no signal of the loop has two extrema
+/// in one: a mode e^{(σ ± iω)t} turns every π/ω, so pieces of at most π/(2ω)
+/// over the fastest ω of any mode (reference generators included).
+fn pieces_for(sys: &System, dt: f64) -> usize {
+    let mut w: f64 = 0.0;
+    for i in 0..sys.mode_count() {
+        let m = &sys.lti(Mode::from_index(i)).m;
+        match crate::roots::eigenvalues(m.clone()) {
+            Some(ev) => w = ev.iter().fold(w, |a, l| a.max(l.im.abs())),
+            // No eigenvalues: the norm bounds every |λ|.
+            None => w = w.max(m.norm()),
+        }
+    }
+    let p = (2.0 * dt * w / std::f64::consts::PI).ceil();
+    if p.is_finite() && p >= 1.0 {
+        (p as usize).min(MAX_PIECES)
+    } else {
+        1
+    }
 }
 
 /// Records `sigs` at every sample 0..n of a run from t = 0 under `policy`.
@@ -124,6 +153,8 @@ pub(super) fn run(
         repaired: false,
         switches: 0,
         found: Found::default(),
+        pieces: pieces_for(sys, dt),
+        armed: false,
         sat_since: None,
         above: None,
     };
@@ -136,6 +167,12 @@ pub(super) fn run(
         let tk = k as f64 * dt;
         for (o, s) in out.iter_mut().zip(sigs) {
             o.push(r.st.value(*s));
+        }
+        if !r.armed {
+            // A condition that holds at t = 0 faults at 0, acting for t > 0 as a
+            // fault time of 0 does: the first sample shows the plant normal.
+            r.armed = true;
+            r.settle()?;
         }
         // A fault or repair exactly at a sample acts after it (the sample shows the left limit).
         r.scheduled_at(tk)?;
@@ -235,6 +272,10 @@ impl<'s, 'a> Run<'s, 'a> {
     }
 
     /// The guards of the current mode.
+    fn trigger_armed(&self) -> bool {
+        self.armed && self.fault_pending()
+    }
+
     fn guards(&self) -> Vec<Guard> {
         let mut g = Vec::new();
         let sys = self.st.sys;
@@ -264,7 +305,7 @@ impl<'s, 'a> Run<'s, 'a> {
                 }),
             }
         }
-        if let (FaultAt::When(c), true) = (self.policy.fault, self.fault_pending()) {
+        if let (FaultAt::When(c), true) = (self.policy.fault, self.trigger_armed()) {
             g.push(Guard {
                 sig: watched_sig(sys, c.signal),
                 sign: if c.above { 1.0 } else { -1.0 },
@@ -294,22 +335,54 @@ impl<'s, 'a> Run<'s, 'a> {
         }
     }
 
+    /// e^{Mτ} z for the current mode. Short steps (‖Mτ‖₁ ≤ 1, every root
+    /// search inside a piece of a non-stiff loop) sum the Taylor series on the
+    /// vector, terms until they vanish against z, instead of forming e^{Mτ}.
     fn state_after(&self, tau: f64) -> DVector<f64> {
-        expm(&self.st.sys.lti(self.st.mode).m, tau) * &self.st.z
+        let m = &self.st.sys.lti(self.st.mode).m;
+        let z = &self.st.z;
+        let norm = m.column_iter().map(|c| c.iter().map(|v| v.abs()).sum::<f64>()).fold(0.0, f64::max);
+        if !(norm * tau <= 1.0) {
+            return expm(m, tau) * z;
+        }
+        let scale = z.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let mut sum = z.clone();
+        let mut term = z.clone();
+        for k in 1..40 {
+            term = (m * term) * (tau / k as f64);
+            sum += &term;
+            let size = term.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            if size <= 1e-17 * scale {
+                break;
+            }
+        }
+        sum
     }
 
     /// Carries the state from now to `target` (a sample time), taking every
     /// scheduled event and every guard crossing on the way.
     fn advance(&mut self, target: f64, t_sample: f64) -> Result<()> {
+        // Pieces short enough that a guard has at most one extremum in each.
+        let m = self.pieces;
+        let h = self.dt / m as f64;
+        for j in 0..m {
+            let end = if j + 1 == m { target } else { t_sample + (j + 1) as f64 * h };
+            let start = t_sample + j as f64 * h;
+            self.advance_piece(start, end, h)?;
+        }
+        Ok(())
+    }
+
+    fn advance_piece(&mut self, start: f64, target: f64, h: f64) -> Result<()> {
         while self.st.t < target {
             let t0 = self.st.t;
             let next = self.next_scheduled(target);
             let tau = next - t0;
-            // A whole sample step from a sample: the cached e^{M dt}.
-            let z1 = if t0 == t_sample && next == target {
+            // A whole piece from its start: the cached e^{M h}.
+            let z1 = if t0 == start && next == target {
                 let i = self.st.mode.index();
                 if self.steps[i].is_none() {
-                    self.steps[i] = Some(expm(&self.st.sys.lti(self.st.mode).m, self.dt));
+                    self.steps[i] = Some(expm(&self.st.sys.lti(self.st.mode).m, h));
                 }
                 self.steps[i].as_ref().map(|e| e * &self.st.z).unwrap_or_else(|| self.st.z.clone())
             } else {
@@ -381,27 +454,47 @@ impl<'s, 'a> Run<'s, 'a> {
         let z0 = &self.st.z;
         let g0 = self.g_at(g, z0, t0);
         let g1 = self.g_at(g, z1, t0 + tau);
-        if g0 > 0.0 {
-            // Already past: a crossing the previous interval held inside two
-            // extrema. The switch is taken now, late by at most that interval.
+        // A level only touched (within rounding of the signal) is not crossed:
+        // sin t > 1 never fires, though a computed peak may round above 1.
+        // (The hybrid steps carry no anchors: rounding in a long run is about 1e-12.)
+        let touch = 1e-10 * g.level.abs().max(1.0);
+        if g0 > touch {
+            // Already past: a crossing the previous piece held inside two
+            // extrema. The switch is taken now, late by at most that piece.
             return Some(0.0);
         }
         let tol = 1e-13 * (t0 + tau).abs().max(self.dt);
-        let f = |s: f64| self.g_at(g, &self.state_after(s), t0 + s);
-        if g1 > 0.0 {
-            return Some(bracket(f, 0.0, tau, g0, g1, tol));
+        if g1 > touch {
+            return Some(newton(|s| self.taylor(g, s, 0), 0.0, tau, g0, g1, tol));
         }
         // No sign change: an extremum inside may still cross.
         let (d0, d1) = (self.g_rate(g, z0), self.g_rate(g, z1));
         if d0 > 0.0 && d1 < 0.0 {
-            let rate = |s: f64| -self.g_rate(g, &self.state_after(s));
-            let tm = bracket(rate, 0.0, tau, -d0, -d1, tol);
-            let gm = f(tm);
-            if gm > 0.0 {
-                return Some(bracket(f, 0.0, tm, g0, gm, tol));
+            let tm = newton(|s| { let (v, d) = self.taylor(g, s, 1); (-v, -d) }, 0.0, tau, -d0, -d1, tol);
+            let gm = self.taylor(g, tm, 0).0;
+            if gm > touch {
+                return Some(newton(|s| self.taylor(g, s, 0), 0.0, tm, g0, gm, tol));
             }
         }
         None
+    }
+
+    /// The guard's `order`-th and next derivative at τ ahead, from one e^{Mτ}.
+    fn taylor(&self, g: &Guard, tau: f64, order: usize) -> (f64, f64) {
+        let Some(sig) = g.sig else {
+            let t = self.st.t + tau;
+            return if order == 0 { (g.sign * (t - g.level), g.sign) } else { (g.sign, 0.0) };
+        };
+        let lti = self.st.sys.lti(self.st.mode);
+        let row = lti.s.row(sig.0);
+        let mut z = self.state_after(tau);
+        for _ in 0..order {
+            z = &lti.m * z;
+        }
+        let mz = &lti.m * &z;
+        let v = row.dot(&z.transpose());
+        let level = if order == 0 { g.level } else { 0.0 };
+        (g.sign * (v - level), g.sign * row.dot(&mz.transpose()))
     }
 
     fn switch(&mut self, to: Switch) -> Result<()> {
@@ -410,15 +503,15 @@ impl<'s, 'a> Run<'s, 'a> {
             return Err(Error::new(
                 ErrorKind::Limit,
                 format!(
-                    "the actuator switches in and out of its limit without end (over {MAX_SWITCHES} switches by t = {} s): \
-                     the loop slides along the limit; raise the u2 limit or read the applied u2 in the estimator",
+                    "over {MAX_SWITCHES} switches (saturation entries and exits, detector crossings) by t = {} s: \
+                     the run stops here; shorten the horizon, or raise the u2 limit or the detection threshold",
                     crate::tf::fmt_num(self.st.t)
                 ),
             )
             .in_field("u2_limit"));
         }
         match to {
-            Switch::Saturate(s) => self.set_sat(s),
+            Switch::Saturate(s) => self.set_sat(s)?,
             Switch::Fault => self.fault_now(),
             Switch::Above(side) => self.rise(side),
             Switch::Below => self.above = None,
@@ -435,8 +528,20 @@ impl<'s, 'a> Run<'s, 'a> {
         }
     }
 
-    fn set_sat(&mut self, s: i8) {
+    fn set_sat(&mut self, s: i8) -> Result<()> {
         let t = self.st.t;
+        let mut next = self.st.mode;
+        next.sat = s;
+        if self.st.sys.is_ill_posed(next) {
+            return Err(Error::new(
+                ErrorKind::Design,
+                format!(
+                    "at t = {} s u2 reaches its limit, and with the actuator saturated the loop through the estimator's                      commanded u2 is ill-posed (q/G2 and G2 have direct terms whose product is 1); let the estimator read                      the applied u2, or make q or G2 strictly proper",
+                    crate::tf::fmt_num(t)
+                ),
+            )
+            .in_field("estimator_input"));
+        }
         if self.st.mode.sat == 0 && s != 0 {
             self.sat_since = Some(t);
         } else if self.st.mode.sat != 0 && s == 0 {
@@ -445,6 +550,7 @@ impl<'s, 'a> Run<'s, 'a> {
             }
         }
         self.st.mode.sat = s;
+        Ok(())
     }
 
     /// After a discrete change (a step, the fault, a switch): the mode that
@@ -455,7 +561,7 @@ impl<'s, 'a> Run<'s, 'a> {
         let mut flips = 0;
         for _ in 0..4 {
             let mut changed = false;
-            if let (FaultAt::When(c), true) = (self.policy.fault, self.fault_pending()) {
+            if let (FaultAt::When(c), true) = (self.policy.fault, self.trigger_armed()) {
                 let v = match watched_sig(self.st.sys, c.signal) {
                     Some(s) => self.st.value(s),
                     None => self.st.t,
@@ -489,14 +595,16 @@ impl<'s, 'a> Run<'s, 'a> {
                     s => s,
                 };
                 if want != self.st.mode.sat {
-                    self.set_sat(want);
+                    self.set_sat(want)?;
                     changed = true;
                     flips += 1;
                     if flips > 1 && want == entered {
                         return Err(Error::new(
                             ErrorKind::Limit,
                             format!(
-                                "at t = {} s the commanded u2 moves back inside the limit as soon as the actuator saturates, and out                                  again when it does not: the loop slides along the limit, which this simulator does not follow;                                  let the estimator read the applied u2 or raise the limit",
+                                "at t = {} s the commanded u2 moves back inside the limit as soon as the actuator saturates, and out \
+                                 again when it does not: the loop slides along the limit, which this simulator does not follow; \
+                                 let the estimator read the applied u2 or raise the limit",
                                 crate::tf::fmt_num(self.st.t)
                             ),
                         )
@@ -515,43 +623,41 @@ impl<'s, 'a> Run<'s, 'a> {
     }
 }
 
-/// A root of f on [a, b] with f(a) ≤ 0 < f(b), to `tol`: the Illinois variant
-/// of regula falsi, with bisection when it stalls; returns the end where f > 0.
-fn bracket(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64, mut fa: f64, mut fb: f64, tol: f64) -> f64 {
-    let mut side = 0i8;
-    for i in 0..200 {
+/// A root of f on [a, b] with f(a) ≤ 0 < f(b), to `tol`: Newton's method on
+/// the value and slope `f` returns, kept inside the bracket (bisection when a
+/// step leaves it); returns the end where f > 0, so the switch holds there.
+fn newton(f: impl Fn(f64) -> (f64, f64), mut a: f64, mut b: f64, fa: f64, fb: f64, tol: f64) -> f64 {
+    let mut x = if fb > fa { a - fa * (b - a) / (fb - fa) } else { 0.5 * (a + b) };
+    if !(x > a && x < b) {
+        x = 0.5 * (a + b);
+    }
+    for _ in 0..100 {
         if b - a <= tol {
             break;
         }
-        let mut c = if i % 8 == 7 || !(fb - fa).is_finite() || fb == fa {
-            0.5 * (a + b)
-        } else {
-            (a * fb - b * fa) / (fb - fa)
-        };
-        if !(c > a && c < b) {
-            c = 0.5 * (a + b);
-        }
-        let fc = f(c);
-        if !fc.is_finite() {
-            b = c;
-            fb = f64::MAX;
+        let (fx, dx) = f(x);
+        if !fx.is_finite() {
+            b = x;
+            x = 0.5 * (a + b);
             continue;
         }
-        if fc > 0.0 {
-            b = c;
-            fb = fc;
-            if side == 1 {
-                fa *= 0.5;
-            }
-            side = 1;
+        if fx > 0.0 {
+            b = x;
         } else {
-            a = c;
-            fa = fc;
-            if side == -1 {
-                fb *= 0.5;
-            }
-            side = -1;
+            a = x;
         }
+        let mut next = x - fx / dx;
+        if !(next > a && next < b) {
+            next = 0.5 * (a + b);
+        }
+        // Converged: a probe just across the root closes the bracket.
+        if (next - x).abs() < 0.5 * tol {
+            next = if fx > 0.0 { x - tol } else { x + tol };
+            if !(next > a && next < b) {
+                next = 0.5 * (a + b);
+            }
+        }
+        x = next;
     }
     b
 }

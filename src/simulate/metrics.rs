@@ -56,6 +56,7 @@ pub(super) fn metrics(
     kf: usize,
     fault_time: Option<f64>,
     u2_after_fault: Option<f64>,
+    linear: bool,
 ) -> Metrics {
     let n = tr.t.len();
     let after = kf + 1..n;
@@ -88,9 +89,7 @@ pub(super) fn metrics(
             if !design.mismatch_g1()
                 && !design.mismatch_g2()
                 && sc.fault_mode.is_loss()
-                && sc.repair_time.is_none()
-                && sc.u2_limit.is_none()
-                && sc.compensate == crate::scenario::Compensate::Always =>
+                && linear =>
         {
             let q = design.q.freq_response(w);
             let qq = design.q_est.freq_response(w);

@@ -145,6 +145,8 @@ pub struct System {
     exo: Vec<usize>,
     /// What the fault does to the state at its instant (stuck, bias, drift).
     on_fault: Vec<(usize, FaultAction)>,
+    /// Saturated modes whose loop is ill-posed (their slots hold a linear mode).
+    ill_posed: Vec<usize>,
 }
 
 /// A state set when the fault begins.
@@ -359,6 +361,7 @@ impl System {
         let mut jumps = Vec::new();
         let mut exo = Vec::new();
         let mut on_fault = Vec::new();
+        let mut ill_posed = Vec::new();
         // An ill-posed loop runs through q's and the plants' direct feedthroughs.
         let field = if design.mismatch_g2() {
             "plant_g2"
@@ -369,7 +372,17 @@ impl System {
         for i in 0..count {
             let mode = Mode::from_index(i);
             let (d, w, j, x, f) = diagram(design, mode)?;
-            modes.push(d.compile().map_err(|e| e.in_field(field))?);
+            match d.compile() {
+                Ok(lti) => modes.push(lti),
+                // A saturated mode may be ill-posed alone (the estimator reading
+                // the commanded u2 through biproper blocks): an error only if a
+                // run enters it; its slot holds the linear mode, never stepped.
+                Err(_) if mode.sat != 0 => {
+                    ill_posed.push(i);
+                    modes.push(modes[i % PER_SAT].clone());
+                }
+                Err(e) => return Err(e.in_field(field)),
+            }
             wires = Some(w);
             jumps = j;
             exo = x;
@@ -382,7 +395,17 @@ impl System {
             jumps,
             exo,
             on_fault,
+            ill_posed,
         })
+    }
+
+    pub(super) fn mode_count(&self) -> usize {
+        self.modes.len()
+    }
+
+    /// Whether a mode's loop has no solution (a saturated mode only).
+    pub(super) fn is_ill_posed(&self, mode: Mode) -> bool {
+        self.ill_posed.contains(&mode.index())
     }
 
     pub fn states(&self) -> usize {

@@ -29,6 +29,20 @@ pub struct Outcome {
     pub saturated: Vec<(f64, f64)>,
     /// When the fault happened within the horizon (the fixed time or the trigger's).
     pub fault_time: Option<f64>,
+    /// The actuator has a limit.
+    pub limited: bool,
+}
+
+impl Outcome {
+    /// The CSV columns beyond the standard ones this run has: the applied u2
+    /// when the actuator has a limit.
+    pub fn csv_extra(&self) -> &'static [&'static str] {
+        if self.limited {
+            &["u2_applied"]
+        } else {
+            &[]
+        }
+    }
 }
 
 /// Index of the last grid point k dt ≤ t; saturates for t far beyond any
@@ -315,7 +329,23 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
         .in_field("t_end"));
     }
     let mut warnings = design.warnings.clone();
-    let mut metrics = metrics(design, &traces, kf, fault_time, u2_after_fault);
+    // The steady-state prediction needs the loop linear after the fault.
+    let linear = saturated.is_empty()
+        && sc.repair_time.is_none()
+        && sc.compensate == crate::scenario::Compensate::Always;
+    let mut metrics = metrics(design, &traces, kf, fault_time, u2_after_fault, linear);
+    if let (Some(r), Some(tf), true) = (sc.repair_time, fault_time, design.condition.is_some()) {
+        if r <= tf {
+            warnings.push(Warning {
+                field: "repair_time".into(),
+                message: format!(
+                    "the repair time ({} s) is not after the triggered fault ({} s): the fault is never repaired",
+                    crate::tf::fmt_num(r),
+                    crate::tf::fmt_num(tf)
+                ),
+            });
+        }
+    }
     if design.condition.is_some() {
         metrics.triggered_fault_time = fault_time;
         if fault_time.is_none() {
@@ -329,7 +359,7 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
         }
     }
     if sc.u2_limit.is_some() {
-        metrics.saturated_time = Some(saturated.iter().map(|(a, b)| b - a).sum());
+        metrics.saturated_time = Some(saturated.iter().fold(0.0, |s, (a, b)| s + (b - a)));
     }
     if sc.detect_threshold.is_some() {
         let tf = fault_time.unwrap_or(f64::INFINITY);
@@ -421,5 +451,6 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
         states: sys.states(),
         saturated,
         fault_time,
+        limited: sc.u2_limit.is_some(),
     })
 }

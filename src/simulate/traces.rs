@@ -86,12 +86,19 @@ impl Traces {
 
     /// CSV with the header [`CSV_COLUMNS`]; every value in shortest round-trip form.
     pub fn to_csv(&self) -> String {
-        let cols: Vec<&[f64]> = CSV_COLUMNS
+        self.to_csv_with(&[])
+    }
+
+    /// The CSV with `extra` columns after the standard ones (u2_applied when
+    /// the actuator has a limit).
+    pub fn to_csv_with(&self, extra: &[&str]) -> String {
+        let names: Vec<&str> = CSV_COLUMNS.iter().chain(extra).copied().collect();
+        let cols: Vec<&[f64]> = names
             .iter()
             .map(|c| self.column(c).unwrap_or(&[]))
             .collect();
         let mut s = String::with_capacity(self.t.len() * 200);
-        s.push_str(&CSV_COLUMNS.join(","));
+        s.push_str(&names.join(","));
         s.push('\n');
         for k in 0..self.t.len() {
             for (i, c) in cols.iter().enumerate() {

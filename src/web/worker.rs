@@ -120,7 +120,7 @@ pub fn worker_message(msg: JsValue) {
             let text = HANDLES.with(|h| {
                 h.borrow()
                     .get(&handle)
-                    .and_then(|s| s.last.as_ref().map(|(o, _)| o.traces.to_csv()))
+                    .and_then(|s| s.last.as_ref().map(|(o, _)| o.traces.to_csv_with(o.csv_extra())))
                     .unwrap_or_default()
             });
             let o = js_sys::Object::new();
