@@ -470,3 +470,31 @@ test("a mounted widget follows changes of its scenario attributes", async () => 
   assert.deepEqual(problems, []);
   await page.close();
 });
+
+test('beyond the ideal loop: a link opens its section, the trigger and the limit show in the metrics, a bad condition is marked on its field', async () => {
+  const { page, problems } = await open(context, base, '/app/#u2_limit=3&fault_when=y%20%3E%200.9&repair_time=15');
+  await framesAtLeast(page, '.ftc', 1);
+  assert.equal(await page.$eval('.ftc-advanced[data-section=beyond]', (d) => d.open), true, 'the section opens');
+  assert.equal(await page.$eval('.ftc-advanced[data-section=mismatch]', (d) => d.open), false);
+  const metrics = await page.textContent('.ftc-metrics');
+  assert.match(metrics, /fault triggered att = 1\.1957 s/);
+  assert.match(metrics, /time with u2 at its limit/);
+  // The fault kinds are in the fault-mode menu; choosing one redraws.
+  const before = await fingerprint(page, '.ftc');
+  const n = Number(await page.$eval('.ftc', (e) => e.getAttribute('data-frames')));
+  await page.getByLabel('Fault mode', { exact: true }).selectOption('stuck');
+  await framesAtLeast(page, '.ftc', n + 1);
+  await page.waitForFunction(() => document.querySelector('.ftc')?.getAttribute('data-busy') === '0');
+  assert.notEqual(await fingerprint(page, '.ftc'), before);
+  // A condition that names no signal: the message names the field and marks the word.
+  await edit(page, 'Fault when', 'yy > 0.9');
+  const msg = page.locator('.ftc-field[data-field=fault_when] .ftc-msg');
+  assert.match(await msg.textContent(), /'yy' is not a signal a condition can watch/);
+  assert.equal(await msg.locator('mark').textContent(), 'yy');
+  await edit(page, 'Fault when', 'y > 0.9');
+  assert.equal(await msg.textContent(), '');
+  await page.waitForTimeout(400);
+  assert.match(decodeURIComponent(new URL(page.url()).hash), /fault_mode=stuck/);
+  assert.deepEqual(problems, []);
+  await page.close();
+});
