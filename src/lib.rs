@@ -14,6 +14,7 @@ pub mod design;
 pub mod error;
 pub mod expr;
 pub mod plot;
+pub mod noise;
 pub mod poly;
 pub mod roots;
 pub mod scenario;

@@ -156,6 +156,18 @@ pub struct Scenario {
     pub detect_dwell: f64,
     #[serde(skip_serializing_if = "is_always")]
     pub compensate: Compensate,
+    /// RMS of the white Gaussian noise on the measured y; 0: none.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub noise_rms: f64,
+    #[serde(skip_serializing_if = "is_one")]
+    pub noise_seed: u64,
+    /// How long each noise value holds (a multiple of dt); none: dt.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub noise_dt: Option<f64>,
+}
+
+fn is_one(v: &u64) -> bool {
+    *v == 1
 }
 
 fn is_always(v: &Compensate) -> bool {
@@ -214,6 +226,9 @@ impl Default for Scenario {
             detect_threshold: None,
             detect_dwell: 0.0,
             compensate: Compensate::Always,
+            noise_rms: 0.0,
+            noise_seed: 1,
+            noise_dt: None,
         }
     }
 }
@@ -290,7 +305,7 @@ const fn with_choices(f: Field, choices: &'static [(&'static str, &'static str)]
 }
 
 /// Every field, in the order the page shows them.
-pub const FIELD_COUNT: usize = 21;
+pub const FIELD_COUNT: usize = 24;
 pub const FIELD_TABLE: [Field; FIELD_COUNT] = [
     field("g1", "G1(s)", "", "g1", "--g1", false),
     field("g2", "G2(s)", "", "g2", "--g2", false),
@@ -415,6 +430,25 @@ pub const FIELD_TABLE: [Field; FIELD_COUNT] = [
         ),
         Section::Beyond,
     ),
+    in_section(
+        field("noise_rms", "Noise RMS", "on the measured y; 0: none", "noise-rms", "--noise-rms", true),
+        Section::Beyond,
+    ),
+    in_section(
+        field("noise_seed", "Noise seed", "", "noise-seed", "--noise-seed", true),
+        Section::Beyond,
+    ),
+    in_section(
+        field(
+            "noise_dt",
+            "Noise step",
+            "s each value holds; empty: dt",
+            "noise-dt",
+            "--noise-dt",
+            true,
+        ),
+        Section::Beyond,
+    ),
 ];
 
 /// The keys of [`FIELD_TABLE`], in its order.
@@ -444,6 +478,11 @@ impl Scenario {
     }
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// Samples per noise value (the noise step over dt), with noise.
+    pub fn noise_every(&self) -> usize {
+        self.noise_dt.map_or(1, |tn| (tn / self.dt).round().max(1.0) as usize)
     }
 
     /// Number of samples on the grid 0, dt, 2dt, … ≤ t_end.
@@ -558,6 +597,30 @@ impl Scenario {
                 format!("the dwell must be a number of seconds, 0 or more, not {}", self.detect_dwell),
             ));
         }
+        if !(self.noise_rms.is_finite() && self.noise_rms >= 0.0) {
+            errs.push(limit(
+                "noise_rms",
+                format!("the noise RMS must be a number, 0 or more (0 is no noise), not {}", self.noise_rms),
+            ));
+        }
+        if let Some(tn) = self.noise_dt {
+            let ratio = tn / self.dt;
+            if !(tn.is_finite() && tn > 0.0) {
+                errs.push(limit(
+                    "noise_dt",
+                    format!("the noise step must be a positive number of seconds, or empty for the sample step, not {tn}"),
+                ));
+            } else if !(ratio.round() >= 1.0 && (ratio - ratio.round()).abs() <= 1e-9 * ratio) {
+                errs.push(limit(
+                    "noise_dt",
+                    format!(
+                        "the noise step ({tn} s) must be a whole multiple of the sample step ({} s), so the noise changes at samples; try {} s",
+                        self.dt,
+                        crate::tf::fmt_num(ratio.round().max(1.0) * self.dt)
+                    ),
+                ));
+            }
+        }
         if self.compensate == Compensate::OnDetection && self.detect_threshold.is_none() {
             errs.push(limit(
                 "compensate",
@@ -632,6 +695,9 @@ impl Scenario {
             "detect_threshold" => self.detect_threshold.map(|v| format!("{v}")).unwrap_or_default(),
             "detect_dwell" => format!("{}", self.detect_dwell),
             "compensate" => self.compensate.name().into(),
+            "noise_rms" => format!("{}", self.noise_rms),
+            "noise_seed" => format!("{}", self.noise_seed),
+            "noise_dt" => self.noise_dt.map(|v| format!("{v}")).unwrap_or_default(),
             _ => String::new(),
         }
     }
@@ -675,6 +741,18 @@ impl Scenario {
             "fault_when" => self.fault_when = value.into(),
             "detect_threshold" => self.detect_threshold = opt(value)?,
             "detect_dwell" => self.detect_dwell = num(value)?,
+            "noise_rms" => self.noise_rms = num(value)?,
+            "noise_dt" => self.noise_dt = opt(value)?,
+            "noise_seed" => {
+                self.noise_seed = value.trim().parse::<u64>().map_err(|_| {
+                    Error::at(
+                        ErrorKind::Syntax,
+                        (0, value.len()),
+                        format!("'{value}' is not a seed: use a whole number from 0 to 18446744073709551615"),
+                    )
+                    .in_field(field)
+                })?
+            }
             "compensate" => {
                 self.compensate = Compensate::parse(value.trim()).ok_or_else(|| {
                     Error::at(

@@ -134,15 +134,24 @@ fn pieces_for(sys: &System, dt: f64) -> usize {
 }
 
 /// Records `sigs` at every sample 0..n of a run from t = 0 under `policy`.
+/// Measurement noise for a run: the held values and how many samples each holds.
+#[derive(Clone, Copy)]
+pub(super) struct Noise<'v> {
+    pub values: &'v [f64],
+    pub every: usize,
+}
+
 pub(super) fn run(
     sys: &System,
     start: Mode,
     policy: Policy,
+    noise: Option<Noise>,
     n: usize,
     dt: f64,
     sigs: &[Sig],
     out: &mut [&mut Vec<f64>],
 ) -> Result<Found> {
+    let noise_state = sys.noise_state();
     let mut st = Stepper::new(sys, start);
     let mut r = Run {
         st: &mut st,
@@ -165,6 +174,13 @@ pub(super) fn run(
     r.settle()?;
     for k in 0..n {
         let tk = k as f64 * dt;
+        // The next noise value from this sample on (right-continuous, as a step).
+        if let (Some(nz), Some(noise)) = (noise_state, noise) {
+            if k % noise.every == 0 {
+                r.st.z[nz] = noise.values.get(k / noise.every).copied().unwrap_or(0.0);
+                r.settle()?;
+            }
+        }
         for (o, s) in out.iter_mut().zip(sigs) {
             o.push(r.st.value(*s));
         }

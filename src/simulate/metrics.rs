@@ -33,6 +33,21 @@ pub struct Metrics {
     /// The detector's findings, with a detector.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub detection: Option<Detection>,
+    /// The measurement noise's share of u2 and y after the fault, with noise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise: Option<NoiseStats>,
+}
+
+/// RMS after the fault of what the noise adds to u2 and y: measured (the run
+/// against the same run without noise) and predicted for held white noise (the
+/// discrete Lyapunov equation of the sampled loop); no prediction when the
+/// loop is not linear after the fault (a saturating actuator).
+#[derive(Clone, Debug, Default, Serialize, serde::Deserialize)]
+pub struct NoiseStats {
+    pub rms_u2_measured: f64,
+    pub rms_u2_predicted: Option<f64>,
+    pub rms_y_measured: f64,
+    pub rms_y_predicted: Option<f64>,
 }
 
 /// What the detector found: |d̂| > H held for the dwell, declared.
@@ -124,6 +139,7 @@ pub(super) fn metrics(
         triggered_fault_time: None,
         saturated_time: None,
         detection: None,
+        noise: None,
     }
 }
 

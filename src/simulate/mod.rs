@@ -17,6 +17,7 @@
 mod hybrid;
 mod kernel;
 mod metrics;
+mod noise_response;
 mod run;
 mod stepper;
 mod traces;
@@ -122,6 +123,8 @@ pub struct Wires {
     pub lost: Sig,
     /// The u2 plant 2 receives: clamp(u2, −U, U) with a limit, else u2.
     pub u2_applied: Sig,
+    /// The measurement noise added to y before the estimator, with noise.
+    pub noise: Option<Sig>,
 }
 
 impl Wires {
@@ -320,7 +323,16 @@ fn diagram(design: &Design, mode: Mode) -> Result<Compiled> {
         None => (d.sum(vec![(output, actual), (1.0, g2p)]), None),
     };
     // eq. (1) with Theorem 3.1's F1, F2: d̂ = (1+Q)(G1 u1 + G2 u2 - y)
-    let e = d.sum(vec![(1.0, g1m), (1.0, g2m), (-1.0, y)]);
+    // Measurement noise: a state held between samples, set at each noise step
+    // by the run (hybrid::run); the estimator reads y plus it.
+    let noise = (sc.noise_rms > 0.0).then(|| {
+        let (n, off) = free_block(&mut d, DMatrix::zeros(1, 1), DVector::from_element(1, 1.0));
+        exo.push(off);
+        n
+    });
+    let mut e_terms = vec![(1.0, g1m), (1.0, g2m), (-1.0, y)];
+    e_terms.extend(noise.map(|n| (-1.0, n)));
+    let e = d.sum(e_terms);
     let d_hat = if design.q_est.is_zero() {
         e
     } else {
@@ -347,6 +359,7 @@ fn diagram(design: &Design, mode: Mode) -> Result<Compiled> {
         g2u2: g2p,
         lost,
         u2_applied: applied,
+        noise,
     };
     // A step after the horizon never acts: dropped here, at no cost per sample.
     jumps.retain(|j| j.0 <= sc.t_end);
@@ -401,6 +414,18 @@ impl System {
 
     pub(super) fn mode_count(&self) -> usize {
         self.modes.len()
+    }
+
+    /// The state that holds the measurement noise, with noise.
+    pub(super) fn noise_state(&self) -> Option<usize> {
+        let sig = self.wires.noise?;
+        let row = self.modes[0].s.row(sig.0);
+        (0..row.len()).find(|&j| row[j] != 0.0)
+    }
+
+    /// The loop's states (reference generators, holds and the noise left out).
+    pub(super) fn loop_states(&self) -> Vec<usize> {
+        (0..self.states()).filter(|i| !self.exo.contains(i)).collect()
     }
 
     /// Whether a mode's loop has no solution (a saturated mode only).

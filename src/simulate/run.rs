@@ -31,16 +31,19 @@ pub struct Outcome {
     pub fault_time: Option<f64>,
     /// The actuator has a limit.
     pub limited: bool,
+    /// The measured y carries noise.
+    pub noisy: bool,
 }
 
 impl Outcome {
     /// The CSV columns beyond the standard ones this run has: the applied u2
     /// when the actuator has a limit.
     pub fn csv_extra(&self) -> &'static [&'static str] {
-        if self.limited {
-            &["u2_applied"]
-        } else {
-            &[]
+        match (self.limited, self.noisy) {
+            (true, true) => &["u2_applied", "noise"],
+            (true, false) => &["u2_applied"],
+            (false, true) => &["noise"],
+            (false, false) => &[],
         }
     }
 }
@@ -111,6 +114,8 @@ struct Runs {
     declarations: Vec<f64>,
     /// y of the fault run under the other compensation policy (with a detector).
     other: Option<Vec<f64>>,
+    /// RMS after the fault of the noise's share of u2 and of y, measured.
+    noise_share: Option<(f64, f64)>,
 }
 
 /// The linear runs: the fault at a fixed time, the mode known in advance; the
@@ -186,15 +191,24 @@ fn linear_runs(design: &Design, sys: &System) -> Runs {
         saturated: Vec::new(),
         declarations: Vec::new(),
         other: None,
+        noise_share: None,
     }
 }
 
 /// The runs with state-dependent switches (actuator limit, conditional
 /// trigger), each from t = 0 through hybrid::run.
 fn hybrid_runs(design: &Design, sys: &System) -> Result<Runs> {
-    use super::hybrid::{run, FaultAt, Policy};
+    use super::hybrid::{run, FaultAt, Noise, Policy};
     let sc = &design.scenario;
     let n = sc.samples();
+    // One noise sequence for every run of the scenario.
+    let every = sc.noise_every();
+    let values = if sc.noise_rms > 0.0 {
+        crate::noise::gaussian(sc.noise_seed, (n - 1) / every + 1, sc.noise_rms)
+    } else {
+        Vec::new()
+    };
+    let noise = (sc.noise_rms > 0.0).then_some(Noise { values: &values, every });
     let dt = sc.dt;
     let w = sys.wires;
     let limit = sc.u2_limit;
@@ -224,7 +238,7 @@ fn hybrid_runs(design: &Design, sys: &System) -> Result<Runs> {
         let mut outs: Vec<&mut Vec<f64>> = out.iter_mut().map(|v| &mut **v).collect();
         let mut applied = Vec::with_capacity(n);
         outs.push(&mut applied);
-        let found = run(sys, start, policy(fault, sc.repair_time, detect, on_detection), n, dt, &sigs, &mut outs)?;
+        let found = run(sys, start, policy(fault, sc.repair_time, detect, on_detection), noise, n, dt, &sigs, &mut outs)?;
         tr.u2_applied = applied;
         found
     };
@@ -233,7 +247,7 @@ fn hybrid_runs(design: &Design, sys: &System) -> Result<Runs> {
         Some(_) => {
             let mut y = Vec::with_capacity(n);
             let other_start = if on_detection { Mode::HEALTHY } else { Mode::HEALTHY_STANDBY };
-            run(sys, other_start, policy(fault, sc.repair_time, detect, !on_detection), n, dt, &[w.y], &mut [&mut y])?;
+            run(sys, other_start, policy(fault, sc.repair_time, detect, !on_detection), noise, n, dt, &[w.y], &mut [&mut y])?;
             Some(y)
         }
         None => None,
@@ -244,6 +258,7 @@ fn hybrid_runs(design: &Design, sys: &System) -> Result<Runs> {
         sys,
         Mode::HEALTHY,
         policy(FaultAt::Never, None, None, false),
+        noise,
         n,
         dt,
         &[w.y, w.d_hat],
@@ -253,6 +268,7 @@ fn hybrid_runs(design: &Design, sys: &System) -> Result<Runs> {
         sys,
         Mode::HEALTHY_UNCOMPENSATED,
         policy(fixed, sc.repair_time, None, false),
+        noise,
         n,
         dt,
         &[w.y],
@@ -262,6 +278,7 @@ fn hybrid_runs(design: &Design, sys: &System) -> Result<Runs> {
         sys,
         Mode::HEALTHY,
         policy(FaultAt::FromStart, None, None, false),
+        noise,
         n,
         dt,
         &[w.d_hat],
@@ -271,6 +288,23 @@ fn hybrid_runs(design: &Design, sys: &System) -> Result<Runs> {
         Some(t) => last_sample_at_or_before(t, dt).min(n - 1),
         None => n - 1,
     };
+    // The noise's own share: the fault run again without it, the trigger's time fixed.
+    let noise_share = match noise {
+        Some(_) => {
+            let (mut y, mut u2) = (Vec::with_capacity(n), Vec::with_capacity(n));
+            run(sys, start, policy(fixed, sc.repair_time, detect, on_detection), None, n, dt, &[w.y, w.u2], &mut [&mut y, &mut u2])?;
+            let rms = |a: &[f64], b: &[f64]| {
+                let after = (kf + 1).min(n)..n;
+                let cnt = after.len().max(1) as f64;
+                (after.map(|k| (a[k] - b[k]).powi(2)).sum::<f64>() / cnt).sqrt()
+            };
+            Some((rms(&tr.u2, &u2), rms(&tr.y, &y)))
+        }
+        None => None,
+    };
+    if noise.is_some() {
+        tr.noise = (0..n).map(|k| values[k / every]).collect();
+    }
     Ok(Runs {
         traces: tr,
         kf,
@@ -279,6 +313,7 @@ fn hybrid_runs(design: &Design, sys: &System) -> Result<Runs> {
         saturated: found.saturated,
         declarations: found.declarations,
         other,
+        noise_share,
     })
 }
 
@@ -287,7 +322,11 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
     if let Some(e) = sc.check_numbers().into_iter().next() {
         return Err(e);
     }
-    let runs = if sc.u2_limit.is_some() || design.condition.is_some() || sc.detect_threshold.is_some() {
+    let runs = if sc.u2_limit.is_some()
+        || design.condition.is_some()
+        || sc.detect_threshold.is_some()
+        || sc.noise_rms > 0.0
+    {
         hybrid_runs(design, sys)?
     } else {
         linear_runs(design, sys)
@@ -300,11 +339,15 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
         saturated,
         declarations,
         other,
+        noise_share,
     } = runs;
     tr.t = (0..tr.y.len()).map(|k| k as f64 * sc.dt).collect();
     tr.u1 = tr.r1.clone();
     if tr.u2_applied.is_empty() {
         tr.u2_applied = tr.u2.clone();
+    }
+    if tr.noise.is_empty() {
+        tr.noise = vec![0.0; tr.y.len()];
     }
     let dt = sc.dt;
     let traces = tr;
@@ -360,6 +403,17 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
     }
     if sc.u2_limit.is_some() {
         metrics.saturated_time = Some(saturated.iter().fold(0.0, |s, (a, b)| s + (b - a)));
+    }
+    if let Some((u2_measured, y_measured)) = noise_share {
+        let predicted = (linear || saturated.is_empty())
+            .then(|| super::noise_response::predict(sys, sc))
+            .flatten();
+        metrics.noise = Some(super::metrics::NoiseStats {
+            rms_u2_measured: u2_measured,
+            rms_y_measured: y_measured,
+            rms_u2_predicted: predicted.map(|p| p.0),
+            rms_y_predicted: predicted.map(|p| p.1),
+        });
     }
     if sc.detect_threshold.is_some() {
         let tf = fault_time.unwrap_or(f64::INFINITY);
@@ -452,5 +506,6 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
         saturated,
         fault_time,
         limited: sc.u2_limit.is_some(),
+        noisy: sc.noise_rms > 0.0,
     })
 }

@@ -24,10 +24,12 @@ pub struct Traces {
     pub d_hat_broken: Vec<f64>,
     /// The u2 plant 2 receives: clamp(u2, −U, U) with a limit, else u2.
     pub u2_applied: Vec<f64>,
+    /// The noise on the measured y (0 without noise).
+    pub noise: Vec<f64>,
 }
 
 /// Every trace's name: the CSV columns of `ftc simulate` first, in order.
-pub const ALL_COLUMNS: [&str; 15] = [
+pub const ALL_COLUMNS: [&str; 16] = [
     "t",
     "r1",
     "r2",
@@ -43,6 +45,7 @@ pub const ALL_COLUMNS: [&str; 15] = [
     "d_hat_normal",
     "d_hat_broken",
     "u2_applied",
+    "noise",
 ];
 
 /// The CSV columns of `ftc simulate`, in order.
@@ -80,6 +83,7 @@ impl Traces {
             "d_hat_normal" => &self.d_hat_normal,
             "d_hat_broken" => &self.d_hat_broken,
             "u2_applied" => &self.u2_applied,
+            "noise" => &self.noise,
             _ => return None,
         })
     }

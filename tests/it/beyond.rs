@@ -193,3 +193,84 @@ check! {
         }
     }
 }
+
+/// FNV-1a over the bits of a sequence.
+fn seq_hash(v: &[f64]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for x in v {
+        for b in x.to_bits().to_le_bytes() {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    h
+}
+
+check! {
+    fn the_noise_is_the_same_bits_natively_and_in_wasm() {
+        // One constant for both targets: the generator uses + − × ÷ √ only.
+        let v = ftc_playground::noise::gaussian(42, 10_000, 1.0);
+        assert_eq!(seq_hash(&v), NOISE_HASH);
+        // And it is Gaussian-like: mean ≈ 0, variance ≈ 1, a fourth moment ≈ 3.
+        let n = v.len() as f64;
+        let mean = v.iter().sum::<f64>() / n;
+        let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n;
+        let kurt = v.iter().map(|x| (x - mean).powi(4)).sum::<f64>() / n / (var * var);
+        assert!(mean.abs() < 0.03 && (var - 1.0).abs() < 0.04 && (kurt - 3.0).abs() < 0.2, "{mean} {var} {kurt}");
+        // The portable ln against the platform's, where both are exact enough.
+        for x in [1e-300, 1e-10, 0.1, 0.5, 0.7071, 0.99999, 1.0] {
+            let (a, b) = (ftc_playground::noise::portable_ln(x), x.ln());
+            assert!((a - b).abs() <= 4.0 * f64::EPSILON * b.abs().max(1.0), "ln {x}: {a} vs {b}");
+        }
+    }
+}
+const NOISE_HASH: u64 = 5349199060545575328;
+
+check! {
+    fn noisy_traces_agree_natively_and_in_wasm() {
+        // No sinusoid (whose last bits differ between the platforms' libm): a
+        // step reference, noise of RMS 0.05 held over 5 samples, a fault at 2.
+        let sc = with(&[
+            ("r1", "step(t-0.5)"), ("r2", "0.3"), ("noise_rms", "0.05"), ("noise_seed", "2026"),
+            ("noise_dt", "0.005"), ("fault_time", "2"), ("t_end", "4"),
+        ]);
+        let tr = run(&sc).traces;
+        let at = |k: usize| (tr.y[k], tr.u2[k], tr.d_hat[k]);
+        for (k, want) in NOISY {
+            let got = at(k);
+            for (g, w) in [(got.0, want.0), (got.1, want.1), (got.2, want.2)] {
+                assert!((g - w).abs() <= 1e-12 * w.abs().max(1.0), "sample {k}: {g} vs {w}");
+            }
+        }
+    }
+}
+/// (sample, (y, u2, d̂)) as the native build computed them (commit of issue 11's
+/// noise): the wasm build must agree to 1e-12.
+const NOISY: [(usize, (f64, f64, f64)); 9] = [
+    (0, (0.0, -5.4382857771837845, -0.05738285777183784)),
+    (1, (-0.005161150556081175, -4.908603329816553, -0.05738285777183784)),
+    (100, (-0.029074849174564443, 3.330300459645566, -0.02296578811326076)),
+    (1999, (1.1946897415654738, -1.830515509566991, 0.004389827199534036)),
+    (2000, (1.192982423955928, 0.21481910847506153, 0.022801704076223454)),
+    (2001, (0.21686229845035465, 98.17416492599024, 1.1018312179133)),
+    (2500, (1.3344363362641731, 5.352742066380102, 1.253861424099704)),
+    (3333, (1.4714232904492368, 11.080083986333563, 1.4432259453855405)),
+    (4000, (1.5277934726541917, 9.670011818784076, 1.4836071610524972)),
+];
+
+check! {
+    fn the_noise_share_matches_the_lyapunov_prediction() {
+        // 200 s of held white noise on the paper's example: the measured RMS of
+        // the noise's share in u2 and y within 5 % of the discrete Lyapunov
+        // prediction (q/G2's high-frequency gain of 100 makes u2's share large).
+        for (every, seed) in [("", "1"), ("0.01", "9")] {
+            let sc = with(&[("noise_rms", "0.01"), ("noise_seed", seed), ("noise_dt", every), ("t_end", "200")]);
+            let m = run(&sc).metrics.noise.expect("noise stats");
+            let (pu, py) = (m.rms_u2_predicted.unwrap(), m.rms_y_predicted.unwrap());
+            assert!((m.rms_u2_measured / pu - 1.0).abs() < 0.05, "u2 {} vs {pu}", m.rms_u2_measured);
+            assert!((m.rms_y_measured / py - 1.0).abs() < 0.05, "y {} vs {py}", m.rms_y_measured);
+            // Held white noise through a gain of about 100.
+            assert!(pu > 50.0 * 0.01 && pu < 150.0 * 0.01, "{pu}");
+        }
+    }
+}
