@@ -320,8 +320,10 @@ pub fn draw_layer<DB: DrawingBackend>(
     }
     // The fault time (fixed or found by the trigger) and the repair time, on
     // every figure over the fault run (Figures 2 and 3 have none).
+    let detected = o.metrics.detection.as_ref().and_then(|d| d.detection_time);
     let marks = [
         (o.fault_time, "fault", FAULT_),
+        (detected, "detected", RGBColor(120, 60, 170)),
         (
             sc.repair_time.filter(|&r| o.fault_time.is_some_and(|f| r > f)),
             "repair",

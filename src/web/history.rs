@@ -183,6 +183,18 @@ pub(super) const PRESETS: &[(&str, &[(&str, &str)])] = &[
         "Saturated actuator: estimator reads the command",
         &[("u2_limit", "3"), ("estimator_input", "commanded")],
     ),
+    (
+        "Noisy measurement: q/G2 amplifies it about 100 times",
+        &[("noise_rms", "0.01")],
+    ),
+    (
+        "Detection: compensate once |d̂| > 0.1 for 50 ms",
+        &[
+            ("detect_threshold", "0.1"),
+            ("detect_dwell", "0.05"),
+            ("compensate", "on-detection"),
+        ],
+    ),
 ];
 
 pub(super) fn apply_preset(id: usize, i: usize) {

@@ -214,6 +214,41 @@ pub(super) fn show_design(dom: &Dom, st: &mut State, out: &PanelData, notes: boo
                 },
             );
         }
+        if let Some(d) = &mm.detection {
+            row(
+                "detection",
+                match (d.detection_time, d.detection_delay) {
+                    (Some(t), Some(delay)) => format!(
+                        "declared at t_d = {} s, {} s after the fault; {} false alarm(s) before it",
+                        fmt(t),
+                        fmt(delay),
+                        d.false_alarms
+                    ),
+                    _ => format!("the fault was not declared; {} false alarm(s)", d.false_alarms),
+                },
+            );
+            row(
+                "largest |y − y_nominal|",
+                format!(
+                    "{} compensating always, {} compensating on detection",
+                    fmt(d.max_error_always),
+                    fmt(d.max_error_on_detection)
+                ),
+            );
+        }
+        if let Some(n) = &mm.noise {
+            let pred = |p: Option<f64>| p.map_or("no prediction (the loop saturates or is unstable)".to_string(), |p| format!("predicted {}", fmt(p)));
+            row(
+                "noise's share after the fault, RMS",
+                format!(
+                    "u2: measured {}, {}; y: measured {}, {}",
+                    fmt(n.rms_u2_measured),
+                    pred(n.rms_u2_predicted),
+                    fmt(n.rms_y_measured),
+                    pred(n.rms_y_predicted)
+                ),
+            );
+        }
         if let Some(t) = mm.saturated_time {
             row("time with u2 at its limit", format!("{} s", fmt(t)));
         }
