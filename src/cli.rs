@@ -20,6 +20,7 @@ const USAGE: &str = "usage:
   ftc report [FLAGS]                  design checks and metrics, as JSON
   ftc bench [FLAGS] [--reps N]        time the full re-simulation, as JSON
   ftc plot --figure N [--format svg|png] [--out FILE] [FLAGS]   a figure of the paper (2, 3, 4, 5 recovery, 6 u2)
+  ftc export --format python|matlab [--out FILE] [FLAGS]   a script that rebuilds the loop with python-control or MATLAB
 
 FLAGS (defaults: the paper's example; --flag VALUE or --flag=VALUE)
   --g1 E --g2 E --q E --Q E --r1 E --r2 E --fault-time T
@@ -94,6 +95,7 @@ fn own_flags(cmd: &str) -> &'static [&'static str] {
         "simulate" => &["format"],
         "bench" => &["reps"],
         "plot" => &["figure", "format", "out"],
+        "export" => &["format", "out"],
         _ => &[],
     }
 }
@@ -296,6 +298,31 @@ fn run(args: &[String], out: &mut dyn Write) -> Result<(), ExitCode> {
             crate::plot::write_file(&sim, &o.scenario, fig, &format, &path)
                 .map_err(|e| fail(&e, None))?;
             say(&format!("wrote {path}"));
+        }
+        "export" => {
+            let o = parse_flags(cmd, rest)?;
+            let d = design(&o.scenario)?;
+            let script = match o.format.as_deref() {
+                Some("python") => crate::export::python(&d),
+                Some("matlab") => crate::export::matlab(&d),
+                other => {
+                    return Err(usage_error(&format!(
+                        "export takes --format python or --format matlab, not {}",
+                        other.map_or("nothing".to_string(), |f| format!("'{f}'"))
+                    )))
+                }
+            }
+            .map_err(|e| fail(&e, None))?;
+            match &o.out {
+                Some(path) => {
+                    std::fs::write(path, script).map_err(|e| {
+                        say(&format!("error: cannot write {path}: {e}"));
+                        ExitCode::from(2)
+                    })?;
+                    say(&format!("wrote {path}"));
+                }
+                None => put(out.write_all(script.as_bytes()))?,
+            }
         }
         "help" | "--help" | "-h" => put(writeln!(out, "{USAGE}"))?,
         other => return Err(usage_error(&format!("unknown command '{other}'"))),

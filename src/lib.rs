@@ -12,6 +12,7 @@ pub mod bench;
 pub mod cli;
 pub mod design;
 pub mod error;
+pub mod export;
 pub mod expr;
 pub mod plot;
 pub mod noise;

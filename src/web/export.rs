@@ -1,5 +1,5 @@
-//! Downloads: the traces as CSV (from the worker), the scenario as JSON, a
-//! plot as PNG, and the link.
+//! Downloads: the traces as CSV and the python-control or MATLAB script (from
+//! the worker), the scenario as JSON, a plot as PNG, and the link.
 
 use super::*;
 
@@ -39,6 +39,20 @@ pub(super) fn export(id: usize, what: &str) {
                 let _ = js_sys::Reflect::set(&msg, &"kind".into(), &"csv".into());
                 let _ = js_sys::Reflect::set(&msg, &"handle".into(), &(id as u32).into());
                 st.csv_wanted = engine::post(&msg);
+            }
+        }
+        "python" | "matlab" => {
+            // Built in the worker, from the inputs as they are now.
+            let msg = js_sys::Object::new();
+            let set = |k: &str, v: &JsValue| {
+                let _ = js_sys::Reflect::set(&msg, &k.into(), v);
+            };
+            set("kind", &"script".into());
+            set("handle", &(id as u32).into());
+            set("format", &what.into());
+            set("texts", &serde_json::to_string(&st.texts).unwrap_or_default().into());
+            if engine::post(&msg).is_none() {
+                dom.status.set_text_content(Some("The simulator could not start: no script."));
             }
         }
         "json" => {

@@ -160,6 +160,15 @@ pub(super) fn on_reply(data: JsValue) {
                 }
             }
         }),
+        "script" if id >= 0.0 => with_instance(id as usize, |dom, _, _| {
+            let text = get(&data, "text").as_string().unwrap_or_default();
+            let format = get(&data, "format").as_string().unwrap_or_default();
+            match get(&data, "error").as_string() {
+                Some(e) => dom.status.set_text_content(Some(&format!("No script: {e}"))),
+                None if format == "matlab" => download_text(&text, "text/plain", "ftc_loop_script.m"),
+                None => download_text(&text, "text/x-python", "ftc_loop.py"),
+            }
+        }),
         "panic" => {
             let msg = get(&data, "message").as_string().unwrap_or_default();
             engine::restart();

@@ -297,6 +297,8 @@ pub(super) fn mount(
         for (name, what) in [
             ("Download CSV", "csv"),
             ("Download scenario JSON", "json"),
+            ("Export python-control script", "python"),
+            ("Export MATLAB script", "matlab"),
             ("Copy link", "link"),
         ] {
             let b = text(&doc, "button", "", name);

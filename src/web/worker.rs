@@ -130,6 +130,33 @@ pub fn worker_message(msg: JsValue) {
             set(&o, "text", &text.into());
             let _ = scope().post_message(&o);
         }
+        "script" => {
+            let texts: HashMap<String, String> = get(&msg, "texts")
+                .as_string()
+                .and_then(|t| serde_json::from_str(&t).ok())
+                .unwrap_or_default();
+            let format = get(&msg, "format").as_string().unwrap_or_default();
+            let script = scenario_from(&texts)
+                .and_then(|sc| Design::build(&sc))
+                .map_err(|errs| errs.first().map(|e| e.to_string()).unwrap_or_default())
+                .and_then(|d| {
+                    if format == "matlab" {
+                        crate::export::matlab(&d)
+                    } else {
+                        crate::export::python(&d)
+                    }
+                    .map_err(|e| e.to_string())
+                });
+            let o = js_sys::Object::new();
+            set(&o, "kind", &"script".into());
+            set(&o, "handle", &handle.into());
+            set(&o, "format", &format.into());
+            match script {
+                Ok(t) => set(&o, "text", &t.into()),
+                Err(e) => set(&o, "error", &e.into()),
+            }
+            let _ = scope().post_message(&o);
+        }
         "release" => {
             HANDLES.with(|h| h.borrow_mut().remove(&handle));
         }

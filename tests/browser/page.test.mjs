@@ -498,3 +498,25 @@ test('beyond the ideal loop: a link opens its section, the trigger and the limit
   assert.deepEqual(problems, []);
   await page.close();
 });
+
+test('the page exports the scenario as a python-control and a MATLAB script', async () => {
+  const { page, problems } = await open(context, base, '/app/#q=1/(0.05s%2B1)&fault_time=7');
+  await framesAtLeast(page, '.ftc', 1);
+  const fs = await import('node:fs');
+  for (const [button, name, needles] of [
+    ['Export python-control script', 'ftc_loop.py', ['ct.interconnect', 'ct.forced_response', 'T_F, T_END, DT = 7.0, 20.0, 0.001', 'q = ct.tf([20.0], [1.0, 20.0])']],
+    ['Export MATLAB script', 'ftc_loop_script.m', ['connect(', 'lsim(', 'T_F = 7.0;']],
+  ]) {
+    const [download] = await Promise.all([page.waitForEvent('download'), page.getByRole('button', { name: button }).click()]);
+    assert.equal(download.suggestedFilename(), name);
+    const text = fs.readFileSync(await download.path(), 'utf8');
+    for (const n of needles) assert.ok(text.includes(n), `${name} holds ${n}`);
+  }
+  // A scenario beyond the exported loop says which field stops the export.
+  await page.locator('.ftc-advanced[data-section=beyond] summary').click();
+  await edit(page, 'u2 limit', '5');
+  await page.getByRole('button', { name: 'Export python-control script' }).click();
+  await page.waitForFunction(() => /No script: u2_limit/.test(document.querySelector('.ftc-status')?.textContent || ''));
+  assert.deepEqual(problems, []);
+  await page.close();
+});

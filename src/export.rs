@@ -1,0 +1,340 @@
+//! Scripts that rebuild a scenario's loop with another tool's own functions:
+//! python-control (`tf`, `interconnect`, `forced_response`) and MATLAB's
+//! Control System Toolbox (`tf`, `connect`, `lsim`), and plot Figure 4.
+//! `ftc export --format python|matlab`, and the page's export buttons.
+//!
+//! The script simulates piece by piece between events (the fault, every
+//! reference step), from each piece's end state, so a step or the fault
+//! between samples is taken at its time; inside a piece the tool's own
+//! interpolation of the input holds (about 1e-7 here, the tool's accuracy).
+
+use crate::design::Design;
+use crate::error::{Error, ErrorKind, Result};
+use crate::scenario::{FaultMode, Scenario};
+use crate::signal::{Basis, Signal};
+use crate::tf::Tf;
+
+/// The fields a script cannot carry yet: the loop beyond the paper's.
+fn unsupported(sc: &Scenario) -> Option<(&'static str, &'static str)> {
+    let d = Scenario::default();
+    if !sc.fault_mode.is_loss() {
+        return Some(("fault_mode", "stuck, bias and drift faults"));
+    }
+    for (field, what) in [
+        ("repair_time", "a repair"),
+        ("fault_when", "a conditional trigger"),
+        ("u2_limit", "an actuator limit"),
+        ("detect_threshold", "a detector"),
+        ("noise_rms", "measurement noise"),
+    ] {
+        if sc.get(field) != d.get(field) {
+            return Some((field, what));
+        }
+    }
+    None
+}
+
+fn check(design: &Design) -> Result<()> {
+    match unsupported(&design.scenario) {
+        Some((field, what)) => Err(Error::new(
+            ErrorKind::Design,
+            format!(
+                "the script export rebuilds the paper's loop (output or actuator loss, any severity, mismatch, Q); \
+                 {what} is not exported yet: clear this field to export"
+            ),
+        )
+        .in_field(field)),
+        None => Ok(()),
+    }
+}
+
+fn list(v: &[f64]) -> String {
+    v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ")
+}
+
+/// The smooth part of a reference as an expression in `t`, in the syntax of
+/// the target (`np.` for numpy), and its steps.
+fn smooth(sig: &Signal, np: &str) -> (String, Vec<(f64, f64)>) {
+    let mut parts = Vec::new();
+    let mut steps = Vec::new();
+    for &(k, b) in &sig.terms {
+        match b {
+            Basis::One => parts.push(format!("{k:?}")),
+            Basis::Ramp => parts.push(format!("{k:?}*t")),
+            Basis::Sin(w, p) => parts.push(format!("{k:?}*{np}sin({w:?}*t + {p:?})")),
+            Basis::Exp(a) => parts.push(format!("{k:?}*{np}exp({a:?}*t)")),
+            Basis::Step(t0) => steps.push((t0, k)),
+        }
+    }
+    if parts.is_empty() {
+        parts.push("0.0".into());
+    }
+    // 0*t keeps the value an array of t's shape when it is a constant.
+    (format!("{} + 0*t", parts.join(" + ")), steps)
+}
+
+struct Parts {
+    header: String,
+    blocks: Vec<(&'static str, Tf)>,
+    actuator: f64,
+    output: f64,
+    r1: (String, Vec<(f64, f64)>),
+    r2: (String, Vec<(f64, f64)>),
+}
+
+fn parts(design: &Design, np: &str) -> Parts {
+    let sc = &design.scenario;
+    let sev = sc.severity;
+    Parts {
+        header: format!("#{}", sc.to_fragment()),
+        blocks: vec![
+            ("G1", design.g1.clone()),
+            ("G2", design.g2.clone()),
+            ("G1_real", design.plant_g1.clone()),
+            ("G2_real", design.plant_g2.clone()),
+            ("q", design.q.clone()),
+            ("Q", design.q_est.clone()),
+        ],
+        actuator: if sc.fault_mode == FaultMode::ActuatorLoss { 1.0 - sev } else { 1.0 },
+        output: if sc.fault_mode == FaultMode::OutputLoss { 1.0 - sev } else { 1.0 },
+        r1: smooth(&design.r1, np),
+        r2: smooth(&design.r2, np),
+    }
+}
+
+fn pairs(v: &[(f64, f64)], open: &str, close: &str, sep: &str) -> String {
+    v.iter()
+        .map(|(a, b)| format!("{open}{a:?}{sep} {b:?}{close}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// MATLAB rows `[t0, amount; ...]`, or an empty 0-by-2 matrix.
+fn rows(v: &[(f64, f64)]) -> String {
+    if v.is_empty() {
+        return "zeros(0, 2)".into();
+    }
+    let r: Vec<String> = v.iter().map(|(a, b)| format!("{a:?}, {b:?}")).collect();
+    format!("[{}]", r.join("; "))
+}
+
+/// A python-control script; run as `python script.py [traces.csv]`.
+pub fn python(design: &Design) -> Result<String> {
+    check(design)?;
+    let sc = &design.scenario;
+    let p = parts(design, "np.");
+    let mut s = String::new();
+    s.push_str(&format!(
+        r#""""The loop of ftc-playground's scenario {header}, rebuilt with python-control.
+
+Plant y = G1 u1 + G2 u2; the estimator d_hat = (1+Q)(G1 u1 + G2 u2 - y) (Theorem 3.1);
+the compensator u2 = r2 + (q/G2) d_hat (eq. 35). Plant 1 fails for t > t_f.
+Run: python this.py [traces.csv]   (writes t,y,d_hat,u2 and figure4.png)
+"""
+import sys
+
+import control as ct
+import matplotlib
+import numpy as np
+
+if __name__ == "__main__" and len(sys.argv) > 1:
+    matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+
+# Transfer functions, highest power first (python-control's order).
+"#,
+        header = p.header
+    ));
+    for (name, g) in &p.blocks {
+        s.push_str(&format!("{name} = ct.tf([{}], [{}])\n", list(&g.num()), list(&g.den())));
+    }
+    s.push_str(&format!(
+        r#"K = q / G2  # the compensator q/G2 of eq. (35), proper by the choice of q
+
+T_F, T_END, DT = {tf:?}, {t_end:?}, {dt:?}
+ACTUATOR, OUTPUT = {act:?}, {out:?}  # the healthy plant's gains after the fault (severity {sev:?})
+
+
+def r1_smooth(t):
+    return {r1}
+
+
+def r2_smooth(t):
+    return {r2}
+
+
+R1_STEPS = [{s1}]  # (t0, amount): amount * step(t - t0), 1 from t0 on
+R2_STEPS = [{s2}]
+
+
+def loop(faulted):
+    """The loop in one mode; inputs r1, r2; the blocks are the same in both modes."""
+    a, o = (ACTUATOR, OUTPUT) if faulted else (1.0, 1.0)
+    blocks = [
+        ct.tf([a], [1], inputs="u1", outputs="u1a", name="actuator"),
+        ct.tf(G1_real, inputs="u1a", outputs="y1", name="plant1"),
+        ct.tf([o], [1], inputs="y1", outputs="y1o", name="output"),
+        ct.tf(G1, inputs="u1", outputs="y1m", name="model1"),
+        ct.tf(G2_real, inputs="u2", outputs="y2", name="plant2"),
+        ct.tf(G2, inputs="u2", outputs="y2m", name="model2"),
+        ct.summing_junction(inputs=["y1o", "y2"], output="y", name="sum_y"),
+        ct.summing_junction(inputs=["y1m", "y2m", "-y"], output="e", name="sum_e"),
+        ct.tf(Q, inputs="e", outputs="qe", name="Q"),
+        ct.summing_junction(inputs=["e", "qe"], output="d_hat", name="sum_d"),
+        ct.tf(K, inputs="d_hat", outputs="uc", name="compensator"),
+        ct.summing_junction(inputs=["r2", "uc"], output="u2", name="sum_u2"),
+        ct.summing_junction(inputs=["r1"], output="u1", name="sum_u1"),
+    ]
+    return ct.interconnect(blocks, inputs=["r1", "r2"], outputs=["y", "d_hat", "u2", "y2"])
+
+
+def simulate():
+    n = int(np.floor(T_END / DT * (1 + 4 * np.finfo(float).eps))) + 1
+    t = np.arange(n) * DT
+    modes = {{False: loop(False), True: loop(True)}}
+    steps = sorted({{t0 for t0, _ in R1_STEPS + R2_STEPS if 0 < t0 < T_END}} | ({{T_F}} if T_F < T_END else set()))
+    edges = [0.0] + steps + [T_END]
+    out = np.zeros((4, n))
+    x = np.zeros(modes[False].nstates)
+    for a, b in zip(edges, edges[1:]):
+        faulted = a >= T_F
+        sys_ = modes[faulted]
+        # The samples this piece shows: a step acts from its time on, the fault after it.
+        own = (t >= a) & (t < b) if a != T_F else (t > a) & (t < b)
+        if b == T_END:
+            own |= t == b
+        if b == T_F:
+            own |= t == b
+        tt = np.unique(np.concatenate([[a], t[(t > a) & (t < b)], [b]]))
+        lv1 = sum(k for t0, k in R1_STEPS if t0 <= a)
+        lv2 = sum(k for t0, k in R2_STEPS if t0 <= a)
+        u = np.vstack([r1_smooth(tt) + lv1, r2_smooth(tt) + lv2])
+        res = ct.forced_response(sys_, tt, u, X0=x, return_x=True)
+        y = np.atleast_2d(res.outputs)
+        for j in np.flatnonzero(own):
+            out[:, j] = y[:, np.searchsorted(tt, t[j])]
+        x = res.states[:, -1]
+    return t, out
+
+
+if __name__ == "__main__":
+    t, (y, d_hat, u2, g2u2) = simulate()
+    if len(sys.argv) > 1:
+        np.savetxt(sys.argv[1], np.column_stack([t, y, d_hat, u2]), delimiter=",", header="t,y,d_hat,u2", comments="")
+    plt.figure(figsize=(8, 3))
+    plt.plot(t, y, label="y")
+    plt.plot(t, g2u2, "--", label="G2u2")
+    if T_F <= T_END:
+        plt.axvline(T_F, color="tab:red", ls=":", label="fault")
+    plt.xlabel("t [s]")
+    plt.title("Fig. 4: fault at t_f, y and G2u2")
+    plt.legend()
+    plt.tight_layout()
+    plt.savefig("figure4.png", dpi=120)
+    if len(sys.argv) == 1:
+        plt.show()
+"#,
+        tf = sc.fault_time,
+        t_end = sc.t_end,
+        dt = sc.dt,
+        act = p.actuator,
+        out = p.output,
+        sev = sc.severity,
+        r1 = p.r1.0,
+        r2 = p.r2.0,
+        s1 = pairs(&p.r1.1, "(", ")", ","),
+        s2 = pairs(&p.r2.1, "(", ")", ","),
+    ));
+    Ok(s)
+}
+
+/// A MATLAB script (Control System Toolbox).
+pub fn matlab(design: &Design) -> Result<String> {
+    check(design)?;
+    let sc = &design.scenario;
+    let p = parts(design, "");
+    let mut s = String::new();
+    s.push_str(&format!(
+        "% The loop of ftc-playground's scenario {}, rebuilt with the Control System Toolbox.\n\
+         % Plant y = G1 u1 + G2 u2; estimator d_hat = (1+Q)(G1 u1 + G2 u2 - y) (Theorem 3.1);\n\
+         % compensator u2 = r2 + (q/G2) d_hat (eq. 35). Plant 1 fails for t > t_f.\n\n",
+        p.header
+    ));
+    for (name, g) in &p.blocks {
+        s.push_str(&format!("{name} = tf([{}], [{}]);\n", list(&g.num()), list(&g.den())));
+    }
+    s.push_str(&format!(
+        "K = minreal(q / G2);  % the compensator q/G2 of eq. (35)\n\n\
+         T_F = {tf:?}; T_END = {t_end:?}; DT = {dt:?};\n\
+         ACTUATOR = {act:?}; OUTPUT = {out:?};  % the plant's gains after the fault\n\
+         r1_smooth = @(t) {r1};\n\
+         r2_smooth = @(t) {r2};\n\
+         R1_STEPS = {s1};  % rows (t0, amount): amount * step(t - t0)\n\
+         R2_STEPS = {s2};\n\n\
+         healthy = ftc_loop(G1, G2, G1_real, G2_real, Q, K, 1, 1);\n\
+         faulted = ftc_loop(G1, G2, G1_real, G2_real, Q, K, ACTUATOR, OUTPUT);\n\
+         n = floor(T_END / DT * (1 + 4 * eps)) + 1;\n\
+         t = (0:n-1)' * DT;\n\
+         edges = unique([0; R1_STEPS(:, 1); R2_STEPS(:, 1); T_F; T_END]);\n\
+         edges = edges(edges >= 0 & edges <= T_END);\n\
+         out = zeros(n, 4);\n\
+         x = zeros(order(healthy), 1);\n\
+         for i = 1:numel(edges) - 1\n\
+         \x20   a = edges(i); b = edges(i + 1);\n\
+         \x20   if a >= T_F\n\
+         \x20       sys = faulted;\n\
+         \x20   else\n\
+         \x20       sys = healthy;\n\
+         \x20   end\n\
+         \x20   tt = unique([a; t(t > a & t < b); b]);\n\
+         \x20   lv1 = sum(R1_STEPS(R1_STEPS(:, 1) <= a, 2));\n\
+         \x20   lv2 = sum(R2_STEPS(R2_STEPS(:, 1) <= a, 2));\n\
+         \x20   u = [r1_smooth(tt) + lv1, r2_smooth(tt) + lv2];\n\
+         \x20   [y, ~, xs] = lsim(sys, u, tt - a, x);\n\
+         \x20   if a == T_F\n\
+         \x20       own = t > a & t < b;\n\
+         \x20   else\n\
+         \x20       own = t >= a & t < b;\n\
+         \x20   end\n\
+         \x20   own = own | (t == b & (b == T_END | b == T_F));\n\
+         \x20   [~, where] = ismember(t(own), tt);\n\
+         \x20   out(own, :) = y(where, :);\n\
+         \x20   x = xs(end, :)';\n\
+         end\n\n\
+         figure;\n\
+         plot(t, out(:, 1), t, out(:, 4), '--');\n\
+         hold on;\n\
+         xline(T_F, ':r');\n\
+         xlabel('t [s]');\n\
+         title('Fig. 4: fault at t_f, y and G2u2');\n\
+         legend('y', 'G2u2', 'fault');\n\n\
+         function sys = ftc_loop(G1, G2, G1_real, G2_real, Q, K, a, o)\n\
+         % The loop in one mode; inputs r1, r2; outputs y, d_hat, u2, G2u2.\n\
+         \x20   act = tf(a); act.InputName = 'u1'; act.OutputName = 'u1a';\n\
+         \x20   P1 = G1_real; P1.InputName = 'u1a'; P1.OutputName = 'y1';\n\
+         \x20   out = tf(o); out.InputName = 'y1'; out.OutputName = 'y1o';\n\
+         \x20   M1 = G1; M1.InputName = 'u1'; M1.OutputName = 'y1m';\n\
+         \x20   P2 = G2_real; P2.InputName = 'u2'; P2.OutputName = 'y2';\n\
+         \x20   M2 = G2; M2.InputName = 'u2'; M2.OutputName = 'y2m';\n\
+         \x20   Qb = Q; Qb.InputName = 'e'; Qb.OutputName = 'qe';\n\
+         \x20   Kb = K; Kb.InputName = 'd_hat'; Kb.OutputName = 'uc';\n\
+         \x20   s_y = sumblk('y = y1o + y2');\n\
+         \x20   s_e = sumblk('e = y1m + y2m - y');\n\
+         \x20   s_d = sumblk('d_hat = e + qe');\n\
+         \x20   s_u2 = sumblk('u2 = r2 + uc');\n\
+         \x20   s_u1 = sumblk('u1 = r1');\n\
+         \x20   sys = connect(act, P1, out, M1, P2, M2, Qb, Kb, s_y, s_e, s_d, s_u2, s_u1, {{'r1', 'r2'}}, {{'y', 'd_hat', 'u2', 'y2'}});\n\
+         \x20   sys = ss(sys);\n\
+         end\n",
+        tf = sc.fault_time,
+        t_end = sc.t_end,
+        dt = sc.dt,
+        act = p.actuator,
+        out = p.output,
+        r1 = p.r1.0,
+        r2 = p.r2.0,
+        s1 = rows(&p.r1.1),
+        s2 = rows(&p.r2.1),
+    ));
+    Ok(s)
+}
