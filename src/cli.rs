@@ -28,7 +28,9 @@ FLAGS (defaults: the paper's example; --flag VALUE or --flag=VALUE)
   --t-end T --dt H --scenario FILE.json
 beyond the ideal loop (all off by default):
   --fault-value V (bias offset, drift slope per s) --repair-time T --fault-when \"y > 0.9\"
-  --u2-limit U --estimator-input applied|commanded";
+  --u2-limit U --estimator-input applied|commanded
+  --detect-threshold H --detect-dwell D --compensate always|on-detection
+  --noise-rms S --noise-seed N --noise-dt Tn";
 
 /// `--reps` of `ftc bench`: at least one timing, and a bound so the timings fit in memory.
 const REPS: RangeInclusive<usize> = 1..=100_000;

@@ -358,6 +358,16 @@ impl Design {
                 format!("the fault value is 0: a {} of 0 changes nothing", sc.fault_mode.name()),
             );
         }
+        let d = Scenario::default();
+        for (field, needs, set) in [
+            ("detect_dwell", "a detection threshold", sc.detect_threshold.is_some()),
+            ("noise_dt", "a noise RMS above 0", sc.noise_rms > 0.0),
+            ("noise_seed", "a noise RMS above 0", sc.noise_rms > 0.0),
+        ] {
+            if !set && sc.get(field) != d.get(field) {
+                warn(field, format!("this field acts only with {needs}: it is not used"));
+            }
+        }
         if sc.u2_limit.is_none() && sc.estimator_input == crate::scenario::EstimatorInput::Commanded {
             warn(
                 "estimator_input",

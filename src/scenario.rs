@@ -597,18 +597,23 @@ impl Scenario {
                 format!("the dwell must be a number of seconds, 0 or more, not {}", self.detect_dwell),
             ));
         }
-        if !(self.noise_rms.is_finite() && self.noise_rms >= 0.0) {
+        if !(self.noise_rms.is_finite() && (0.0..=1e100).contains(&self.noise_rms)) {
             errs.push(limit(
                 "noise_rms",
-                format!("the noise RMS must be a number, 0 or more (0 is no noise), not {}", self.noise_rms),
+                format!("the noise RMS must be a number from 0 (no noise) to 1e100, not {}", self.noise_rms),
             ));
         }
-        if let Some(tn) = self.noise_dt {
+        if let (Some(tn), true) = (self.noise_dt, self.noise_rms > 0.0) {
             let ratio = tn / self.dt;
             if !(tn.is_finite() && tn > 0.0) {
                 errs.push(limit(
                     "noise_dt",
                     format!("the noise step must be a positive number of seconds, or empty for the sample step, not {tn}"),
+                ));
+            } else if self.t_end.is_finite() && tn > self.t_end {
+                errs.push(limit(
+                    "noise_dt",
+                    format!("the noise step ({tn} s) is longer than the horizon ({} s): one value would hold throughout", self.t_end),
                 ));
             } else if !(ratio.round() >= 1.0 && (ratio - ratio.round()).abs() <= 1e-9 * ratio) {
                 errs.push(limit(

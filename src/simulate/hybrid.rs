@@ -53,8 +53,10 @@ pub(super) struct Found {
     pub u2_after_fault: Option<f64>,
     /// Saturation intervals (entry, exit), the exit at the horizon if still saturated.
     pub saturated: Vec<(f64, f64)>,
-    /// Every declaration of the detector, in time order.
-    pub declarations: Vec<f64>,
+    /// Every declaration of the detector, in time order, with whether the
+    /// fault had happened by then (a declaration at the sample t_f, before the
+    /// fault acts, is a false alarm).
+    pub declarations: Vec<(f64, bool)>,
 }
 
 /// A level crossing: g = sign·(signal − level) going from ≤ 0 to > 0.
@@ -250,7 +252,7 @@ impl<'s, 'a> Run<'s, 'a> {
         if let Some(a) = self.above.as_mut() {
             a.2 = true;
         }
-        self.found.declarations.push(self.st.t);
+        self.found.declarations.push((self.st.t, self.faulted_at.is_some()));
         if self.policy.on_detection {
             self.st.mode.compensate = true;
         }
@@ -384,12 +386,13 @@ impl<'s, 'a> Run<'s, 'a> {
         for j in 0..m {
             let end = if j + 1 == m { target } else { t_sample + (j + 1) as f64 * h };
             let start = t_sample + j as f64 * h;
-            self.advance_piece(start, end, h)?;
+            // Events at the sample itself act after it is recorded (scheduled_at).
+            self.advance_piece(start, end, h, j + 1 == m)?;
         }
         Ok(())
     }
 
-    fn advance_piece(&mut self, start: f64, target: f64, h: f64) -> Result<()> {
+    fn advance_piece(&mut self, start: f64, target: f64, h: f64, at_sample: bool) -> Result<()> {
         while self.st.t < target {
             let t0 = self.st.t;
             let next = self.next_scheduled(target);
@@ -425,7 +428,7 @@ impl<'s, 'a> Run<'s, 'a> {
                     // Reference steps at this instant act at it (right-continuous).
                     let jumped = self.apply_jumps(next);
                     let mut changed = jumped;
-                    if next < target {
+                    if next < target || !at_sample {
                         if let (FaultAt::Time(tf), true) = (self.policy.fault, self.fault_pending()) {
                             if tf == next {
                                 self.fault_now();
@@ -485,7 +488,11 @@ impl<'s, 'a> Run<'s, 'a> {
         }
         // No sign change: an extremum inside may still cross.
         let (d0, d1) = (self.g_rate(g, z0), self.g_rate(g, z1));
-        if d0 > 0.0 && d1 < 0.0 {
+        // Near its one maximum in a piece the guard is concave, below its
+        // tangents at both ends: when either tangent (doubled, for margin) stays
+        // under the level, the maximum does too and no search is needed.
+        let reach = (g0 + 2.0 * d0 * tau).min(g1 - 2.0 * d1 * tau);
+        if d0 > 0.0 && d1 < 0.0 && reach > -touch {
             let tm = newton(|s| { let (v, d) = self.taylor(g, s, 1); (-v, -d) }, 0.0, tau, -d0, -d1, tol);
             let gm = self.taylor(g, tm, 0).0;
             if gm > touch {
@@ -524,7 +531,7 @@ impl<'s, 'a> Run<'s, 'a> {
                     crate::tf::fmt_num(self.st.t)
                 ),
             )
-            .in_field("u2_limit"));
+            .in_field(if self.policy.limit.is_some() { "u2_limit" } else { "detect_threshold" }));
         }
         match to {
             Switch::Saturate(s) => self.set_sat(s)?,
@@ -594,8 +601,13 @@ impl<'s, 'a> Run<'s, 'a> {
                         self.rise(if v > 0.0 { 1 } else { -1 });
                         changed = true;
                     }
-                    Some((_, side, _)) if side as f64 * v <= h => {
+                    Some(_) if v.abs() <= h => {
                         self.above = None;
+                        changed = true;
+                    }
+                    // A jump across zero, still beyond the threshold: the same episode.
+                    Some((since, side, declared)) if side as f64 * v < 0.0 => {
+                        self.above = Some((since, -side, declared));
                         changed = true;
                     }
                     _ => {}

@@ -10,6 +10,10 @@ use super::{Mode, System};
 use crate::scenario::Scenario;
 use nalgebra::DMatrix;
 
+/// Most samples per noise value a prediction walks through (each a product of
+/// two small matrices); a longer hold gets no prediction.
+const MAX_PHASES: usize = 100_000;
+
 /// (RMS of u2's noise share, of y's), or `None` when the faulted loop is not
 /// stable (no stationary variance) or the iteration does not settle.
 pub(super) fn predict(sys: &System, sc: &Scenario) -> Option<(f64, f64)> {
@@ -24,14 +28,12 @@ pub(super) fn predict(sys: &System, sc: &Scenario) -> Option<(f64, f64)> {
     let m = DMatrix::from_fn(n, n, |i, j| lti.m[(keep[i], keep[j])]);
     let dt = sc.dt;
     let every = sc.noise_every();
-    let step = expm(&m, dt);
-    // Φᵢ, Γᵢ for i = 0..every (i steps into a hold), then the hold itself.
-    let mut phases = Vec::with_capacity(every);
-    let mut e = DMatrix::<f64>::identity(n, n);
-    for _ in 0..every {
-        phases.push(e.clone());
-        e = &step * &e;
+    if every > MAX_PHASES {
+        return None;
     }
+    let step = expm(&m, dt);
+    let hold = (0..every).fold(DMatrix::<f64>::identity(n, n), |e, _| &step * e);
+    let e = hold;
     let phi = e.view((0, 0), (nx, nx)).into_owned();
     let gamma = e.view((0, nx), (nx, 1)).into_owned();
     let var = sc.noise_rms * sc.noise_rms;
@@ -57,19 +59,22 @@ pub(super) fn predict(sys: &System, sc: &Scenario) -> Option<(f64, f64)> {
     if !settled {
         return None; // not stable: the noise's share grows without bound
     }
+    // Φᵢ, Γᵢ for i = 0..every, one step at a time, not stored.
     let rms = |sig: crate::ss::Sig| {
         let c = DMatrix::from_fn(1, nx, |_, j| lti.s[(sig.0, keep[j])]);
         let d = lti.s[(sig.0, nz)];
         let mut sum = 0.0;
-        for ph in &phases {
+        let mut ph = DMatrix::<f64>::identity(n, n);
+        for _ in 0..every {
             let phi_i = ph.view((0, 0), (nx, nx));
             let gamma_i = ph.view((0, nx), (nx, 1));
             let cp = &c * phi_i;
             let state = (&cp * &p * cp.transpose())[(0, 0)];
             let direct = (&c * gamma_i)[(0, 0)] + d;
             sum += state + var * direct * direct;
+            ph = &step * ph;
         }
-        (sum / phases.len() as f64).max(0.0).sqrt()
+        (sum / every as f64).max(0.0).sqrt()
     };
     Some((rms(sys.wires.u2), rms(sys.wires.y)))
 }

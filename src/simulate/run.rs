@@ -110,8 +110,8 @@ struct Runs {
     fault_time: Option<f64>,
     /// Intervals with the actuator at its limit (fault run).
     saturated: Vec<(f64, f64)>,
-    /// The detector's declarations (fault run).
-    declarations: Vec<f64>,
+    /// The detector's declarations (fault run), with whether the fault had happened.
+    declarations: Vec<(f64, bool)>,
     /// y of the fault run under the other compensation policy (with a detector).
     other: Option<Vec<f64>>,
     /// RMS after the fault of the noise's share of u2 and of y, measured.
@@ -404,8 +404,12 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
     if sc.u2_limit.is_some() {
         metrics.saturated_time = Some(saturated.iter().fold(0.0, |s, (a, b)| s + (b - a)));
     }
-    if let Some((u2_measured, y_measured)) = noise_share {
-        let predicted = (linear || saturated.is_empty())
+    // The noise's share after the fault, with compensation always on (on
+    // detection, the noise itself moves the declaration, and the share with it).
+    let always = sc.compensate == crate::scenario::Compensate::Always;
+    if let (Some((u2_measured, y_measured)), Some(_), true) = (noise_share, fault_time, always) {
+        let predicted = saturated
+            .is_empty()
             .then(|| super::noise_response::predict(sys, sc))
             .flatten();
         metrics.noise = Some(super::metrics::NoiseStats {
@@ -419,7 +423,7 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
         let tf = fault_time.unwrap_or(f64::INFINITY);
         // A declaration at t_f itself follows the fault's jump of d̂ (the fault
         // acts for t > t_f, the detector sees the right limit): a detection.
-        let detected = declarations.iter().copied().find(|&t| t >= tf);
+        let detected = declarations.iter().find(|d| d.1).map(|d| d.0);
         let largest = |y: &[f64]| {
             y.iter()
                 .zip(&traces.y_nominal)
@@ -434,8 +438,8 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
         metrics.detection = Some(super::metrics::Detection {
             detection_time: detected,
             detection_delay: detected.map(|t| t - tf),
-            false_alarms: declarations.iter().filter(|&&t| t < tf).count(),
-            declarations: declarations.clone(),
+            false_alarms: declarations.iter().filter(|d| !d.1).count(),
+            declarations: declarations.iter().map(|d| d.0).collect(),
             max_error_always: always,
             max_error_on_detection: on_det,
         });

@@ -274,3 +274,22 @@ check! {
         }
     }
 }
+
+check! {
+    fn events_between_pieces_of_a_sample_act() {
+        // A lightly damped q (ω = 100) at dt = 0.02 cuts each sample interval into
+        // pieces; a fault and a repair inside one (10.01, 11.01) must act in the
+        // hybrid run exactly as in the linear one (found by review: they did not).
+        let base = [
+            ("q", "1/(0.0001s^2+0.002s+1)"), ("dt", "0.02"), ("t_end", "12"),
+            ("fault_time", "10.01"), ("repair_time", "11.01"),
+        ];
+        let linear = run(&with(&base));
+        let mut limited = base.to_vec();
+        limited.push(("u2_limit", "1e6"));
+        let hybrid = run(&with(&limited));
+        let worst = linear.traces.y.iter().zip(&hybrid.traces.y).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(worst < 1e-9, "{worst:e}");
+        assert!(linear.metrics.max_error_uncompensated > 0.5);
+    }
+}

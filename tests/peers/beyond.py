@@ -178,8 +178,13 @@ def run(c, ts, fault, compensate, repair, detecting=False):
                 if st["above"] is None and abs(v) > detect[0]:
                     rise(t, 1 if v > 0 else -1)
                     changed = True
-                elif st["above"] is not None and st["above"][1] * v <= detect[0]:
+                elif st["above"] is not None and abs(v) <= detect[0]:
                     st["above"] = None
+                    changed = True
+                elif st["above"] is not None and st["above"][1] * v < 0:
+                    # a jump across zero, still beyond the threshold: the same episode
+                    since, side, declared = st["above"]
+                    st["above"] = (since, -side, declared)
                     changed = True
             if fault == "when" and st["tf"] is None:
                 name, above, level = c.when
