@@ -19,7 +19,7 @@ const USAGE: &str = "usage:
   ftc simulate [FLAGS] [--format csv|json]   every trace of the scenario
   ftc report [FLAGS]                  design checks and metrics, as JSON
   ftc bench [FLAGS] [--reps N]        time the full re-simulation, as JSON
-  ftc plot --figure N [--format svg|png] [--out FILE] [FLAGS]   a figure of the paper (2, 3, 4, 5 recovery, 6 u2)
+  ftc plot --figure N [--format svg|png] [--out FILE] [FLAGS]   a figure of the paper (2, 3, 4, 5 recovery, 6 u2, 7 frequency view)
   ftc export --format python|matlab [--out FILE] [FLAGS]   a script that rebuilds the loop with python-control or MATLAB
 
 FLAGS (defaults: the paper's example; --flag VALUE or --flag=VALUE)
@@ -35,7 +35,7 @@ beyond the ideal loop (all off by default):
 /// `--reps` of `ftc bench`: at least one timing, and a bound so the timings fit in memory.
 const REPS: RangeInclusive<usize> = 1..=100_000;
 /// `--figure` of `ftc plot`.
-const FIGURES: RangeInclusive<u32> = 2..=6;
+const FIGURES: RangeInclusive<u32> = 2..=7;
 /// A scenario is a small JSON object; a larger file is a mistake (or /dev/zero).
 const MAX_SCENARIO_BYTES: usize = 1 << 20;
 

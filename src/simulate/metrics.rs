@@ -36,6 +36,9 @@ pub struct Metrics {
     /// The measurement noise's share of u2 and y after the fault, with noise.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub noise: Option<NoiseStats>,
+    /// What the frequency view shows: peaks, and the unrecovered share at r1's ω.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frequency: Option<crate::freq::FrequencySummary>,
 }
 
 /// RMS after the fault of what the noise adds to u2 and y: measured (the run
@@ -140,6 +143,7 @@ pub(super) fn metrics(
         saturated_time: None,
         detection: None,
         noise: None,
+        frequency: None,
     }
 }
 

@@ -33,6 +33,8 @@ pub struct Outcome {
     pub limited: bool,
     /// The measured y carries noise.
     pub noisy: bool,
+    /// The frequency view of the design.
+    pub bode: crate::freq::Bode,
 }
 
 impl Outcome {
@@ -377,6 +379,8 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
         && sc.repair_time.is_none()
         && sc.compensate == crate::scenario::Compensate::Always;
     let mut metrics = metrics(design, &traces, kf, fault_time, u2_after_fault, linear);
+    let (bode, frequency) = crate::freq::bode(design);
+    metrics.frequency = Some(frequency);
     if let (Some(r), Some(tf), true) = (sc.repair_time, fault_time, design.condition.is_some()) {
         if r <= tf {
             warnings.push(Warning {
@@ -511,5 +515,6 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
         fault_time,
         limited: sc.u2_limit.is_some(),
         noisy: sc.noise_rms > 0.0,
+        bode,
     })
 }

@@ -65,7 +65,7 @@ pub fn mount_widget(host: Element, root: Element) -> Result<u32, JsValue> {
                 let f = Figure::from_key(k);
                 if f.is_none() {
                     unknown.push(format!(
-                        "plots: unknown plot '{}' (use fig2, fig3, fig4, recovery, effort)",
+                        "plots: unknown plot '{}' (use fig2, fig3, fig4, recovery, effort, bode)",
                         k.trim()
                     ));
                 }

@@ -214,6 +214,19 @@ pub(super) fn show_design(dom: &Dom, st: &mut State, out: &PanelData, notes: boo
                 },
             );
         }
+        if let Some(f) = &mm.frequency {
+            let mut parts = Vec::new();
+            if let Some((w, m)) = f.peak_g1 {
+                parts.push(format!("peak |G1| {} at ω = {} rad/s", fmt(m), fmt(w)));
+            }
+            if let Some((w, m)) = f.peak_compensator {
+                parts.push(format!("largest |q/G2| {} (the noise gain) at ω = {} rad/s", fmt(m), fmt(w)));
+            }
+            if let Some((u, e)) = f.unrecovered_at_r1 {
+                parts.push(format!("at r1's ω: |1 − q(1+Q)| = {}, times |G1|: {}", fmt(u), fmt(e)));
+            }
+            row("frequency view", parts.join("; "));
+        }
         if let Some(d) = &mm.detection {
             row(
                 "detection",

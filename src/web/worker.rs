@@ -281,7 +281,7 @@ fn draw(
         }
         // Figures 2 and 3 (plant normal, plant broken throughout) do not depend on
         // the fault time: dragging the slider leaves them as they are.
-        let independent_of_tf = matches!(fig, Figure::EstimatorNormal | Figure::EstimatorBroken);
+        let independent_of_tf = matches!(fig, Figure::EstimatorNormal | Figure::EstimatorBroken | Figure::Bode);
         let fields: Vec<String> = FIELDS
             .iter()
             .filter(|f| !(independent_of_tf && **f == "fault_time"))

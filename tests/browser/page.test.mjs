@@ -520,3 +520,19 @@ test('the page exports the scenario as a python-control and a MATLAB script', as
   assert.deepEqual(problems, []);
   await page.close();
 });
+
+test('the frequency view finds the peak of a lightly damped G1 to 1 %', async () => {
+  const { page, problems } = await open(context, base, '/app/#g1=1/(s%5E2%2B0.01s%2B1)');
+  await framesAtLeast(page, '.ftc', 1);
+  assert.equal(await page.locator('.ftc-plot[data-plot=bode] .ftc-layers[role=img]').count(), 1);
+  const text = await page.textContent('.ftc-metrics');
+  const m = text.match(/peak \|G1\| ([0-9.]+) at ω = ([0-9.]+) rad\/s/);
+  assert.ok(m, text);
+  // 1/(2ζ√(1−ζ²)) with ζ = 0.005, at ω = √(1 − 2ζ²).
+  const truePeak = 1 / (2 * 0.005 * Math.sqrt(1 - 0.005 ** 2));
+  assert.ok(Math.abs(Number(m[1]) / truePeak - 1) < 0.01, `peak ${m[1]} vs ${truePeak}`);
+  assert.ok(Math.abs(Number(m[2]) - 1) < 0.01, `at ${m[2]}`);
+  for (const n of await inked(page, '.ftc-plot[data-plot=bode]')) assert.ok(n > 2000);
+  assert.deepEqual(problems, []);
+  await page.close();
+});

@@ -12,6 +12,7 @@
 //! - `simulation`: the loop against closed forms, the paper's figures, metrics, limits.
 //! - `scenario_io`: JSON and URL fragment round trips.
 //! - `drawing`: decimation and the native figure files.
+//! - `frequency`: the frequency view's adaptive grid against closed-form peaks and notches.
 //! - `fuzz`: generated text through the whole path, text → design → simulation.
 //! - `identities`: Theorem 3.2 over random scenarios against closed forms; linearity,
 //!   time shift, severity, sample step.
@@ -33,6 +34,7 @@ mod caret;
 mod cli;
 mod closed_form;
 mod drawing;
+mod frequency;
 mod fuzz;
 mod identities;
 mod poly_roots;

@@ -1,0 +1,40 @@
+//! The frequency view's adaptive grid against closed-form peaks: a resonance
+//! 1/(s² + 2ζs + 1) peaks at 1/(2ζ√(1−ζ²)) at ω = √(1−2ζ²), a notch has its
+//! dip at the same place; no grid point may miss them by more than 1 %.
+
+use ftc_playground::freq::grid;
+use ftc_playground::tf;
+
+fn extreme(text: &str, find_max: bool) -> (f64, f64) {
+    let g = tf::parse(text).unwrap();
+    let w = grid(&[&g], &[]);
+    let mags: Vec<(f64, f64)> = w.iter().map(|&x| (x, g.freq_response(x).norm())).collect();
+    let pick = |a: &&(f64, f64), b: &&(f64, f64)| a.1.total_cmp(&b.1);
+    if find_max {
+        *mags.iter().max_by(pick).unwrap()
+    } else {
+        *mags.iter().min_by(pick).unwrap()
+    }
+}
+
+check! {
+    fn resonance_peaks_and_notches_are_on_the_grid() {
+        for zeta in [0.3f64, 0.05, 0.005, 1e-4, 1e-6] {
+            let (w, m) = extreme(&format!("1/(s^2+{}s+1)", 2.0 * zeta), true);
+            let peak = 1.0 / (2.0 * zeta * (1.0 - zeta * zeta).sqrt());
+            assert!((m / peak - 1.0).abs() < 0.01, "ζ = {zeta}: {m} vs {peak}");
+            assert!((w - (1.0 - 2.0 * zeta * zeta).sqrt()).abs() < 0.01, "ζ = {zeta}: at {w}");
+            // A notch at 3 rad/s, its dip 2ζ/(1 + ...) relative to the passband.
+            let (w, m) = extreme(&format!("(s^2+{}s+9)/(s^2+6s+9)", 2.0 * zeta * 3.0), false);
+            let at = 3.0 * (1.0 - 2.0 * zeta * zeta).sqrt();
+            let g = tf::parse(&format!("(s^2+{}s+9)/(s^2+6s+9)", 2.0 * zeta * 3.0)).unwrap();
+            let dip = g.freq_response(at).norm();
+            assert!(m <= dip * 1.01, "ζ = {zeta}: notch {m} at {w} vs {dip}");
+        }
+        // The grid spans the corners a decade beyond, and stays bounded in size.
+        let g = tf::parse("(s+0.01)/((s+100)(s^2+0.0002s+1))").unwrap();
+        let w = grid(&[&g], &[]);
+        assert!(w[0] <= 1e-3 && *w.last().unwrap() >= 1e3);
+        assert!(w.len() < 2000, "{} points", w.len());
+    }
+}
