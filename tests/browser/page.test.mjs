@@ -30,7 +30,7 @@ test('the page loads with no console error and every plot draws', async () => {
   const { page, problems } = await open(context, base, '/app/');
   await framesAtLeast(page, '.ftc', 1);
   const ink = await inked(page, '.ftc');
-  assert.equal(ink.length, 5, 'five plots');
+  assert.equal(ink.length, 6, 'six plots');
   for (const n of ink) assert.ok(n > 2000, `a canvas with drawn pixels (${ink})`);
   // Inputs carry their visible labels as accessible names.
   for (const l of ['G1(s)', 'G2(s)', 'q(s)', 'Q(s)', 'r1(t)', 'r2(t)', 'Fault time', 'Fault mode', 'Severity', 'Horizon', 'Sample step']) {

@@ -141,8 +141,8 @@ check! {
         for reps in ["18446744073709551615", "99999999999999999999999", "0", "-1", "100001", "2.5", "", "x"] {
             refused(&["bench", "--reps", reps], &["--reps", "1 to 100000"]);
         }
-        for fig in ["99999999999", "4294967296", "0", "1", "7", "-4", "", "four"] {
-            refused(&["plot", "--figure", fig], &["--figure", "2 to 6"]);
+        for fig in ["99999999999", "4294967296", "0", "1", "8", "-4", "", "four"] {
+            refused(&["plot", "--figure", fig], &["--figure", "2 to 7"]);
         }
         let (code, out, err) = ftc(&["bench", "--reps", "1", "--t-end", "1", "--fault-time", "0.5", "--dt", "0.01"]);
         assert_eq!(code, 0, "{err}");

@@ -30,7 +30,8 @@ check! {
         assert_eq!(Figure::from_number(2), Some(Figure::EstimatorNormal));
         assert_eq!(Figure::from_number(4), Some(Figure::Output));
         assert_eq!(Figure::from_number(6), Some(Figure::Effort));
-        assert_eq!(Figure::from_number(7), None);
+        assert_eq!(Figure::from_number(7), Some(Figure::Bode));
+        assert_eq!(Figure::from_number(8), None);
         assert_eq!(Figure::from_number(0), None);
         assert_eq!(Figure::from_key("recovery"), Some(Figure::Recovery));
     }
