@@ -431,12 +431,13 @@ test('each committed edit is one history entry, and Back after the first edit re
 test('a widget waiting behind another in the shared worker is not blamed for its time', async () => {
   const { page, problems } = await open(context, base, '/site/two-widgets.html');
   for (const id of ['#a', '#b']) await framesAtLeast(page, id, 1);
-  // Two heavy widgets at once: each takes over a second alone, so together well over 2 s.
+  // Two heavy widgets at once: each takes about a second alone (the page's wasm is
+  // built for size, opt-level z), so together well over 2 s.
   await page.evaluate(() => {
     for (const id of ['h1', 'h2']) {
       const w = document.createElement('ftc-playground');
       w.id = id;
-      for (const [k, v] of Object.entries({ g1: '1/(s+1)^40', 'plant-g1': '1.1/(s+1)^40', 't-end': '20', dt: '0.0002', plots: 'fig4', inputs: 'dt' })) w.setAttribute(k, v);
+      for (const [k, v] of Object.entries({ g1: '1/(s+1)^40', 'plant-g1': '1.1/(s+1)^40', 't-end': '12', dt: '0.0002', plots: 'fig4', inputs: 'dt' })) w.setAttribute(k, v);
       document.body.prepend(w);
     }
   });
