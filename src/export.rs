@@ -18,7 +18,7 @@ use crate::tf::Tf;
 fn unsupported(sc: &Scenario) -> Option<(&'static str, &'static str)> {
     let d = Scenario::default();
     if !sc.fault_mode.is_loss() {
-        return Some(("fault_mode", "stuck, bias and drift faults"));
+        return Some(("fault_mode", "a stuck, bias or drift fault"));
     }
     for (field, what) in [
         ("repair_time", "a repair"),
@@ -35,6 +35,19 @@ fn unsupported(sc: &Scenario) -> Option<(&'static str, &'static str)> {
 }
 
 fn check(design: &Design) -> Result<()> {
+    // With the real G2 off the model, both copies of G2 stay in the estimator, and
+    // direct terms in G2 and q/G2 close an algebraic loop the tools refuse.
+    if design.mismatch_g2()
+        && !design.plant_g2.is_strictly_proper()
+        && !design.compensator.is_strictly_proper()
+    {
+        return Err(Error::new(
+            ErrorKind::Design,
+            "with the real G2 differing from the model, its direct term and q/G2's close an algebraic loop that \
+             python-control's interconnect and MATLAB's connect refuse: make q or the real G2 strictly proper to export",
+        )
+        .in_field("plant_g2"));
+    }
     match unsupported(&design.scenario) {
         Some((field, what)) => Err(Error::new(
             ErrorKind::Design,
@@ -47,6 +60,14 @@ fn check(design: &Design) -> Result<()> {
         None => Ok(()),
     }
 }
+
+/// The estimator's input e = G1u1 + G2u2 − y: with the real G2 off the model
+/// both copies of G2; with them equal G2u2 − y is minus plant 1's share of y,
+/// so no copy of G2 is needed (nor the algebraic loop through its direct term).
+const ESTIMATOR_TWO_COPIES: &str = "        ct.tf(G2, inputs=\"u2\", outputs=\"y2m\", name=\"model2\"),
+        ct.summing_junction(inputs=[\"y1m\", \"y2m\", \"-y\"], output=\"e\", name=\"sum_e\"),";
+const ESTIMATOR_ONE_COPY: &str = "        # G2's model is the real plant: G2 u2 - y is minus plant 1's share of y.
+        ct.summing_junction(inputs=[\"y1m\", \"-y1o\"], output=\"e\", name=\"sum_e\"),";
 
 fn list(v: &[f64]) -> String {
     v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ")
@@ -176,9 +197,8 @@ def loop(faulted):
         ct.tf([o], [1], inputs="y1", outputs="y1o", name="output"),
         ct.tf(G1, inputs="u1", outputs="y1m", name="model1"),
         ct.tf(G2_real, inputs="u2", outputs="y2", name="plant2"),
-        ct.tf(G2, inputs="u2", outputs="y2m", name="model2"),
         ct.summing_junction(inputs=["y1o", "y2"], output="y", name="sum_y"),
-        ct.summing_junction(inputs=["y1m", "y2m", "-y"], output="e", name="sum_e"),
+{estimator}
         ct.tf(Q, inputs="e", outputs="qe", name="Q"),
         ct.summing_junction(inputs=["e", "qe"], output="d_hat", name="sum_d"),
         ct.tf(K, inputs="d_hat", outputs="uc", name="compensator"),
@@ -188,32 +208,50 @@ def loop(faulted):
     return ct.interconnect(blocks, inputs=["r1", "r2"], outputs=["y", "d_hat", "u2", "y2"])
 
 
+def levels(steps, t):
+    """The step part of a reference at t: right-continuous, 1 from t0 on."""
+    return sum(k for t0, k in steps if t >= t0)
+
+
 def simulate():
     n = int(np.floor(T_END / DT * (1 + 4 * np.finfo(float).eps))) + 1
     t = np.arange(n) * DT
     modes = {{False: loop(False), True: loop(True)}}
-    steps = sorted({{t0 for t0, _ in R1_STEPS + R2_STEPS if 0 < t0 < T_END}} | ({{T_F}} if T_F < T_END else set()))
-    edges = [0.0] + steps + [T_END]
-    out = np.zeros((4, n))
+    events = sorted({{t0 for t0, _ in R1_STEPS + R2_STEPS if 0 < t0 < T_END}} | ({{T_F}} if 0 < T_F < T_END else set()))
+    edges = [0.0] + events + [T_END]
+    states = np.zeros((modes[False].nstates, n))
     x = np.zeros(modes[False].nstates)
     for a, b in zip(edges, edges[1:]):
-        faulted = a >= T_F
-        sys_ = modes[faulted]
-        # The samples this piece shows: a step acts from its time on, the fault after it.
-        own = (t >= a) & (t < b) if a != T_F else (t > a) & (t < b)
-        if b == T_END:
-            own |= t == b
-        if b == T_F:
-            own |= t == b
-        tt = np.unique(np.concatenate([[a], t[(t > a) & (t < b)], [b]]))
-        lv1 = sum(k for t0, k in R1_STEPS if t0 <= a)
-        lv2 = sum(k for t0, k in R2_STEPS if t0 <= a)
-        u = np.vstack([r1_smooth(tt) + lv1, r2_smooth(tt) + lv2])
-        res = ct.forced_response(sys_, tt, u, X0=x, return_x=True)
-        y = np.atleast_2d(res.outputs)
-        for j in np.flatnonzero(own):
-            out[:, j] = y[:, np.searchsorted(tt, t[j])]
-        x = res.states[:, -1]
+        # Inside (a, b): the mode and the step levels just after a.
+        sys_ = modes[a >= T_F]
+        lv = (levels(R1_STEPS, a), levels(R2_STEPS, a))
+
+        def go(tt, x0):
+            u = np.vstack([r1_smooth(tt) + lv[0], r2_smooth(tt) + lv[1]])
+            return ct.forced_response(sys_, tt, u, X0=x0, return_x=True).states
+
+        # forced_response takes evenly spaced times: a to the first sample, the
+        # samples, the last sample to b, each its own call.
+        inside = np.flatnonzero((t > a) & (t < b))
+        if inside.size:
+            i0, i1 = inside[0], inside[-1]
+            x = go(np.array([a, t[i0]]), x)[:, -1]
+            if i1 > i0:
+                xs = go(t[i0:i1 + 1], x)
+                states[:, i0:i1 + 1] = xs
+                x = xs[:, -1]
+            else:
+                states[:, i0] = x
+            x = go(np.array([t[i1], b]), x)[:, -1]
+        else:
+            x = go(np.array([a, b]), x)[:, -1]
+        states[:, np.flatnonzero(t == b)] = x[:, None]
+    # Each sample from its state: the fault acts for t > t_f, a step from t0 on.
+    out = np.zeros((4, n))
+    for j, tj in enumerate(t):
+        sys_ = modes[tj > T_F]
+        u = np.array([r1_smooth(tj) + levels(R1_STEPS, tj), r2_smooth(tj) + levels(R2_STEPS, tj)])
+        out[:, j] = sys_.C @ states[:, j] + sys_.D @ u
     return t, out
 
 
@@ -240,6 +278,11 @@ if __name__ == "__main__":
         act = p.actuator,
         out = p.output,
         sev = sc.severity,
+        estimator = if design.mismatch_g2() {
+            ESTIMATOR_TWO_COPIES
+        } else {
+            ESTIMATOR_ONE_COPY
+        },
         r1 = p.r1.0,
         r2 = p.r2.0,
         s1 = pairs(&p.r1.1, "(", ")", ","),
@@ -277,29 +320,39 @@ pub fn matlab(design: &Design) -> Result<String> {
          t = (0:n-1)' * DT;\n\
          edges = unique([0; R1_STEPS(:, 1); R2_STEPS(:, 1); T_F; T_END]);\n\
          edges = edges(edges >= 0 & edges <= T_END);\n\
-         out = zeros(n, 4);\n\
+         states = zeros(n, order(healthy));\n\
          x = zeros(order(healthy), 1);\n\
          for i = 1:numel(edges) - 1\n\
          \x20   a = edges(i); b = edges(i + 1);\n\
+         \x20   % Inside (a, b): the mode and the step levels just after a.\n\
          \x20   if a >= T_F\n\
          \x20       sys = faulted;\n\
          \x20   else\n\
          \x20       sys = healthy;\n\
          \x20   end\n\
-         \x20   tt = unique([a; t(t > a & t < b); b]);\n\
-         \x20   lv1 = sum(R1_STEPS(R1_STEPS(:, 1) <= a, 2));\n\
-         \x20   lv2 = sum(R2_STEPS(R2_STEPS(:, 1) <= a, 2));\n\
-         \x20   u = [r1_smooth(tt) + lv1, r2_smooth(tt) + lv2];\n\
-         \x20   [y, ~, xs] = lsim(sys, u, tt - a, x);\n\
-         \x20   if a == T_F\n\
-         \x20       own = t > a & t < b;\n\
+         \x20   lv = [sum(R1_STEPS(R1_STEPS(:, 1) <= a, 2)), sum(R2_STEPS(R2_STEPS(:, 1) <= a, 2))];\n\
+         \x20   % lsim takes evenly spaced times: a to the first sample, the samples, the last sample to b.\n\
+         \x20   inside = find(t > a & t < b);\n\
+         \x20   if isempty(inside)\n\
+         \x20       x = ftc_step(sys, [a; b], x, lv, r1_smooth, r2_smooth);\n\
          \x20   else\n\
-         \x20       own = t >= a & t < b;\n\
+         \x20       x = ftc_step(sys, [a; t(inside(1))], x, lv, r1_smooth, r2_smooth);\n\
+         \x20       [x, xs] = ftc_step(sys, t(inside), x, lv, r1_smooth, r2_smooth);\n\
+         \x20       states(inside, :) = xs;\n\
+         \x20       x = ftc_step(sys, [t(inside(end)); b], x, lv, r1_smooth, r2_smooth);\n\
          \x20   end\n\
-         \x20   own = own | (t == b & (b == T_END | b == T_F));\n\
-         \x20   [~, where] = ismember(t(own), tt);\n\
-         \x20   out(own, :) = y(where, :);\n\
-         \x20   x = xs(end, :)';\n\
+         \x20   states(t == b, :) = repmat(x', nnz(t == b), 1);\n\
+         end\n\
+         % Each sample from its state: the fault acts for t > t_f, a step from t0 on.\n\
+         out = zeros(n, 4);\n\
+         for j = 1:n\n\
+         \x20   if t(j) > T_F\n\
+         \x20       sys = faulted;\n\
+         \x20   else\n\
+         \x20       sys = healthy;\n\
+         \x20   end\n\
+         \x20   u = [r1_smooth(t(j)) + sum(R1_STEPS(R1_STEPS(:, 1) <= t(j), 2)); r2_smooth(t(j)) + sum(R2_STEPS(R2_STEPS(:, 1) <= t(j), 2))];\n\
+         \x20   out(j, :) = (sys.C * states(j, :)' + sys.D * u)';\n\
          end\n\n\
          figure;\n\
          plot(t, out(:, 1), t, out(:, 4), '--');\n\
@@ -308,6 +361,16 @@ pub fn matlab(design: &Design) -> Result<String> {
          xlabel('t [s]');\n\
          title('Fig. 4: fault at t_f, y and G2u2');\n\
          legend('y', 'G2u2', 'fault');\n\n\
+         function [x, xs] = ftc_step(sys, tt, x0, lv, r1_smooth, r2_smooth)\n\
+         % The states over the evenly spaced times tt from x0, the step levels lv held.\n\
+         \x20   u = [r1_smooth(tt) + lv(1), r2_smooth(tt) + lv(2)];\n\
+         \x20   if numel(tt) == 1\n\
+         \x20       xs = x0';\n\
+         \x20   else\n\
+         \x20       [~, ~, xs] = lsim(sys, u, tt - tt(1), x0);\n\
+         \x20   end\n\
+         \x20   x = xs(end, :)';\n\
+         end\n\n\
          function sys = ftc_loop(G1, G2, G1_real, G2_real, Q, K, a, o)\n\
          % The loop in one mode; inputs r1, r2; outputs y, d_hat, u2, G2u2.\n\
          \x20   act = tf(a); act.InputName = 'u1'; act.OutputName = 'u1a';\n\
@@ -319,11 +382,13 @@ pub fn matlab(design: &Design) -> Result<String> {
          \x20   Qb = Q; Qb.InputName = 'e'; Qb.OutputName = 'qe';\n\
          \x20   Kb = K; Kb.InputName = 'd_hat'; Kb.OutputName = 'uc';\n\
          \x20   s_y = sumblk('y = y1o + y2');\n\
-         \x20   s_e = sumblk('e = y1m + y2m - y');\n\
+         \x20   s_e = sumblk('{sum_e}');\n\
          \x20   s_d = sumblk('d_hat = e + qe');\n\
          \x20   s_u2 = sumblk('u2 = r2 + uc');\n\
          \x20   s_u1 = sumblk('u1 = r1');\n\
-         \x20   sys = connect(act, P1, out, M1, P2, M2, Qb, Kb, s_y, s_e, s_d, s_u2, s_u1, {{'r1', 'r2'}}, {{'y', 'd_hat', 'u2', 'y2'}});\n\
+         \x20   % Simplify false: every state stays, so a state carries across the fault.\n\
+         \x20   opts = connectOptions('Simplify', false);\n\
+         \x20   sys = connect(act, P1, out, M1, P2, M2, Qb, Kb, s_y, s_e, s_d, s_u2, s_u1, {{'r1', 'r2'}}, {{'y', 'd_hat', 'u2', 'y2'}}, opts);\n\
          \x20   sys = ss(sys);\n\
          end\n",
         tf = sc.fault_time,
@@ -331,6 +396,7 @@ pub fn matlab(design: &Design) -> Result<String> {
         dt = sc.dt,
         act = p.actuator,
         out = p.output,
+        sum_e = if design.mismatch_g2() { "e = y1m + y2m - y" } else { "e = y1m - y1o" },
         r1 = p.r1.0,
         r2 = p.r2.0,
         s1 = rows(&p.r1.1),

@@ -11,10 +11,10 @@ use crate::design::Design;
 use crate::tf::Tf;
 use serde::{Deserialize, Serialize};
 
-/// Base points per decade of the logarithmic grid.
+/// Base points per decade of the logarithmic grid (fewer beyond 10 decades).
 const PER_DECADE: f64 = 60.0;
-/// Most decades a view spans.
-const MAX_DECADES: f64 = 10.0;
+/// Most decades a view spans (corners further apart are cut from below).
+pub const MAX_DECADES: f64 = 16.0;
 
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct Bode {
@@ -42,6 +42,9 @@ pub struct FrequencySummary {
     pub peak_compensator: Option<(f64, f64)>,
     /// |1 − q(1+Q)| and |1 − q(1+Q)|·|G1| at r1's frequency.
     pub unrecovered_at_r1: Option<(f64, f64)>,
+    /// What qualifies the numbers: an unbounded peak (a pole on the imaginary
+    /// axis), a largest value at the view's edge, decades cut.
+    pub notes: Vec<String>,
 }
 
 fn roots_of(g: &Tf) -> Vec<crate::poly::C64> {
@@ -67,7 +70,8 @@ pub fn grid(blocks: &[&Tf], extra: &[f64]) -> Vec<f64> {
     let mut lo = lo.log10().floor();
     let hi = hi.log10().ceil().max(lo + 1.0);
     lo = lo.max(hi - MAX_DECADES);
-    let n = ((hi - lo) * PER_DECADE) as usize;
+    let per = if hi - lo > 10.0 { PER_DECADE * 10.0 / (hi - lo) } else { PER_DECADE };
+    let n = ((hi - lo) * per) as usize;
     let mut w: Vec<f64> = (0..=n).map(|i| 10f64.powf(lo + (hi - lo) * i as f64 / n as f64)).collect();
     // Around each lightly damped root: 8 points per half-power bandwidth over
     // ±10 bandwidths, and the resonance itself.
@@ -144,24 +148,42 @@ pub fn bode(design: &Design) -> (Bode, FrequencySummary) {
     let tfs: Vec<&Tf> = blocks.iter().map(|b| b.1).collect();
     let w = grid(&tfs, r1_w.as_slice());
     let curves: Vec<BodeCurve> = blocks.iter().map(|(l, g)| curve(l, g, &w)).collect();
-    let peak = |c: &BodeCurve| {
-        c.mag_db
+    let mut notes = Vec::new();
+    let mut peak = |name: &str, g: &Tf, c: &BodeCurve| {
+        // A pole on the imaginary axis (the origin included): no finite peak.
+        if g.poles().iter().any(|p| p.re.abs() <= 1e-9 * p.norm().max(1.0)) {
+            notes.push(format!("{name} has a pole on the imaginary axis: its peak is unbounded"));
+            return None;
+        }
+        let (i, m) = c
+            .mag_db
             .iter()
             .enumerate()
             .filter(|(_, m)| m.is_finite())
-            .max_by(|a, b| a.1.total_cmp(b.1))
-            .map(|(i, m)| (w[i], 10f64.powf(m / 20.0)))
+            .max_by(|a, b| a.1.total_cmp(b.1))?;
+        if i == 0 || i + 1 == w.len() {
+            notes.push(format!(
+                "|{name}| is largest at the view's edge (ω = {}): no peak inside the view",
+                crate::tf::fmt_num(w[i])
+            ));
+        }
+        Some((w[i], 10f64.powf(m / 20.0)))
+    };
+    let peak_g1 = curves.first().and_then(|c| peak("G1", &design.g1, c));
+    let peak_compensator = curves.get(3).and_then(|c| peak("q/G2", &design.compensator, c));
+    let unrecovered_at_r1 = match (r1_w, &un) {
+        (Some(x), Some(u)) => {
+            let a = u.freq_response(x).norm();
+            let e = a * design.g1.freq_response(x).norm();
+            (a.is_finite() && e.is_finite()).then_some((a, e))
+        }
+        _ => None,
     };
     let summary = FrequencySummary {
-        peak_g1: curves.first().and_then(peak),
-        peak_compensator: curves.get(3).and_then(peak),
-        unrecovered_at_r1: match (r1_w, &un) {
-            (Some(x), Some(u)) => {
-                let a = u.freq_response(x).norm();
-                Some((a, a * design.g1.freq_response(x).norm()))
-            }
-            _ => None,
-        },
+        peak_g1,
+        peak_compensator,
+        unrecovered_at_r1,
+        notes,
     };
     (Bode { w, curves, r1_w }, summary)
 }

@@ -225,6 +225,7 @@ pub(super) fn show_design(dom: &Dom, st: &mut State, out: &PanelData, notes: boo
             if let Some((u, e)) = f.unrecovered_at_r1 {
                 parts.push(format!("at r1's ω: |1 − q(1+Q)| = {}, times |G1|: {}", fmt(u), fmt(e)));
             }
+            parts.extend(f.notes.iter().cloned());
             row("frequency view", parts.join("; "));
         }
         if let Some(d) = &mm.detection {

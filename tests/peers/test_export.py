@@ -23,6 +23,11 @@ CASES = {
                         "--Q", "0.5/(s+10)", "--r1", "step(t-1) + 0.3*sin(2t)", "--r2", "0.5*cos(t)",
                         "--fault-mode", "actuator-loss", "--severity", "0.7", "--fault-time", "4.3",
                         "--t-end", "8", "--dt", "0.002"],
+    # Found by review: events between samples (and a step at the fault) broke
+    # forced_response's even spacing; a biproper G2 made an algebraic loop.
+    "events_off_grid": ["--r1", "sin(0.4*pi*t) + 0.5*step(t-1.2345)", "--r2", "sin(0.4*pi*t) + step(t-3.0005)",
+                        "--fault-time", "3.0005", "--t-end", "6"],
+    "biproper_g2": ["--g2", "(s+6)/(s+4)", "--q", "(0.5s+1)/(0.01s+1)", "--t-end", "6", "--fault-time", "3"],
 }
 
 
@@ -59,7 +64,7 @@ def test_python_script_agrees_with_ftc_simulate(name, tmp_path, agreement):
 # The MATLAB subset the exporter writes.
 KNOWN = {"tf", "minreal", "ss", "connect", "sumblk", "lsim", "zeros", "floor", "unique", "numel", "sum",
          "ismember", "order", "figure", "plot", "hold", "xline", "xlabel", "title", "legend", "sin", "exp",
-         "cos", "eps", "end", "function", "for", "if", "else"}
+         "cos", "eps", "end", "function", "for", "if", "else", "isempty", "find", "repmat", "nnz", "connectOptions"}
 
 
 def tokens(line):
@@ -97,7 +102,7 @@ def tokens(line):
 
 def check_matlab(text):
     """Raises AssertionError naming the line of the first problem."""
-    defined = set(re.findall(r"^function\s+\w+\s*=\s*(\w+)", text, re.M))
+    defined = set(re.findall(r"^function\s+(?:\[[^\]]*\]|\w+)\s*=\s*(\w+)", text, re.M))
     assigned = set(re.findall(r"^\s*(\w+)\s*=", text, re.M)) | {
         w for l in re.findall(r"^\s*\[([^\]]*)\]\s*=", text, re.M) for w in re.findall(r"\w+", l)}
     params = {w for l in re.findall(r"^function[^(]*\(([^)]*)\)", text, re.M) for w in re.findall(r"\w+", l)}
@@ -142,9 +147,11 @@ def test_matlab_script_parses(name):
 def test_matlab_checker_catches_errors():
     good = export("matlab", [])
     check_matlab(good)
-    for bad in [good.replace("lsim(sys, u, tt - a, x);", "lsim(sys, u, tt - a, x;"),
-                good.replace("end\n\nfigure;", "\nfigure;"),
-                good.replace("xlabel('t [s]');", "xlabel('t [s]);"),
-                good.replace("minreal(", "minreel(")]:
+    for old, new in [("lsim(sys, u, tt - tt(1), x0);", "lsim(sys, u, tt - tt(1), x0;"),
+                     ("end\n\nfigure;", "\n\nfigure;"),
+                     ("xlabel('t [s]');", "xlabel('t [s]);"),
+                     ("minreal(", "minreel(")]:
+        assert old in good, old
+        bad = good.replace(old, new)
         with pytest.raises(AssertionError):
             check_matlab(bad)
