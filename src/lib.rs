@@ -14,6 +14,7 @@ pub mod design;
 pub mod error;
 pub mod export;
 pub mod expr;
+pub mod field;
 pub mod freq;
 pub mod plot;
 pub mod noise;

@@ -1,0 +1,123 @@
+//! The frequency view's drawing (src/freq.rs computes it): magnitude over
+//! phase on a logarithmic ω axis, with r1's frequency marked.
+
+use super::*;
+
+const BODE_COLORS: [RGBColor; 5] = [
+    BLUE_,
+    ORANGE_,
+    GRAY_,
+    RGBColor(120, 60, 170),
+    RGBColor(30, 140, 60),
+];
+
+/// Magnitude over phase, ω on a logarithmic axis; r1's frequency marked. The
+/// static layer is the background alone: the axes follow the design.
+pub(super) fn draw_bode<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    o: &Outcome,
+    scale: f64,
+    stale: bool,
+    layer: Layer,
+) -> Result<()> {
+    if layer != Layer::Curves {
+        area.fill(&WHITE).map_err(draw_error)?;
+        if layer == Layer::Static {
+            return area.present().map_err(draw_error);
+        }
+    }
+    let b = &o.bode;
+    let (Some(&w0), Some(&w1)) = (b.w.first(), b.w.last()) else {
+        return area.present().map_err(draw_error);
+    };
+    let px = |v: f64| (v * scale).round() as u32;
+    let font = |size: f64| ("sans-serif", size * scale).into_font();
+    let h = area.dim_in_pixel().1;
+    let (top, bottom) = area.split_vertically((h as f64 * 0.58) as u32);
+    let span = |f: &dyn Fn(&crate::freq::BodeCurve) -> &Vec<f64>, clamp: f64| {
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for c in &b.curves {
+            for &v in f(c) {
+                if v.is_finite() && v.abs() <= clamp {
+                    lo = lo.min(v);
+                    hi = hi.max(v);
+                }
+            }
+        }
+        if !(lo < hi) {
+            (lo.min(0.0) - 1.0, hi.max(0.0) + 1.0)
+        } else {
+            let pad = 0.06 * (hi - lo);
+            (lo - pad, hi + pad)
+        }
+    };
+    let (m0, m1) = span(&|c| &c.mag_db, 400.0);
+    let (p0, p1) = span(&|c| &c.phase_deg, 1e5);
+    let mut legend: Vec<(&str, RGBColor, bool)> = Vec::new();
+    for (panel, (y0, y1), ylabel, magnitude) in [
+        (&top, (m0, m1), "|·| [dB]", true),
+        (&bottom, (p0, p1), "phase [°]", false),
+    ] {
+        let mut chart = ChartBuilder::on(panel)
+            .caption(if magnitude { o_title() } else { "" }, font(13.0).color(&BLACK))
+            .margin(px(8.0))
+            .x_label_area_size(px(if magnitude { 8.0 } else { 34.0 }))
+            .y_label_area_size(px(56.0))
+            .build_cartesian_2d((w0..w1).log_scale(), y0..y1)
+            .map_err(draw_error)?;
+        let mut mesh = chart.configure_mesh();
+        mesh.y_desc(ylabel)
+            .label_style(font(11.0))
+            .axis_desc_style(font(11.0))
+            .max_light_lines(1)
+            .light_line_style(RGBColor(238, 238, 238))
+            .bold_line_style(RGBColor(215, 215, 215));
+        if magnitude {
+            mesh.x_labels(0);
+        } else {
+            mesh.x_desc("ω [rad/s]");
+        }
+        mesh.draw().map_err(draw_error)?;
+        for (c, color) in b.curves.iter().zip(BODE_COLORS.iter().cycle()) {
+            let data = if magnitude { &c.mag_db } else { &c.phase_deg };
+            let pts: Vec<(f64, f64)> = b
+                .w
+                .iter()
+                .zip(data)
+                .filter(|(_, v)| v.is_finite())
+                .map(|(&w, &v)| (w, v.clamp(y0, y1)))
+                .collect();
+            chart
+                .draw_series(LineSeries::new(pts, color.stroke_width(px(1.6).max(1))))
+                .map_err(draw_error)?;
+            if magnitude {
+                legend.push((c.label.as_str(), *color, false));
+            }
+        }
+        if let Some(wr) = b.r1_w.filter(|w| *w >= w0 && *w <= w1) {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    vec![(wr, y0), (wr, y1)],
+                    px(3.0) as i32,
+                    px(3.0) as i32,
+                    FAULT_.stroke_width(px(1.0).max(1)),
+                ))
+                .map_err(draw_error)?;
+            if magnitude {
+                legend.push(("ω of r1", FAULT_, true));
+            }
+        }
+        if magnitude {
+            draw_legend(chart.plotting_area(), &legend, scale)?;
+        }
+    }
+    if stale {
+        area.fill(&RGBColor(255, 255, 255).mix(0.55)).map_err(draw_error)?;
+    }
+    area.present().map_err(draw_error)
+}
+
+fn o_title() -> &'static str {
+    Figure::Bode.title()
+}
+
