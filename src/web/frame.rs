@@ -211,7 +211,10 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
                 st.notes_key = notes_key;
             }
             match Ok::<Payload, ()>(payload) {
-                Ok(Payload::Ok(panel)) => {
+                Ok(Payload::Ok(mut panel)) => {
+                    if let Some(b) = panel.bode.take() {
+                        st.bode = Some(b);
+                    }
                     st.stale = false;
                     st.simulated = true;
                     st.good_texts = st.sent_map.clone();
@@ -398,3 +401,32 @@ fn count_frame(dom: &Dom) {
         .ok();
 }
 
+
+/// The values of the frequency view at the pointer's ω: the plot's left edge is
+/// its margin and label area (8 + 56 CSS px), its right edge 8 px from the side,
+/// ω logarithmic between (as draw_bode lays it out).
+pub(super) fn on_bode_hover(id: usize, x: f64, width: f64, tip: &Element) {
+    with_instance(id, |_, st, _| {
+        let Some(b) = &st.bode else { return };
+        let (Some(&w0), Some(&w1)) = (b.w.first(), b.w.last()) else { return };
+        let (left, right) = (64.0, width - 8.0);
+        if !(right > left) || x < left || x > right {
+            tip.set_attribute("hidden", "").ok();
+            return;
+        }
+        let w = w0 * (w1 / w0).powf((x - left) / (right - left));
+        let i = b.w.partition_point(|&v| v < w).min(b.w.len() - 1);
+        let i = if i > 0 && (b.w[i - 1] - w).abs() < (b.w[i] - w).abs() { i - 1 } else { i };
+        let mut lines = vec![format!("ω = {} rad/s", super::panel::fmt(b.w[i]))];
+        for c in &b.curves {
+            lines.push(format!(
+                "{}: {} dB, {}°",
+                c.label,
+                super::panel::fmt(c.mag_db[i]),
+                super::panel::fmt(c.phase_deg[i])
+            ));
+        }
+        tip.set_text_content(Some(&lines.join("\n")));
+        tip.remove_attribute("hidden").ok();
+    });
+}

@@ -19,7 +19,7 @@ mod worker;
 
 use export::{download_text, download_url, export};
 use frame::{
-    on_edit, on_reply, on_slider, on_timeout, on_worker_lost, parent_width, schedule, still_waiting,
+    on_bode_hover, on_edit, on_reply, on_slider, on_timeout, on_worker_lost, parent_width, schedule, still_waiting,
 };
 use history::{apply_preset, open_mismatch_if_set, restore_from_url, url_soon, PRESETS};
 pub use mount::{
@@ -121,6 +121,8 @@ impl PlotCanvases {
 #[derive(Default)]
 struct State {
     texts: HashMap<String, String>,
+    /// The frequency view's data, for the values under the pointer.
+    bode: Option<crate::freq::Bode>,
     /// A scenario has simulated: there are plots to keep (marked stale) on an error.
     simulated: bool,
     stale: bool,

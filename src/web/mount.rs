@@ -350,6 +350,24 @@ pub(super) fn mount(
             });
             append(&fig_el, &b);
         }
+        if fig == Figure::Bode {
+            // The values under the pointer, read from the view's data.
+            let tip = el(&doc, "div", "ftc-tip");
+            tip.set_attribute("hidden", "").ok();
+            tip.set_attribute("role", "status").ok();
+            append(&fig_el, &tip);
+            let (t1, t2) = (tip.clone(), tip.clone());
+            let area = layers.clone();
+            listen(&layers, "pointermove", move |e| {
+                if let Some(e) = e.dyn_ref::<web_sys::MouseEvent>() {
+                    let r = area.get_bounding_client_rect();
+                    on_bode_hover(id, e.client_x() as f64 - r.left(), r.width(), &t1);
+                }
+            });
+            listen(&layers, "pointerleave", move |_| {
+                t2.set_attribute("hidden", "").ok();
+            });
+        }
         append(&plots, &fig_el);
         canvases.push((fig, plot));
     }

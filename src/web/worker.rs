@@ -36,6 +36,9 @@ pub(super) struct PanelData {
     pub loop_poles: LoopPoles,
     pub states: usize,
     pub metrics: Metrics,
+    /// The frequency view's data, when the design changed: the page reads it
+    /// under the pointer.
+    pub bode: Option<crate::freq::Bode>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -217,6 +220,7 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
                     let panel = PanelData {
                         warnings: out.warnings.clone(),
                         blocks: changed.then(|| d.blocks()),
+                        bode: changed.then(|| out.bode.clone()),
                         loop_poles: out.loop_poles.clone(),
                         states: out.states,
                         metrics: out.metrics.clone(),

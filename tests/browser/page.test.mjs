@@ -534,6 +534,21 @@ test('the frequency view finds the peak of a lightly damped G1 to 1 %', async ()
   assert.ok(Math.abs(Number(m[1]) / truePeak - 1) < 0.01, `peak ${m[1]} vs ${truePeak}`);
   assert.ok(Math.abs(Number(m[2]) - 1) < 0.01, `at ${m[2]}`);
   for (const n of await inked(page, '.ftc-plot[data-plot=bode]')) assert.ok(n > 2000);
+  // Hovering reads the values at the pointer's frequency; at the plot's middle,
+  // a decade-spanning log axis puts ω between its ends.
+  const layers = page.locator('.ftc-plot[data-plot=bode] .ftc-layers');
+  await layers.scrollIntoViewIfNeeded();
+  const box = await layers.boundingBox();
+  await page.mouse.move(box.x + 64 + (box.width - 72) / 2, box.y + box.height / 3);
+  const tip = page.locator('.ftc-plot[data-plot=bode] .ftc-tip');
+  await tip.waitFor({ state: 'visible' });
+  const tipText = await tip.textContent();
+  // The view spans 0.1 to 1000 rad/s here: its middle is 10.
+  assert.match(tipText, /ω = 10\.0000 rad\/s/);
+  assert.match(tipText, /G1: -?[0-9.]+ dB, -?[0-9.]+°/);
+  assert.match(tipText, /1 − q\(1\+Q\):/);
+  await page.mouse.move(box.x - 20, box.y - 20);
+  await tip.waitFor({ state: 'hidden' });
   assert.deepEqual(problems, []);
   await page.close();
 });
