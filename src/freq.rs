@@ -105,8 +105,14 @@ fn curve(label: &str, g: &Tf, w: &[f64]) -> BodeCurve {
     let mut mag = Vec::with_capacity(w.len());
     for &x in w {
         let h = g.freq_response(x);
-        mag.push(20.0 * h.norm().log10());
+        // On a pole or zero on the axis the value is ±∞ dB: held at ±400 dB (the
+        // plot's range), so every number stays finite (JSON has no infinity).
+        let db = 20.0 * h.norm().log10();
+        mag.push(if db.is_nan() { 400.0 } else { db.clamp(-400.0, 400.0) });
         let mut p = h.arg().to_degrees();
+        if !p.is_finite() {
+            p = prev.unwrap_or(0.0);
+        }
         if let Some(q) = prev {
             while p - q > 180.0 {
                 p -= 360.0;

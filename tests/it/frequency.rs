@@ -38,3 +38,19 @@ check! {
         assert!(w.len() < 2000, "{} points", w.len());
     }
 }
+
+check! {
+    fn poles_on_the_axis_keep_every_number_finite() {
+        // 1/((s²+1)(s²+4)) puts ±∞ dB on the grid (the resonance is ω_n itself):
+        // the view holds them at ±400 dB, and the summary says the peak is unbounded.
+        let mut sc = ftc_playground::scenario::Scenario::default();
+        sc.set("g1", "1/((s^2+1)(s^2+4))").unwrap();
+        let d = ftc_playground::design::Design::build(&sc).unwrap();
+        let (b, summary) = ftc_playground::freq::bode(&d);
+        for c in &b.curves {
+            assert!(c.mag_db.iter().chain(&c.phase_deg).all(|v| v.is_finite()), "{}", c.label);
+        }
+        assert!(summary.peak_g1.is_none());
+        assert!(summary.notes.iter().any(|n| n.contains("unbounded")));
+    }
+}
