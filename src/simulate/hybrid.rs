@@ -218,6 +218,15 @@ impl<'s, 'a> Run<'s, 'a> {
 
     /// The scheduled events at exactly `t` that act after the sample there.
     fn scheduled_at(&mut self, t: f64) -> Result<()> {
+        if self.act_scheduled(t) {
+            self.settle()?;
+        }
+        Ok(())
+    }
+
+    /// Takes the fault, the repair and a dwell's end due exactly at `t`;
+    /// whether any acted (the caller settles the mode then).
+    fn act_scheduled(&mut self, t: f64) -> bool {
         let mut changed = false;
         if let (FaultAt::Time(tf), true) = (self.policy.fault, self.fault_pending()) {
             if tf == t {
@@ -234,10 +243,7 @@ impl<'s, 'a> Run<'s, 'a> {
             self.declare();
             changed = true;
         }
-        if changed {
-            self.settle()?;
-        }
-        Ok(())
+        changed
     }
 
     /// When the current episode above the threshold will be declared, if it is pending.
@@ -426,24 +432,10 @@ impl<'s, 'a> Run<'s, 'a> {
                     self.st.z = z1;
                     self.st.t = next;
                     // Reference steps at this instant act at it (right-continuous).
-                    let jumped = self.apply_jumps(next);
-                    let mut changed = jumped;
+                    let mut changed = self.apply_jumps(next);
+                    // At the sample itself they act after it is recorded (scheduled_at).
                     if next < target || !at_sample {
-                        if let (FaultAt::Time(tf), true) = (self.policy.fault, self.fault_pending()) {
-                            if tf == next {
-                                self.fault_now();
-                                changed = true;
-                            }
-                        }
-                        if self.repair_due(next) {
-                            self.st.repair();
-                            self.repaired = true;
-                            changed = true;
-                        }
-                        if self.dwell_ends() == Some(next) {
-                            self.declare();
-                            changed = true;
-                        }
+                        changed |= self.act_scheduled(next);
                     }
                     if changed {
                         self.settle()?;
