@@ -17,7 +17,8 @@ use std::process::ExitCode;
 const USAGE: &str = "usage:
   ftc analyze \"EXPR\"                 facts about one transfer function, as JSON
   ftc simulate [FLAGS] [--format csv|json]   every trace of the scenario
-  ftc report [FLAGS]                  design checks and metrics, as JSON
+  ftc report [FLAGS] [--goal \"max_error < 0.05 and peak_u2 <= 20\"]   design checks and metrics, as JSON
+                                      (with a goal: whether the run meets it, comparison by comparison)
   ftc bench [FLAGS] [--reps N]        time the full re-simulation, as JSON
   ftc plot --figure N [--format svg|png] [--out FILE] [FLAGS]   a figure of the paper (2, 3, 4, 5 recovery, 6 u2, 7 frequency view)
   ftc export --format python|matlab [--out FILE] [FLAGS]   a script that rebuilds the loop with python-control or MATLAB
@@ -89,6 +90,7 @@ struct Opts {
     reps: usize,
     figure: Option<u32>,
     out: Option<String>,
+    goal: Option<String>,
 }
 
 /// The flags a command takes besides `--scenario` and the scenario's fields.
@@ -98,6 +100,7 @@ fn own_flags(cmd: &str) -> &'static [&'static str] {
         "bench" => &["reps"],
         "plot" => &["figure", "format", "out"],
         "export" => &["format", "out"],
+        "report" => &["goal"],
         _ => &[],
     }
 }
@@ -157,6 +160,7 @@ fn parse_flags(cmd: &str, args: &[String]) -> Result<Opts, ExitCode> {
         reps: 50,
         figure: None,
         out: None,
+        goal: None,
     };
     let mut sets: Vec<(String, String)> = Vec::new();
     let mut i = 0;
@@ -210,6 +214,10 @@ fn parse_flags(cmd: &str, args: &[String]) -> Result<Opts, ExitCode> {
                 o.out = Some(value)
             }
             "reps" => o.reps = bounded("reps", &value, REPS)?,
+            "goal" => {
+                crate::goal::Goal::parse(&value).map_err(|e| fail(&e, Some(&value)))?;
+                o.goal = Some(value)
+            }
             "figure" => o.figure = Some(bounded("figure", &value, FIGURES)?),
             _ => sets.extend(field_of(name).map(|f| (f, value))),
         }
@@ -270,7 +278,7 @@ fn run(args: &[String], out: &mut dyn Write) -> Result<(), ExitCode> {
         "report" => {
             let o = parse_flags(cmd, rest)?;
             let d = design(&o.scenario)?;
-            let sim = simulate::simulate(&d).map_err(|e| fail(&e, None))?;
+            let sim = simulate::simulate(&d).map_err(|e| fail(&e, None))?.with_frequency(&d);
             let report = serde_json::json!({
                 "scenario": o.scenario,
                 "blocks": d.blocks(),
@@ -280,6 +288,11 @@ fn run(args: &[String], out: &mut dyn Write) -> Result<(), ExitCode> {
                 "states": sim.states,
                 "samples": sim.traces.t.len(),
             });
+            let mut report = report;
+            if let Some(g) = &o.goal {
+                let status = crate::goal::Goal::parse(g).map_err(|e| fail(&e, Some(g)))?.check(&sim, &d);
+                report["goal"] = serde_json::to_value(status).unwrap_or_default();
+            }
             put_json(out, &report, true)?;
         }
         "bench" => {
@@ -292,7 +305,7 @@ fn run(args: &[String], out: &mut dyn Write) -> Result<(), ExitCode> {
             let fig = o.figure.unwrap_or(4);
             let format = o.format.clone().unwrap_or_else(|| "svg".into());
             let d = design(&o.scenario)?;
-            let sim = simulate::simulate(&d).map_err(|e| fail(&e, None))?;
+            let sim = simulate::simulate(&d).map_err(|e| fail(&e, None))?.with_frequency(&d);
             let path = o
                 .out
                 .clone()

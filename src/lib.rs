@@ -16,6 +16,7 @@ pub mod export;
 pub mod expr;
 pub mod field;
 pub mod freq;
+pub mod goal;
 pub mod plot;
 pub mod noise;
 pub mod poly;

@@ -358,6 +358,15 @@ pub fn draw_layer<DB: DrawingBackend>(
         legend.push((label, color, true));
     }
     draw_legend(chart.plotting_area(), &legend, scale)?;
+    if o.stride > 1 && !stale {
+        // A preview while an input moves: never a coarser result without saying so.
+        area.draw_text(
+            &format!("preview: 1 sample in {}, refining…", o.stride),
+            &font(11.0).color(&RGBColor(110, 110, 110)),
+            (px(70.0) as i32, px(26.0) as i32),
+        )
+        .map_err(draw_error)?;
+    }
     if stale {
         area.fill(&RGBColor(255, 255, 255).mix(0.55))
             .map_err(draw_error)?;

@@ -33,11 +33,24 @@ pub struct Outcome {
     pub limited: bool,
     /// The measured y carries noise.
     pub noisy: bool,
-    /// The frequency view of the design.
+    /// The frequency view of the design: empty until [`Outcome::with_frequency`]
+    /// adds it (it depends on the blocks, not on the run, so the page computes it
+    /// only when the design changes).
     pub bode: crate::freq::Bode,
+    /// 1, or k for a preview: the run took every k-th sample of the scenario's
+    /// dt (still exact at those times, every event kept). The plots say so.
+    pub stride: usize,
 }
 
 impl Outcome {
+    /// This outcome with the design's frequency view and what the panel reads off it.
+    pub fn with_frequency(mut self, design: &Design) -> Outcome {
+        let (bode, summary) = crate::freq::bode(design);
+        self.bode = bode;
+        self.metrics.frequency = Some(summary);
+        self
+    }
+
     /// The CSV columns beyond the standard ones this run has: the applied u2
     /// when the actuator has a limit.
     pub fn csv_extra(&self) -> &'static [&'static str] {
@@ -379,8 +392,6 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
         && sc.repair_time.is_none()
         && sc.compensate == crate::scenario::Compensate::Always;
     let mut metrics = metrics(design, &traces, kf, fault_time, u2_after_fault, linear);
-    let (bode, frequency) = crate::freq::bode(design);
-    metrics.frequency = Some(frequency);
     if let (Some(r), Some(tf), true) = (sc.repair_time, fault_time, design.condition.is_some()) {
         if r <= tf {
             warnings.push(Warning {
@@ -515,6 +526,7 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
         fault_time,
         limited: sc.u2_limit.is_some(),
         noisy: sc.noise_rms > 0.0,
-        bode,
+        bode: crate::freq::Bode::default(),
+        stride: 1,
     })
 }

@@ -21,6 +21,8 @@ pub(super) fn on_edit(id: usize, field: &'static str, commit: bool) {
             }
             st.texts.insert(field.to_string(), v);
         }
+        st.edits = st.edits.wrapping_add(1);
+        st.preview_next = !commit;
         schedule(st, id, true);
         if commit {
             st.commit_pending = true;
@@ -36,6 +38,8 @@ pub(super) fn on_slider(id: usize, value: &str, commit: bool) {
             set_input_value(e, value);
         }
         st.texts.insert("fault_time".into(), value.to_string());
+        st.edits = st.edits.wrapping_add(1);
+        st.preview_next = !commit;
         schedule(st, id, true);
         if commit {
             st.commit_pending = true;
@@ -95,7 +99,12 @@ pub(super) fn frame(id: usize) {
         put("plots", &plots);
         put("dpr", &dpr.into());
         put("resimulate", &st.resimulate.into());
+        put("preview", &(st.preview_next && st.resimulate).into());
+        if let Some(g) = &dom.opts.goal {
+            put("goal", &g.as_str().into());
+        }
         st.resimulate = false;
+        st.preview_next = false;
         match engine::post(&msg) {
             Some(seq) => {
                 st.in_flight = Some((seq, perf_now()));
@@ -219,6 +228,9 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
                     st.simulated = true;
                     st.good_texts = st.sent_map.clone();
                     show_design(dom, st, &panel, rewrite);
+                    if let (Some(line), Some(g)) = (&dom.goal, &panel.goal) {
+                        super::panel::show_goal(dom, line, g);
+                    }
                 }
                 Ok(Payload::Errors(errs)) => {
                     st.stale = true;
@@ -264,7 +276,21 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
                 .set_attribute("data-edit-to-pixels-ms", &format!("{:.2}", end - t))
                 .ok();
         }
-        count_frame(dom);
+        // A preview is followed by the full run once the input rests; only full
+        // answers count as frames (tests and benchmarks wait on them).
+        let stride = get(data, "stride").as_f64().unwrap_or(1.0);
+        dom.root
+            .class_list()
+            .toggle_with_force("ftc-preview", stride > 1.0)
+            .ok();
+        if stride > 1.0 {
+            st.refine_owed = true;
+            refine_after_rest(id, st.edits);
+            count(dom, "data-previews");
+        } else {
+            st.refine_owed = false;
+            count_frame(dom);
+        }
         if st.dirty {
             st.dirty = false;
             schedule(st, id, false);
@@ -275,7 +301,7 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
             url_soon(st, id);
         }
         // 0 once nothing more is asked or on its way: tests wait for it.
-        let busy = st.in_flight.is_some() || st.frame_pending;
+        let busy = st.in_flight.is_some() || st.frame_pending || st.refine_owed;
         dom.host
             .set_attribute("data-busy", if busy { "1" } else { "0" })
             .ok();
@@ -342,6 +368,7 @@ pub(super) fn on_timeout(id: usize) {
         st.stale = true;
         st.resimulate = true;
         st.in_flight = None;
+        st.refine_owed = false;
         st.notes_key.clear();
         st.gave_up = Some(std::mem::take(&mut st.sent_texts));
         dom.host.set_attribute("data-busy", "0").ok();
@@ -391,14 +418,34 @@ pub(super) fn show_status_everywhere(msg: &str) {
 /// One more answer shown (a result or the watchdog's word): tests and
 /// benchmarks wait on the handle's `data-frames`.
 fn count_frame(dom: &Dom) {
+    count(dom, "data-frames");
+}
+
+fn count(dom: &Dom, attr: &str) {
     let n = dom
         .host
-        .get_attribute("data-frames")
+        .get_attribute(attr)
         .and_then(|v| v.parse::<u64>().ok())
         .unwrap_or(0);
-    dom.host
-        .set_attribute("data-frames", &(n + 1).to_string())
-        .ok();
+    dom.host.set_attribute(attr, &(n + 1).to_string()).ok();
+}
+
+/// How long an input must rest before a preview is refined to the full dt.
+const REST_MS: i32 = 150;
+
+/// Asks for the full run when no edit came within [`REST_MS`] of edit `edits`.
+fn refine_after_rest(id: usize, edits: u32) {
+    let cb = Closure::once_into_js(move || {
+        with_instance(id, |dom, st, id| {
+            if st.edits == edits && st.refine_owed {
+                schedule(st, id, true);
+                dom.host.set_attribute("data-busy", "1").ok();
+            }
+        })
+    });
+    if let Some(w) = web_sys::window() {
+        let _ = w.set_timeout_with_callback_and_timeout_and_arguments_0(cb.unchecked_ref(), REST_MS);
+    }
 }
 
 

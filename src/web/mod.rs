@@ -60,6 +60,8 @@ struct Options {
     readonly: bool,
     /// The full page: URL fragment, presets, exports, design panel.
     full: bool,
+    /// A lesson's goal (the widget's `goal` attribute), checked on every full run.
+    goal: Option<String>,
 }
 
 /// Labels that are also the inputs' accessible names.
@@ -92,6 +94,8 @@ struct Dom {
     metrics: Option<Element>,
     warnings: Element,
     link: Option<HtmlInputElement>,
+    /// The goal's line: met or not, and each comparison's value.
+    goal: Option<Element>,
     opts: Options,
 }
 
@@ -153,6 +157,13 @@ struct State {
     metric_rows: Vec<(String, String)>,
     frame_pending: bool,
     resimulate: bool,
+    /// The next request comes from an input that moves (typing, a drag): the
+    /// worker may answer with a preview at display resolution.
+    preview_next: bool,
+    /// The plots show a preview: the full run is asked for once the input rests.
+    refine_owed: bool,
+    /// Counts edits, so a rest timer knows whether another came since.
+    edits: u32,
     edit_time: Option<f64>,
     /// The history entry of the edit in progress exists: typing replaces it,
     /// and a committed edit (change event) closes it, so Back undoes one edit.

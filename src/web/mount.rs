@@ -13,6 +13,7 @@ pub fn mount_playground(root: Element) -> Result<(), JsValue> {
         compact: false,
         readonly: false,
         full: true,
+        goal: None,
     };
     let (sc, err) = super::history::scenario_from_url();
     let id = mount(root.clone(), root, opts, scenario_texts(&sc));
@@ -96,7 +97,15 @@ pub fn mount_widget(host: Element, root: Element) -> Result<u32, JsValue> {
         compact: attr("compact").is_some(),
         readonly: attr("readonly").is_some(),
         full: false,
+        goal: attr("goal"),
     };
+    // An author's mistake in the goal is said at once, with the part marked.
+    if let Some(g) = opts.goal.as_deref() {
+        if let Err(e) = crate::goal::Goal::parse(g) {
+            let part = e.span.and_then(|(a, b)| g.get(a..b)).unwrap_or(g);
+            unknown.push(format!("goal: {} (at '{part}')", e.message));
+        }
+    }
     let id = mount(host, root, opts, texts);
     if !unknown.is_empty() {
         note(id, &unknown.join("; "));
@@ -382,7 +391,15 @@ pub(super) fn mount(
         (None, None)
     };
 
+    let goal = opts.goal.as_ref().map(|_| {
+        let g = text(&doc, "p", "ftc-goal", "Goal: checking…");
+        g.set_attribute("role", "status").ok();
+        g
+    });
     append(&root, &status);
+    if let Some(g) = &goal {
+        append(&root, g);
+    }
     append(&root, &form);
     if opts.full {
         append(&root, &toolbar);
@@ -407,6 +424,7 @@ pub(super) fn mount(
         metrics,
         warnings,
         link,
+        goal,
         opts,
     });
     let state = Rc::new(RefCell::new(State {

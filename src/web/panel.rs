@@ -295,3 +295,22 @@ pub(super) fn show_design(dom: &Dom, st: &mut State, out: &PanelData, notes: boo
 pub(super) fn yes(b: bool) -> String {
     if b { "yes" } else { "no" }.into()
 }
+
+/// The lesson's goal line: met or not, then each comparison with its value.
+/// The host carries `data-goal-met` for tests and for pages that react to it.
+pub(super) fn show_goal(dom: &Dom, line: &Element, g: &crate::goal::GoalStatus) {
+    let parts: Vec<String> = g
+        .clauses
+        .iter()
+        .map(|c| {
+            let v = c.value.map_or("not measured".to_string(), fmt);
+            format!("{} {} ({} = {v})", if c.met { "✓" } else { "✗" }, c.text, c.meaning)
+        })
+        .collect();
+    let head = if g.met { "Goal met" } else { "Goal not met yet" };
+    line.set_text_content(Some(&format!("{head}: {}", parts.join("; "))));
+    line.class_list().toggle_with_force("ftc-goal-met", g.met).ok();
+    dom.host
+        .set_attribute("data-goal-met", if g.met { "1" } else { "0" })
+        .ok();
+}

@@ -39,6 +39,8 @@ pub(super) struct PanelData {
     /// The frequency view's data, when the design changed: the page reads it
     /// under the pointer.
     pub bode: Option<crate::freq::Bode>,
+    /// The lesson's goal on this run, when the widget has one (full runs only).
+    pub goal: Option<crate::goal::GoalStatus>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -55,13 +57,19 @@ struct Handle {
     /// Each plot's canvases: its static layer (axes, grid, labels; opaque) and
     /// its curves (transparent, and blank again after each transfer).
     canvases: Vec<Option<(OffscreenCanvas, OffscreenCanvas)>>,
-    /// What each plot's curves last showed; an unchanged key is not redrawn.
-    drawn: Vec<String>,
+    /// What each plot's curves last showed, and at which stride; an unchanged
+    /// key is not redrawn.
+    drawn: Vec<(String, usize)>,
     /// What each plot's static layer last showed: sent again only when it changes.
     statics: Vec<String>,
     /// The design fields of the last answer's block table.
     design_key: String,
+    /// The fields of the last outcome's frequency view.
+    frequency_key: String,
 }
+
+/// The fields the design panel's block table shows.
+const DESIGN_FIELDS: [&str; 8] = ["g1", "g2", "q", "Q", "plant_g1", "plant_g2", "fault_mode", "severity"];
 
 thread_local! {
     static HANDLES: RefCell<HashMap<u32, Handle>> = RefCell::new(HashMap::new());
@@ -123,7 +131,15 @@ pub fn worker_message(msg: JsValue) {
             let text = HANDLES.with(|h| {
                 h.borrow()
                     .get(&handle)
-                    .and_then(|s| s.last.as_ref().map(|(o, _)| o.traces.to_csv_with(o.csv_extra())))
+                    .and_then(|s| s.last.as_ref())
+                    .and_then(|(o, sc)| {
+                        if o.stride == 1 {
+                            return Some(o.traces.to_csv_with(o.csv_extra()));
+                        }
+                        // The plots show a preview: the file holds the full run.
+                        let full = simulate(&Design::build(sc).ok()?).ok()?;
+                        Some(full.traces.to_csv_with(full.csv_extra()))
+                    })
                     .unwrap_or_default()
             });
             let o = js_sys::Object::new();
@@ -174,6 +190,8 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
         .and_then(|t| serde_json::from_str(&t).ok())
         .unwrap_or_default();
     let resimulate = get(msg, "resimulate").as_bool().unwrap_or(true);
+    let preview = get(msg, "preview").as_bool().unwrap_or(false);
+    let goal = get(msg, "goal").as_string();
     let dpr = get(msg, "dpr").as_f64().unwrap_or(1.0).max(1.0);
     let plots: Vec<(Figure, u32, u32)> = js_sys::Array::from(&get(msg, "plots"))
         .iter()
@@ -197,26 +215,35 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
                     return Err(errs);
                 }
                 let d = Design::build(&sc)?;
-                let out = simulate(&d).map_err(|e| vec![e])?;
+                let columns = plots.iter().map(|p| p.1).max().unwrap_or(0);
+                let out = match preview.then(|| simulate_preview(&d, columns)).flatten() {
+                    Some(o) => o,
+                    None => simulate(&d).map_err(|e| vec![e])?,
+                };
                 Ok((d, out, sc))
             }) {
-                Ok((d, out, sc)) => {
-                    let key: Vec<String> = [
-                        "g1",
-                        "g2",
-                        "q",
-                        "Q",
-                        "plant_g1",
-                        "plant_g2",
-                        "fault_mode",
-                        "severity",
-                    ]
-                    .iter()
-                    .map(|f| sc.get(f))
-                    .collect();
-                    let key = key.join("\u{1f}");
+                Ok((d, mut out, sc)) => {
+                    let field_key = |fields: &[&str]| {
+                        fields.iter().map(|f| sc.get(f)).collect::<Vec<_>>().join("\u{1f}")
+                    };
+                    let key = field_key(&DESIGN_FIELDS);
                     let changed = key != st.design_key;
                     st.design_key = key;
+                    // The frequency view depends on the blocks and r1's frequency only:
+                    // computed again when they change, else carried over.
+                    let fkey = field_key(&["g1", "g2", "q", "Q", "r1"]);
+                    match st.last.take() {
+                        Some((prev, _)) if fkey == st.frequency_key => {
+                            out.bode = prev.bode;
+                            out.metrics.frequency = prev.metrics.frequency;
+                        }
+                        _ => out = out.with_frequency(&d),
+                    }
+                    st.frequency_key = fkey;
+                    let goal = match (&goal, out.stride) {
+                        (Some(g), 1) => crate::goal::Goal::parse(g).ok().map(|g| g.check(&out, &d)),
+                        _ => None,
+                    };
                     let panel = PanelData {
                         warnings: out.warnings.clone(),
                         blocks: changed.then(|| d.blocks()),
@@ -224,6 +251,7 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
                         loop_poles: out.loop_poles.clone(),
                         states: out.states,
                         metrics: out.metrics.clone(),
+                        goal,
                     };
                     st.last = Some((out, sc));
                     Some(Payload::Ok(panel))
@@ -238,9 +266,11 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
         };
         let simulated = now();
         let bitmaps = draw(st, &plots, dpr, stale);
-        (payload, bitmaps, simulated)
+        // Stale plots are not refined: only a new edit changes them.
+        let stride = if stale { 1 } else { st.last.as_ref().map_or(1, |(o, _)| o.stride) };
+        (payload, bitmaps, simulated, stride)
     });
-    let (payload, bitmaps, simulated) = payload;
+    let (payload, bitmaps, simulated, stride) = payload;
     let o = js_sys::Object::new();
     set(&o, "kind", &"result".into());
     set(&o, "handle", &handle.into());
@@ -259,9 +289,32 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
         transfer.push(&b);
     }
     set(&o, "bitmaps", &list);
+    set(&o, "stride", &(stride as u32).into());
     set(&o, "work_ms", &(now() - start).into());
     set(&o, "simulate_ms", &(simulated - start).into());
     let _ = scope().post_message_with_transfer(&o, &transfer);
+}
+
+/// The run at display resolution while an input moves (issue 10): every k-th
+/// sample of the scenario's dt, k the largest that keeps 2 samples per pixel
+/// column of the widest plot. Each of those samples is exact (the same run at a
+/// coarser step; every event still at its time). `None` where a preview saves
+/// nothing or would differ in kind: noise (its sequence is tied to dt), a run
+/// that fails or warns about its step at the coarse step (the full run decides).
+fn simulate_preview(d: &Design, columns: u32) -> Option<Outcome> {
+    let sc = &d.scenario;
+    let k = (sc.samples().saturating_sub(1)) / (2 * columns.max(1) as usize);
+    if k < 2 || sc.noise_rms > 0.0 {
+        return None;
+    }
+    let mut coarse = d.clone();
+    coarse.scenario.dt = sc.dt * k as f64;
+    let mut out = simulate(&coarse).ok()?;
+    if out.warnings.iter().any(|w| w.field == "dt") {
+        return None;
+    }
+    out.stride = k;
+    Some(out)
 }
 
 /// Draws each plot whose inputs changed since it was last drawn; returns the
@@ -276,7 +329,7 @@ fn draw(
         return Vec::new();
     };
     st.canvases.resize(plots.len(), None);
-    st.drawn.resize(plots.len(), String::new());
+    st.drawn.resize(plots.len(), (String::new(), 1));
     st.statics.resize(plots.len(), String::new());
     let mut bitmaps = Vec::new();
     for (i, &(fig, w, h)) in plots.iter().enumerate() {
@@ -292,7 +345,10 @@ fn draw(
             .map(|f| sc.get(f))
             .collect();
         let key = format!("{}|{w}x{h}|{stale}|{}", fig.key(), fields.join("\u{1f}"));
-        if st.drawn[i] == key {
+        // Drawn from these inputs already, at this stride or at the full one: kept
+        // (a fault-time drag's preview leaves Figures 2 and 3 at full resolution).
+        let stride = if fig == Figure::Bode { 1 } else { out.stride };
+        if st.drawn[i].0 == key && (st.drawn[i].1 == stride || st.drawn[i].1 == 1) {
             continue;
         }
         let (axes, curves) = match &st.canvases[i] {
@@ -330,11 +386,11 @@ fn draw(
             }
         }
         if ok {
-            st.drawn[i] = key;
+            st.drawn[i] = (key, stride);
             st.statics[i] = skey;
         } else {
             // Drawn again next time, both layers.
-            st.drawn[i].clear();
+            st.drawn[i].0.clear();
             st.statics[i].clear();
         }
     }

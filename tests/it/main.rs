@@ -35,6 +35,7 @@ mod cli;
 mod closed_form;
 mod drawing;
 mod frequency;
+mod goal;
 mod fuzz;
 mod identities;
 mod poly_roots;
