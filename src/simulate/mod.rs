@@ -16,12 +16,14 @@
 
 mod hybrid;
 mod kernel;
+mod live;
 mod metrics;
 mod noise_response;
 mod run;
 mod stepper;
 mod traces;
 
+pub use live::Live;
 pub use metrics::{fit_amplitude, Metrics};
 pub use run::{last_sample_at_or_before, simulate, simulate_with, LoopPoles, Outcome};
 pub use stepper::Stepper;

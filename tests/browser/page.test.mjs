@@ -197,6 +197,71 @@ test('the docs page loads with no console error and every widget draws', async (
   await page.close();
 });
 
+test('each lesson of the course flips its goal to met when its widget is set to a known solution', async () => {
+  const { page, problems } = await open(context, base, '/app/docs.html');
+  const solutions = [
+    ['#lesson-q-family', 'Q(s)', '0.5/(s+10)'],
+    ['#lesson-exact-estimate', 'Q(s)', '0'],
+    ['#lesson-effort', 'q(s)', '1/(0.02s+1)^2'],
+    ['#lesson-hf-gain', 'q(s)', '1/(0.02s+1)^2'],
+    ['#lesson-noise', 'q(s)', '1/(0.02s+1)^2'],
+  ];
+  assert.equal(await page.$$eval('section.lesson', (s) => s.length), solutions.length);
+  const goal = (id) => page.$eval(id, (e) => [e.getAttribute('data-goal-met'), e.shadowRoot.querySelector('.ftc-goal').textContent]);
+  for (const [id, label, value] of solutions) {
+    await page.waitForFunction((s) => { const e = document.querySelector(s); return e?.getAttribute('data-busy') === '0' && e.hasAttribute('data-goal-met'); }, id, { timeout: 30000 });
+    const [met0, text0] = await goal(id);
+    assert.equal(met0, '0', `${id} starts unmet: ${text0}`);
+    assert.match(text0, /^Goal not met yet: /);
+    await edit(page, label, value, id);
+    const [met, text] = await goal(id);
+    assert.equal(met, '1', `${id} with ${value}: ${text}`);
+    assert.match(text, /^Goal met: ✓/);
+    assert.ok(!text.includes('✗'), text);
+  }
+  // Each lesson has its two notes.
+  assert.equal(await page.$$eval('section.lesson details summary', (s) => s.map((x) => x.textContent).join('|')),
+    Array(solutions.length).fill('What to try|Show the math').join('|'));
+  // An author's typo in a goal is said on the widget, with the part at fault.
+  await page.evaluate(() => {
+    const w = document.createElement('ftc-playground');
+    w.id = 'typo'; w.setAttribute('plots', 'fig4'); w.setAttribute('goal', 'max_eror < 0.05');
+    document.body.append(w);
+  });
+  await framesAtLeast(page, '#typo', 1);
+  const note = await page.$eval('#typo', (e) => e.shadowRoot.querySelector('.ftc-note').textContent);
+  assert.match(note, /goal: unknown quantity 'max_eror'.*\(at 'max_eror'\)/);
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
+test('while an input moves the plots show a preview that says so, refined to the full step once it rests', async () => {
+  const { page, problems } = await open(context, base, '/app/');
+  await framesAtLeast(page, '.ftc', 1);
+  await page.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
+  const metrics = () => page.$eval('.ftc-metrics', (e) => e.textContent);
+  const n = Number(await page.$eval('.ftc', (e) => e.getAttribute('data-frames')));
+  const p = Number(await page.$eval('.ftc', (e) => e.getAttribute('data-previews') || 0));
+  // An input event (typing, a drag), no change event: a preview first.
+  await page.getByLabel('Fault time', { exact: true }).fill('7.3');
+  await page.waitForFunction((k) => Number(document.querySelector('.ftc').getAttribute('data-previews') || 0) > k, p);
+  const during = await page.$eval('.ftc', (e) => [e.classList.contains('ftc-preview'), e.getAttribute('data-busy')]);
+  assert.deepEqual(during, [true, '1'], 'a preview is marked and the handle still owes the full run');
+  await framesAtLeast(page, '.ftc', n + 1);
+  await page.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
+  assert.equal(await page.$eval('.ftc', (e) => e.classList.contains('ftc-preview')), false);
+  const refined = [await metrics(), await fingerprint(page, '.ftc')];
+  // The same scenario opened from a link, never previewed, gives the same metrics and pixels.
+  const { page: p2 } = await open(context, base, '/app/#fault_time=7.3');
+  await framesAtLeast(p2, '.ftc', 1);
+  await p2.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
+  assert.equal(Number(await p2.$eval('.ftc', (e) => e.getAttribute('data-previews') || 0)), 0);
+  assert.deepEqual([await p2.$eval('.ftc-metrics', (e) => e.textContent), await fingerprint(p2, '.ftc')], refined);
+  assert.deepEqual(problems, []);
+  await page.close();
+  await p2.close();
+});
+
 test('canvases follow the device pixel ratio and the window width', async () => {
   const { chromium } = await import('playwright-core');
   const { execSync } = await import('node:child_process');

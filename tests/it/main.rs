@@ -36,6 +36,7 @@ mod closed_form;
 mod drawing;
 mod frequency;
 mod goal;
+mod live;
 mod fuzz;
 mod identities;
 mod poly_roots;

@@ -1,0 +1,294 @@
+//! Live mode (issue 9): the loop advanced as a clock runs, the fault and its
+//! repair injected when the user asks. The three runs of the batch (fault,
+//! nominal, uncompensated) are carried side by side, each sample exact; a
+//! break or repair happens at a time on the sample grid that is written into
+//! the scenario as text and read back, so the batch run of that scenario takes
+//! the same events at the same times (tests/it/live.rs compares the two).
+
+use super::run::last_sample_at_or_before;
+use super::{Mode, Stepper, System, Traces};
+use crate::design::Design;
+use crate::error::{Error, ErrorKind, Result};
+use crate::scenario::Scenario;
+use nalgebra::{DMatrix, DVector};
+
+/// Most samples one call may advance (a frame at ×10 takes about 170 at 1 ms).
+const MAX_ADVANCE: usize = 200_000;
+/// Most samples kept for the scrolling window.
+pub const MAX_WINDOW_SAMPLES: usize = 600_000;
+
+/// One run's state between frames (a [`Stepper`] without its borrow).
+#[derive(Clone)]
+struct Saved {
+    mode: Mode,
+    z: DVector<f64>,
+    t: f64,
+    next_jump: usize,
+}
+
+pub struct Live {
+    sys: System,
+    scenario: Scenario,
+    /// Fault run, nominal run, uncompensated run.
+    runs: [Saved; 3],
+    /// The uncompensated run shares the nominal loop until the fault (no
+    /// mismatch), as in the batch run.
+    shared: bool,
+    /// The next sample to record, k·dt.
+    next: usize,
+    keep: usize,
+    /// The window's traces (t, r1, r2, u1, u2, y, y_nominal, y_uncompensated,
+    /// d_hat, g1u1, g2u2, lost, d_hat_normal).
+    pub traces: Traces,
+    /// e^{M dt} per mode index, computed once.
+    steps: Vec<(Mode, DMatrix<f64>)>,
+    pub fault_time: Option<f64>,
+    pub repair_time: Option<f64>,
+}
+
+impl Live {
+    /// A live run of the design's loop from t = 0, keeping `window` seconds.
+    /// Only the linear loop runs live: a limit, trigger, detector or noise is an error.
+    pub fn new(design: &Design, window: f64) -> Result<Live> {
+        let sc = &design.scenario;
+        if sc.u2_limit.is_some()
+            || design.condition.is_some()
+            || sc.detect_threshold.is_some()
+            || sc.noise_rms > 0.0
+            || sc.compensate != crate::scenario::Compensate::Always
+        {
+            return Err(Error::new(
+                ErrorKind::Unsupported,
+                "live mode runs the linear loop: clear the actuator limit, trigger, detector and noise first",
+            ));
+        }
+        if !(window.is_finite() && window > 0.0) {
+            return Err(Error::new(ErrorKind::Limit, "the live window must be a positive number of seconds"));
+        }
+        let keep = ((window / sc.dt).ceil() as usize + 1).min(MAX_WINDOW_SAMPLES);
+        let sys = System::new(design)?;
+        let start = |mode: Mode| {
+            let s = Stepper::new(&sys, mode);
+            Saved { mode, z: s.z, t: 0.0, next_jump: 0 }
+        };
+        let shared = !design.mismatch_g1() && !design.mismatch_g2();
+        let u_mode = if shared { Mode::HEALTHY } else { Mode::HEALTHY_UNCOMPENSATED };
+        let runs = [start(Mode::HEALTHY), start(Mode::HEALTHY), start(u_mode)];
+        Ok(Live {
+            sys,
+            scenario: sc.clone(),
+            runs,
+            shared,
+            next: 0,
+            keep,
+            traces: Traces::default(),
+            steps: Vec::new(),
+            fault_time: None,
+            repair_time: None,
+        })
+    }
+
+    pub fn dt(&self) -> f64 {
+        self.scenario.dt
+    }
+
+    /// The time of the last recorded sample (0 before any).
+    pub fn now(&self) -> f64 {
+        self.next.saturating_sub(1) as f64 * self.scenario.dt
+    }
+
+    fn step_matrix(&mut self, mode: Mode) -> DMatrix<f64> {
+        if let Some((_, e)) = self.steps.iter().find(|(m, _)| *m == mode) {
+            return e.clone();
+        }
+        let e = super::stepper::expm(&self.sys.lti(mode).m, self.scenario.dt);
+        self.steps.push((mode, e.clone()));
+        e
+    }
+
+    /// Carries run `i` to `t` exactly: one cached step when it is a whole
+    /// sample with no reference step inside, else the stepper's own way.
+    fn carry(&mut self, i: usize, t: f64) {
+        let dt = self.scenario.dt;
+        let r = &self.runs[i];
+        let jump_inside = self.sys.jumps.get(r.next_jump).is_some_and(|j| j.0 <= t);
+        if !jump_inside && t > r.t && (t - r.t - dt).abs() <= 1e-12 * t.max(1.0) {
+            let e = self.step_matrix(self.runs[i].mode);
+            let r = &mut self.runs[i];
+            r.z = e * &r.z;
+            r.t = t;
+            return;
+        }
+        self.with_stepper(i, |s| s.advance_to(t.max(s.time())));
+    }
+
+    fn with_stepper(&mut self, i: usize, f: impl FnOnce(&mut Stepper)) {
+        let r = &mut self.runs[i];
+        let mut s = Stepper {
+            sys: &self.sys,
+            mode: r.mode,
+            z: std::mem::take(&mut r.z),
+            t: r.t,
+            next_jump: r.next_jump,
+        };
+        f(&mut s);
+        r.mode = s.mode;
+        r.z = s.z;
+        r.t = s.t;
+        r.next_jump = s.next_jump;
+    }
+
+    fn value(&self, i: usize, sig: crate::ss::Sig) -> f64 {
+        let r = &self.runs[i];
+        self.sys.lti(r.mode).s.row(sig.0).dot(&r.z.transpose())
+    }
+
+    /// Records every sample up to time `t` (at most [`MAX_ADVANCE`] per call)
+    /// and drops those older than the window.
+    pub fn advance(&mut self, t: f64) {
+        let dt = self.scenario.dt;
+        let last = last_sample_at_or_before(t.max(0.0), dt).min(self.next + MAX_ADVANCE);
+        let w = self.sys.wires;
+        while self.next <= last {
+            let tk = self.next as f64 * dt;
+            for i in 0..3 {
+                if self.next > 0 {
+                    self.carry(i, tk);
+                }
+            }
+            let r1 = self.value(0, w.r1);
+            let tr = &mut self.traces;
+            tr.t.push(tk);
+            tr.r1.push(r1);
+            tr.u1.push(r1);
+            let vals = [
+                self.value(0, w.r2),
+                self.value(0, w.u2),
+                self.value(0, w.y),
+                self.value(1, w.y),
+                self.value(2, w.y),
+                self.value(0, w.d_hat),
+                self.value(0, w.g1u1),
+                self.value(0, w.g2u2),
+                self.value(0, w.lost),
+                self.value(1, w.d_hat),
+            ];
+            let tr = &mut self.traces;
+            for (col, v) in [
+                &mut tr.r2,
+                &mut tr.u2,
+                &mut tr.y,
+                &mut tr.y_nominal,
+                &mut tr.y_uncompensated,
+                &mut tr.d_hat,
+                &mut tr.g1u1,
+                &mut tr.g2u2,
+                &mut tr.lost,
+                &mut tr.d_hat_normal,
+            ]
+            .into_iter()
+            .zip(vals)
+            {
+                col.push(v);
+            }
+            self.next += 1;
+        }
+        self.trim();
+    }
+
+    fn trim(&mut self) {
+        let n = self.traces.t.len();
+        // Dropped in chunks, so the copy is amortised.
+        if n > 2 * self.keep {
+            let cut = n - self.keep;
+            let tr = &mut self.traces;
+            for col in [
+                &mut tr.t,
+                &mut tr.r1,
+                &mut tr.r2,
+                &mut tr.u1,
+                &mut tr.u2,
+                &mut tr.y,
+                &mut tr.y_nominal,
+                &mut tr.y_uncompensated,
+                &mut tr.d_hat,
+                &mut tr.g1u1,
+                &mut tr.g2u2,
+                &mut tr.lost,
+                &mut tr.d_hat_normal,
+            ] {
+                col.drain(..cut);
+            }
+        }
+    }
+
+    /// The time an action asked for at clock time `t` takes: the next sample
+    /// time, written as the scenario writes it and read back, so the batch run
+    /// parses the same number.
+    fn event_time(&self, field: &str, t: f64) -> Result<f64> {
+        let dt = self.scenario.dt;
+        let k = ((t.max(self.now()) / dt).ceil() as usize).max(self.next.saturating_sub(1));
+        let mut sc = self.scenario.clone();
+        sc.set(field, &crate::tf::fmt_num(k as f64 * dt))?;
+        Ok(if field == "fault_time" { sc.fault_time } else { sc.repair_time.unwrap_or(sc.fault_time) })
+    }
+
+    /// Breaks plant 1 at (the sample time at or after) clock time `t`; returns that time.
+    pub fn break_now(&mut self, t: f64) -> Result<f64> {
+        if self.fault_time.is_some() {
+            return Err(Error::new(ErrorKind::Unsupported, "plant 1 is already broken (one fault per live run)"));
+        }
+        let tb = self.event_time("fault_time", t)?;
+        self.advance(tb);
+        for i in [0, 2] {
+            self.with_stepper(i, |s| s.advance_to(tb.max(s.time())));
+        }
+        self.with_stepper(0, |s| s.inject_fault());
+        let shared = self.shared;
+        self.with_stepper(2, |s| {
+            if shared {
+                s.set_mode(Mode::HEALTHY_UNCOMPENSATED);
+            }
+            s.inject_fault();
+        });
+        self.fault_time = Some(tb);
+        Ok(tb)
+    }
+
+    /// Repairs plant 1 at (the sample time after) clock time `t`; returns that time.
+    pub fn repair_now(&mut self, t: f64) -> Result<f64> {
+        let Some(tb) = self.fault_time else {
+            return Err(Error::new(ErrorKind::Unsupported, "nothing to repair: plant 1 is not broken"));
+        };
+        if self.repair_time.is_some() {
+            return Err(Error::new(ErrorKind::Unsupported, "plant 1 is already repaired (one repair per live run)"));
+        }
+        let tr = self.event_time("repair_time", t.max(tb + self.scenario.dt))?;
+        self.advance(tr);
+        for i in [0, 2] {
+            self.with_stepper(i, |s| {
+                s.advance_to(tr.max(s.time()));
+                s.repair();
+            });
+        }
+        self.repair_time = Some(tr);
+        Ok(tr)
+    }
+
+    /// The scenario that reproduces this live run in a batch: its actions'
+    /// times, the horizon at the last sample (a run never broken has its
+    /// fault at the horizon, where it never acts).
+    pub fn scenario(&self) -> Result<Scenario> {
+        let mut sc = self.scenario.clone();
+        let end = crate::tf::fmt_num(self.now().max(sc.dt));
+        sc.set("t_end", &end)?;
+        match self.fault_time {
+            Some(t) => sc.set("fault_time", &crate::tf::fmt_num(t))?,
+            None => sc.set("fault_time", &end)?,
+        }
+        if let Some(r) = self.repair_time {
+            sc.set("repair_time", &crate::tf::fmt_num(r))?;
+        }
+        Ok(sc)
+    }
+}

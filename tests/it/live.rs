@@ -1,0 +1,103 @@
+//! Live mode against the batch run: a live run driven by irregular frames,
+//! broken and repaired between samples, is turned into a scenario whose batch
+//! run (an independent path: shared prefixes, anchored recordings) must give
+//! the same samples up to rounding.
+
+use ftc_playground::design::Design;
+use ftc_playground::scenario::Scenario;
+use ftc_playground::simulate::{simulate, Live};
+
+fn live_vs_batch(sets: &[(&str, &str)], frames: &[f64], break_at: f64, repair_at: Option<f64>) {
+    let mut sc = Scenario::default();
+    for (k, v) in sets {
+        sc.set(k, v).unwrap();
+    }
+    let d = Design::build(&sc).unwrap();
+    let mut live = Live::new(&d, 1e3).unwrap();
+    let mut broke = None;
+    let mut repaired = None;
+    for &t in frames {
+        if broke.is_none() && t >= break_at {
+            broke = Some(live.break_now(break_at).unwrap());
+        }
+        if let (Some(r), None) = (repair_at, repaired) {
+            if t >= r && broke.is_some() {
+                repaired = Some(live.repair_now(r).unwrap());
+            }
+        }
+        live.advance(t);
+    }
+    let tb = broke.unwrap();
+    assert!(tb >= break_at && tb < break_at + sc.dt * 1.5, "{tb}");
+    let replay = live.scenario().unwrap();
+    assert_eq!(replay.fault_time, tb);
+    assert_eq!(replay.repair_time, repaired);
+    let out = simulate(&Design::build(&replay).unwrap()).unwrap();
+    let (a, b) = (&live.traces, &out.traces);
+    assert_eq!(a.t.len(), b.t.len(), "samples");
+    for name in ["r1", "r2", "u2", "y", "y_nominal", "y_uncompensated", "d_hat", "g1u1", "g2u2", "lost", "d_hat_normal"] {
+        let (x, y) = (a.column(name).unwrap(), b.column(name).unwrap());
+        let scale = y.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+        let worst = x.iter().zip(y).fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+        assert!(worst <= 1e-10 * scale, "{name}: {worst:e} (scale {scale})");
+    }
+    // The fault and the repair did something: the compensated and uncompensated outputs part.
+    let apart = a.y.iter().zip(&a.y_uncompensated).fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+    assert!(apart > 0.1, "{apart}");
+}
+
+/// Frame times of a 60 Hz clock at `speed`, with a stall now and then.
+fn clock(until: f64, speed: f64) -> Vec<f64> {
+    let mut t = 0.0;
+    let mut v = Vec::new();
+    let mut k = 0u32;
+    while t < until {
+        t += speed / 60.0 * if k % 97 == 13 { 7.3 } else { 1.0 };
+        v.push(t.min(until));
+        k += 1;
+    }
+    v
+}
+
+check! {
+    fn live_run_replays_as_its_scenario() {
+        // The paper's example at ×1 and ×10, broken and repaired between samples.
+        live_vs_batch(&[], &clock(16.0, 1.0), 7.3437, Some(12.00004));
+        live_vs_batch(&[], &clock(20.0, 10.0), 3.21, None);
+        // Mismatch, Q ≠ 0, reference steps between frames, actuator loss.
+        live_vs_batch(
+            &[
+                ("plant_g1", "1.2(s+3)/((s+1)(s+2.5))"),
+                ("plant_g2", "(s+6)/((s+4)(s+5.5))"),
+                ("Q", "0.5/(s+10)"),
+                ("r1", "step(t-1.2345)+0.5sin(2t)"),
+                ("r2", "step(t-4.0001)-step(t-8.5)"),
+                ("fault_mode", "actuator-loss"),
+                ("severity", "0.7"),
+            ],
+            &clock(14.0, 2.5),
+            5.55555,
+            Some(9.87654),
+        );
+    }
+}
+
+check! {
+    fn live_actions_in_the_wrong_order_are_errors() {
+        let d = Design::build(&Scenario::default()).unwrap();
+        let mut live = Live::new(&d, 10.0).unwrap();
+        assert!(live.repair_now(1.0).is_err());
+        live.advance(2.0);
+        live.break_now(2.0).unwrap();
+        assert!(live.break_now(3.0).is_err());
+        live.repair_now(3.0).unwrap();
+        assert!(live.repair_now(4.0).is_err());
+        // The window keeps at most twice its samples.
+        live.advance(60.0);
+        assert!(live.traces.t.len() <= 2 * 10_001 + 1);
+        // The hybrid loop does not run live.
+        let mut sc = Scenario::default();
+        sc.set("u2_limit", "5").unwrap();
+        assert!(Live::new(&Design::build(&sc).unwrap(), 10.0).is_err());
+    }
+}
