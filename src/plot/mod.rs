@@ -210,8 +210,14 @@ pub enum Layer {
 pub fn static_key(fig: Figure, o: &Outcome, sc: &Scenario) -> String {
     let (curves, _) = curves(fig, o, sc);
     let (y0, y1) = range(&curves);
-    let t_end = o.traces.t.last().copied().unwrap_or(1.0);
-    format!("{}|{t_end:e}|{y0:e}|{y1:e}", fig.key())
+    let (t0, t_end) = time_span(o);
+    format!("{}|{t0:e}|{t_end:e}|{y0:e}|{y1:e}", fig.key())
+}
+
+/// The time axis: the run's span, or the live window's.
+fn time_span(o: &Outcome) -> (f64, f64) {
+    o.span
+        .unwrap_or((0.0, o.traces.t.last().copied().unwrap_or(1.0)))
 }
 
 fn draw_error<E: std::error::Error>(e: E) -> Error {
@@ -253,7 +259,8 @@ pub fn draw_layer<DB: DrawingBackend>(
     }
     let px = |v: f64| (v * scale).round() as u32;
     let font = |size: f64| ("sans-serif", size * scale).into_font();
-    let t_end = tr.t.last().copied().unwrap_or(1.0).max(1e-9);
+    let (t0, t_end) = time_span(o);
+    let t_end = t_end.max(t0 + 1e-9);
     let (y0, y1) = range(&curves);
     let caption = if statics {
         font(13.0).color(&BLACK)
@@ -265,7 +272,7 @@ pub fn draw_layer<DB: DrawingBackend>(
         .margin(px(8.0))
         .x_label_area_size(px(34.0))
         .y_label_area_size(px(56.0))
-        .build_cartesian_2d(0.0..t_end, y0..y1)
+        .build_cartesian_2d(t0..t_end, y0..y1)
         .map_err(draw_error)?;
     if statics {
         chart
@@ -321,7 +328,7 @@ pub fn draw_layer<DB: DrawingBackend>(
             if level > y0 && level < y1 {
                 chart
                     .draw_series(DashedLineSeries::new(
-                        vec![(0.0, level), (t_end, level)],
+                        vec![(t0, level), (t_end, level)],
                         px(5.0) as i32,
                         px(3.0) as i32,
                         GRAY_.stroke_width(px(1.0).max(1)),
@@ -344,7 +351,7 @@ pub fn draw_layer<DB: DrawingBackend>(
         ),
     ];
     for (at, label, color) in marks {
-        let Some(t) = at.filter(|&t| over_time && t <= t_end) else {
+        let Some(t) = at.filter(|&t| over_time && t >= t0 && t <= t_end) else {
             continue;
         };
         chart

@@ -292,3 +292,53 @@ impl Live {
         Ok(sc)
     }
 }
+
+impl Live {
+    /// What the plots draw: the last `window` seconds, on an axis that starts
+    /// at 0 until the window is full, then scrolls.
+    pub fn outcome(&self, window: f64) -> super::Outcome {
+        let now = self.now();
+        let from = (now - window).max(0.0);
+        let tr = &self.traces;
+        let first = tr.t.partition_point(|&t| t < from - 1e-9 * window);
+        let cut = |v: &Vec<f64>| v.get(first..).map(<[f64]>::to_vec).unwrap_or_default();
+        let traces = Traces {
+            t: cut(&tr.t),
+            r1: cut(&tr.r1),
+            r2: cut(&tr.r2),
+            u1: cut(&tr.u1),
+            u2: cut(&tr.u2),
+            y: cut(&tr.y),
+            y_nominal: cut(&tr.y_nominal),
+            y_uncompensated: cut(&tr.y_uncompensated),
+            d_hat: cut(&tr.d_hat),
+            g1u1: cut(&tr.g1u1),
+            g2u2: cut(&tr.g2u2),
+            lost: cut(&tr.lost),
+            d_hat_normal: cut(&tr.d_hat_normal),
+            ..Traces::default()
+        };
+        super::Outcome {
+            traces,
+            metrics: Default::default(),
+            warnings: Vec::new(),
+            loop_poles: super::LoopPoles { healthy: Vec::new(), faulted: Vec::new() },
+            fault_index: 0,
+            states: self.sys.states(),
+            saturated: Vec::new(),
+            fault_time: self.fault_time,
+            limited: false,
+            noisy: false,
+            bode: Default::default(),
+            stride: 1,
+            span: Some((from, from + window)),
+        }
+    }
+
+    /// The live scenario with the actions so far, for the plots' marks.
+    pub fn marks(&self) -> Scenario {
+        let mut sc = self.scenario.clone();
+        sc.repair_time = self.repair_time;
+        sc
+    }
+}

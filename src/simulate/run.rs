@@ -40,6 +40,8 @@ pub struct Outcome {
     /// 1, or k for a preview: the run took every k-th sample of the scenario's
     /// dt (still exact at those times, every event kept). The plots say so.
     pub stride: usize,
+    /// The time axis when it is not 0 to the last sample: a live window.
+    pub span: Option<(f64, f64)>,
 }
 
 impl Outcome {
@@ -528,5 +530,6 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
         noisy: sc.noise_rms > 0.0,
         bode: crate::freq::Bode::default(),
         stride: 1,
+        span: None,
     })
 }

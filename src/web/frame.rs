@@ -5,6 +5,7 @@ use super::*;
 
 pub(super) fn on_edit(id: usize, field: &'static str, commit: bool) {
     with_instance(id, |dom, st, id| {
+        super::clock::cancel(dom, st);
         st.edit_time = Some(perf_now());
         st.last_field = Some(field);
         if let Some(e) = dom.inputs.get(field) {
@@ -32,6 +33,7 @@ pub(super) fn on_edit(id: usize, field: &'static str, commit: bool) {
 
 pub(super) fn on_slider(id: usize, value: &str, commit: bool) {
     with_instance(id, |dom, st, id| {
+        super::clock::cancel(dom, st);
         st.edit_time = Some(perf_now());
         st.last_field = Some("fault_time");
         if let Some(e) = dom.inputs.get("fault_time") {
@@ -152,6 +154,7 @@ pub(super) fn on_reply(data: JsValue) {
     let seq = get(&data, "seq").as_f64().unwrap_or(-1.0) as u32;
     match kind.as_str() {
         "result" if id >= 0.0 => on_result(id as usize, seq, &data),
+        "live" if id >= 0.0 => super::clock::on_live_reply(id as usize, &data),
         "csv" if id >= 0.0 => with_instance(id as usize, |dom, st, _| {
             if st.csv_wanted.take().is_some() {
                 let text = get(&data, "text").as_string().unwrap_or_default();
@@ -241,7 +244,9 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
                 Err(()) => {}
             }
         }
-        for entry in js_sys::Array::from(&get(data, "bitmaps")).iter() {
+        // While live, the live frames own the plots.
+        let bitmaps = if st.live.is_some() { js_sys::Array::new() } else { js_sys::Array::from(&get(data, "bitmaps")) };
+        for entry in bitmaps.iter() {
             let entry = js_sys::Array::from(&entry);
             let i = entry.get(0).as_f64().unwrap_or(-1.0);
             let axes = entry.get(1).as_bool().unwrap_or(false);

@@ -9,6 +9,7 @@
 //! `textContent` and input values, never as markup.
 
 mod canvas;
+mod clock;
 mod engine;
 mod export;
 mod frame;
@@ -96,6 +97,8 @@ struct Dom {
     link: Option<HtmlInputElement>,
     /// The goal's line: met or not, and each comparison's value.
     goal: Option<Element>,
+    /// Live mode's controls (the full page).
+    live: Option<clock::LiveBar>,
     opts: Options,
 }
 
@@ -164,6 +167,8 @@ struct State {
     refine_owed: bool,
     /// Counts edits, so a rest timer knows whether another came since.
     edits: u32,
+    /// The live clock, while live mode runs.
+    live: Option<clock::LiveClock>,
     edit_time: Option<f64>,
     /// The history entry of the edit in progress exists: typing replaces it,
     /// and a committed edit (change event) closes it, so Back undoes one edit.

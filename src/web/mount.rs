@@ -324,6 +324,12 @@ pub(super) fn mount(
         link = Some(l);
     }
 
+    let (live_bar, live) = if opts.full {
+        let (bar, controls) = super::clock::build_bar(&doc, id);
+        (Some(bar), Some(controls))
+    } else {
+        (None, None)
+    };
     let plots = el(&doc, "div", "ftc-plots");
     let mut canvases = Vec::new();
     for &fig in &opts.plots {
@@ -404,6 +410,9 @@ pub(super) fn mount(
     if opts.full {
         append(&root, &toolbar);
     }
+    if let Some(b) = &live_bar {
+        append(&root, b);
+    }
     append(&root, &warnings);
     append(&root, &plots);
     if let (Some(p), Some(m)) = (&panel, &metrics) {
@@ -425,6 +434,7 @@ pub(super) fn mount(
         warnings,
         link,
         goal,
+        live,
         opts,
     });
     let state = Rc::new(RefCell::new(State {

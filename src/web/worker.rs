@@ -54,6 +54,18 @@ struct Handle {
     /// The last scenario that simulated, and its outcome: redrawn marked stale
     /// while the inputs have an error.
     last: Option<(Outcome, Scenario)>,
+    layers: Layers,
+    /// The design fields of the last answer's block table.
+    design_key: String,
+    /// The fields of the last outcome's frequency view.
+    frequency_key: String,
+    /// The live run, with its window in seconds.
+    live: Option<(crate::simulate::Live, f64)>,
+}
+
+/// The plots' canvases in the worker and what they last showed.
+#[derive(Default)]
+pub(super) struct Layers {
     /// Each plot's canvases: its static layer (axes, grid, labels; opaque) and
     /// its curves (transparent, and blank again after each transfer).
     canvases: Vec<Option<(OffscreenCanvas, OffscreenCanvas)>>,
@@ -62,10 +74,6 @@ struct Handle {
     drawn: Vec<(String, usize)>,
     /// What each plot's static layer last showed: sent again only when it changes.
     statics: Vec<String>,
-    /// The design fields of the last answer's block table.
-    design_key: String,
-    /// The fields of the last outcome's frequency view.
-    frequency_key: String,
 }
 
 /// The fields the design panel's block table shows.
@@ -118,6 +126,18 @@ pub(super) fn scenario_from(texts: &HashMap<String, String>) -> Result<Scenario,
     }
 }
 
+/// The plots a request asks for: figure, width and height in device pixels.
+fn plot_list(msg: &JsValue) -> Vec<(Figure, u32, u32)> {
+    js_sys::Array::from(&get(msg, "plots"))
+        .iter()
+        .filter_map(|p| {
+            let p = js_sys::Array::from(&p);
+            let fig = Figure::from_key(&p.get(0).as_string()?)?;
+            Some((fig, p.get(1).as_f64()? as u32, p.get(2).as_f64()? as u32))
+        })
+        .collect()
+}
+
 /// One message from the page.
 #[wasm_bindgen]
 pub fn worker_message(msg: JsValue) {
@@ -129,19 +149,21 @@ pub fn worker_message(msg: JsValue) {
         "run" => run(handle, seq, &msg),
         "csv" => {
             let text = HANDLES.with(|h| {
-                h.borrow()
-                    .get(&handle)
-                    .and_then(|s| s.last.as_ref())
-                    .and_then(|(o, sc)| {
-                        if o.stride == 1 {
-                            return Some(o.traces.to_csv_with(o.csv_extra()));
-                        }
-                        // The plots show a preview: the file holds the full run.
-                        let full = simulate(&Design::build(sc).ok()?).ok()?;
-                        Some(full.traces.to_csv_with(full.csv_extra()))
-                    })
-                    .unwrap_or_default()
-            });
+                let h = h.borrow();
+                let s = h.get(&handle)?;
+                // During a live run the file holds its window.
+                if let Some((l, _)) = &s.live {
+                    return Some(l.traces.to_csv_with(&[]));
+                }
+                let (o, sc) = s.last.as_ref()?;
+                if o.stride == 1 {
+                    return Some(o.traces.to_csv_with(o.csv_extra()));
+                }
+                // The plots show a preview: the file holds the full run.
+                let full = simulate(&Design::build(sc).ok()?).ok()?;
+                Some(full.traces.to_csv_with(full.csv_extra()))
+            })
+            .unwrap_or_default();
             let o = js_sys::Object::new();
             set(&o, "kind", &"csv".into());
             set(&o, "handle", &handle.into());
@@ -176,6 +198,7 @@ pub fn worker_message(msg: JsValue) {
             }
             let _ = scope().post_message(&o);
         }
+        "live" => live(handle, seq, &msg),
         "release" => {
             HANDLES.with(|h| h.borrow_mut().remove(&handle));
         }
@@ -193,14 +216,7 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
     let preview = get(msg, "preview").as_bool().unwrap_or(false);
     let goal = get(msg, "goal").as_string();
     let dpr = get(msg, "dpr").as_f64().unwrap_or(1.0).max(1.0);
-    let plots: Vec<(Figure, u32, u32)> = js_sys::Array::from(&get(msg, "plots"))
-        .iter()
-        .filter_map(|p| {
-            let p = js_sys::Array::from(&p);
-            let fig = Figure::from_key(&p.get(0).as_string()?)?;
-            Some((fig, p.get(1).as_f64()? as u32, p.get(2).as_f64()? as u32))
-        })
-        .collect();
+    let plots = plot_list(msg);
     let payload = HANDLES.with(|h| {
         let mut h = h.borrow_mut();
         let st = h.entry(handle).or_default();
@@ -265,7 +281,10 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
             None
         };
         let simulated = now();
-        let bitmaps = draw(st, &plots, dpr, stale);
+        let bitmaps = match &st.last {
+            Some((out, sc)) => draw(&mut st.layers, &plots, dpr, stale, out, sc, None),
+            None => Vec::new(),
+        };
         // Stale plots are not refined: only a new edit changes them.
         let stride = if stale { 1 } else { st.last.as_ref().map_or(1, |(o, _)| o.stride) };
         (payload, bitmaps, simulated, stride)
@@ -319,15 +338,15 @@ fn simulate_preview(d: &Design, columns: u32) -> Option<Outcome> {
 
 /// Draws each plot whose inputs changed since it was last drawn; returns the
 /// bitmaps by plot index, with whether each is the static layer.
-fn draw(
-    st: &mut Handle,
+pub(super) fn draw(
+    st: &mut Layers,
     plots: &[(Figure, u32, u32)],
     dpr: f64,
     stale: bool,
+    out: &Outcome,
+    sc: &Scenario,
+    live: Option<f64>,
 ) -> Vec<(usize, bool, JsValue)> {
-    let Some((out, sc)) = &st.last else {
-        return Vec::new();
-    };
     st.canvases.resize(plots.len(), None);
     st.drawn.resize(plots.len(), (String::new(), 1));
     st.statics.resize(plots.len(), String::new());
@@ -344,7 +363,13 @@ fn draw(
             .filter(|f| !(independent_of_tf && **f == "fault_time"))
             .map(|f| sc.get(f))
             .collect();
-        let key = format!("{}|{w}x{h}|{stale}|{}", fig.key(), fields.join("\u{1f}"));
+        // A live frame draws the figures over time, every frame; the others keep
+        // their last picture.
+        let over_time = matches!(fig, Figure::Output | Figure::Recovery | Figure::Effort);
+        if live.is_some() && !over_time {
+            continue;
+        }
+        let key = format!("{}|{w}x{h}|{stale}|{live:?}|{}", fig.key(), fields.join("\u{1f}"));
         // Drawn from these inputs already, at this stride or at the full one: kept
         // (a fault-time drag's preview leaves Figures 2 and 3 at full resolution).
         let stride = if fig == Figure::Bode { 1 } else { out.stride };
@@ -395,4 +420,98 @@ fn draw(
         }
     }
     bitmaps
+}
+
+/// A live run's messages (`op`): `start` (texts, window), `frame` (the clock's
+/// time t and the actions since the last frame: `[["break", t], ["repair", t]]`),
+/// `stop` (answers with the texts of the scenario that replays it).
+fn live(handle: u32, seq: JsValue, msg: &JsValue) {
+    let start = now();
+    let op = get(msg, "op").as_string().unwrap_or_default();
+    let o = js_sys::Object::new();
+    set(&o, "kind", &"live".into());
+    set(&o, "handle", &handle.into());
+    set(&o, "seq", &seq);
+    set(&o, "op", &op.as_str().into());
+    let transfer = js_sys::Array::new();
+    HANDLES.with(|h| {
+        let mut h = h.borrow_mut();
+        let st = h.entry(handle).or_default();
+        match op.as_str() {
+            "start" => {
+                let texts: HashMap<String, String> = get(msg, "texts")
+                    .as_string()
+                    .and_then(|t| serde_json::from_str(&t).ok())
+                    .unwrap_or_default();
+                let window = get(msg, "window").as_f64().unwrap_or(10.0);
+                let made = scenario_from(&texts)
+                    .and_then(|sc| Design::build(&sc))
+                    .map_err(|e| e.first().map(|e| e.to_string()).unwrap_or_default())
+                    .and_then(|d| crate::simulate::Live::new(&d, window).map_err(|e| e.to_string()));
+                match made {
+                    Ok(l) => st.live = Some((l, window)),
+                    Err(e) => set(&o, "error", &e.into()),
+                }
+            }
+            "frame" => {
+                let Some((l, window)) = &mut st.live else {
+                    set(&o, "error", &"no live run".into());
+                    return;
+                };
+                let t = get(msg, "t").as_f64().unwrap_or(0.0);
+                let mut notes = Vec::new();
+                for a in js_sys::Array::from(&get(msg, "actions")).iter() {
+                    let a = js_sys::Array::from(&a);
+                    let at = a.get(1).as_f64().unwrap_or(t);
+                    let done = match a.get(0).as_string().as_deref() {
+                        Some("break") => l.break_now(at),
+                        Some("repair") => l.repair_now(at),
+                        _ => continue,
+                    };
+                    if let Err(e) = done {
+                        notes.push(e.message);
+                    }
+                }
+                l.advance(t);
+                let plots = plot_list(msg);
+                let dpr = get(msg, "dpr").as_f64().unwrap_or(1.0).max(1.0);
+                let out = l.outcome(*window);
+                let marks = l.marks();
+                let bitmaps = draw(&mut st.layers, &plots, dpr, false, &out, &marks, Some(l.now()));
+                let list = js_sys::Array::new();
+                for (i, axes, b) in bitmaps {
+                    list.push(&js_sys::Array::of3(&(i as u32).into(), &axes.into(), &b));
+                    transfer.push(&b);
+                }
+                set(&o, "bitmaps", &list);
+                set(&o, "now", &l.now().into());
+                if let Some(f) = l.fault_time {
+                    set(&o, "fault_time", &f.into());
+                }
+                if let Some(r) = l.repair_time {
+                    set(&o, "repair_time", &r.into());
+                }
+                if !notes.is_empty() {
+                    set(&o, "error", &notes.join("; ").into());
+                }
+            }
+            "stop" => {
+                if let Some((l, _)) = st.live.take() {
+                    match l.scenario() {
+                        Ok(sc) => {
+                            let texts: HashMap<&str, String> =
+                                ["fault_time", "repair_time", "t_end"].iter().map(|f| (*f, sc.get(f))).collect();
+                            set(&o, "texts", &serde_json::to_string(&texts).unwrap_or_default().into());
+                        }
+                        Err(e) => set(&o, "error", &e.to_string().into()),
+                    }
+                }
+                // The batch run that follows redraws every plot.
+                st.layers.drawn.iter_mut().for_each(|d| d.0.clear());
+            }
+            _ => {}
+        }
+    });
+    set(&o, "work_ms", &(now() - start).into());
+    let _ = scope().post_message_with_transfer(&o, &transfer);
 }

@@ -262,6 +262,64 @@ test('while an input moves the plots show a preview that says so, refined to the
   await p2.close();
 });
 
+test('live mode: start, break, repair, stop, and the link replays the live traces', async () => {
+  const { page, problems } = await open(context, base, '/app/');
+  await framesAtLeast(page, '.ftc', 1);
+  await page.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
+  const liveT = () => page.$eval('.ftc', (e) => Number(e.getAttribute('data-live-t') || -1));
+  const until = (t) => page.waitForFunction((x) => Number(document.querySelector('.ftc').getAttribute('data-live-t') || -1) >= x, t, { timeout: 20000 });
+  const csvOf = async (p) => {
+    const [d] = await Promise.all([p.waitForEvent('download'), p.getByRole('button', { name: 'Download CSV' }).click()]);
+    return (await import('node:fs')).readFileSync(await d.path(), 'utf8');
+  };
+  await page.getByLabel('Live speed').selectOption('5');
+  await page.getByRole('button', { name: 'Live' }).click();
+  assert.equal(await page.getByRole('button', { name: 'Repair' }).isDisabled(), true, 'nothing to repair yet');
+  await until(3);
+  const f0 = await page.$eval('.ftc', (e) => Number(e.getAttribute('data-live-frames')));
+  await page.getByRole('button', { name: 'Break plant 1 now' }).click();
+  await until(6);
+  await page.getByRole('button', { name: 'Repair' }).click();
+  await until(8.5);
+  await page.getByRole('button', { name: 'Pause' }).click();
+  await page.waitForTimeout(300);
+  const tPaused = await liveT();
+  await page.waitForTimeout(300);
+  assert.equal(await liveT(), tPaused, 'paused: the clock stands');
+  assert.match(await page.textContent('.ftc-live-readout'), /broken at [\d.]+ s · repaired at [\d.]+ s/);
+  assert.ok(await page.$eval('.ftc', (e) => Number(e.getAttribute('data-live-frames'))) > f0, 'frames kept coming');
+  const live = await csvOf(page);
+  // Stop: the run becomes a scenario with the actions' times, simulated as a batch.
+  const n = Number(await page.$eval('.ftc', (e) => e.getAttribute('data-frames')));
+  await page.getByRole('button', { name: 'Stop' }).click();
+  await framesAtLeast(page, '.ftc', n + 1);
+  await page.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
+  const tf = Number(await page.getByLabel('Fault time', { exact: true }).inputValue());
+  const tr = Number(await page.getByLabel('Repair time', { exact: true }).inputValue());
+  const tEnd = Number(await page.getByLabel('Horizon', { exact: true }).inputValue());
+  assert.ok(tf > 2.9 && tf < tr && tr < tEnd && Math.abs(tEnd - tPaused) < 2e-3, `${tf} ${tr} ${tEnd} ${tPaused}`);
+  const hash = await page.evaluate(() => location.hash);
+  assert.match(hash, /repair_time=/);
+  const batch = await csvOf(page);
+  // The link, opened afresh, replays the same traces.
+  const { page: p2 } = await open(context, base, '/app/' + hash);
+  await framesAtLeast(p2, '.ftc', 1);
+  assert.equal(await csvOf(p2), batch, 'the link gives the batch run');
+  const rows = (t) => t.trim().split('\n').map((l) => l.split(','));
+  const [a, b] = [rows(live), rows(batch)];
+  assert.deepEqual(a[0], b[0], 'same columns');
+  assert.equal(a.length, b.length, 'same samples');
+  for (let j = 1; j < a[0].length; j++) {
+    const scale = Math.max(1, ...b.slice(1).map((r) => Math.abs(Number(r[j]))));
+    let worst = 0;
+    for (let i = 1; i < a.length; i++) worst = Math.max(worst, Math.abs(Number(a[i][j]) - Number(b[i][j])));
+    assert.ok(worst <= 1e-9 * scale, `${a[0][j]}: live and batch differ by ${worst}`);
+  }
+  assert.deepEqual(problems, []);
+  await page.close();
+  await p2.close();
+});
+
 test('canvases follow the device pixel ratio and the window width', async () => {
   const { chromium } = await import('playwright-core');
   const { execSync } = await import('node:child_process');

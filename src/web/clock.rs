@@ -1,0 +1,381 @@
+//! Live mode on the page (issue 9): a running clock, "Break plant 1 now" and
+//! "Repair" at the clock's time, plots scrolling over the last seconds. The
+//! worker carries the loop (simulate::Live); each animation frame asks it for
+//! the samples up to the clock's time, unless the last frame is still being
+//! drawn (a missed frame, counted). "Stop" turns the run into the scenario
+//! with the actions' times, which the page then runs as a batch and links.
+
+use super::*;
+
+/// The live bar's controls.
+pub(super) struct LiveBar {
+    toggle: Element,
+    pause: Element,
+    reset: Element,
+    speed: HtmlSelectElement,
+    window: HtmlInputElement,
+    brk: Element,
+    repair: Element,
+    readout: Element,
+}
+
+/// A running live clock.
+pub(super) struct LiveClock {
+    running: bool,
+    speed: f64,
+    /// The clock's simulated time, seconds.
+    t: f64,
+    last_ts: Option<f64>,
+    window: f64,
+    in_flight: bool,
+    started: bool,
+    stopping: bool,
+    actions: Vec<(&'static str, f64)>,
+    broken: bool,
+    repaired: bool,
+    /// Which loop of animation frames is current: an older one stops.
+    generation: u32,
+    answered: u32,
+    missed: u32,
+}
+
+thread_local! {
+    static GENERATION: std::cell::Cell<u32> = const { std::cell::Cell::new(0) };
+}
+
+const SPEEDS: [&str; 6] = ["0.25", "0.5", "1", "2", "5", "10"];
+
+fn button(doc: &Document, label: &str, id: usize, f: impl Fn(usize) + 'static) -> Element {
+    let b = text(doc, "button", "", label);
+    b.set_attribute("type", "button").ok();
+    listen(&b, "click", move |_| f(id));
+    b
+}
+
+/// The live bar of the full page.
+pub(super) fn build_bar(doc: &Document, id: usize) -> (Element, LiveBar) {
+    let bar = el(doc, "div", "ftc-live-bar");
+    bar.set_attribute("role", "group").ok();
+    bar.set_attribute("aria-label", "Live mode").ok();
+    let toggle = button(doc, "Live", id, toggle_live);
+    toggle.set_attribute("aria-pressed", "false").ok();
+    let pause = button(doc, "Pause", id, toggle_pause);
+    let reset = button(doc, "Reset", id, reset);
+    let brk = button(doc, "Break plant 1 now", id, |id| act(id, "break"));
+    let repair = button(doc, "Repair", id, |id| act(id, "repair"));
+    let speed: HtmlSelectElement = el(doc, "select", "ftc-live-speed").unchecked_into();
+    speed.set_attribute("aria-label", "Live speed").ok();
+    for s in SPEEDS {
+        let o = text(doc, "option", "", &format!("×{s}"));
+        o.set_attribute("value", s).ok();
+        if s == "1" {
+            o.set_attribute("selected", "").ok();
+        }
+        append(&speed, &o);
+    }
+    listen(&speed, "change", move |_| {
+        with_instance(id, |dom, st, _| {
+            if let (Some(c), Some(b)) = (&mut st.live, &dom.live) {
+                c.speed = b.speed.value().parse().unwrap_or(1.0);
+            }
+        })
+    });
+    let window: HtmlInputElement = el(doc, "input", "ftc-live-window").unchecked_into();
+    window.set_attribute("type", "number").ok();
+    window.set_attribute("min", "1").ok();
+    window.set_attribute("max", "60").ok();
+    window.set_attribute("step", "1").ok();
+    window.set_value("10");
+    window.set_attribute("aria-label", "Live window, seconds").ok();
+    let wl = text(doc, "span", "", "window, s");
+    let readout = text(doc, "span", "ftc-live-readout", "");
+    readout.set_attribute("role", "status").ok();
+    let speed_el: &Element = speed.unchecked_ref();
+    let window_el: &Element = window.unchecked_ref();
+    for e in [&toggle, &pause, &reset, speed_el, window_el, &wl, &brk, &repair, &readout] {
+        append(&bar, e);
+    }
+    let controls = LiveBar { toggle, pause, reset, speed, window, brk, repair, readout };
+    show_controls(&controls, None);
+    (bar, controls)
+}
+
+/// Which controls apply now.
+fn show_controls(b: &LiveBar, c: Option<&LiveClock>) {
+    let set = |e: &Element, on: bool| {
+        if on {
+            e.remove_attribute("disabled").ok();
+        } else {
+            e.set_attribute("disabled", "").ok();
+        }
+    };
+    let live = c.is_some();
+    b.toggle.set_text_content(Some(if live { "Stop" } else { "Live" }));
+    b.toggle.set_attribute("aria-pressed", if live { "true" } else { "false" }).ok();
+    set(&b.pause, live);
+    set(&b.reset, live);
+    set(b.window.unchecked_ref(), !live);
+    set(&b.brk, c.is_some_and(|c| !c.broken));
+    set(&b.repair, c.is_some_and(|c| c.broken && !c.repaired));
+    b.pause.set_text_content(Some(if c.is_some_and(|c| !c.running) { "Resume" } else { "Pause" }));
+}
+
+fn post_start(id: usize, st: &State) {
+    let o = js_sys::Object::new();
+    let put = |k: &str, v: &JsValue| {
+        let _ = js_sys::Reflect::set(&o, &k.into(), v);
+    };
+    put("kind", &"live".into());
+    put("op", &"start".into());
+    put("handle", &(id as u32).into());
+    put("texts", &serde_json::to_string(&st.texts).unwrap_or_default().into());
+    put("window", &st.live.as_ref().map_or(10.0, |c| c.window).into());
+    engine::post(&o);
+}
+
+fn toggle_live(id: usize) {
+    with_instance(id, |dom, st, id| {
+        let Some(bar) = &dom.live else { return };
+        match &mut st.live {
+            Some(c) => {
+                // Stop: the worker answers with the scenario's texts.
+                c.stopping = true;
+                c.running = false;
+                let o = js_sys::Object::new();
+                let _ = js_sys::Reflect::set(&o, &"kind".into(), &"live".into());
+                let _ = js_sys::Reflect::set(&o, &"op".into(), &"stop".into());
+                let _ = js_sys::Reflect::set(&o, &"handle".into(), &(id as u32).into());
+                engine::post(&o);
+            }
+            None => {
+                let window = bar.window.value().parse::<f64>().ok().filter(|w| *w >= 1.0 && *w <= 60.0).unwrap_or(10.0);
+                let generation = GENERATION.with(|g| {
+                    g.set(g.get() + 1);
+                    g.get()
+                });
+                st.live = Some(LiveClock {
+                    running: true,
+                    speed: bar.speed.value().parse().unwrap_or(1.0),
+                    t: 0.0,
+                    last_ts: None,
+                    window,
+                    in_flight: false,
+                    started: false,
+                    stopping: false,
+                    actions: Vec::new(),
+                    broken: false,
+                    repaired: false,
+                    generation,
+                    answered: 0,
+                    missed: 0,
+                });
+                dom.root.class_list().add_1("ftc-live").ok();
+                post_start(id, st);
+                request_frame(id, generation);
+            }
+        }
+        show_controls(bar, st.live.as_ref());
+    });
+}
+
+fn toggle_pause(id: usize) {
+    with_instance(id, |dom, st, _| {
+        if let (Some(c), Some(b)) = (&mut st.live, &dom.live) {
+            c.running = !c.running;
+            c.last_ts = None;
+            show_controls(b, Some(c));
+        }
+    });
+}
+
+fn reset(id: usize) {
+    with_instance(id, |dom, st, id| {
+        if let Some(c) = &mut st.live {
+            c.t = 0.0;
+            c.last_ts = None;
+            c.broken = false;
+            c.repaired = false;
+            c.actions.clear();
+            c.started = false;
+            post_start(id, st);
+        }
+        if let Some(b) = &dom.live {
+            show_controls(b, st.live.as_ref());
+        }
+    });
+}
+
+fn act(id: usize, what: &'static str) {
+    with_instance(id, |dom, st, _| {
+        if let Some(c) = &mut st.live {
+            match what {
+                "break" if !c.broken => c.broken = true,
+                "repair" if c.broken && !c.repaired => c.repaired = true,
+                _ => return,
+            }
+            c.actions.push((what, c.t));
+            if let Some(b) = &dom.live {
+                show_controls(b, Some(c));
+            }
+        }
+    });
+}
+
+/// An edit while live ends the live run without keeping it.
+pub(super) fn cancel(dom: &Dom, st: &mut State) {
+    if st.live.take().is_some() {
+        GENERATION.with(|g| g.set(g.get() + 1));
+        dom.root.class_list().remove_1("ftc-live").ok();
+        if let Some(b) = &dom.live {
+            show_controls(b, None);
+        }
+    }
+}
+
+fn request_frame(id: usize, generation: u32) {
+    let cb = Closure::once_into_js(move |ts: f64| tick(id, generation, ts));
+    if let Some(w) = web_sys::window() {
+        let _ = w.request_animation_frame(cb.unchecked_ref());
+    }
+}
+
+fn tick(id: usize, generation: u32, ts: f64) {
+    let mut again = false;
+    with_instance(id, |dom, st, id| {
+        let dpr = web_sys::window().map(|w| w.device_pixel_ratio()).unwrap_or(1.0).max(1.0);
+        let plots = js_sys::Array::new();
+        for (i, (fig, _)) in dom.canvases.iter().enumerate() {
+            let (w, h) = frame::canvas_size(dom, st, i, dpr);
+            plots.push(&js_sys::Array::of3(&fig.key().into(), &w.into(), &h.into()));
+        }
+        let Some(c) = &mut st.live else { return };
+        if c.generation != generation || GENERATION.with(|g| g.get()) != generation || c.stopping {
+            return;
+        }
+        again = true;
+        if c.running {
+            if let Some(last) = c.last_ts {
+                c.t += c.speed * (ts - last).max(0.0) / 1000.0;
+            }
+            c.last_ts = Some(ts);
+        }
+        if !c.started {
+            return;
+        }
+        if c.in_flight {
+            c.missed += 1;
+            dom.host.set_attribute("data-live-missed", &c.missed.to_string()).ok();
+            return;
+        }
+        let o = js_sys::Object::new();
+        let put = |k: &str, v: &JsValue| {
+            let _ = js_sys::Reflect::set(&o, &k.into(), v);
+        };
+        put("kind", &"live".into());
+        put("op", &"frame".into());
+        put("handle", &(id as u32).into());
+        put("t", &c.t.into());
+        let actions = js_sys::Array::new();
+        for (what, at) in c.actions.drain(..) {
+            actions.push(&js_sys::Array::of2(&what.into(), &at.into()));
+        }
+        put("actions", &actions);
+        put("plots", &plots);
+        put("dpr", &dpr.into());
+        c.in_flight = engine::post(&o).is_some();
+    });
+    if again {
+        request_frame(id, generation);
+    }
+}
+
+/// The worker's answer to a live message.
+pub(super) fn on_live_reply(id: usize, data: &JsValue) {
+    with_instance(id, |dom, st, id| {
+        let op = get(data, "op").as_string().unwrap_or_default();
+        let error = get(data, "error").as_string();
+        let Some(c) = &mut st.live else { return };
+        match op.as_str() {
+            "start" => match error {
+                Some(e) => {
+                    dom.status.set_text_content(Some(&format!("Live mode: {e}")));
+                    cancel(dom, st);
+                    return;
+                }
+                None => c.started = true,
+            },
+            "frame" => {
+                c.in_flight = false;
+                c.answered += 1;
+                let dpr = web_sys::window().map(|w| w.device_pixel_ratio()).unwrap_or(1.0).max(1.0);
+                for entry in js_sys::Array::from(&get(data, "bitmaps")).iter() {
+                    let entry = js_sys::Array::from(&entry);
+                    let i = entry.get(0).as_f64().unwrap_or(-1.0);
+                    let axes = entry.get(1).as_bool().unwrap_or(false);
+                    let Ok(bitmap) = entry.get(2).dyn_into::<web_sys::ImageBitmap>() else {
+                        continue;
+                    };
+                    if let Some((_, plot)) = (i >= 0.0).then(|| dom.canvases.get(i as usize)).flatten() {
+                        frame::blit(dom, if axes { &plot.axes } else { &plot.curves }, &bitmap, dpr);
+                    }
+                }
+                let now = get(data, "now").as_f64().unwrap_or(0.0);
+                let mut line = format!("t = {now:.2} s");
+                if let Some(f) = get(data, "fault_time").as_f64() {
+                    line.push_str(&format!(" · broken at {} s", crate::tf::fmt_num(f)));
+                }
+                if let Some(r) = get(data, "repair_time").as_f64() {
+                    line.push_str(&format!(" · repaired at {} s", crate::tf::fmt_num(r)));
+                }
+                if let Some(e) = error {
+                    line.push_str(&format!(" · {e}"));
+                }
+                if let Some(b) = &dom.live {
+                    b.readout.set_text_content(Some(&line));
+                }
+                let work = get(data, "work_ms").as_f64().unwrap_or(0.0);
+                for (k, v) in [
+                    ("data-live-t", format!("{now}")),
+                    ("data-live-frames", c.answered.to_string()),
+                    ("data-live-work-ms", format!("{work:.2}")),
+                ] {
+                    dom.host.set_attribute(k, &v).ok();
+                }
+            }
+            "stop" if c.stopping => {
+                let texts: HashMap<String, String> = get(data, "texts")
+                    .as_string()
+                    .and_then(|t| serde_json::from_str(&t).ok())
+                    .unwrap_or_default();
+                cancel(dom, st);
+                if let Some(e) = error {
+                    dom.status.set_text_content(Some(&format!("Live mode: {e}")));
+                    return;
+                }
+                // The live run becomes an ordinary scenario: its inputs, a batch run, a history entry.
+                for (k, v) in &texts {
+                    if let Some(&f) = FIELDS.iter().find(|f| **f == k.as_str()) {
+                        if let Some(e) = dom.inputs.get(f) {
+                            set_input_value(e, v);
+                        }
+                        st.texts.insert(f.to_string(), v.clone());
+                    }
+                }
+                if let (Some(s), Some(v)) = (&dom.slider, texts.get("t_end")) {
+                    s.set_max(v);
+                }
+                if let (Some(s), Some(v)) = (&dom.slider, texts.get("fault_time")) {
+                    s.set_value(v);
+                }
+                st.commit_pending = true;
+                st.edits = st.edits.wrapping_add(1);
+                // The repair time is in the section "Beyond the ideal loop": opened to show it.
+                if let Ok(sc) = scenario_from(&st.texts) {
+                    open_mismatch_if_set(dom, &sc);
+                }
+                schedule(st, id, true);
+            }
+            _ => {}
+        }
+    });
+}
