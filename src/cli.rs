@@ -278,7 +278,9 @@ fn run(args: &[String], out: &mut dyn Write) -> Result<(), ExitCode> {
         "report" => {
             let o = parse_flags(cmd, rest)?;
             let d = design(&o.scenario)?;
-            let sim = simulate::simulate(&d).map_err(|e| fail(&e, None))?.with_frequency(&d);
+            let sim = simulate::simulate(&d)
+                .map_err(|e| fail(&e, None))?
+                .with_frequency(&d);
             let report = serde_json::json!({
                 "scenario": o.scenario,
                 "blocks": d.blocks(),
@@ -290,7 +292,9 @@ fn run(args: &[String], out: &mut dyn Write) -> Result<(), ExitCode> {
             });
             let mut report = report;
             if let Some(g) = &o.goal {
-                let status = crate::goal::Goal::parse(g).map_err(|e| fail(&e, Some(g)))?.check(&sim, &d);
+                let status = crate::goal::Goal::parse(g)
+                    .map_err(|e| fail(&e, Some(g)))?
+                    .check(&sim, &d);
                 report["goal"] = serde_json::to_value(status).unwrap_or_default();
             }
             put_json(out, &report, true)?;
@@ -305,7 +309,9 @@ fn run(args: &[String], out: &mut dyn Write) -> Result<(), ExitCode> {
             let fig = o.figure.unwrap_or(4);
             let format = o.format.clone().unwrap_or_else(|| "svg".into());
             let d = design(&o.scenario)?;
-            let sim = simulate::simulate(&d).map_err(|e| fail(&e, None))?.with_frequency(&d);
+            let sim = simulate::simulate(&d)
+                .map_err(|e| fail(&e, None))?
+                .with_frequency(&d);
             let path = o
                 .out
                 .clone()

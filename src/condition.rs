@@ -62,7 +62,10 @@ impl Condition {
                 } else {
                     (start, start + name.len())
                 };
-                err(span, format!("'{name}' is not a signal a condition can watch: use one of {names}"))
+                err(
+                    span,
+                    format!("'{name}' is not a signal a condition can watch: use one of {names}"),
+                )
             })?;
         let num_at = text.len() - rhs.len();
         let level: f64 = rhs.trim().parse().map_err(|_| {
@@ -71,8 +74,15 @@ impl Condition {
             err(span, format!("'{}' is not a number: the right side of the condition is the level, as in 'y > 0.9'", rhs.trim()))
         })?;
         if !level.is_finite() {
-            return Err(err((num_at, text.len()), "the level must be a finite number".into()));
+            return Err(err(
+                (num_at, text.len()),
+                "the level must be a finite number".into(),
+            ));
         }
-        Ok(Condition { signal, above, level })
+        Ok(Condition {
+            signal,
+            above,
+            level,
+        })
     }
 }

@@ -355,20 +355,31 @@ impl Design {
         if matches!(sc.fault_mode, FaultMode::Bias | FaultMode::Drift) && sc.fault_value == 0.0 {
             warn(
                 "fault_value",
-                format!("the fault value is 0: a {} of 0 changes nothing", sc.fault_mode.name()),
+                format!(
+                    "the fault value is 0: a {} of 0 changes nothing",
+                    sc.fault_mode.name()
+                ),
             );
         }
         let d = Scenario::default();
         for (field, needs, set) in [
-            ("detect_dwell", "a detection threshold", sc.detect_threshold.is_some()),
+            (
+                "detect_dwell",
+                "a detection threshold",
+                sc.detect_threshold.is_some(),
+            ),
             ("noise_dt", "a noise RMS above 0", sc.noise_rms > 0.0),
             ("noise_seed", "a noise RMS above 0", sc.noise_rms > 0.0),
         ] {
             if !set && sc.get(field) != d.get(field) {
-                warn(field, format!("this field acts only with {needs}: it is not used"));
+                warn(
+                    field,
+                    format!("this field acts only with {needs}: it is not used"),
+                );
             }
         }
-        if sc.u2_limit.is_none() && sc.estimator_input == crate::scenario::EstimatorInput::Commanded {
+        if sc.u2_limit.is_none() && sc.estimator_input == crate::scenario::EstimatorInput::Commanded
+        {
             warn(
                 "estimator_input",
                 "without a u2 limit the commanded and the applied u2 are the same: set a limit to see the difference".into(),
@@ -377,7 +388,8 @@ impl Design {
         if !sc.fault_when.trim().is_empty() && sc.fault_time != Scenario::default().fault_time {
             warn(
                 "fault_time",
-                "the condition (fault when) sets the fault time: the fault time field is not used".into(),
+                "the condition (fault when) sets the fault time: the fault time field is not used"
+                    .into(),
             );
         }
         if sc.fault_value != 0.0 && !matches!(sc.fault_mode, FaultMode::Bias | FaultMode::Drift) {

@@ -64,13 +64,18 @@ fn check(design: &Design) -> Result<()> {
 /// The estimator's input e = G1u1 + G2u2 − y: with the real G2 off the model
 /// both copies of G2; with them equal G2u2 − y is minus plant 1's share of y,
 /// so no copy of G2 is needed (nor the algebraic loop through its direct term).
-const ESTIMATOR_TWO_COPIES: &str = "        ct.tf(G2, inputs=\"u2\", outputs=\"y2m\", name=\"model2\"),
+const ESTIMATOR_TWO_COPIES: &str =
+    "        ct.tf(G2, inputs=\"u2\", outputs=\"y2m\", name=\"model2\"),
         ct.summing_junction(inputs=[\"y1m\", \"y2m\", \"-y\"], output=\"e\", name=\"sum_e\"),";
-const ESTIMATOR_ONE_COPY: &str = "        # G2's model is the real plant: G2 u2 - y is minus plant 1's share of y.
+const ESTIMATOR_ONE_COPY: &str =
+    "        # G2's model is the real plant: G2 u2 - y is minus plant 1's share of y.
         ct.summing_junction(inputs=[\"y1m\", \"-y1o\"], output=\"e\", name=\"sum_e\"),";
 
 fn list(v: &[f64]) -> String {
-    v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ")
+    v.iter()
+        .map(|x| format!("{x:?}"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// The smooth part of a reference as an expression in `t`, in the syntax of
@@ -116,8 +121,16 @@ fn parts(design: &Design, np: &str) -> Parts {
             ("q", design.q.clone()),
             ("Q", design.q_est.clone()),
         ],
-        actuator: if sc.fault_mode == FaultMode::ActuatorLoss { 1.0 - sev } else { 1.0 },
-        output: if sc.fault_mode == FaultMode::OutputLoss { 1.0 - sev } else { 1.0 },
+        actuator: if sc.fault_mode == FaultMode::ActuatorLoss {
+            1.0 - sev
+        } else {
+            1.0
+        },
+        output: if sc.fault_mode == FaultMode::OutputLoss {
+            1.0 - sev
+        } else {
+            1.0
+        },
         r1: smooth(&design.r1, np),
         r2: smooth(&design.r2, np),
     }
@@ -167,7 +180,11 @@ import matplotlib.pyplot as plt
         header = p.header
     ));
     for (name, g) in &p.blocks {
-        s.push_str(&format!("{name} = ct.tf([{}], [{}])\n", list(&g.num()), list(&g.den())));
+        s.push_str(&format!(
+            "{name} = ct.tf([{}], [{}])\n",
+            list(&g.num()),
+            list(&g.den())
+        ));
     }
     s.push_str(&format!(
         r#"K = q / G2  # the compensator q/G2 of eq. (35), proper by the choice of q
@@ -304,7 +321,11 @@ pub fn matlab(design: &Design) -> Result<String> {
         p.header
     ));
     for (name, g) in &p.blocks {
-        s.push_str(&format!("{name} = tf([{}], [{}]);\n", list(&g.num()), list(&g.den())));
+        s.push_str(&format!(
+            "{name} = tf([{}], [{}]);\n",
+            list(&g.num()),
+            list(&g.den())
+        ));
     }
     s.push_str(&format!(
         "K = minreal(q / G2);  % the compensator q/G2 of eq. (35)\n\n\

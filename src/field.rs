@@ -91,7 +91,14 @@ pub const FIELD_TABLE: [Field; FIELD_COUNT] = [
         true,
     ),
     with_choices(
-        field("fault_mode", "Fault mode", "", "mode", "--fault-mode", false),
+        field(
+            "fault_mode",
+            "Fault mode",
+            "",
+            "mode",
+            "--fault-mode",
+            false,
+        ),
         FAULT_MODES,
     ),
     field(
@@ -103,11 +110,25 @@ pub const FIELD_TABLE: [Field; FIELD_COUNT] = [
         true,
     ),
     in_section(
-        field("plant_g1", "Real G1(s)", "", "plant-g1", "--plant-g1", false),
+        field(
+            "plant_g1",
+            "Real G1(s)",
+            "",
+            "plant-g1",
+            "--plant-g1",
+            false,
+        ),
         Section::Mismatch,
     ),
     in_section(
-        field("plant_g2", "Real G2(s)", "", "plant-g2", "--plant-g2", false),
+        field(
+            "plant_g2",
+            "Real G2(s)",
+            "",
+            "plant-g2",
+            "--plant-g2",
+            false,
+        ),
         Section::Mismatch,
     ),
     field("t_end", "Horizon", "s", "t-end", "--t-end", true),
@@ -194,17 +215,38 @@ pub const FIELD_TABLE: [Field; FIELD_COUNT] = [
     ),
     in_section(
         with_choices(
-            field("compensate", "Compensate", "", "compensate", "--compensate", false),
+            field(
+                "compensate",
+                "Compensate",
+                "",
+                "compensate",
+                "--compensate",
+                false,
+            ),
             COMPENSATE,
         ),
         Section::Beyond,
     ),
     in_section(
-        field("noise_rms", "Noise RMS", "on the measured y; 0: none", "noise-rms", "--noise-rms", true),
+        field(
+            "noise_rms",
+            "Noise RMS",
+            "on the measured y; 0: none",
+            "noise-rms",
+            "--noise-rms",
+            true,
+        ),
         Section::Beyond,
     ),
     in_section(
-        field("noise_seed", "Noise seed", "", "noise-seed", "--noise-seed", true),
+        field(
+            "noise_seed",
+            "Noise seed",
+            "",
+            "noise-seed",
+            "--noise-seed",
+            true,
+        ),
         Section::Beyond,
     ),
     in_section(
@@ -237,4 +279,3 @@ pub fn find_field(name: &str) -> Option<&'static Field> {
         .iter()
         .find(|f| f.key == name || f.attr == name || f.flag.trim_start_matches('-') == name)
 }
-

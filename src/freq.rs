@@ -70,9 +70,15 @@ pub fn grid(blocks: &[&Tf], extra: &[f64]) -> Vec<f64> {
     let mut lo = lo.log10().floor();
     let hi = hi.log10().ceil().max(lo + 1.0);
     lo = lo.max(hi - MAX_DECADES);
-    let per = if hi - lo > 10.0 { PER_DECADE * 10.0 / (hi - lo) } else { PER_DECADE };
+    let per = if hi - lo > 10.0 {
+        PER_DECADE * 10.0 / (hi - lo)
+    } else {
+        PER_DECADE
+    };
     let n = ((hi - lo) * per) as usize;
-    let mut w: Vec<f64> = (0..=n).map(|i| 10f64.powf(lo + (hi - lo) * i as f64 / n as f64)).collect();
+    let mut w: Vec<f64> = (0..=n)
+        .map(|i| 10f64.powf(lo + (hi - lo) * i as f64 / n as f64))
+        .collect();
     // Around each lightly damped root: 8 points per half-power bandwidth over
     // ±10 bandwidths, and the resonance itself.
     for g in blocks {
@@ -108,7 +114,11 @@ fn curve(label: &str, g: &Tf, w: &[f64]) -> BodeCurve {
         // On a pole or zero on the axis the value is ±∞ dB: held at ±400 dB (the
         // plot's range), so every number stays finite (JSON has no infinity).
         let db = 20.0 * h.norm().log10();
-        mag.push(if db.is_nan() { 400.0 } else { db.clamp(-400.0, 400.0) });
+        mag.push(if db.is_nan() {
+            400.0
+        } else {
+            db.clamp(-400.0, 400.0)
+        });
         let mut p = h.arg().to_degrees();
         if !p.is_finite() {
             p = prev.unwrap_or(0.0);
@@ -157,8 +167,13 @@ pub fn bode(design: &Design) -> (Bode, FrequencySummary) {
     let mut notes = Vec::new();
     let mut peak = |name: &str, g: &Tf, c: &BodeCurve| {
         // A pole on the imaginary axis (the origin included): no finite peak.
-        if g.poles().iter().any(|p| p.re.abs() <= 1e-9 * p.norm().max(1.0)) {
-            notes.push(format!("{name} has a pole on the imaginary axis: its peak is unbounded"));
+        if g.poles()
+            .iter()
+            .any(|p| p.re.abs() <= 1e-9 * p.norm().max(1.0))
+        {
+            notes.push(format!(
+                "{name} has a pole on the imaginary axis: its peak is unbounded"
+            ));
             return None;
         }
         let (i, m) = c
@@ -176,7 +191,9 @@ pub fn bode(design: &Design) -> (Bode, FrequencySummary) {
         Some((w[i], 10f64.powf(m / 20.0)))
     };
     let peak_g1 = curves.first().and_then(|c| peak("G1", &design.g1, c));
-    let peak_compensator = curves.get(3).and_then(|c| peak("q/G2", &design.compensator, c));
+    let peak_compensator = curves
+        .get(3)
+        .and_then(|c| peak("q/G2", &design.compensator, c));
     let unrecovered_at_r1 = match (r1_w, &un) {
         (Some(x), Some(u)) => {
             let a = u.freq_response(x).norm();

@@ -29,21 +29,72 @@ fn high_frequency_gain(g: &crate::tf::Tf) -> f64 {
 }
 
 pub const QUANTITIES: [Quantity; 12] = [
-    Quantity { name: "max_error", meaning: "max |y − y_nominal| after the fault", read: |o, _| Some(o.metrics.max_error_compensated) },
-    Quantity { name: "rms_error", meaning: "RMS of y − y_nominal after the fault", read: |o, _| Some(o.metrics.rms_error_compensated) },
-    Quantity { name: "max_error_uncompensated", meaning: "max |y − y_nominal| after the fault, no compensator", read: |o, _| Some(o.metrics.max_error_uncompensated) },
-    Quantity { name: "steady_error", meaning: "measured steady amplitude of y − y_nominal", read: |o, _| o.metrics.measured_error_amplitude },
-    Quantity { name: "predicted_error", meaning: "predicted steady amplitude of y − y_nominal", read: |o, _| o.metrics.predicted_error_amplitude },
-    Quantity { name: "max_estimate_error", meaning: "max |d̂ − lost output| after the fault", read: |o, _| Some(o.metrics.max_estimate_error) },
-    Quantity { name: "max_d_hat_normal", meaning: "max |d̂| with the plant normal (Figure 2)", read: |o, _| Some(max_abs(&o.traces.d_hat_normal)) },
-    Quantity { name: "peak_u2", meaning: "max |u2|", read: |o, _| Some(o.metrics.peak_u2.abs()) },
-    Quantity { name: "compensator_hf_gain", meaning: "|q/G2| at high frequency", read: |_, d| Some(high_frequency_gain(&d.compensator)) },
-    Quantity { name: "compensator_peak", meaning: "largest |q/G2(jω)|", read: |o, _| o.metrics.frequency.as_ref()?.peak_compensator.map(|p| p.1) },
-    Quantity { name: "Q_peak", meaning: "largest |Q(jω)|", read: |o, d| {
-        let w = &o.bode.w;
-        (!w.is_empty()).then(|| w.iter().fold(0.0, |m: f64, &x| m.max(d.q_est.freq_response(x).norm())))
-    } },
-    Quantity { name: "noise_rms_u2", meaning: "RMS of the noise's share of u2 after the fault", read: |o, _| o.metrics.noise.as_ref().map(|n| n.rms_u2_measured) },
+    Quantity {
+        name: "max_error",
+        meaning: "max |y − y_nominal| after the fault",
+        read: |o, _| Some(o.metrics.max_error_compensated),
+    },
+    Quantity {
+        name: "rms_error",
+        meaning: "RMS of y − y_nominal after the fault",
+        read: |o, _| Some(o.metrics.rms_error_compensated),
+    },
+    Quantity {
+        name: "max_error_uncompensated",
+        meaning: "max |y − y_nominal| after the fault, no compensator",
+        read: |o, _| Some(o.metrics.max_error_uncompensated),
+    },
+    Quantity {
+        name: "steady_error",
+        meaning: "measured steady amplitude of y − y_nominal",
+        read: |o, _| o.metrics.measured_error_amplitude,
+    },
+    Quantity {
+        name: "predicted_error",
+        meaning: "predicted steady amplitude of y − y_nominal",
+        read: |o, _| o.metrics.predicted_error_amplitude,
+    },
+    Quantity {
+        name: "max_estimate_error",
+        meaning: "max |d̂ − lost output| after the fault",
+        read: |o, _| Some(o.metrics.max_estimate_error),
+    },
+    Quantity {
+        name: "max_d_hat_normal",
+        meaning: "max |d̂| with the plant normal (Figure 2)",
+        read: |o, _| Some(max_abs(&o.traces.d_hat_normal)),
+    },
+    Quantity {
+        name: "peak_u2",
+        meaning: "max |u2|",
+        read: |o, _| Some(o.metrics.peak_u2.abs()),
+    },
+    Quantity {
+        name: "compensator_hf_gain",
+        meaning: "|q/G2| at high frequency",
+        read: |_, d| Some(high_frequency_gain(&d.compensator)),
+    },
+    Quantity {
+        name: "compensator_peak",
+        meaning: "largest |q/G2(jω)|",
+        read: |o, _| o.metrics.frequency.as_ref()?.peak_compensator.map(|p| p.1),
+    },
+    Quantity {
+        name: "Q_peak",
+        meaning: "largest |Q(jω)|",
+        read: |o, d| {
+            let w = &o.bode.w;
+            (!w.is_empty()).then(|| {
+                w.iter()
+                    .fold(0.0, |m: f64, &x| m.max(d.q_est.freq_response(x).norm()))
+            })
+        },
+    },
+    Quantity {
+        name: "noise_rms_u2",
+        meaning: "RMS of the noise's share of u2 after the fault",
+        read: |o, _| o.metrics.noise.as_ref().map(|n| n.rms_u2_measured),
+    },
 ];
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -113,7 +164,11 @@ impl Goal {
             Error::at(ErrorKind::Syntax, (start, end), msg).in_field("goal")
         };
         if text.len() > 1000 {
-            return Err(err(0, text.len(), "a goal is at most 1000 characters".into()));
+            return Err(err(
+                0,
+                text.len(),
+                "a goal is at most 1000 characters".into(),
+            ));
         }
         let mut clauses = Vec::new();
         for part in split_and(text) {
@@ -122,7 +177,11 @@ impl Goal {
             let lead = part.len() - part.trim_start().len();
             let (a, b) = (offset + lead, offset + lead + trimmed.len());
             if trimmed.is_empty() {
-                return Err(err(a, b.max(a + 1).min(text.len().max(a)), "an empty comparison: write e.g. max_error < 0.05".into()));
+                return Err(err(
+                    a,
+                    b.max(a + 1).min(text.len().max(a)),
+                    "an empty comparison: write e.g. max_error < 0.05".into(),
+                ));
             }
             let Some(at) = trimmed.find(['<', '>']) else {
                 return Err(err(a, b, format!("'{trimmed}' compares nothing: write QUANTITY < NUMBER or QUANTITY > NUMBER")));
@@ -137,19 +196,35 @@ impl Goal {
             };
             let Some(q) = QUANTITIES.iter().position(|q| q.name == name) else {
                 let names: Vec<&str> = QUANTITIES.iter().map(|q| q.name).collect();
-                return Err(err(a, a + name.len().max(1), format!("unknown quantity '{name}': use one of {}", names.join(", "))));
+                return Err(err(
+                    a,
+                    a + name.len().max(1),
+                    format!("unknown quantity '{name}': use one of {}", names.join(", ")),
+                ));
             };
             let num = rest[len..].trim();
             let level: f64 = match num.parse() {
                 Ok(v) if f64::is_finite(v) => v,
                 _ => {
                     let n0 = a + at + len + (rest[len..].len() - rest[len..].trim_start().len());
-                    return Err(err(n0, (n0 + num.len()).max(n0 + 1).min(text.len()), format!("'{num}' is not a finite number")));
+                    return Err(err(
+                        n0,
+                        (n0 + num.len()).max(n0 + 1).min(text.len()),
+                        format!("'{num}' is not a finite number"),
+                    ));
                 }
             };
-            clauses.push(Clause { quantity: q, op, level });
+            clauses.push(Clause {
+                quantity: q,
+                op,
+                level,
+            });
             if clauses.len() > MAX_CLAUSES {
-                return Err(err(a, b, format!("a goal has at most {MAX_CLAUSES} comparisons")));
+                return Err(err(
+                    a,
+                    b,
+                    format!("a goal has at most {MAX_CLAUSES} comparisons"),
+                ));
             }
         }
         Ok(Goal { clauses })
@@ -164,7 +239,12 @@ impl Goal {
                 let q = &QUANTITIES[c.quantity];
                 let value = (q.read)(o, d).filter(|v| v.is_finite());
                 ClauseStatus {
-                    text: format!("{} {} {}", q.name, c.op.symbol(), crate::tf::fmt_num(c.level)),
+                    text: format!(
+                        "{} {} {}",
+                        q.name,
+                        c.op.symbol(),
+                        crate::tf::fmt_num(c.level)
+                    ),
                     meaning: q.meaning.into(),
                     value,
                     met: value.is_some_and(|v| c.op.holds(v, c.level)),
@@ -185,7 +265,11 @@ fn split_and(text: &str) -> Vec<(usize, &str)> {
     let bytes = text.as_bytes();
     let (mut from, mut i) = (0, 0);
     while i < bytes.len() {
-        let word = |j: usize| bytes.get(j).is_some_and(|b| b.is_ascii_alphanumeric() || *b == b'_');
+        let word = |j: usize| {
+            bytes
+                .get(j)
+                .is_some_and(|b| b.is_ascii_alphanumeric() || *b == b'_')
+        };
         let and = bytes[i..].starts_with(b"and") && (i == 0 || !word(i - 1)) && !word(i + 3);
         if bytes[i..].starts_with(b"&&") || and {
             parts.push((from, &text[from..i]));

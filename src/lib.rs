@@ -6,19 +6,20 @@
 //! `simulate`) never touches the DOM; `web` is the only module that does.
 
 pub mod analysis;
-pub mod condition;
 pub mod bench;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod cli;
+pub mod condition;
 pub mod design;
 pub mod error;
 pub mod export;
 pub mod expr;
+pub mod factored;
 pub mod field;
 pub mod freq;
 pub mod goal;
-pub mod plot;
 pub mod noise;
+pub mod plot;
 pub mod poly;
 pub mod roots;
 pub mod scenario;

@@ -248,7 +248,8 @@ impl Scenario {
 
     /// Samples per noise value (the noise step over dt), with noise.
     pub fn noise_every(&self) -> usize {
-        self.noise_dt.map_or(1, |tn| (tn / self.dt).round().max(1.0) as usize)
+        self.noise_dt
+            .map_or(1, |tn| (tn / self.dt).round().max(1.0) as usize)
     }
 
     /// Number of samples on the grid 0, dt, 2dt, … ≤ t_end.
@@ -322,7 +323,10 @@ impl Scenario {
         if !self.fault_value.is_finite() {
             errs.push(limit(
                 "fault_value",
-                format!("the fault value must be a finite number, not {}", self.fault_value),
+                format!(
+                    "the fault value must be a finite number, not {}",
+                    self.fault_value
+                ),
             ));
         }
         if let Some(r) = self.repair_time {
@@ -360,13 +364,19 @@ impl Scenario {
         if !(self.detect_dwell.is_finite() && self.detect_dwell >= 0.0) {
             errs.push(limit(
                 "detect_dwell",
-                format!("the dwell must be a number of seconds, 0 or more, not {}", self.detect_dwell),
+                format!(
+                    "the dwell must be a number of seconds, 0 or more, not {}",
+                    self.detect_dwell
+                ),
             ));
         }
         if !(self.noise_rms.is_finite() && (0.0..=1e100).contains(&self.noise_rms)) {
             errs.push(limit(
                 "noise_rms",
-                format!("the noise RMS must be a number from 0 (no noise) to 1e100, not {}", self.noise_rms),
+                format!(
+                    "the noise RMS must be a number from 0 (no noise) to 1e100, not {}",
+                    self.noise_rms
+                ),
             ));
         }
         if let (Some(tn), true) = (self.noise_dt, self.noise_rms > 0.0) {
@@ -463,7 +473,10 @@ impl Scenario {
             "fault_when" => self.fault_when.clone(),
             "u2_limit" => self.u2_limit.map(|v| format!("{v}")).unwrap_or_default(),
             "estimator_input" => self.estimator_input.name().into(),
-            "detect_threshold" => self.detect_threshold.map(|v| format!("{v}")).unwrap_or_default(),
+            "detect_threshold" => self
+                .detect_threshold
+                .map(|v| format!("{v}"))
+                .unwrap_or_default(),
             "detect_dwell" => format!("{}", self.detect_dwell),
             "compensate" => self.compensate.name().into(),
             "noise_rms" => format!("{}", self.noise_rms),

@@ -59,7 +59,10 @@ pub(super) fn draw_bode<DB: DrawingBackend>(
         (&bottom, (p0, p1), "phase [°]", false),
     ] {
         let mut chart = ChartBuilder::on(panel)
-            .caption(if magnitude { o_title() } else { "" }, font(13.0).color(&BLACK))
+            .caption(
+                if magnitude { o_title() } else { "" },
+                font(13.0).color(&BLACK),
+            )
             .margin(px(8.0))
             .x_label_area_size(px(if magnitude { 8.0 } else { 34.0 }))
             .y_label_area_size(px(56.0))
@@ -80,13 +83,12 @@ pub(super) fn draw_bode<DB: DrawingBackend>(
         mesh.draw().map_err(draw_error)?;
         for (c, color) in b.curves.iter().zip(BODE_COLORS.iter().cycle()) {
             let data = if magnitude { &c.mag_db } else { &c.phase_deg };
-            let pts: Vec<(f64, f64)> = b
-                .w
-                .iter()
-                .zip(data)
-                .filter(|(_, v)| v.is_finite())
-                .map(|(&w, &v)| (w, v.clamp(y0, y1)))
-                .collect();
+            let pts: Vec<(f64, f64)> =
+                b.w.iter()
+                    .zip(data)
+                    .filter(|(_, v)| v.is_finite())
+                    .map(|(&w, &v)| (w, v.clamp(y0, y1)))
+                    .collect();
             chart
                 .draw_series(LineSeries::new(pts, color.stroke_width(px(1.6).max(1))))
                 .map_err(draw_error)?;
@@ -112,7 +114,8 @@ pub(super) fn draw_bode<DB: DrawingBackend>(
         }
     }
     if stale {
-        area.fill(&RGBColor(255, 255, 255).mix(0.55)).map_err(draw_error)?;
+        area.fill(&RGBColor(255, 255, 255).mix(0.55))
+            .map_err(draw_error)?;
     }
     area.present().map_err(draw_error)
 }
@@ -120,4 +123,3 @@ pub(super) fn draw_bode<DB: DrawingBackend>(
 fn o_title() -> &'static str {
     Figure::Bode.title()
 }
-

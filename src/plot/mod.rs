@@ -277,7 +277,11 @@ pub fn draw_layer<DB: DrawingBackend>(
     if statics {
         chart
             .configure_mesh()
-            .x_desc("t [s]")
+            .x_desc(if o.span.is_some() {
+                "t − now [s]"
+            } else {
+                "t [s]"
+            })
             .y_desc(ylabel)
             .label_style(font(11.0))
             .axis_desc_style(font(11.0))
@@ -345,7 +349,8 @@ pub fn draw_layer<DB: DrawingBackend>(
         (o.fault_time, "fault", FAULT_),
         (detected, "detected", RGBColor(120, 60, 170)),
         (
-            sc.repair_time.filter(|&r| o.fault_time.is_some_and(|f| r > f)),
+            sc.repair_time
+                .filter(|&r| o.fault_time.is_some_and(|f| r > f)),
             "repair",
             RGBColor(30, 140, 60),
         ),

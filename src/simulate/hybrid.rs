@@ -258,7 +258,9 @@ impl<'s, 'a> Run<'s, 'a> {
         if let Some(a) = self.above.as_mut() {
             a.2 = true;
         }
-        self.found.declarations.push((self.st.t, self.faulted_at.is_some()));
+        self.found
+            .declarations
+            .push((self.st.t, self.faulted_at.is_some()));
         if self.policy.on_detection {
             self.st.mode.compensate = true;
         }
@@ -307,19 +309,49 @@ impl<'s, 'a> Run<'s, 'a> {
             let u2 = Some(sys.wires.u2);
             match self.st.mode.sat {
                 0 => {
-                    g.push(Guard { sig: u2, sign: 1.0, level: u, then: Switch::Saturate(1) });
-                    g.push(Guard { sig: u2, sign: -1.0, level: -u, then: Switch::Saturate(-1) });
+                    g.push(Guard {
+                        sig: u2,
+                        sign: 1.0,
+                        level: u,
+                        then: Switch::Saturate(1),
+                    });
+                    g.push(Guard {
+                        sig: u2,
+                        sign: -1.0,
+                        level: -u,
+                        then: Switch::Saturate(-1),
+                    });
                 }
-                1 => g.push(Guard { sig: u2, sign: -1.0, level: u, then: Switch::Saturate(0) }),
-                _ => g.push(Guard { sig: u2, sign: 1.0, level: -u, then: Switch::Saturate(0) }),
+                1 => g.push(Guard {
+                    sig: u2,
+                    sign: -1.0,
+                    level: u,
+                    then: Switch::Saturate(0),
+                }),
+                _ => g.push(Guard {
+                    sig: u2,
+                    sign: 1.0,
+                    level: -u,
+                    then: Switch::Saturate(0),
+                }),
             }
         }
         if let Some((h, _)) = self.policy.detect {
             let d = Some(sys.wires.d_hat);
             match self.above {
                 None => {
-                    g.push(Guard { sig: d, sign: 1.0, level: h, then: Switch::Above(1) });
-                    g.push(Guard { sig: d, sign: -1.0, level: -h, then: Switch::Above(-1) });
+                    g.push(Guard {
+                        sig: d,
+                        sign: 1.0,
+                        level: h,
+                        then: Switch::Above(1),
+                    });
+                    g.push(Guard {
+                        sig: d,
+                        sign: -1.0,
+                        level: -h,
+                        then: Switch::Above(-1),
+                    });
                 }
                 Some((_, side, _)) => g.push(Guard {
                     sig: d,
@@ -365,7 +397,10 @@ impl<'s, 'a> Run<'s, 'a> {
     fn state_after(&self, tau: f64) -> DVector<f64> {
         let m = &self.st.sys.lti(self.st.mode).m;
         let z = &self.st.z;
-        let norm = m.column_iter().map(|c| c.iter().map(|v| v.abs()).sum::<f64>()).fold(0.0, f64::max);
+        let norm = m
+            .column_iter()
+            .map(|c| c.iter().map(|v| v.abs()).sum::<f64>())
+            .fold(0.0, f64::max);
         if !(norm * tau <= 1.0) {
             return expm(m, tau) * z;
         }
@@ -390,7 +425,11 @@ impl<'s, 'a> Run<'s, 'a> {
         let m = self.pieces;
         let h = self.dt / m as f64;
         for j in 0..m {
-            let end = if j + 1 == m { target } else { t_sample + (j + 1) as f64 * h };
+            let end = if j + 1 == m {
+                target
+            } else {
+                t_sample + (j + 1) as f64 * h
+            };
             let start = t_sample + j as f64 * h;
             // Events at the sample itself act after it is recorded (scheduled_at).
             self.advance_piece(start, end, h, j + 1 == m)?;
@@ -409,7 +448,10 @@ impl<'s, 'a> Run<'s, 'a> {
                 if self.steps[i].is_none() {
                     self.steps[i] = Some(expm(&self.st.sys.lti(self.st.mode).m, h));
                 }
-                self.steps[i].as_ref().map(|e| e * &self.st.z).unwrap_or_else(|| self.st.z.clone())
+                self.steps[i]
+                    .as_ref()
+                    .map(|e| e * &self.st.z)
+                    .unwrap_or_else(|| self.st.z.clone())
             } else {
                 self.state_after(tau)
             };
@@ -485,7 +527,17 @@ impl<'s, 'a> Run<'s, 'a> {
         // under the level, the maximum does too and no search is needed.
         let reach = (g0 + 2.0 * d0 * tau).min(g1 - 2.0 * d1 * tau);
         if d0 > 0.0 && d1 < 0.0 && reach > -touch {
-            let tm = newton(|s| { let (v, d) = self.taylor(g, s, 1); (-v, -d) }, 0.0, tau, -d0, -d1, tol);
+            let tm = newton(
+                |s| {
+                    let (v, d) = self.taylor(g, s, 1);
+                    (-v, -d)
+                },
+                0.0,
+                tau,
+                -d0,
+                -d1,
+                tol,
+            );
             let gm = self.taylor(g, tm, 0).0;
             if gm > touch {
                 return Some(newton(|s| self.taylor(g, s, 0), 0.0, tm, g0, gm, tol));
@@ -498,7 +550,11 @@ impl<'s, 'a> Run<'s, 'a> {
     fn taylor(&self, g: &Guard, tau: f64, order: usize) -> (f64, f64) {
         let Some(sig) = g.sig else {
             let t = self.st.t + tau;
-            return if order == 0 { (g.sign * (t - g.level), g.sign) } else { (g.sign, 0.0) };
+            return if order == 0 {
+                (g.sign * (t - g.level), g.sign)
+            } else {
+                (g.sign, 0.0)
+            };
         };
         let lti = self.st.sys.lti(self.st.mode);
         let row = lti.s.row(sig.0);
@@ -646,8 +702,19 @@ impl<'s, 'a> Run<'s, 'a> {
 /// A root of f on [a, b] with f(a) ≤ 0 < f(b), to `tol`: Newton's method on
 /// the value and slope `f` returns, kept inside the bracket (bisection when a
 /// step leaves it); returns the end where f > 0, so the switch holds there.
-fn newton(f: impl Fn(f64) -> (f64, f64), mut a: f64, mut b: f64, fa: f64, fb: f64, tol: f64) -> f64 {
-    let mut x = if fb > fa { a - fa * (b - a) / (fb - fa) } else { 0.5 * (a + b) };
+fn newton(
+    f: impl Fn(f64) -> (f64, f64),
+    mut a: f64,
+    mut b: f64,
+    fa: f64,
+    fb: f64,
+    tol: f64,
+) -> f64 {
+    let mut x = if fb > fa {
+        a - fa * (b - a) / (fb - fa)
+    } else {
+        0.5 * (a + b)
+    };
     if !(x > a && x < b) {
         x = 0.5 * (a + b);
     }

@@ -63,16 +63,28 @@ impl Live {
             ));
         }
         if !(window.is_finite() && window > 0.0) {
-            return Err(Error::new(ErrorKind::Limit, "the live window must be a positive number of seconds"));
+            return Err(Error::new(
+                ErrorKind::Limit,
+                "the live window must be a positive number of seconds",
+            ));
         }
         let keep = ((window / sc.dt).ceil() as usize + 1).min(MAX_WINDOW_SAMPLES);
         let sys = System::new(design)?;
         let start = |mode: Mode| {
             let s = Stepper::new(&sys, mode);
-            Saved { mode, z: s.z, t: 0.0, next_jump: 0 }
+            Saved {
+                mode,
+                z: s.z,
+                t: 0.0,
+                next_jump: 0,
+            }
         };
         let shared = !design.mismatch_g1() && !design.mismatch_g2();
-        let u_mode = if shared { Mode::HEALTHY } else { Mode::HEALTHY_UNCOMPENSATED };
+        let u_mode = if shared {
+            Mode::HEALTHY
+        } else {
+            Mode::HEALTHY_UNCOMPENSATED
+        };
         let runs = [start(Mode::HEALTHY), start(Mode::HEALTHY), start(u_mode)];
         Ok(Live {
             sys,
@@ -230,13 +242,20 @@ impl Live {
         let k = ((t.max(self.now()) / dt).ceil() as usize).max(self.next.saturating_sub(1));
         let mut sc = self.scenario.clone();
         sc.set(field, &crate::tf::fmt_num(k as f64 * dt))?;
-        Ok(if field == "fault_time" { sc.fault_time } else { sc.repair_time.unwrap_or(sc.fault_time) })
+        Ok(if field == "fault_time" {
+            sc.fault_time
+        } else {
+            sc.repair_time.unwrap_or(sc.fault_time)
+        })
     }
 
     /// Breaks plant 1 at (the sample time at or after) clock time `t`; returns that time.
     pub fn break_now(&mut self, t: f64) -> Result<f64> {
         if self.fault_time.is_some() {
-            return Err(Error::new(ErrorKind::Unsupported, "plant 1 is already broken (one fault per live run)"));
+            return Err(Error::new(
+                ErrorKind::Unsupported,
+                "plant 1 is already broken (one fault per live run)",
+            ));
         }
         let tb = self.event_time("fault_time", t)?;
         self.advance(tb);
@@ -258,10 +277,16 @@ impl Live {
     /// Repairs plant 1 at (the sample time after) clock time `t`; returns that time.
     pub fn repair_now(&mut self, t: f64) -> Result<f64> {
         let Some(tb) = self.fault_time else {
-            return Err(Error::new(ErrorKind::Unsupported, "nothing to repair: plant 1 is not broken"));
+            return Err(Error::new(
+                ErrorKind::Unsupported,
+                "nothing to repair: plant 1 is not broken",
+            ));
         };
         if self.repair_time.is_some() {
-            return Err(Error::new(ErrorKind::Unsupported, "plant 1 is already repaired (one repair per live run)"));
+            return Err(Error::new(
+                ErrorKind::Unsupported,
+                "plant 1 is already repaired (one repair per live run)",
+            ));
         }
         let tr = self.event_time("repair_time", t.max(tb + self.scenario.dt))?;
         self.advance(tr);
@@ -294,8 +319,8 @@ impl Live {
 }
 
 impl Live {
-    /// What the plots draw: the last `window` seconds, on an axis that starts
-    /// at 0 until the window is full, then scrolls.
+    /// What the plots draw: the last `window` seconds, times counted from now
+    /// (−window to 0), so the axes stay while the curves scroll in from the right.
     pub fn outcome(&self, window: f64) -> super::Outcome {
         let now = self.now();
         let from = (now - window).max(0.0);
@@ -303,7 +328,13 @@ impl Live {
         let first = tr.t.partition_point(|&t| t < from - 1e-9 * window);
         let cut = |v: &Vec<f64>| v.get(first..).map(<[f64]>::to_vec).unwrap_or_default();
         let traces = Traces {
-            t: cut(&tr.t),
+            t: tr
+                .t
+                .get(first..)
+                .unwrap_or_default()
+                .iter()
+                .map(|t| t - now)
+                .collect(),
             r1: cut(&tr.r1),
             r2: cut(&tr.r2),
             u1: cut(&tr.u1),
@@ -322,23 +353,28 @@ impl Live {
             traces,
             metrics: Default::default(),
             warnings: Vec::new(),
-            loop_poles: super::LoopPoles { healthy: Vec::new(), faulted: Vec::new() },
+            loop_poles: super::LoopPoles {
+                healthy: Vec::new(),
+                faulted: Vec::new(),
+            },
             fault_index: 0,
             states: self.sys.states(),
             saturated: Vec::new(),
-            fault_time: self.fault_time,
+            fault_time: self.fault_time.map(|f| f - now),
             limited: false,
             noisy: false,
             bode: Default::default(),
             stride: 1,
-            span: Some((from, from + window)),
+            span: Some((-window, 0.0)),
         }
     }
 
-    /// The live scenario with the actions so far, for the plots' marks.
+    /// The live scenario with the actions so far, for the plots' marks, in
+    /// the times of [`Live::outcome`].
     pub fn marks(&self) -> Scenario {
         let mut sc = self.scenario.clone();
-        sc.repair_time = self.repair_time;
+        let now = self.now();
+        sc.repair_time = self.repair_time.map(|r| r - now);
         sc
     }
 }

@@ -345,7 +345,11 @@ fn diagram(design: &Design, mode: Mode) -> Result<Compiled> {
     // eq. (35): u2 = r2 + (q/G2) d̂, switched off in the uncompensated runs
     // (the compensator at rest) and before a declaration (running, unused).
     let gate = if mode.compensate { 1.0 } else { 0.0 };
-    let feed = if mode.compensate || mode.standby { 1.0 } else { 0.0 };
+    let feed = if mode.compensate || mode.standby {
+        1.0
+    } else {
+        0.0
+    };
     let ks = ss(&design.compensator, "q")?;
     let (k, _) = d.block(ks.clone(), zeros(&ks), vec![(feed, d_hat)]);
     d.define(u2, vec![(1.0, r2), (gate, k)]);
@@ -383,7 +387,11 @@ impl System {
         } else {
             "q"
         };
-        let count = if design.scenario.u2_limit.is_some() { 3 * PER_SAT } else { PER_SAT };
+        let count = if design.scenario.u2_limit.is_some() {
+            3 * PER_SAT
+        } else {
+            PER_SAT
+        };
         for i in 0..count {
             let mode = Mode::from_index(i);
             let (d, w, j, x, f) = diagram(design, mode)?;
@@ -427,7 +435,9 @@ impl System {
 
     /// The loop's states (reference generators, holds and the noise left out).
     pub(super) fn loop_states(&self) -> Vec<usize> {
-        (0..self.states()).filter(|i| !self.exo.contains(i)).collect()
+        (0..self.states())
+            .filter(|i| !self.exo.contains(i))
+            .collect()
     }
 
     /// Whether a mode's loop has no solution (a saturated mode only).

@@ -40,7 +40,8 @@ pub struct Outcome {
     /// 1, or k for a preview: the run took every k-th sample of the scenario's
     /// dt (still exact at those times, every event kept). The plots say so.
     pub stride: usize,
-    /// The time axis when it is not 0 to the last sample: a live window.
+    /// The time axis when it is not 0 to the last sample: a live window, whose
+    /// times are seconds before now (so its axes stay put while the curves scroll).
     pub span: Option<(f64, f64)>,
 }
 
@@ -191,10 +192,26 @@ fn linear_runs(design: &Design, sys: &System) -> Runs {
         let mut faulty = at_fault;
         faulty.inject_fault();
         let repair = sc.repair_time.filter(|&r| r > tf);
-        faulted_until_repair(faulty, repair, k0, k1, dt, &w.fault_run(), &mut tr.fault_run());
+        faulted_until_repair(
+            faulty,
+            repair,
+            k0,
+            k1,
+            dt,
+            &w.fault_run(),
+            &mut tr.fault_run(),
+        );
         u_run.set_mode(Mode::HEALTHY_UNCOMPENSATED);
         u_run.inject_fault();
-        faulted_until_repair(u_run, repair, k0, k1, dt, &[w.y], &mut [&mut tr.y_uncompensated]);
+        faulted_until_repair(
+            u_run,
+            repair,
+            k0,
+            k1,
+            dt,
+            &[w.y],
+            &mut [&mut tr.y_uncompensated],
+        );
     }
     // Figure 3: the plant broken from t = 0 (and never repaired).
     let mut broken = Stepper::new(sys, Mode::HEALTHY);
@@ -225,14 +242,27 @@ fn hybrid_runs(design: &Design, sys: &System) -> Result<Runs> {
     } else {
         Vec::new()
     };
-    let noise = (sc.noise_rms > 0.0).then_some(Noise { values: &values, every });
+    let noise = (sc.noise_rms > 0.0).then_some(Noise {
+        values: &values,
+        every,
+    });
     let dt = sc.dt;
     let w = sys.wires;
     let limit = sc.u2_limit;
     let detect = sc.detect_threshold.map(|h| (h, sc.detect_dwell));
     let on_detection = sc.compensate == crate::scenario::Compensate::OnDetection;
-    let start = if on_detection { Mode::HEALTHY_STANDBY } else { Mode::HEALTHY };
-    let policy = |fault, repair, detect, on_detection| Policy { fault, repair, limit, detect, on_detection };
+    let start = if on_detection {
+        Mode::HEALTHY_STANDBY
+    } else {
+        Mode::HEALTHY
+    };
+    let policy = |fault, repair, detect, on_detection| Policy {
+        fault,
+        repair,
+        limit,
+        detect,
+        on_detection,
+    };
     let fault = match design.condition {
         // A condition on time is a fixed time, exactly (the first t > level is level+).
         Some(c) if c.signal == crate::condition::Watched::T && c.above => {
@@ -255,7 +285,16 @@ fn hybrid_runs(design: &Design, sys: &System) -> Result<Runs> {
         let mut outs: Vec<&mut Vec<f64>> = out.iter_mut().map(|v| &mut **v).collect();
         let mut applied = Vec::with_capacity(n);
         outs.push(&mut applied);
-        let found = run(sys, start, policy(fault, sc.repair_time, detect, on_detection), noise, n, dt, &sigs, &mut outs)?;
+        let found = run(
+            sys,
+            start,
+            policy(fault, sc.repair_time, detect, on_detection),
+            noise,
+            n,
+            dt,
+            &sigs,
+            &mut outs,
+        )?;
         tr.u2_applied = applied;
         found
     };
@@ -263,8 +302,21 @@ fn hybrid_runs(design: &Design, sys: &System) -> Result<Runs> {
     let other = match detect {
         Some(_) => {
             let mut y = Vec::with_capacity(n);
-            let other_start = if on_detection { Mode::HEALTHY } else { Mode::HEALTHY_STANDBY };
-            run(sys, other_start, policy(fault, sc.repair_time, detect, !on_detection), noise, n, dt, &[w.y], &mut [&mut y])?;
+            let other_start = if on_detection {
+                Mode::HEALTHY
+            } else {
+                Mode::HEALTHY_STANDBY
+            };
+            run(
+                sys,
+                other_start,
+                policy(fault, sc.repair_time, detect, !on_detection),
+                noise,
+                n,
+                dt,
+                &[w.y],
+                &mut [&mut y],
+            )?;
             Some(y)
         }
         None => None,
@@ -309,7 +361,16 @@ fn hybrid_runs(design: &Design, sys: &System) -> Result<Runs> {
     let noise_share = match noise {
         Some(_) => {
             let (mut y, mut u2) = (Vec::with_capacity(n), Vec::with_capacity(n));
-            run(sys, start, policy(fixed, sc.repair_time, detect, on_detection), None, n, dt, &[w.y, w.u2], &mut [&mut y, &mut u2])?;
+            run(
+                sys,
+                start,
+                policy(fixed, sc.repair_time, detect, on_detection),
+                None,
+                n,
+                dt,
+                &[w.y, w.u2],
+                &mut [&mut y, &mut u2],
+            )?;
             let rms = |a: &[f64], b: &[f64]| {
                 let after = (kf + 1).min(n)..n;
                 let cnt = after.len().max(1) as f64;

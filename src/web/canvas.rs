@@ -10,8 +10,8 @@ use plotters_backend::{
 };
 use std::cell::RefCell;
 use std::collections::HashMap;
-use wasm_bindgen::{JsCast, JsValue};
 use std::fmt::Write;
+use wasm_bindgen::{JsCast, JsValue};
 use web_sys::{OffscreenCanvas, OffscreenCanvasRenderingContext2d, Path2d};
 
 pub struct OffscreenBackend {
@@ -125,11 +125,51 @@ impl OffscreenBackend {
     }
 
     fn move_to(&mut self, x: f64, y: f64) {
-        let _ = write!(self.path, "M{x} {y}");
+        self.path.push('M');
+        push_coord(&mut self.path, x);
+        self.path.push(' ');
+        push_coord(&mut self.path, y);
     }
 
     fn line_to(&mut self, x: f64, y: f64) {
-        let _ = write!(self.path, "L{x} {y}");
+        self.path.push('L');
+        push_coord(&mut self.path, x);
+        self.path.push(' ');
+        push_coord(&mut self.path, y);
+    }
+}
+
+/// Writes a path coordinate. Backend coordinates are whole pixels or pixel
+/// centres (k/2): written digit by digit, which costs a fraction of float
+/// formatting (a live frame writes tens of thousands of them); anything else
+/// falls back to the shortest round-trip form.
+fn push_coord(s: &mut String, v: f64) {
+    let twice = v * 2.0;
+    if twice.fract() != 0.0 || twice.abs() > 1e9 {
+        let _ = write!(s, "{v}");
+        return;
+    }
+    let twice = twice as i64;
+    if twice < 0 {
+        s.push('-');
+    }
+    let (whole, half) = (twice.unsigned_abs() / 2, twice.unsigned_abs() % 2 == 1);
+    let mut digits = [0u8; 20];
+    let mut n = 0;
+    let mut w = whole;
+    loop {
+        digits[n] = b'0' + (w % 10) as u8;
+        n += 1;
+        w /= 10;
+        if w == 0 {
+            break;
+        }
+    }
+    for d in digits[..n].iter().rev() {
+        s.push(*d as char);
+    }
+    if half {
+        s.push_str(".5");
     }
 }
 

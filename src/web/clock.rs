@@ -37,6 +37,9 @@ pub(super) struct LiveClock {
     generation: u32,
     answered: u32,
     missed: u32,
+    /// The clock time of the last frame asked for: a paused clock asks again
+    /// only when something happens.
+    sent_t: f64,
 }
 
 thread_local! {
@@ -86,16 +89,29 @@ pub(super) fn build_bar(doc: &Document, id: usize) -> (Element, LiveBar) {
     window.set_attribute("max", "60").ok();
     window.set_attribute("step", "1").ok();
     window.set_value("10");
-    window.set_attribute("aria-label", "Live window, seconds").ok();
+    window
+        .set_attribute("aria-label", "Live window, seconds")
+        .ok();
     let wl = text(doc, "span", "", "window, s");
     let readout = text(doc, "span", "ftc-live-readout", "");
     readout.set_attribute("role", "status").ok();
     let speed_el: &Element = speed.unchecked_ref();
     let window_el: &Element = window.unchecked_ref();
-    for e in [&toggle, &pause, &reset, speed_el, window_el, &wl, &brk, &repair, &readout] {
+    for e in [
+        &toggle, &pause, &reset, speed_el, window_el, &wl, &brk, &repair, &readout,
+    ] {
         append(&bar, e);
     }
-    let controls = LiveBar { toggle, pause, reset, speed, window, brk, repair, readout };
+    let controls = LiveBar {
+        toggle,
+        pause,
+        reset,
+        speed,
+        window,
+        brk,
+        repair,
+        readout,
+    };
     show_controls(&controls, None);
     (bar, controls)
 }
@@ -110,14 +126,22 @@ fn show_controls(b: &LiveBar, c: Option<&LiveClock>) {
         }
     };
     let live = c.is_some();
-    b.toggle.set_text_content(Some(if live { "Stop" } else { "Live" }));
-    b.toggle.set_attribute("aria-pressed", if live { "true" } else { "false" }).ok();
+    b.toggle
+        .set_text_content(Some(if live { "Stop" } else { "Live" }));
+    b.toggle
+        .set_attribute("aria-pressed", if live { "true" } else { "false" })
+        .ok();
     set(&b.pause, live);
     set(&b.reset, live);
     set(b.window.unchecked_ref(), !live);
     set(&b.brk, c.is_some_and(|c| !c.broken));
     set(&b.repair, c.is_some_and(|c| c.broken && !c.repaired));
-    b.pause.set_text_content(Some(if c.is_some_and(|c| !c.running) { "Resume" } else { "Pause" }));
+    b.pause
+        .set_text_content(Some(if c.is_some_and(|c| !c.running) {
+            "Resume"
+        } else {
+            "Pause"
+        }));
 }
 
 fn post_start(id: usize, st: &State) {
@@ -128,8 +152,14 @@ fn post_start(id: usize, st: &State) {
     put("kind", &"live".into());
     put("op", &"start".into());
     put("handle", &(id as u32).into());
-    put("texts", &serde_json::to_string(&st.texts).unwrap_or_default().into());
-    put("window", &st.live.as_ref().map_or(10.0, |c| c.window).into());
+    put(
+        "texts",
+        &serde_json::to_string(&st.texts).unwrap_or_default().into(),
+    );
+    put(
+        "window",
+        &st.live.as_ref().map_or(10.0, |c| c.window).into(),
+    );
     engine::post(&o);
 }
 
@@ -148,7 +178,13 @@ fn toggle_live(id: usize) {
                 engine::post(&o);
             }
             None => {
-                let window = bar.window.value().parse::<f64>().ok().filter(|w| *w >= 1.0 && *w <= 60.0).unwrap_or(10.0);
+                let window = bar
+                    .window
+                    .value()
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|w| *w >= 1.0 && *w <= 60.0)
+                    .unwrap_or(10.0);
                 let generation = GENERATION.with(|g| {
                     g.set(g.get() + 1);
                     g.get()
@@ -168,6 +204,7 @@ fn toggle_live(id: usize) {
                     generation,
                     answered: 0,
                     missed: 0,
+                    sent_t: -1.0,
                 });
                 dom.root.class_list().add_1("ftc-live").ok();
                 post_start(id, st);
@@ -197,6 +234,7 @@ fn reset(id: usize) {
             c.repaired = false;
             c.actions.clear();
             c.started = false;
+            c.sent_t = -1.0;
             post_start(id, st);
         }
         if let Some(b) = &dom.live {
@@ -242,7 +280,10 @@ fn request_frame(id: usize, generation: u32) {
 fn tick(id: usize, generation: u32, ts: f64) {
     let mut again = false;
     with_instance(id, |dom, st, id| {
-        let dpr = web_sys::window().map(|w| w.device_pixel_ratio()).unwrap_or(1.0).max(1.0);
+        let dpr = web_sys::window()
+            .map(|w| w.device_pixel_ratio())
+            .unwrap_or(1.0)
+            .max(1.0);
         let plots = js_sys::Array::new();
         for (i, (fig, _)) in dom.canvases.iter().enumerate() {
             let (w, h) = frame::canvas_size(dom, st, i, dpr);
@@ -262,9 +303,14 @@ fn tick(id: usize, generation: u32, ts: f64) {
         if !c.started {
             return;
         }
+        if c.t == c.sent_t && c.actions.is_empty() {
+            return;
+        }
         if c.in_flight {
             c.missed += 1;
-            dom.host.set_attribute("data-live-missed", &c.missed.to_string()).ok();
+            dom.host
+                .set_attribute("data-live-missed", &c.missed.to_string())
+                .ok();
             return;
         }
         let o = js_sys::Object::new();
@@ -275,6 +321,7 @@ fn tick(id: usize, generation: u32, ts: f64) {
         put("op", &"frame".into());
         put("handle", &(id as u32).into());
         put("t", &c.t.into());
+        c.sent_t = c.t;
         let actions = js_sys::Array::new();
         for (what, at) in c.actions.drain(..) {
             actions.push(&js_sys::Array::of2(&what.into(), &at.into()));
@@ -298,7 +345,8 @@ pub(super) fn on_live_reply(id: usize, data: &JsValue) {
         match op.as_str() {
             "start" => match error {
                 Some(e) => {
-                    dom.status.set_text_content(Some(&format!("Live mode: {e}")));
+                    dom.status
+                        .set_text_content(Some(&format!("Live mode: {e}")));
                     cancel(dom, st);
                     return;
                 }
@@ -307,7 +355,10 @@ pub(super) fn on_live_reply(id: usize, data: &JsValue) {
             "frame" => {
                 c.in_flight = false;
                 c.answered += 1;
-                let dpr = web_sys::window().map(|w| w.device_pixel_ratio()).unwrap_or(1.0).max(1.0);
+                let dpr = web_sys::window()
+                    .map(|w| w.device_pixel_ratio())
+                    .unwrap_or(1.0)
+                    .max(1.0);
                 for entry in js_sys::Array::from(&get(data, "bitmaps")).iter() {
                     let entry = js_sys::Array::from(&entry);
                     let i = entry.get(0).as_f64().unwrap_or(-1.0);
@@ -315,8 +366,15 @@ pub(super) fn on_live_reply(id: usize, data: &JsValue) {
                     let Ok(bitmap) = entry.get(2).dyn_into::<web_sys::ImageBitmap>() else {
                         continue;
                     };
-                    if let Some((_, plot)) = (i >= 0.0).then(|| dom.canvases.get(i as usize)).flatten() {
-                        frame::blit(dom, if axes { &plot.axes } else { &plot.curves }, &bitmap, dpr);
+                    if let Some((_, plot)) =
+                        (i >= 0.0).then(|| dom.canvases.get(i as usize)).flatten()
+                    {
+                        frame::blit(
+                            dom,
+                            if axes { &plot.axes } else { &plot.curves },
+                            &bitmap,
+                            dpr,
+                        );
                     }
                 }
                 let now = get(data, "now").as_f64().unwrap_or(0.0);
@@ -338,6 +396,10 @@ pub(super) fn on_live_reply(id: usize, data: &JsValue) {
                     ("data-live-t", format!("{now}")),
                     ("data-live-frames", c.answered.to_string()),
                     ("data-live-work-ms", format!("{work:.2}")),
+                    (
+                        "data-live-profile",
+                        get(data, "profile").as_string().unwrap_or_default(),
+                    ),
                 ] {
                     dom.host.set_attribute(k, &v).ok();
                 }
@@ -349,7 +411,8 @@ pub(super) fn on_live_reply(id: usize, data: &JsValue) {
                     .unwrap_or_default();
                 cancel(dom, st);
                 if let Some(e) = error {
-                    dom.status.set_text_content(Some(&format!("Live mode: {e}")));
+                    dom.status
+                        .set_text_content(Some(&format!("Live mode: {e}")));
                     return;
                 }
                 // The live run becomes an ordinary scenario: its inputs, a batch run, a history entry.

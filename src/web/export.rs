@@ -50,9 +50,13 @@ pub(super) fn export(id: usize, what: &str) {
             set("kind", &"script".into());
             set("handle", &(id as u32).into());
             set("format", &what.into());
-            set("texts", &serde_json::to_string(&st.texts).unwrap_or_default().into());
+            set(
+                "texts",
+                &serde_json::to_string(&st.texts).unwrap_or_default().into(),
+            );
             if engine::post(&msg).is_none() {
-                dom.status.set_text_content(Some("The simulator could not start: no script."));
+                dom.status
+                    .set_text_content(Some("The simulator could not start: no script."));
             }
         }
         "json" => {

@@ -176,8 +176,12 @@ pub(super) fn on_reply(data: JsValue) {
             let text = get(&data, "text").as_string().unwrap_or_default();
             let format = get(&data, "format").as_string().unwrap_or_default();
             match get(&data, "error").as_string() {
-                Some(e) => dom.status.set_text_content(Some(&format!("No script: {e}"))),
-                None if format == "matlab" => download_text(&text, "text/plain", "ftc_loop_script.m"),
+                Some(e) => dom
+                    .status
+                    .set_text_content(Some(&format!("No script: {e}"))),
+                None if format == "matlab" => {
+                    download_text(&text, "text/plain", "ftc_loop_script.m")
+                }
                 None => download_text(&text, "text/x-python", "ftc_loop.py"),
             }
         }),
@@ -231,6 +235,7 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
                     st.simulated = true;
                     st.good_texts = st.sent_map.clone();
                     show_design(dom, st, &panel, rewrite);
+                    super::pzmap::refresh(dom, st);
                     if let (Some(line), Some(g)) = (&dom.goal, &panel.goal) {
                         super::panel::show_goal(dom, line, g);
                     }
@@ -245,7 +250,11 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
             }
         }
         // While live, the live frames own the plots.
-        let bitmaps = if st.live.is_some() { js_sys::Array::new() } else { js_sys::Array::from(&get(data, "bitmaps")) };
+        let bitmaps = if st.live.is_some() {
+            js_sys::Array::new()
+        } else {
+            js_sys::Array::from(&get(data, "bitmaps"))
+        };
         for entry in bitmaps.iter() {
             let entry = js_sys::Array::from(&entry);
             let i = entry.get(0).as_f64().unwrap_or(-1.0);
@@ -254,7 +263,12 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
                 continue;
             };
             if let Some((_, plot)) = (i >= 0.0).then(|| dom.canvases.get(i as usize)).flatten() {
-                blit(dom, if axes { &plot.axes } else { &plot.curves }, &bitmap, dpr);
+                blit(
+                    dom,
+                    if axes { &plot.axes } else { &plot.curves },
+                    &bitmap,
+                    dpr,
+                );
             }
         }
         dom.root
@@ -449,10 +463,10 @@ fn refine_after_rest(id: usize, edits: u32) {
         })
     });
     if let Some(w) = web_sys::window() {
-        let _ = w.set_timeout_with_callback_and_timeout_and_arguments_0(cb.unchecked_ref(), REST_MS);
+        let _ =
+            w.set_timeout_with_callback_and_timeout_and_arguments_0(cb.unchecked_ref(), REST_MS);
     }
 }
-
 
 /// The values of the frequency view at the pointer's ω: the plot's left edge is
 /// its margin and label area (8 + 56 CSS px), its right edge 8 px from the side,
@@ -460,7 +474,9 @@ fn refine_after_rest(id: usize, edits: u32) {
 pub(super) fn on_bode_hover(id: usize, x: f64, width: f64, tip: &Element) {
     with_instance(id, |_, st, _| {
         let Some(b) = &st.bode else { return };
-        let (Some(&w0), Some(&w1)) = (b.w.first(), b.w.last()) else { return };
+        let (Some(&w0), Some(&w1)) = (b.w.first(), b.w.last()) else {
+            return;
+        };
         let (left, right) = (64.0, width - 8.0);
         if !(right > left) || x < left || x > right {
             tip.set_attribute("hidden", "").ok();
@@ -468,7 +484,11 @@ pub(super) fn on_bode_hover(id: usize, x: f64, width: f64, tip: &Element) {
         }
         let w = w0 * (w1 / w0).powf((x - left) / (right - left));
         let i = b.w.partition_point(|&v| v < w).min(b.w.len() - 1);
-        let i = if i > 0 && (b.w[i - 1] - w).abs() < (b.w[i] - w).abs() { i - 1 } else { i };
+        let i = if i > 0 && (b.w[i - 1] - w).abs() < (b.w[i] - w).abs() {
+            i - 1
+        } else {
+            i
+        };
         let mut lines = vec![format!("ω = {} rad/s", super::panel::fmt(b.w[i]))];
         for c in &b.curves {
             lines.push(format!(

@@ -134,7 +134,10 @@ pub(super) fn open_mismatch_if_set(dom: &Dom, sc: &Scenario) {
             .iter()
             .any(|f| f.section == section && sc.get(f.key) != d.get(f.key));
         if set {
-            if let Ok(Some(e)) = dom.root.query_selector(&format!(".ftc-advanced[data-section={name}]")) {
+            if let Ok(Some(e)) = dom
+                .root
+                .query_selector(&format!(".ftc-advanced[data-section={name}]"))
+            {
                 e.set_attribute("open", "").ok();
             }
         }
@@ -177,7 +180,10 @@ pub(super) const PRESETS: &[(&str, &[(&str, &str)])] = &[
         "Stuck output, repaired at 15 s",
         &[("fault_mode", "stuck"), ("repair_time", "15")],
     ),
-    ("Fault when y first exceeds 0.9", &[("fault_when", "y > 0.9")]),
+    (
+        "Fault when y first exceeds 0.9",
+        &[("fault_when", "y > 0.9")],
+    ),
     ("Saturated actuator, |u2| ≤ 3", &[("u2_limit", "3")]),
     (
         "Saturated actuator: estimator reads the command",

@@ -16,11 +16,13 @@ mod frame;
 mod history;
 mod mount;
 mod panel;
+mod pzmap;
 mod worker;
 
 use export::{download_text, download_url, export};
 use frame::{
-    on_bode_hover, on_edit, on_reply, on_slider, on_timeout, on_worker_lost, parent_width, schedule, still_waiting,
+    on_bode_hover, on_edit, on_reply, on_slider, on_timeout, on_worker_lost, parent_width,
+    schedule, still_waiting,
 };
 use history::{apply_preset, open_mismatch_if_set, restore_from_url, url_soon, PRESETS};
 pub use mount::{
@@ -99,6 +101,8 @@ struct Dom {
     goal: Option<Element>,
     /// Live mode's controls (the full page).
     live: Option<clock::LiveBar>,
+    /// The pole-zero maps of G1, G2, q and Q (the full page).
+    maps: Vec<Rc<pzmap::PzMap>>,
     opts: Options,
 }
 
@@ -118,7 +122,8 @@ impl PlotCanvases {
         c.set_height(self.axes.height());
         let ctx: web_sys::CanvasRenderingContext2d = c.get_context("2d").ok()??.dyn_into().ok()?;
         for layer in [&self.axes, &self.curves] {
-            ctx.draw_image_with_html_canvas_element(layer, 0.0, 0.0).ok()?;
+            ctx.draw_image_with_html_canvas_element(layer, 0.0, 0.0)
+                .ok()?;
         }
         c.to_data_url().ok()
     }

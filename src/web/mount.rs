@@ -169,10 +169,13 @@ pub(super) fn mount(
                 Some((_, d)) => d.clone(),
                 None => {
                     let d = el(&doc, "details", "ftc-advanced");
-                    d.set_attribute("data-section", match section {
-                        Section::Mismatch => "mismatch",
-                        _ => "beyond",
-                    })
+                    d.set_attribute(
+                        "data-section",
+                        match section {
+                            Section::Mismatch => "mismatch",
+                            _ => "beyond",
+                        },
+                    )
                     .ok();
                     let title = match section {
                         Section::Mismatch => "Real plant differing from the model (mismatch)",
@@ -387,6 +390,12 @@ pub(super) fn mount(
         canvases.push((fig, plot));
     }
 
+    let (maps_section, maps) = if opts.full {
+        let (s, m) = super::pzmap::build(&doc, id);
+        (Some(s), m)
+    } else {
+        (None, Vec::new())
+    };
     let warnings = el(&doc, "ul", "ftc-warnings");
     let (panel, metrics) = if opts.full {
         let p = el(&doc, "section", "ftc-panel");
@@ -415,6 +424,9 @@ pub(super) fn mount(
     }
     append(&root, &warnings);
     append(&root, &plots);
+    if let Some(m) = &maps_section {
+        append(&root, m);
+    }
     if let (Some(p), Some(m)) = (&panel, &metrics) {
         append(&root, m);
         append(&root, p);
@@ -435,6 +447,7 @@ pub(super) fn mount(
         link,
         goal,
         live,
+        maps,
         opts,
     });
     let state = Rc::new(RefCell::new(State {
@@ -464,7 +477,11 @@ pub(super) fn mount(
     // where reading them would force a layout after every edit.
     let on_resize = Closure::<dyn FnMut(js_sys::Array)>::new(move |_| {
         with_instance(id, |dom, st, id| {
-            st.widths = dom.canvases.iter().map(|(_, c)| parent_width(&c.axes)).collect();
+            st.widths = dom
+                .canvases
+                .iter()
+                .map(|(_, c)| parent_width(&c.axes))
+                .collect();
             schedule(st, id, false)
         });
     });

@@ -205,7 +205,11 @@ pub(super) fn show_design(dom: &Dom, st: &mut State, out: &PanelData, notes: boo
         if let Some(u) = mm.u2_after_fault {
             row("u2 just after the fault, u2(t_f+)", fmt(u));
         }
-        if !st.texts.get("fault_when").is_none_or(|w| w.trim().is_empty()) {
+        if !st
+            .texts
+            .get("fault_when")
+            .is_none_or(|w| w.trim().is_empty())
+        {
             row(
                 "fault triggered at",
                 match mm.triggered_fault_time {
@@ -220,10 +224,18 @@ pub(super) fn show_design(dom: &Dom, st: &mut State, out: &PanelData, notes: boo
                 parts.push(format!("peak |G1| {} at ω = {} rad/s", fmt(m), fmt(w)));
             }
             if let Some((w, m)) = f.peak_compensator {
-                parts.push(format!("largest |q/G2| {} (the noise gain) at ω = {} rad/s", fmt(m), fmt(w)));
+                parts.push(format!(
+                    "largest |q/G2| {} (the noise gain) at ω = {} rad/s",
+                    fmt(m),
+                    fmt(w)
+                ));
             }
             if let Some((u, e)) = f.unrecovered_at_r1 {
-                parts.push(format!("at r1's ω: |1 − q(1+Q)| = {}, times |G1|: {}", fmt(u), fmt(e)));
+                parts.push(format!(
+                    "at r1's ω: |1 − q(1+Q)| = {}, times |G1|: {}",
+                    fmt(u),
+                    fmt(e)
+                ));
             }
             parts.extend(f.notes.iter().cloned());
             row("frequency view", parts.join("; "));
@@ -238,7 +250,10 @@ pub(super) fn show_design(dom: &Dom, st: &mut State, out: &PanelData, notes: boo
                         fmt(delay),
                         d.false_alarms
                     ),
-                    _ => format!("the fault was not declared; {} false alarm(s)", d.false_alarms),
+                    _ => format!(
+                        "the fault was not declared; {} false alarm(s)",
+                        d.false_alarms
+                    ),
                 },
             );
             row(
@@ -251,7 +266,12 @@ pub(super) fn show_design(dom: &Dom, st: &mut State, out: &PanelData, notes: boo
             );
         }
         if let Some(n) = &mm.noise {
-            let pred = |p: Option<f64>| p.map_or("no prediction (the loop saturates or is unstable)".to_string(), |p| format!("predicted {}", fmt(p)));
+            let pred = |p: Option<f64>| {
+                p.map_or(
+                    "no prediction (the loop saturates or is unstable)".to_string(),
+                    |p| format!("predicted {}", fmt(p)),
+                )
+            };
             row(
                 "noise's share after the fault, RMS",
                 format!(
@@ -304,12 +324,23 @@ pub(super) fn show_goal(dom: &Dom, line: &Element, g: &crate::goal::GoalStatus) 
         .iter()
         .map(|c| {
             let v = c.value.map_or("not measured".to_string(), fmt);
-            format!("{} {} ({} = {v})", if c.met { "✓" } else { "✗" }, c.text, c.meaning)
+            format!(
+                "{} {} ({} = {v})",
+                if c.met { "✓" } else { "✗" },
+                c.text,
+                c.meaning
+            )
         })
         .collect();
-    let head = if g.met { "Goal met" } else { "Goal not met yet" };
+    let head = if g.met {
+        "Goal met"
+    } else {
+        "Goal not met yet"
+    };
     line.set_text_content(Some(&format!("{head}: {}", parts.join("; "))));
-    line.class_list().toggle_with_force("ftc-goal-met", g.met).ok();
+    line.class_list()
+        .toggle_with_force("ftc-goal-met", g.met)
+        .ok();
     dom.host
         .set_attribute("data-goal-met", if g.met { "1" } else { "0" })
         .ok();

@@ -77,9 +77,19 @@ pub(super) struct Layers {
 }
 
 /// The fields the design panel's block table shows.
-const DESIGN_FIELDS: [&str; 8] = ["g1", "g2", "q", "Q", "plant_g1", "plant_g2", "fault_mode", "severity"];
+const DESIGN_FIELDS: [&str; 8] = [
+    "g1",
+    "g2",
+    "q",
+    "Q",
+    "plant_g1",
+    "plant_g2",
+    "fault_mode",
+    "severity",
+];
 
 thread_local! {
+    static PROFILE: RefCell<[f64; 3]> = const { RefCell::new([0.0; 3]) };
     static HANDLES: RefCell<HashMap<u32, Handle>> = RefCell::new(HashMap::new());
 }
 
@@ -148,22 +158,23 @@ pub fn worker_message(msg: JsValue) {
     match kind.as_str() {
         "run" => run(handle, seq, &msg),
         "csv" => {
-            let text = HANDLES.with(|h| {
-                let h = h.borrow();
-                let s = h.get(&handle)?;
-                // During a live run the file holds its window.
-                if let Some((l, _)) = &s.live {
-                    return Some(l.traces.to_csv_with(&[]));
-                }
-                let (o, sc) = s.last.as_ref()?;
-                if o.stride == 1 {
-                    return Some(o.traces.to_csv_with(o.csv_extra()));
-                }
-                // The plots show a preview: the file holds the full run.
-                let full = simulate(&Design::build(sc).ok()?).ok()?;
-                Some(full.traces.to_csv_with(full.csv_extra()))
-            })
-            .unwrap_or_default();
+            let text = HANDLES
+                .with(|h| {
+                    let h = h.borrow();
+                    let s = h.get(&handle)?;
+                    // During a live run the file holds its window.
+                    if let Some((l, _)) = &s.live {
+                        return Some(l.traces.to_csv_with(&[]));
+                    }
+                    let (o, sc) = s.last.as_ref()?;
+                    if o.stride == 1 {
+                        return Some(o.traces.to_csv_with(o.csv_extra()));
+                    }
+                    // The plots show a preview: the file holds the full run.
+                    let full = simulate(&Design::build(sc).ok()?).ok()?;
+                    Some(full.traces.to_csv_with(full.csv_extra()))
+                })
+                .unwrap_or_default();
             let o = js_sys::Object::new();
             set(&o, "kind", &"csv".into());
             set(&o, "handle", &handle.into());
@@ -240,7 +251,11 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
             }) {
                 Ok((d, mut out, sc)) => {
                     let field_key = |fields: &[&str]| {
-                        fields.iter().map(|f| sc.get(f)).collect::<Vec<_>>().join("\u{1f}")
+                        fields
+                            .iter()
+                            .map(|f| sc.get(f))
+                            .collect::<Vec<_>>()
+                            .join("\u{1f}")
                     };
                     let key = field_key(&DESIGN_FIELDS);
                     let changed = key != st.design_key;
@@ -286,7 +301,11 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
             None => Vec::new(),
         };
         // Stale plots are not refined: only a new edit changes them.
-        let stride = if stale { 1 } else { st.last.as_ref().map_or(1, |(o, _)| o.stride) };
+        let stride = if stale {
+            1
+        } else {
+            st.last.as_ref().map_or(1, |(o, _)| o.stride)
+        };
         (payload, bitmaps, simulated, stride)
     });
     let (payload, bitmaps, simulated, stride) = payload;
@@ -357,7 +376,10 @@ pub(super) fn draw(
         }
         // Figures 2 and 3 (plant normal, plant broken throughout) do not depend on
         // the fault time: dragging the slider leaves them as they are.
-        let independent_of_tf = matches!(fig, Figure::EstimatorNormal | Figure::EstimatorBroken | Figure::Bode);
+        let independent_of_tf = matches!(
+            fig,
+            Figure::EstimatorNormal | Figure::EstimatorBroken | Figure::Bode
+        );
         let fields: Vec<String> = FIELDS
             .iter()
             .filter(|f| !(independent_of_tf && **f == "fault_time"))
@@ -369,7 +391,11 @@ pub(super) fn draw(
         if live.is_some() && !over_time {
             continue;
         }
-        let key = format!("{}|{w}x{h}|{stale}|{live:?}|{}", fig.key(), fields.join("\u{1f}"));
+        let key = format!(
+            "{}|{w}x{h}|{stale}|{live:?}|{}",
+            fig.key(),
+            fields.join("\u{1f}")
+        );
         // Drawn from these inputs already, at this stride or at the full one: kept
         // (a fault-time drag's preview leaves Figures 2 and 3 at full resolution).
         let stride = if fig == Figure::Bode { 1 } else { out.stride };
@@ -402,10 +428,18 @@ pub(super) fn draw(
                 Layer::Curves => OffscreenBackend::new(&canvas),
                 _ => OffscreenBackend::opaque(&canvas),
             };
+            let t0 = now();
             let drew = backend.is_some_and(|b| {
                 plot::draw_layer(&b.into_drawing_area(), fig, out, sc, dpr, stale, layer).is_ok()
             });
-            match canvas.transfer_to_image_bitmap() {
+            let t1 = now();
+            let bm = canvas.transfer_to_image_bitmap();
+            PROFILE.with(|p| {
+                let mut p = p.borrow_mut();
+                p[is_axes as usize] += t1 - t0;
+                p[2] += now() - t1;
+            });
+            match bm {
                 Ok(b) if drew => bitmaps.push((i, is_axes, b.into())),
                 _ => ok = false,
             }
@@ -447,7 +481,9 @@ fn live(handle: u32, seq: JsValue, msg: &JsValue) {
                 let made = scenario_from(&texts)
                     .and_then(|sc| Design::build(&sc))
                     .map_err(|e| e.first().map(|e| e.to_string()).unwrap_or_default())
-                    .and_then(|d| crate::simulate::Live::new(&d, window).map_err(|e| e.to_string()));
+                    .and_then(|d| {
+                        crate::simulate::Live::new(&d, window).map_err(|e| e.to_string())
+                    });
                 match made {
                     Ok(l) => st.live = Some((l, window)),
                     Err(e) => set(&o, "error", &e.into()),
@@ -477,7 +513,15 @@ fn live(handle: u32, seq: JsValue, msg: &JsValue) {
                 let dpr = get(msg, "dpr").as_f64().unwrap_or(1.0).max(1.0);
                 let out = l.outcome(*window);
                 let marks = l.marks();
-                let bitmaps = draw(&mut st.layers, &plots, dpr, false, &out, &marks, Some(l.now()));
+                let bitmaps = draw(
+                    &mut st.layers,
+                    &plots,
+                    dpr,
+                    false,
+                    &out,
+                    &marks,
+                    Some(l.now()),
+                );
                 let list = js_sys::Array::new();
                 for (i, axes, b) in bitmaps {
                     list.push(&js_sys::Array::of3(&(i as u32).into(), &axes.into(), &b));
@@ -500,8 +544,15 @@ fn live(handle: u32, seq: JsValue, msg: &JsValue) {
                     match l.scenario() {
                         Ok(sc) => {
                             let texts: HashMap<&str, String> =
-                                ["fault_time", "repair_time", "t_end"].iter().map(|f| (*f, sc.get(f))).collect();
-                            set(&o, "texts", &serde_json::to_string(&texts).unwrap_or_default().into());
+                                ["fault_time", "repair_time", "t_end"]
+                                    .iter()
+                                    .map(|f| (*f, sc.get(f)))
+                                    .collect();
+                            set(
+                                &o,
+                                "texts",
+                                &serde_json::to_string(&texts).unwrap_or_default().into(),
+                            );
                         }
                         Err(e) => set(&o, "error", &e.to_string().into()),
                     }
@@ -513,5 +564,11 @@ fn live(handle: u32, seq: JsValue, msg: &JsValue) {
         }
     });
     set(&o, "work_ms", &(now() - start).into());
+    let p = PROFILE.with(|p| std::mem::take(&mut *p.borrow_mut()));
+    set(
+        &o,
+        "profile",
+        &format!("{:.1} {:.1} {:.1}", p[0], p[1], p[2]).into(),
+    );
     let _ = scope().post_message_with_transfer(&o, &transfer);
 }

@@ -77,5 +77,21 @@ console.log(JSON.stringify({ probe_cost_ms: +probe.toFixed(2) }));
 await measure('fault time', Array.from({ length: 40 }, (_, i) => String((2 + i * 0.4).toFixed(2))), page.getByLabel('Fault time', { exact: true }));
 await measure('q(s)', Array.from({ length: 30 }, (_, i) => `1/(${(0.005 + i * 0.002).toFixed(3)}s+1)`), page.getByLabel('q(s)', { exact: true }));
 await measure('G1(s)', Array.from({ length: 20 }, (_, i) => `(s+${(3 + i * 0.1).toFixed(1)})/((s+1)(s+2))`), page.getByLabel('G1(s)', { exact: true }));
+
+// Live mode (issue 9): the paper's example at ×1 for 10 s of the page's clock.
+// Each animation frame asks the worker for the samples up to the clock's time
+// unless the previous frame is still being drawn: that frame is missed.
+{
+  await page.goto(base + '/app/');
+  await framesAtLeast(page, '.ftc', 1);
+  await page.getByRole('button', { name: 'Live' }).click();
+  await page.waitForFunction(() => document.querySelector('.ftc').hasAttribute('data-live-frames'));
+  const read = () => page.$eval('.ftc', (e) => [Number(e.getAttribute('data-live-frames')), Number(e.getAttribute('data-live-missed') || 0)]);
+  const rafs = await page.evaluate(() => new Promise((r) => { let n = 0; const t0 = performance.now(); const f = () => { n++; if (performance.now() - t0 < 10000) requestAnimationFrame(f); else r(n); }; requestAnimationFrame(f); }).then(async (n) => n));
+  const [frames, missed] = await read();
+  const work = [];
+  for (let i = 0; i < 30; i++) { await page.waitForTimeout(30); work.push(await page.$eval('.ftc', (e) => Number(e.getAttribute('data-live-work-ms')))); }
+  console.log(JSON.stringify({ live: 'paper example ×1, 10 s', animation_frames: rafs, frames_drawn: frames, frames_missed: missed, worker_ms_per_frame_median: +med(work).toFixed(2) }));
+}
 await context.close();
 server.close();

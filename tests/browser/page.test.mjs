@@ -320,6 +320,55 @@ test('live mode: start, break, repair, stop, and the link replays the live trace
   await p2.close();
 });
 
+test('pole-zero maps: a drag and the keyboard move a pole, the field is rewritten in factored form and the plots follow', async () => {
+  const { page, problems } = await open(context, base, '/app/');
+  await framesAtLeast(page, '.ftc', 1);
+  await page.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
+  const g1 = page.getByLabel('G1(s)', { exact: true });
+  const settle = () => page.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0', null, { timeout: 20000 });
+  const map = page.getByRole('group', { name: 'Pole-zero map of G1' });
+  assert.equal(await map.getByRole('button').count(), 3, 'two poles and a zero');
+  // Drag the pole at −1 to the left.
+  const before = await fingerprint(page, '.ftc');
+  const pole = map.getByRole('button', { name: 'pole of G1 at -1' });
+  await pole.scrollIntoViewIfNeeded();
+  const box = await pole.boundingBox();
+  await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
+  await page.mouse.down();
+  for (let i = 1; i <= 10; i++) await page.mouse.move(box.x + box.width / 2 - 3 * i, box.y + box.height / 2);
+  await page.mouse.up();
+  await settle();
+  const dragged = await g1.inputValue();
+  const m = dragged.match(/^\(s\+3\)\/\(\(s\+2\)\(s\+([\d.]+)\)\)$/);
+  assert.ok(m, `factored, gain kept, the other roots kept: ${dragged}`);
+  assert.ok(Number(m[1]) > 1.2, `the pole moved left: ${dragged}`);
+  assert.notEqual(await fingerprint(page, '.ftc'), before, 'the plots changed');
+  // The keyboard: select the zero and move it right; its name follows.
+  const zero = map.getByRole('button', { name: 'zero of G1 at -3' });
+  await zero.focus();
+  for (let i = 0; i < 5; i++) await page.keyboard.press('ArrowRight');
+  await settle();
+  const moved = await g1.inputValue();
+  assert.match(moved, /^\(s\+2\.\d+\)\//, `the zero moved right: ${moved}`);
+  assert.equal(await map.getByRole('button', { name: /^zero of G1 at -2\.\d+$/ }).count(), 1);
+  // Into the right half plane: the map warns at once, the panel after the answer.
+  const p2 = map.getByRole('button', { name: /^pole of G1 at -2$/ });
+  await p2.focus();
+  for (let i = 0; i < 6; i++) await page.keyboard.press('Shift+ArrowRight');
+  assert.match(await page.textContent('.ftc-pznote'), /G1: a pole in the right half plane/);
+  await settle();
+  // A double real root splits into a pair when moved off the axis.
+  await edit(page, 'G1(s)', '1/(s+1)^2');
+  const double = page.getByRole('group', { name: 'Pole-zero map of G1' }).getByRole('button', { name: /^double pole of G1 at -1/ });
+  assert.equal(await double.count(), 2);
+  await double.first().focus();
+  await page.keyboard.press('ArrowUp');
+  await settle();
+  assert.match(await g1.inputValue(), /^1\/\(s\^2\+2s\+[\d.]+\)$/, 'a complex pair');
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
 test('canvases follow the device pixel ratio and the window width', async () => {
   const { chromium } = await import('playwright-core');
   const { execSync } = await import('node:child_process');

@@ -35,14 +35,32 @@ fn live_vs_batch(sets: &[(&str, &str)], frames: &[f64], break_at: f64, repair_at
     let out = simulate(&Design::build(&replay).unwrap()).unwrap();
     let (a, b) = (&live.traces, &out.traces);
     assert_eq!(a.t.len(), b.t.len(), "samples");
-    for name in ["r1", "r2", "u2", "y", "y_nominal", "y_uncompensated", "d_hat", "g1u1", "g2u2", "lost", "d_hat_normal"] {
+    for name in [
+        "r1",
+        "r2",
+        "u2",
+        "y",
+        "y_nominal",
+        "y_uncompensated",
+        "d_hat",
+        "g1u1",
+        "g2u2",
+        "lost",
+        "d_hat_normal",
+    ] {
         let (x, y) = (a.column(name).unwrap(), b.column(name).unwrap());
         let scale = y.iter().fold(1.0f64, |m, v| m.max(v.abs()));
-        let worst = x.iter().zip(y).fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+        let worst = x
+            .iter()
+            .zip(y)
+            .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
         assert!(worst <= 1e-10 * scale, "{name}: {worst:e} (scale {scale})");
     }
     // The fault and the repair did something: the compensated and uncompensated outputs part.
-    let apart = a.y.iter().zip(&a.y_uncompensated).fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+    let apart =
+        a.y.iter()
+            .zip(&a.y_uncompensated)
+            .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
     assert!(apart > 0.1, "{apart}");
 }
 

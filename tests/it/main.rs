@@ -34,11 +34,12 @@ mod caret;
 mod cli;
 mod closed_form;
 mod drawing;
+mod factored;
 mod frequency;
-mod goal;
-mod live;
 mod fuzz;
+mod goal;
 mod identities;
+mod live;
 mod poly_roots;
 #[cfg(not(target_arch = "wasm32"))]
 mod properties;

@@ -1,0 +1,111 @@
+//! A transfer function written in factored form from its gain, zeros and
+//! poles: `2(s+3)/((s+1)(s^2+2s+5))`. The pole-zero maps rewrite a field this
+//! way after each drag step; the text parses back to the same roots (to the
+//! five significant digits it keeps) and the same gain.
+
+use crate::poly::C64;
+
+/// Roots closer to the real axis than this (relative to their size) are real.
+const REAL: f64 = 1e-9;
+
+/// Five significant digits, no trailing zeros, no exponent for ordinary sizes.
+pub fn short(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return "0".into();
+    }
+    let digits = 5 - 1 - x.abs().log10().floor() as i32;
+    if !(-6..=12).contains(&digits) {
+        return format!("{:.4e}", x);
+    }
+    let s = format!("{:.*}", digits.max(0) as usize, x);
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    };
+    if s == "-0" {
+        "0".into()
+    } else {
+        s
+    }
+}
+
+/// `s+c` for the root −c (`s` for 0).
+fn linear(root: f64) -> String {
+    let c = short(-root);
+    match c.as_str() {
+        "0" => "s".into(),
+        _ if c.starts_with('-') => format!("s{c}"),
+        _ => format!("s+{c}"),
+    }
+}
+
+/// `s^2+bs+c` for the pair a ± jω.
+fn quadratic(r: C64) -> String {
+    let b = short(-2.0 * r.re);
+    let c = short(r.re * r.re + r.im * r.im);
+    let mut t = String::from("s^2");
+    match b.as_str() {
+        "0" => {}
+        "1" => t.push_str("+s"),
+        "-1" => t.push_str("-s"),
+        _ if b.starts_with('-') => t.push_str(&format!("{b}s")),
+        _ => t.push_str(&format!("+{b}s")),
+    }
+    t.push('+');
+    t.push_str(&c);
+    t
+}
+
+/// The factors of a set of roots, each with its multiplicity, real ones first.
+fn factors(roots: &[C64]) -> Vec<String> {
+    let mut real: Vec<f64> = Vec::new();
+    let mut upper: Vec<C64> = Vec::new();
+    for r in roots {
+        if r.im.abs() <= REAL * r.norm().max(1.0) {
+            real.push(r.re);
+        } else if r.im > 0.0 {
+            upper.push(*r);
+        }
+    }
+    real.sort_by(|a, b| b.total_cmp(a));
+    upper.sort_by(|a, b| b.re.total_cmp(&a.re).then(a.im.total_cmp(&b.im)));
+    let mut texts: Vec<String> = real.iter().map(|&r| linear(r)).collect();
+    texts.extend(upper.iter().map(|&r| quadratic(r)));
+    // Equal texts are one factor with a power.
+    let mut out: Vec<(String, usize)> = Vec::new();
+    for t in texts {
+        match out.last_mut() {
+            Some((last, n)) if *last == t => *n += 1,
+            _ => out.push((t, 1)),
+        }
+    }
+    out.into_iter()
+        .map(|(t, n)| {
+            if n == 1 {
+                format!("({t})")
+            } else {
+                format!("({t})^{n}")
+            }
+        })
+        .collect()
+}
+
+/// The factored text of gain·Π(s − z)/Π(s − p); conjugate roots pair into
+/// quadratics (only their upper halves are read).
+pub fn factored(gain: f64, zeros: &[C64], poles: &[C64]) -> String {
+    let num = factors(zeros).concat();
+    let den = factors(poles);
+    let k = short(gain);
+    let head = match (k.as_str(), num.is_empty()) {
+        (_, true) => k.clone(),
+        ("1", false) => num,
+        ("-1", false) => format!("-{num}"),
+        (_, false) => format!("{k}{num}"),
+    };
+    match den.len() {
+        0 => head,
+        1 => format!("{head}/{}", den[0]),
+        _ => format!("{head}/({})", den.concat()),
+    }
+}

@@ -1,0 +1,471 @@
+//! Pole-zero maps you can drag (issue 9): one s-plane map per block (G1, G2,
+//! q, Q) as SVG, each pole (×) and zero (○) a focusable marker with an
+//! accessible name. A drag or an arrow key moves a root, its conjugate with
+//! it, a real root along the axis; a double real root splits into a pair when
+//! moved off the axis, a pair that reaches the axis merges into one. Each step
+//! rewrites the field in factored form with the gain kept, as an edit of that
+//! field (so the worker answers with a preview, then the full run).
+
+use super::*;
+use crate::poly::C64;
+use std::cell::{Cell, RefCell};
+
+const SVG: &str = "http://www.w3.org/2000/svg";
+/// The map's size in CSS pixels.
+const SIZE: f64 = 180.0;
+
+pub(super) const BLOCKS: [(&str, &str); 4] = [("g1", "G1"), ("g2", "G2"), ("q", "q"), ("Q", "Q")];
+
+#[derive(Default)]
+struct Roots {
+    gain: f64,
+    zeros: Vec<C64>,
+    poles: Vec<C64>,
+    /// Half the width of the view: fixed while a drag lasts.
+    half: f64,
+    /// The text the roots were read from (or written to).
+    text: String,
+}
+
+pub(super) struct PzMap {
+    /// The handle the map belongs to.
+    handle: usize,
+    field: &'static str,
+    name: &'static str,
+    svg: Element,
+    note: Element,
+    roots: RefCell<Roots>,
+    /// The marker being dragged: is a pole, index, the pointer's start
+    /// (client px) and the root's start.
+    drag: Cell<Option<(bool, usize, (f64, f64), C64)>>,
+    /// The marker to focus again after a redraw (keyboard moves).
+    focus: Cell<Option<(bool, usize)>>,
+}
+
+fn svg_el(tag: &str) -> Element {
+    document()
+        .create_element_ns(Some(SVG), tag)
+        .expect("svg element")
+}
+
+fn attrs(e: &Element, list: &[(&str, String)]) {
+    for (k, v) in list {
+        e.set_attribute(k, v).ok();
+    }
+}
+
+/// The maps' section and its maps.
+pub(super) fn build(doc: &Document, id: usize) -> (Element, Vec<Rc<PzMap>>) {
+    let section = el(doc, "details", "ftc-pzmaps");
+    section.set_attribute("open", "").ok();
+    append(&section, &text(doc, "summary", "", "Pole-zero maps: drag a pole (×) or zero (○), or select it with Tab and move it with the arrow keys"));
+    let row = el(doc, "div", "ftc-pzrow");
+    let mut maps = Vec::new();
+    for (k, &(field, name)) in BLOCKS.iter().enumerate() {
+        let fig = el(doc, "figure", "ftc-pzmap");
+        let svg = svg_el("svg");
+        attrs(
+            &svg,
+            &[
+                ("viewBox", format!("0 0 {SIZE} {SIZE}")),
+                ("width", SIZE.to_string()),
+                ("height", SIZE.to_string()),
+                ("role", "group".into()),
+                ("aria-label", format!("Pole-zero map of {name}")),
+            ],
+        );
+        append(&fig, &svg);
+        append(&fig, &text(doc, "figcaption", "", name));
+        let note = text(doc, "p", "ftc-pznote", "");
+        note.set_attribute("role", "status").ok();
+        append(&fig, &note);
+        append(&row, &fig);
+        let map = Rc::new(PzMap {
+            handle: id,
+            field,
+            name,
+            svg: svg.clone(),
+            note,
+            roots: RefCell::new(Roots::default()),
+            drag: Cell::new(None),
+            focus: Cell::new(None),
+        });
+        let on_move = move |e: web_sys::Event| pointer(id, k, &e, false);
+        listen(&svg, "pointermove", on_move);
+        listen(&svg, "pointerup", move |e| pointer(id, k, &e, true));
+        listen(&svg, "pointercancel", move |e| pointer(id, k, &e, true));
+        maps.push(map);
+    }
+    append(&section, &row);
+    (section, maps)
+}
+
+/// A view half-width that holds every root with a margin, rounded up to 1, 2 or 5 × 10^k.
+fn nice_half(r: &Roots) -> f64 {
+    let m = r
+        .zeros
+        .iter()
+        .chain(&r.poles)
+        .fold(0.0f64, |m, z| m.max(z.re.abs()).max(z.im.abs()));
+    let want = (m * 1.3).max(1.0);
+    let p = 10f64.powf(want.log10().floor());
+    [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .map(|k| k * p)
+        .find(|v| *v >= want)
+        .unwrap_or(10.0 * p)
+}
+
+/// Reads each map's field again when its text changed (not during a drag).
+pub(super) fn refresh(dom: &Dom, st: &State) {
+    for (k, map) in dom.maps.iter().enumerate() {
+        if map.drag.get().is_some() {
+            continue;
+        }
+        let textv = st.texts.get(map.field).cloned().unwrap_or_default();
+        if map.roots.borrow().text == textv && !textv.is_empty() {
+            continue;
+        }
+        match crate::tf::parse(&textv) {
+            Ok(g) => {
+                let mut r = map.roots.borrow_mut();
+                *r = Roots {
+                    gain: g.gain(),
+                    zeros: g.zeros(),
+                    poles: g.poles(),
+                    half: 1.0,
+                    text: textv,
+                };
+                r.half = nice_half(&r);
+            }
+            Err(_) => continue, // the field's own message says what is wrong
+        }
+        draw(dom, k);
+    }
+}
+
+fn to_px(half: f64, z: C64) -> (f64, f64) {
+    (
+        (z.re / half + 1.0) * SIZE / 2.0,
+        (1.0 - z.im / half) * SIZE / 2.0,
+    )
+}
+
+fn describe(z: C64) -> String {
+    let re = crate::factored::short(z.re);
+    if z.im == 0.0 {
+        re
+    } else {
+        let im = crate::factored::short(z.im.abs());
+        format!("{re} {} {im}j", if z.im > 0.0 { "+" } else { "−" })
+    }
+}
+
+/// Redraws map `k` from its roots.
+fn draw(dom: &Dom, k: usize) {
+    let map = &dom.maps[k];
+    let r = map.roots.borrow();
+    map.svg.set_text_content(None);
+    let h = r.half;
+    // The right half plane, shaded; the axes.
+    let rhp = svg_el("rect");
+    attrs(
+        &rhp,
+        &[
+            ("x", (SIZE / 2.0).to_string()),
+            ("y", "0".into()),
+            ("width", (SIZE / 2.0).to_string()),
+            ("height", SIZE.to_string()),
+            ("class", "ftc-pz-rhp".into()),
+        ],
+    );
+    append(&map.svg, &rhp);
+    for (x1, y1, x2, y2) in [
+        (0.0, SIZE / 2.0, SIZE, SIZE / 2.0),
+        (SIZE / 2.0, 0.0, SIZE / 2.0, SIZE),
+    ] {
+        let l = svg_el("line");
+        attrs(
+            &l,
+            &[
+                ("x1", x1.to_string()),
+                ("y1", y1.to_string()),
+                ("x2", x2.to_string()),
+                ("y2", y2.to_string()),
+                ("class", "ftc-pz-axis".into()),
+            ],
+        );
+        append(&map.svg, &l);
+    }
+    let scale = svg_el("text");
+    attrs(
+        &scale,
+        &[
+            ("x", (SIZE - 4.0).to_string()),
+            ("y", (SIZE / 2.0 - 4.0).to_string()),
+            ("class", "ftc-pz-scale".into()),
+        ],
+    );
+    scale.set_text_content(Some(&crate::factored::short(h)));
+    append(&map.svg, &scale);
+    let id = map.handle;
+    for (is_pole, list) in [(false, &r.zeros), (true, &r.poles)] {
+        for (i, &z) in list.iter().enumerate() {
+            let (x, y) = to_px(h, z);
+            let g = svg_el("g");
+            let double = z.im == 0.0
+                && list
+                    .iter()
+                    .enumerate()
+                    .filter(|&(j, w)| {
+                        j != i && w.im == 0.0 && (w.re - z.re).abs() <= 1e-9 * z.re.abs().max(1.0)
+                    })
+                    .count()
+                    > 0;
+            let kind = if is_pole { "pole" } else { "zero" };
+            let label = format!(
+                "{}{kind} of {} at {}{}",
+                if double { "double " } else { "" },
+                map.name,
+                describe(z),
+                if double {
+                    " (move it up or down to split it into a pair)"
+                } else {
+                    ""
+                }
+            );
+            attrs(
+                &g,
+                &[
+                    (
+                        "class",
+                        format!(
+                            "ftc-pz-marker ftc-pz-{kind}{}",
+                            if is_pole && z.re > 0.0 {
+                                " ftc-pz-unstable"
+                            } else {
+                                ""
+                            }
+                        ),
+                    ),
+                    ("tabindex", "0".into()),
+                    ("role", "button".into()),
+                    ("aria-label", label),
+                    ("data-kind", kind.into()),
+                    ("data-index", i.to_string()),
+                    ("transform", format!("translate({x:.2},{y:.2})")),
+                ],
+            );
+            // A larger transparent target under the glyph, for the pointer.
+            let hit = svg_el("circle");
+            attrs(&hit, &[("r", "9".into()), ("class", "ftc-pz-hit".into())]);
+            append(&g, &hit);
+            if is_pole {
+                for (a, b) in [(-5.0, 5.0), (5.0, 5.0)] {
+                    let l = svg_el("line");
+                    attrs(
+                        &l,
+                        &[
+                            ("x1", a.to_string()),
+                            ("y1", (-b).to_string()),
+                            ("x2", (-a).to_string()),
+                            ("y2", b.to_string()),
+                        ],
+                    );
+                    append(&g, &l);
+                }
+            } else {
+                let c = svg_el("circle");
+                attrs(&c, &[("r", "5".into())]);
+                append(&g, &c);
+            }
+            let (kk, pole, idx) = (k, is_pole, i);
+            listen(&g, "pointerdown", move |e| {
+                e.prevent_default();
+                with_instance(id, |dom, _, _| {
+                    let map = &dom.maps[kk];
+                    let Some(pe) = e.dyn_ref::<web_sys::PointerEvent>() else {
+                        return;
+                    };
+                    let z = {
+                        let r = map.roots.borrow();
+                        let list = if pole { &r.poles } else { &r.zeros };
+                        list.get(idx).copied()
+                    };
+                    if let Some(z) = z {
+                        map.drag.set(Some((
+                            pole,
+                            idx,
+                            (pe.client_x() as f64, pe.client_y() as f64),
+                            z,
+                        )));
+                        // The map receives the moves even when the pointer leaves it.
+                        let _ = map.svg.set_pointer_capture(pe.pointer_id());
+                    }
+                });
+            });
+            listen(&g, "keydown", move |e| key(id, kk, pole, idx, &e));
+            append(&map.svg, &g);
+        }
+    }
+    let unstable = r.poles.iter().any(|p| p.re > 0.0);
+    let nonmin = map.field == "g2" && r.zeros.iter().any(|z| z.re > 0.0);
+    let note = match (unstable, nonmin) {
+        (true, _) => format!("{}: a pole in the right half plane (unstable)", map.name),
+        (_, true) => "G2: a zero in the right half plane: q/G2 is unstable".to_string(),
+        _ => String::new(),
+    };
+    map.note.set_text_content(Some(&note));
+    drop(r);
+    if let Some((pole, i)) = map.focus.take() {
+        let sel = format!(
+            "[data-kind={}][data-index=\"{i}\"]",
+            if pole { "pole" } else { "zero" }
+        );
+        if let Ok(Some(e)) = map.svg.query_selector(&sel) {
+            if let Some(h) = e.dyn_ref::<web_sys::SvgElement>() {
+                let _ = h.focus();
+            }
+        }
+    }
+}
+
+/// Moves root `i` (a pole or a zero) of `r` to `to`, with its conjugate; keeps
+/// a real root on the axis unless it is double (then it splits); a pair brought
+/// within `snap` of the axis merges into a double real root.
+fn move_root(list: &mut [C64], i: usize, to: C64, snap: f64) {
+    let z = list[i];
+    let partner = |list: &[C64], z: C64| {
+        list.iter()
+            .enumerate()
+            .filter(|&(j, w)| j != i && (w - z.conj()).norm() <= 1e-9 * z.norm().max(1.0))
+            .map(|(j, _)| j)
+            .next()
+    };
+    if z.im == 0.0 {
+        let twin = partner(list, z);
+        match twin {
+            Some(j) if to.im.abs() > snap => {
+                list[i] = C64::new(to.re, to.im.abs());
+                list[j] = C64::new(to.re, -to.im.abs());
+            }
+            _ => list[i] = C64::new(to.re, 0.0),
+        }
+        return;
+    }
+    let Some(j) = partner(list, z) else {
+        return;
+    };
+    if to.im.abs() <= snap {
+        list[i] = C64::new(to.re, 0.0);
+        list[j] = C64::new(to.re, 0.0);
+    } else {
+        let im = if z.im > 0.0 {
+            to.im.abs()
+        } else {
+            -to.im.abs()
+        };
+        list[i] = C64::new(to.re, im);
+        list[j] = C64::new(to.re, -im);
+    }
+}
+
+/// Applies a move to map `k` and rewrites its field; returns the new text.
+fn apply(dom: &Dom, st: &mut State, k: usize, pole: bool, i: usize, to: C64) -> Option<String> {
+    let map = &dom.maps[k];
+    let text = {
+        let mut r = map.roots.borrow_mut();
+        let snap = r.half / 30.0;
+        let list = if pole { &mut r.poles } else { &mut r.zeros };
+        if i >= list.len() {
+            return None;
+        }
+        move_root(list, i, to, snap);
+        let t = crate::factored::factored(r.gain, &r.zeros, &r.poles);
+        r.text = t.clone();
+        t
+    };
+    if let Some(e) = dom.inputs.get(map.field) {
+        set_input_value(e, &text);
+    }
+    st.texts.insert(map.field.to_string(), text.clone());
+    draw(dom, k);
+    Some(text)
+}
+
+fn pointer(id: usize, k: usize, e: &web_sys::Event, end: bool) {
+    let Some(pe) = e.dyn_ref::<web_sys::PointerEvent>() else {
+        return;
+    };
+    let mut edited = None;
+    with_instance(id, |dom, st, _| {
+        let map = &dom.maps[k];
+        let Some((pole, i, (x0, y0), z0)) = map.drag.get() else {
+            return;
+        };
+        if end {
+            map.drag.set(None);
+        }
+        let rect = map.svg.get_bounding_client_rect();
+        let (dx, dy) = (pe.client_x() as f64 - x0, pe.client_y() as f64 - y0);
+        // A click that does not move leaves the root where it is.
+        if rect.width() <= 0.0 || dx.abs() + dy.abs() < 1.0 {
+            return;
+        }
+        let per_px = 2.0 * map.roots.borrow().half / rect.width();
+        let to = C64::new(z0.re + dx * per_px, z0.im - dy * per_px);
+        if apply(dom, st, k, pole, i, to).is_some() {
+            edited = Some(map.field);
+        }
+    });
+    if let Some(field) = edited {
+        on_edit(id, field, end);
+    }
+}
+
+fn key(id: usize, k: usize, pole: bool, i: usize, e: &web_sys::Event) {
+    let Some(ke) = e.dyn_ref::<web_sys::KeyboardEvent>() else {
+        return;
+    };
+    let (dx, dy) = match ke.key().as_str() {
+        "ArrowLeft" => (-1.0, 0.0),
+        "ArrowRight" => (1.0, 0.0),
+        "ArrowUp" => (0.0, 1.0),
+        "ArrowDown" => (0.0, -1.0),
+        _ => return,
+    };
+    e.prevent_default();
+    let mut edited = None;
+    with_instance(id, |dom, st, _| {
+        let map = &dom.maps[k];
+        let (half, z) = {
+            let r = map.roots.borrow();
+            let list = if pole { &r.poles } else { &r.zeros };
+            let Some(&z) = list.get(i) else { return };
+            (r.half, z)
+        };
+        let step = half / if ke.shift_key() { 10.0 } else { 50.0 };
+        // Up from a double real root splits it beyond the snapping distance.
+        let dy = if z.im == 0.0 && dy != 0.0 {
+            dy * (half / 30.0 / step + 1.0)
+        } else {
+            dy
+        };
+        map.focus.set(Some((pole, i)));
+        if apply(
+            dom,
+            st,
+            k,
+            pole,
+            i,
+            C64::new(z.re + dx * step, z.im + dy * step),
+        )
+        .is_some()
+        {
+            edited = Some(map.field);
+        }
+    });
+    if let Some(field) = edited {
+        on_edit(id, field, false);
+    }
+}
