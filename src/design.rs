@@ -21,12 +21,62 @@ pub struct Warning {
 /// One block's facts, for the design panel and `ftc report`: its name, the
 /// field it comes from, its normal form as text, and `ftc analyze`'s facts.
 #[derive(Clone, Debug, Serialize, serde::Deserialize)]
+#[serde(from = "FlatBlockFacts")]
 pub struct BlockFacts {
     pub name: String,
     pub field: String,
     pub text: String,
     #[serde(flatten)]
     pub facts: Analysis,
+}
+
+/// [`BlockFacts`] as its JSON has it, every field at one level: read without
+/// serde's buffering of flattened fields (about 10 KiB of the page's wasm).
+#[derive(serde::Deserialize)]
+struct FlatBlockFacts {
+    name: String,
+    field: String,
+    text: String,
+    num: Vec<f64>,
+    den: Vec<f64>,
+    poles: Vec<[f64; 2]>,
+    zeros: Vec<[f64; 2]>,
+    gain: f64,
+    relative_degree: i64,
+    proper: bool,
+    strictly_proper: bool,
+    stable: bool,
+    minimum_phase: bool,
+    dc_gain: Option<f64>,
+    cancelled: Vec<[f64; 2]>,
+    hidden_unstable: Vec<[f64; 2]>,
+    near_cancellations: Vec<[[f64; 2]; 2]>,
+}
+
+impl From<FlatBlockFacts> for BlockFacts {
+    fn from(f: FlatBlockFacts) -> BlockFacts {
+        BlockFacts {
+            name: f.name,
+            field: f.field,
+            text: f.text,
+            facts: Analysis {
+                num: f.num,
+                den: f.den,
+                poles: f.poles,
+                zeros: f.zeros,
+                gain: f.gain,
+                relative_degree: f.relative_degree,
+                proper: f.proper,
+                strictly_proper: f.strictly_proper,
+                stable: f.stable,
+                minimum_phase: f.minimum_phase,
+                dc_gain: f.dc_gain,
+                cancelled: f.cancelled,
+                hidden_unstable: f.hidden_unstable,
+                near_cancellations: f.near_cancellations,
+            },
+        }
+    }
 }
 
 #[derive(Clone, Debug)]

@@ -25,6 +25,13 @@ pub(super) fn step_many(
             }
         };
     }
+    // The page's wasm has a size budget (300 KiB): there one set of sizes
+    // serves both, up to the paper's loop with mismatch (10 states).
+    #[cfg(target_arch = "wasm32")]
+    {
+        fixed!(8; 0 1 2 3 4 5 6 7 8 9 10)
+    }
+    #[cfg(not(target_arch = "wasm32"))]
     if o.nrows() <= 2 {
         fixed!(2; 0 1 2 3 4 5 6 7 8 9 10 11 12)
     } else {

@@ -396,10 +396,6 @@ pub(super) fn on_live_reply(id: usize, data: &JsValue) {
                     ("data-live-t", format!("{now}")),
                     ("data-live-frames", c.answered.to_string()),
                     ("data-live-work-ms", format!("{work:.2}")),
-                    (
-                        "data-live-profile",
-                        get(data, "profile").as_string().unwrap_or_default(),
-                    ),
                 ] {
                     dom.host.set_attribute(k, &v).ok();
                 }

@@ -155,6 +155,7 @@ pub(super) fn on_reply(data: JsValue) {
     match kind.as_str() {
         "result" if id >= 0.0 => on_result(id as usize, seq, &data),
         "live" if id >= 0.0 => super::clock::on_live_reply(id as usize, &data),
+        "hover" if id >= 0.0 => on_hover_reply(id as usize, &data),
         "csv" if id >= 0.0 => with_instance(id as usize, |dom, st, _| {
             if st.csv_wanted.take().is_some() {
                 let text = get(&data, "text").as_string().unwrap_or_default();
@@ -227,10 +228,7 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
                 st.notes_key = notes_key;
             }
             match Ok::<Payload, ()>(payload) {
-                Ok(Payload::Ok(mut panel)) => {
-                    if let Some(b) = panel.bode.take() {
-                        st.bode = Some(b);
-                    }
+                Ok(Payload::Ok(panel)) => {
                     st.stale = false;
                     st.simulated = true;
                     st.good_texts = st.sent_map.clone();
@@ -470,35 +468,58 @@ fn refine_after_rest(id: usize, edits: u32) {
 
 /// The values of the frequency view at the pointer's ω: the plot's left edge is
 /// its margin and label area (8 + 56 CSS px), its right edge 8 px from the side,
-/// ω logarithmic between (as draw_bode lays it out).
+/// ω logarithmic between (as draw_bode lays it out). The worker holds the view's
+/// data and answers with the lines to show; one question is in flight at a time.
 pub(super) fn on_bode_hover(id: usize, x: f64, width: f64, tip: &Element) {
-    with_instance(id, |_, st, _| {
-        let Some(b) = &st.bode else { return };
-        let (Some(&w0), Some(&w1)) = (b.w.first(), b.w.last()) else {
-            return;
-        };
+    with_instance(id, |_, st, id| {
         let (left, right) = (64.0, width - 8.0);
         if !(right > left) || x < left || x > right {
+            st.hover = None;
             tip.set_attribute("hidden", "").ok();
             return;
         }
-        let w = w0 * (w1 / w0).powf((x - left) / (right - left));
-        let i = b.w.partition_point(|&v| v < w).min(b.w.len() - 1);
-        let i = if i > 0 && (b.w[i - 1] - w).abs() < (b.w[i] - w).abs() {
-            i - 1
-        } else {
-            i
-        };
-        let mut lines = vec![format!("ω = {} rad/s", super::panel::fmt(b.w[i]))];
-        for c in &b.curves {
-            lines.push(format!(
-                "{}: {} dB, {}°",
-                c.label,
-                super::panel::fmt(c.mag_db[i]),
-                super::panel::fmt(c.phase_deg[i])
-            ));
+        let frac = (x - left) / (right - left);
+        let busy = st.hover.as_ref().is_some_and(|h| h.in_flight);
+        st.hover = Some(Hover {
+            tip: tip.clone(),
+            in_flight: true,
+            next: busy.then_some(frac),
+        });
+        if !busy {
+            post_hover(id, frac);
         }
-        tip.set_text_content(Some(&lines.join("\n")));
-        tip.remove_attribute("hidden").ok();
+    });
+}
+
+/// The pointer left the frequency view.
+pub(super) fn on_bode_leave(id: usize, tip: &Element) {
+    with_instance(id, |_, st, _| st.hover = None);
+    tip.set_attribute("hidden", "").ok();
+}
+
+fn post_hover(id: usize, frac: f64) {
+    let o = js_sys::Object::new();
+    let _ = js_sys::Reflect::set(&o, &"kind".into(), &"hover".into());
+    let _ = js_sys::Reflect::set(&o, &"handle".into(), &(id as u32).into());
+    let _ = js_sys::Reflect::set(&o, &"frac".into(), &frac.into());
+    engine::post(&o);
+}
+
+/// The worker's lines for the pointer's ω.
+fn on_hover_reply(id: usize, data: &JsValue) {
+    with_instance(id, |_, st, id| {
+        let Some(h) = &mut st.hover else { return };
+        let text = get(data, "text").as_string().unwrap_or_default();
+        if text.is_empty() {
+            h.tip.set_attribute("hidden", "").ok();
+        } else {
+            h.tip.set_text_content(Some(&text));
+            h.tip.remove_attribute("hidden").ok();
+        }
+        h.in_flight = false;
+        if let Some(frac) = h.next.take() {
+            h.in_flight = true;
+            post_hover(id, frac);
+        }
     });
 }

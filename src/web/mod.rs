@@ -21,8 +21,8 @@ mod worker;
 
 use export::{download_text, download_url, export};
 use frame::{
-    on_bode_hover, on_edit, on_reply, on_slider, on_timeout, on_worker_lost, parent_width,
-    schedule, still_waiting,
+    on_bode_hover, on_bode_leave, on_edit, on_reply, on_slider, on_timeout, on_worker_lost,
+    parent_width, schedule, still_waiting,
 };
 use history::{apply_preset, open_mismatch_if_set, restore_from_url, url_soon, PRESETS};
 pub use mount::{
@@ -133,8 +133,9 @@ impl PlotCanvases {
 #[derive(Default)]
 struct State {
     texts: HashMap<String, String>,
-    /// The frequency view's data, for the values under the pointer.
-    bode: Option<crate::freq::Bode>,
+    /// The pointer over the frequency view: its tooltip, a question in flight
+    /// to the worker, the next one.
+    hover: Option<Hover>,
     /// A scenario has simulated: there are plots to keep (marked stale) on an error.
     simulated: bool,
     stale: bool,
@@ -178,6 +179,12 @@ struct State {
     /// The history entry of the edit in progress exists: typing replaces it,
     /// and a committed edit (change event) closes it, so Back undoes one edit.
     entry_open: bool,
+}
+
+struct Hover {
+    tip: Element,
+    in_flight: bool,
+    next: Option<f64>,
 }
 
 struct Entry {

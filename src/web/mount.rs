@@ -369,7 +369,7 @@ pub(super) fn mount(
             append(&fig_el, &b);
         }
         if fig == Figure::Bode {
-            // The values under the pointer, read from the view's data.
+            // The values under the pointer, from the worker, which holds the view's data.
             let tip = el(&doc, "div", "ftc-tip");
             tip.set_attribute("hidden", "").ok();
             tip.set_attribute("role", "status").ok();
@@ -382,9 +382,7 @@ pub(super) fn mount(
                     on_bode_hover(id, e.client_x() as f64 - r.left(), r.width(), &t1);
                 }
             });
-            listen(&layers, "pointerleave", move |_| {
-                t2.set_attribute("hidden", "").ok();
-            });
+            listen(&layers, "pointerleave", move |_| on_bode_leave(id, &t2));
         }
         append(&plots, &fig_el);
         canvases.push((fig, plot));

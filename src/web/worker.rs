@@ -36,9 +36,6 @@ pub(super) struct PanelData {
     pub loop_poles: LoopPoles,
     pub states: usize,
     pub metrics: Metrics,
-    /// The frequency view's data, when the design changed: the page reads it
-    /// under the pointer.
-    pub bode: Option<crate::freq::Bode>,
     /// The lesson's goal on this run, when the widget has one (full runs only).
     pub goal: Option<crate::goal::GoalStatus>,
 }
@@ -89,7 +86,6 @@ const DESIGN_FIELDS: [&str; 8] = [
 ];
 
 thread_local! {
-    static PROFILE: RefCell<[f64; 3]> = const { RefCell::new([0.0; 3]) };
     static HANDLES: RefCell<HashMap<u32, Handle>> = RefCell::new(HashMap::new());
 }
 
@@ -146,6 +142,32 @@ fn plot_list(msg: &JsValue) -> Vec<(Figure, u32, u32)> {
             Some((fig, p.get(1).as_f64()? as u32, p.get(2).as_f64()? as u32))
         })
         .collect()
+}
+
+/// The frequency view's values at the fraction `frac` of its ω axis
+/// (logarithmic): ω and each block's magnitude and phase at the nearest grid point.
+fn bode_lines(b: &crate::freq::Bode, frac: f64) -> String {
+    let (Some(&w0), Some(&w1)) = (b.w.first(), b.w.last()) else {
+        return String::new();
+    };
+    let w = w0 * (w1 / w0).powf(frac.clamp(0.0, 1.0));
+    let i = b.w.partition_point(|&v| v < w).min(b.w.len() - 1);
+    let i = if i > 0 && (b.w[i - 1] - w).abs() < (b.w[i] - w).abs() {
+        i - 1
+    } else {
+        i
+    };
+    let fmt = super::panel::fmt;
+    let mut lines = vec![format!("ω = {} rad/s", fmt(b.w[i]))];
+    for c in &b.curves {
+        lines.push(format!(
+            "{}: {} dB, {}°",
+            c.label,
+            fmt(c.mag_db[i]),
+            fmt(c.phase_deg[i])
+        ));
+    }
+    lines.join("\n")
 }
 
 /// One message from the page.
@@ -210,6 +232,20 @@ pub fn worker_message(msg: JsValue) {
             let _ = scope().post_message(&o);
         }
         "live" => live(handle, seq, &msg),
+        "hover" => {
+            let frac = get(&msg, "frac").as_f64().unwrap_or(0.0);
+            let text = HANDLES.with(|h| {
+                let h = h.borrow();
+                h.get(&handle)
+                    .and_then(|s| s.last.as_ref())
+                    .map(|(o, _)| bode_lines(&o.bode, frac))
+            });
+            let o = js_sys::Object::new();
+            set(&o, "kind", &"hover".into());
+            set(&o, "handle", &handle.into());
+            set(&o, "text", &text.unwrap_or_default().into());
+            let _ = scope().post_message(&o);
+        }
         "release" => {
             HANDLES.with(|h| h.borrow_mut().remove(&handle));
         }
@@ -278,7 +314,6 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
                     let panel = PanelData {
                         warnings: out.warnings.clone(),
                         blocks: changed.then(|| d.blocks()),
-                        bode: changed.then(|| out.bode.clone()),
                         loop_poles: out.loop_poles.clone(),
                         states: out.states,
                         metrics: out.metrics.clone(),
@@ -428,18 +463,10 @@ pub(super) fn draw(
                 Layer::Curves => OffscreenBackend::new(&canvas),
                 _ => OffscreenBackend::opaque(&canvas),
             };
-            let t0 = now();
             let drew = backend.is_some_and(|b| {
                 plot::draw_layer(&b.into_drawing_area(), fig, out, sc, dpr, stale, layer).is_ok()
             });
-            let t1 = now();
-            let bm = canvas.transfer_to_image_bitmap();
-            PROFILE.with(|p| {
-                let mut p = p.borrow_mut();
-                p[is_axes as usize] += t1 - t0;
-                p[2] += now() - t1;
-            });
-            match bm {
+            match canvas.transfer_to_image_bitmap() {
                 Ok(b) if drew => bitmaps.push((i, is_axes, b.into())),
                 _ => ok = false,
             }
@@ -564,11 +591,5 @@ fn live(handle: u32, seq: JsValue, msg: &JsValue) {
         }
     });
     set(&o, "work_ms", &(now() - start).into());
-    let p = PROFILE.with(|p| std::mem::take(&mut *p.borrow_mut()));
-    set(
-        &o,
-        "profile",
-        &format!("{:.1} {:.1} {:.1}", p[0], p[1], p[2]).into(),
-    );
     let _ = scope().post_message_with_transfer(&o, &transfer);
 }
