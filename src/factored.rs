@@ -40,21 +40,15 @@ fn linear(root: f64) -> String {
     }
 }
 
-/// `s^2+bs+c` for the pair a ± jω.
+/// `(s+a)^2+c` for the pair −a ± jω (c = ω²; `s^2+c` when a = 0): the real
+/// part and ω² each keep five digits, so a pair close to the axis stays a pair
+/// (as `s^2+bs+c` it would round to a double real root).
 fn quadratic(r: C64) -> String {
-    let b = short(-2.0 * r.re);
-    let c = short(r.re * r.re + r.im * r.im);
-    let mut t = String::from("s^2");
-    match b.as_str() {
-        "0" => {}
-        "1" => t.push_str("+s"),
-        "-1" => t.push_str("-s"),
-        _ if b.starts_with('-') => t.push_str(&format!("{b}s")),
-        _ => t.push_str(&format!("+{b}s")),
+    let c = short(r.im * r.im);
+    match linear(r.re).as_str() {
+        "s" => format!("s^2+{c}"),
+        lin => format!("({lin})^2+{c}"),
     }
-    t.push('+');
-    t.push_str(&c);
-    t
 }
 
 /// The factors of a set of roots, each with its multiplicity, real ones first.

@@ -15,6 +15,11 @@ pub struct Quantity {
     read: fn(&Outcome, &Design) -> Option<f64>,
 }
 
+/// A number measured after the fault: not measured when no fault acts in the run.
+fn after_fault(o: &Outcome, v: f64) -> Option<f64> {
+    o.fault_time.map(|_| v)
+}
+
 fn max_abs(v: &[f64]) -> f64 {
     v.iter().fold(0.0, |m, x| m.max(x.abs()))
 }
@@ -32,17 +37,17 @@ pub const QUANTITIES: [Quantity; 12] = [
     Quantity {
         name: "max_error",
         meaning: "max |y − y_nominal| after the fault",
-        read: |o, _| Some(o.metrics.max_error_compensated),
+        read: |o, _| after_fault(o, o.metrics.max_error_compensated),
     },
     Quantity {
         name: "rms_error",
         meaning: "RMS of y − y_nominal after the fault",
-        read: |o, _| Some(o.metrics.rms_error_compensated),
+        read: |o, _| after_fault(o, o.metrics.rms_error_compensated),
     },
     Quantity {
         name: "max_error_uncompensated",
         meaning: "max |y − y_nominal| after the fault, no compensator",
-        read: |o, _| Some(o.metrics.max_error_uncompensated),
+        read: |o, _| after_fault(o, o.metrics.max_error_uncompensated),
     },
     Quantity {
         name: "steady_error",
@@ -57,7 +62,7 @@ pub const QUANTITIES: [Quantity; 12] = [
     Quantity {
         name: "max_estimate_error",
         meaning: "max |d̂ − lost output| after the fault",
-        read: |o, _| Some(o.metrics.max_estimate_error),
+        read: |o, _| after_fault(o, o.metrics.max_estimate_error),
     },
     Quantity {
         name: "max_d_hat_normal",
@@ -183,16 +188,23 @@ impl Goal {
                     "an empty comparison: write e.g. max_error < 0.05".into(),
                 ));
             }
-            let Some(at) = trimmed.find(['<', '>']) else {
+            let Some(at) = trimmed.find(['<', '>', '≤', '≥']) else {
                 return Err(err(a, b, format!("'{trimmed}' compares nothing: write QUANTITY < NUMBER or QUANTITY > NUMBER")));
             };
             let name = trimmed[..at].trim();
             let rest = &trimmed[at..];
-            let (op, len) = match (rest.as_bytes()[0], rest.as_bytes().get(1)) {
-                (b'<', Some(b'=')) => (Op::Le, 2),
-                (b'<', _) => (Op::Lt, 1),
-                (b'>', Some(b'=')) => (Op::Ge, 2),
-                _ => (Op::Gt, 1),
+            // ≤ and ≥ too: the status line writes them so, and they read back.
+            let (op, len) = if rest.starts_with('≤') {
+                (Op::Le, '≤'.len_utf8())
+            } else if rest.starts_with('≥') {
+                (Op::Ge, '≥'.len_utf8())
+            } else {
+                match (rest.as_bytes()[0], rest.as_bytes().get(1)) {
+                    (b'<', Some(b'=')) => (Op::Le, 2),
+                    (b'<', _) => (Op::Lt, 1),
+                    (b'>', Some(b'=')) => (Op::Ge, 2),
+                    _ => (Op::Gt, 1),
+                }
             };
             let Some(q) = QUANTITIES.iter().position(|q| q.name == name) else {
                 let names: Vec<&str> = QUANTITIES.iter().map(|q| q.name).collect();

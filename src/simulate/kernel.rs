@@ -26,10 +26,11 @@ pub(super) fn step_many(
         };
     }
     // The page's wasm has a size budget (300 KiB): there one set of sizes
-    // serves both, up to the paper's loop with mismatch (10 states).
+    // serves both, up to the paper's loop (8 states); larger loops take the
+    // general path.
     #[cfg(target_arch = "wasm32")]
     {
-        fixed!(8; 0 1 2 3 4 5 6 7 8 9 10)
+        fixed!(8; 0 1 2 3 4 5 6 7 8)
     }
     #[cfg(not(target_arch = "wasm32"))]
     if o.nrows() <= 2 {

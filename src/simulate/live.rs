@@ -13,7 +13,9 @@ use crate::scenario::Scenario;
 use nalgebra::{DMatrix, DVector};
 
 /// Most samples one call may advance (a frame at ×10 takes about 170 at 1 ms).
-const MAX_ADVANCE: usize = 200_000;
+const MAX_ADVANCE: usize = 20_000;
+/// Most samples of a live run: the page's budget, so that its replay runs.
+pub const MAX_LIVE_SAMPLES: usize = crate::scenario::PAGE_MAX_SAMPLES;
 /// Most samples kept for the scrolling window.
 pub const MAX_WINDOW_SAMPLES: usize = 600_000;
 
@@ -68,8 +70,16 @@ impl Live {
                 "the live window must be a positive number of seconds",
             ));
         }
-        let keep = ((window / sc.dt).ceil() as usize + 1).min(MAX_WINDOW_SAMPLES);
-        let sys = System::new(design)?;
+        // In f64 first: on wasm32 a usize cast of a huge count would saturate, then wrap.
+        let keep = ((window / sc.dt).ceil() + 1.0).min(MAX_WINDOW_SAMPLES as f64) as usize;
+        // The loop without the form's horizon (a step after it acts live) nor its
+        // fault and repair (live makes its own).
+        let mut open = design.clone();
+        open.scenario.t_end = f64::MAX;
+        open.scenario.repair_time = None;
+        let sys = System::new(&open)?;
+        let mut scenario = sc.clone();
+        scenario.repair_time = None;
         let start = |mode: Mode| {
             let s = Stepper::new(&sys, mode);
             Saved {
@@ -88,7 +98,7 @@ impl Live {
         let runs = [start(Mode::HEALTHY), start(Mode::HEALTHY), start(u_mode)];
         Ok(Live {
             sys,
-            scenario: sc.clone(),
+            scenario,
             runs,
             shared,
             next: 0,
@@ -109,13 +119,14 @@ impl Live {
         self.next.saturating_sub(1) as f64 * self.scenario.dt
     }
 
-    fn step_matrix(&mut self, mode: Mode) -> DMatrix<f64> {
-        if let Some((_, e)) = self.steps.iter().find(|(m, _)| *m == mode) {
-            return e.clone();
+    /// The index in `steps` of e^{M dt} for `mode`, computed once.
+    fn step_matrix(&mut self, mode: Mode) -> usize {
+        if let Some(k) = self.steps.iter().position(|(m, _)| *m == mode) {
+            return k;
         }
         let e = super::stepper::expm(&self.sys.lti(mode).m, self.scenario.dt);
-        self.steps.push((mode, e.clone()));
-        e
+        self.steps.push((mode, e));
+        self.steps.len() - 1
     }
 
     /// Carries run `i` to `t` exactly: one cached step when it is a whole
@@ -125,9 +136,9 @@ impl Live {
         let r = &self.runs[i];
         let jump_inside = self.sys.jumps.get(r.next_jump).is_some_and(|j| j.0 <= t);
         if !jump_inside && t > r.t && (t - r.t - dt).abs() <= 1e-12 * t.max(1.0) {
-            let e = self.step_matrix(self.runs[i].mode);
+            let k = self.step_matrix(self.runs[i].mode);
             let r = &mut self.runs[i];
-            r.z = e * &r.z;
+            r.z = &self.steps[k].1 * &r.z;
             r.t = t;
             return;
         }
@@ -152,14 +163,19 @@ impl Live {
 
     fn value(&self, i: usize, sig: crate::ss::Sig) -> f64 {
         let r = &self.runs[i];
-        self.sys.lti(r.mode).s.row(sig.0).dot(&r.z.transpose())
+        let s = &self.sys.lti(r.mode).s;
+        (0..r.z.len()).map(|j| s[(sig.0, j)] * r.z[j]).sum()
     }
 
-    /// Records every sample up to time `t` (at most [`MAX_ADVANCE`] per call)
-    /// and drops those older than the window.
-    pub fn advance(&mut self, t: f64) {
+    /// Records every sample up to time `t` (at most [`MAX_ADVANCE`] per call,
+    /// and never past [`MAX_LIVE_SAMPLES`]) and drops those older than the
+    /// window. An overflowing loop is an error, as in the batch run.
+    pub fn advance(&mut self, t: f64) -> Result<()> {
         let dt = self.scenario.dt;
-        let last = last_sample_at_or_before(t.max(0.0), dt).min(self.next + MAX_ADVANCE);
+        let last = last_sample_at_or_before(t.max(0.0), dt)
+            .min(self.next + MAX_ADVANCE)
+            .min(MAX_LIVE_SAMPLES - 1);
+        let from = self.traces.t.len();
         let w = self.sys.wires;
         while self.next <= last {
             let tk = self.next as f64 * dt;
@@ -205,7 +221,51 @@ impl Live {
             }
             self.next += 1;
         }
+        let tr = &self.traces;
+        for col in [
+            &tr.y,
+            &tr.y_nominal,
+            &tr.y_uncompensated,
+            &tr.u2,
+            &tr.d_hat,
+            &tr.g1u1,
+            &tr.g2u2,
+            &tr.lost,
+            &tr.r1,
+            &tr.r2,
+            &tr.d_hat_normal,
+        ] {
+            if let Some(k) = col[from.min(col.len())..]
+                .iter()
+                .position(|v| !v.is_finite())
+            {
+                return Err(Error::new(
+                    ErrorKind::Limit,
+                    format!(
+                        "the live run overflowed at t = {} s (an unstable loop or reference): Stop, and fix the unstable part",
+                        crate::tf::fmt_num(tr.t[from + k])
+                    ),
+                ));
+            }
+        }
         self.trim();
+        Ok(())
+    }
+
+    /// Whether the run has reached the most samples a replay may have.
+    pub fn full(&self) -> bool {
+        self.next >= MAX_LIVE_SAMPLES
+    }
+
+    /// Records every sample up to `t` before an action there, however many
+    /// calls that takes (bounded: a live run has at most [`MAX_LIVE_SAMPLES`]).
+    fn advance_fully(&mut self, t: f64) -> Result<()> {
+        let target =
+            last_sample_at_or_before(t.max(0.0), self.scenario.dt).min(MAX_LIVE_SAMPLES - 1);
+        while self.next <= target {
+            self.advance(t)?;
+        }
+        Ok(())
     }
 
     fn trim(&mut self) {
@@ -239,7 +299,9 @@ impl Live {
     /// parses the same number.
     fn event_time(&self, field: &str, t: f64) -> Result<f64> {
         let dt = self.scenario.dt;
-        let k = ((t.max(self.now()) / dt).ceil() as usize).max(self.next.saturating_sub(1));
+        let k = ((t.max(self.now()) / dt * (1.0 - 4.0 * f64::EPSILON)).ceil() as usize)
+            .max(self.next.saturating_sub(1))
+            .min(MAX_LIVE_SAMPLES - 1);
         let mut sc = self.scenario.clone();
         sc.set(field, &crate::tf::fmt_num(k as f64 * dt))?;
         Ok(if field == "fault_time" {
@@ -258,7 +320,7 @@ impl Live {
             ));
         }
         let tb = self.event_time("fault_time", t)?;
-        self.advance(tb);
+        self.advance_fully(tb)?;
         for i in [0, 2] {
             self.with_stepper(i, |s| s.advance_to(tb.max(s.time())));
         }
@@ -289,7 +351,7 @@ impl Live {
             ));
         }
         let tr = self.event_time("repair_time", t.max(tb + self.scenario.dt))?;
-        self.advance(tr);
+        self.advance_fully(tr)?;
         for i in [0, 2] {
             self.with_stepper(i, |s| {
                 s.advance_to(tr.max(s.time()));
@@ -311,8 +373,9 @@ impl Live {
             Some(t) => sc.set("fault_time", &crate::tf::fmt_num(t))?,
             None => sc.set("fault_time", &end)?,
         }
-        if let Some(r) = self.repair_time {
-            sc.set("repair_time", &crate::tf::fmt_num(r))?;
+        match self.repair_time {
+            Some(r) => sc.set("repair_time", &crate::tf::fmt_num(r))?,
+            None => sc.repair_time = None,
         }
         Ok(sc)
     }

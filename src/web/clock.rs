@@ -40,6 +40,11 @@ pub(super) struct LiveClock {
     /// The clock time of the last frame asked for: a paused clock asks again
     /// only when something happens.
     sent_t: f64,
+    /// What the status line last said of the actions.
+    said: String,
+    /// The last sample time the worker reported: the clock keeps within a
+    /// fraction of a second of it, so it cannot run ahead of the simulation.
+    worker_now: f64,
 }
 
 thread_local! {
@@ -93,8 +98,8 @@ pub(super) fn build_bar(doc: &Document, id: usize) -> (Element, LiveBar) {
         .set_attribute("aria-label", "Live window, seconds")
         .ok();
     let wl = text(doc, "span", "", "window, s");
+    // Rewritten every frame: not a live region (the actions are said on the status line).
     let readout = text(doc, "span", "ftc-live-readout", "");
-    readout.set_attribute("role", "status").ok();
     let speed_el: &Element = speed.unchecked_ref();
     let window_el: &Element = window.unchecked_ref();
     for e in [
@@ -134,14 +139,34 @@ fn show_controls(b: &LiveBar, c: Option<&LiveClock>) {
     set(&b.pause, live);
     set(&b.reset, live);
     set(b.window.unchecked_ref(), !live);
-    set(&b.brk, c.is_some_and(|c| !c.broken));
-    set(&b.repair, c.is_some_and(|c| c.broken && !c.repaired));
+    set(&b.brk, c.is_some_and(|c| !c.broken && !c.stopping));
+    set(
+        &b.repair,
+        c.is_some_and(|c| c.broken && !c.repaired && !c.stopping),
+    );
     b.pause
         .set_text_content(Some(if c.is_some_and(|c| !c.running) {
             "Resume"
         } else {
             "Pause"
         }));
+}
+
+fn live_message(id: usize, op: &str) -> js_sys::Object {
+    let o = js_sys::Object::new();
+    let _ = js_sys::Reflect::set(&o, &"kind".into(), &"live".into());
+    let _ = js_sys::Reflect::set(&o, &"op".into(), &op.into());
+    let _ = js_sys::Reflect::set(&o, &"handle".into(), &(id as u32).into());
+    o
+}
+
+/// The actions clicked since the last frame, for the worker.
+fn take_actions(c: &mut LiveClock) -> js_sys::Array {
+    let actions = js_sys::Array::new();
+    for (what, at) in c.actions.drain(..) {
+        actions.push(&js_sys::Array::of2(&what.into(), &at.into()));
+    }
+    actions
 }
 
 fn post_start(id: usize, st: &State) {
@@ -171,10 +196,8 @@ fn toggle_live(id: usize) {
                 // Stop: the worker answers with the scenario's texts.
                 c.stopping = true;
                 c.running = false;
-                let o = js_sys::Object::new();
-                let _ = js_sys::Reflect::set(&o, &"kind".into(), &"live".into());
-                let _ = js_sys::Reflect::set(&o, &"op".into(), &"stop".into());
-                let _ = js_sys::Reflect::set(&o, &"handle".into(), &(id as u32).into());
+                let o = live_message(id, "stop");
+                let _ = js_sys::Reflect::set(&o, &"actions".into(), &take_actions(c));
                 engine::post(&o);
             }
             None => {
@@ -205,6 +228,8 @@ fn toggle_live(id: usize) {
                     answered: 0,
                     missed: 0,
                     sent_t: -1.0,
+                    said: String::new(),
+                    worker_now: 0.0,
                 });
                 dom.root.class_list().add_1("ftc-live").ok();
                 post_start(id, st);
@@ -229,6 +254,7 @@ fn reset(id: usize) {
     with_instance(id, |dom, st, id| {
         if let Some(c) = &mut st.live {
             c.t = 0.0;
+            c.worker_now = 0.0;
             c.last_ts = None;
             c.broken = false;
             c.repaired = false;
@@ -262,6 +288,7 @@ fn act(id: usize, what: &'static str) {
 /// An edit while live ends the live run without keeping it.
 pub(super) fn cancel(dom: &Dom, st: &mut State) {
     if st.live.take().is_some() {
+        engine::post(&live_message(dom.id, "cancel"));
         GENERATION.with(|g| g.set(g.get() + 1));
         dom.root.class_list().remove_1("ftc-live").ok();
         if let Some(b) = &dom.live {
@@ -296,7 +323,10 @@ fn tick(id: usize, generation: u32, ts: f64) {
         again = true;
         if c.running {
             if let Some(last) = c.last_ts {
-                c.t += c.speed * (ts - last).max(0.0) / 1000.0;
+                // At most 100 ms of wall time per frame: a hidden tab or a stall
+                // does not make the clock leap ahead of the worker.
+                c.t += c.speed * (ts - last).clamp(0.0, 100.0) / 1000.0;
+                c.t = c.t.min(c.worker_now + c.speed * 0.25);
             }
             c.last_ts = Some(ts);
         }
@@ -322,11 +352,7 @@ fn tick(id: usize, generation: u32, ts: f64) {
         put("handle", &(id as u32).into());
         put("t", &c.t.into());
         c.sent_t = c.t;
-        let actions = js_sys::Array::new();
-        for (what, at) in c.actions.drain(..) {
-            actions.push(&js_sys::Array::of2(&what.into(), &at.into()));
-        }
-        put("actions", &actions);
+        put("actions", &take_actions(c));
         put("plots", &plots);
         put("dpr", &dpr.into());
         c.in_flight = engine::post(&o).is_some();
@@ -352,9 +378,21 @@ pub(super) fn on_live_reply(id: usize, data: &JsValue) {
                 }
                 None => c.started = true,
             },
+            "frame"
+                if get(data, "fatal").is_string() || error.as_deref() == Some("no live run") =>
+            {
+                let why = get(data, "fatal").as_string().or(error).unwrap_or_default();
+                dom.status
+                    .set_text_content(Some(&format!("Live mode stopped: {why}")));
+                cancel(dom, st);
+                return;
+            }
             "frame" => {
                 c.in_flight = false;
                 c.answered += 1;
+                if get(data, "full").is_truthy() {
+                    c.running = false;
+                }
                 let dpr = web_sys::window()
                     .map(|w| w.device_pixel_ratio())
                     .unwrap_or(1.0)
@@ -378,12 +416,22 @@ pub(super) fn on_live_reply(id: usize, data: &JsValue) {
                     }
                 }
                 let now = get(data, "now").as_f64().unwrap_or(0.0);
+                c.worker_now = now;
                 let mut line = format!("t = {now:.2} s");
+                let mut said = String::new();
                 if let Some(f) = get(data, "fault_time").as_f64() {
-                    line.push_str(&format!(" · broken at {} s", crate::tf::fmt_num(f)));
+                    said = format!("Plant 1 broken at {} s", crate::tf::fmt_num(f));
                 }
                 if let Some(r) = get(data, "repair_time").as_f64() {
-                    line.push_str(&format!(" · repaired at {} s", crate::tf::fmt_num(r)));
+                    said.push_str(&format!(", repaired at {} s", crate::tf::fmt_num(r)));
+                }
+                if !said.is_empty() {
+                    line.push_str(&format!(" · {}", said.to_lowercase()));
+                }
+                // The status line (a live region) says each action once.
+                if said != c.said {
+                    dom.status.set_text_content(Some(&format!("{said}.")));
+                    c.said = said;
                 }
                 if let Some(e) = error {
                     line.push_str(&format!(" · {e}"));

@@ -240,6 +240,9 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
                 }
                 Ok(Payload::Errors(errs)) => {
                     st.stale = true;
+                    if let Some(line) = &dom.goal {
+                        super::panel::goal_unchecked(dom, line, "the inputs have an error");
+                    }
                     if rewrite {
                         show_errors(dom, st, &errs);
                     }
@@ -363,6 +366,9 @@ pub(super) fn on_worker_lost(why: &str) {
     let n = REGISTRY.with(|r| r.borrow().len());
     for id in 0..n {
         with_instance(id, |dom, st, id| {
+            // A live run lived in the worker: it is gone, and so are hover questions.
+            super::clock::cancel(dom, st);
+            st.hover = None;
             let lost = st.in_flight.take().is_some();
             if lost && !why.is_empty() {
                 dom.status
@@ -386,6 +392,9 @@ pub(super) fn on_timeout(id: usize) {
         st.resimulate = true;
         st.in_flight = None;
         st.refine_owed = false;
+        if let Some(line) = &dom.goal {
+            super::panel::goal_unchecked(dom, line, "the run took too long");
+        }
         st.notes_key.clear();
         st.gave_up = Some(std::mem::take(&mut st.sent_texts));
         dom.host.set_attribute("data-busy", "0").ok();

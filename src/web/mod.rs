@@ -82,6 +82,8 @@ fn unit(field: &str) -> &'static str {
 
 /// Element handles; fixed once mounted.
 struct Dom {
+    /// The handle's id in the registry.
+    id: usize,
     root: Element,
     /// The element the page placed: the widget's custom element (whose shadow
     /// root holds `root`), or `root` itself for the full page. It carries the

@@ -404,8 +404,12 @@ pub(super) fn mount(
         (None, None)
     };
 
-    let goal = opts.goal.as_ref().map(|_| {
-        let g = text(&doc, "p", "ftc-goal", "Goal: checking…");
+    let goal = opts.goal.as_ref().map(|g| {
+        let first = match crate::goal::Goal::parse(g) {
+            Ok(_) => "Goal: checking…",
+            Err(_) => "Goal not checked: the goal has an error (above).",
+        };
+        let g = text(&doc, "p", "ftc-goal", first);
         g.set_attribute("role", "status").ok();
         g
     });
@@ -431,6 +435,7 @@ pub(super) fn mount(
     }
 
     let dom = Rc::new(Dom {
+        id,
         root: root.clone(),
         host,
         resize: RefCell::new(None),

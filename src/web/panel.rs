@@ -345,3 +345,10 @@ pub(super) fn show_goal(dom: &Dom, line: &Element, g: &crate::goal::GoalStatus) 
         .set_attribute("data-goal-met", if g.met { "1" } else { "0" })
         .ok();
 }
+
+/// The goal could not be checked on these inputs: said, and no verdict kept.
+pub(super) fn goal_unchecked(dom: &Dom, line: &Element, why: &str) {
+    line.set_text_content(Some(&format!("Goal not checked: {why}.")));
+    line.class_list().remove_1("ftc-goal-met").ok();
+    dom.host.remove_attribute("data-goal-met").ok();
+}

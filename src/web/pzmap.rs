@@ -28,8 +28,6 @@ struct Roots {
 }
 
 pub(super) struct PzMap {
-    /// The handle the map belongs to.
-    handle: usize,
     field: &'static str,
     name: &'static str,
     svg: Element,
@@ -38,6 +36,8 @@ pub(super) struct PzMap {
     /// The marker being dragged: is a pole, index, the pointer's start
     /// (client px) and the root's start.
     drag: Cell<Option<(bool, usize, (f64, f64), C64)>>,
+    /// The field's text when the drag began: a cancelled drag puts it back.
+    before: RefCell<String>,
     /// The marker to focus again after a redraw (keyboard moves).
     focus: Cell<Option<(bool, usize)>>,
 }
@@ -81,19 +81,30 @@ pub(super) fn build(doc: &Document, id: usize) -> (Element, Vec<Rc<PzMap>>) {
         append(&fig, &note);
         append(&row, &fig);
         let map = Rc::new(PzMap {
-            handle: id,
             field,
             name,
             svg: svg.clone(),
             note,
             roots: RefCell::new(Roots::default()),
             drag: Cell::new(None),
+            before: RefCell::new(String::new()),
             focus: Cell::new(None),
         });
-        let on_move = move |e: web_sys::Event| pointer(id, k, &e, false);
-        listen(&svg, "pointermove", on_move);
-        listen(&svg, "pointerup", move |e| pointer(id, k, &e, true));
-        listen(&svg, "pointercancel", move |e| pointer(id, k, &e, true));
+        // One set of listeners per map (the markers are redrawn at every step):
+        // the marker under an event is found from its target.
+        listen(&svg, "pointerdown", move |e| pointer_down(id, k, &e));
+        listen(&svg, "pointermove", move |e| {
+            pointer(id, k, &e, Phase::Move)
+        });
+        listen(&svg, "pointerup", move |e| pointer(id, k, &e, Phase::Up));
+        listen(&svg, "pointercancel", move |e| {
+            pointer(id, k, &e, Phase::Cancel)
+        });
+        listen(&svg, "keydown", move |e| {
+            if let Some((pole, i)) = marker_of(&e) {
+                key(id, k, pole, i, &e);
+            }
+        });
         maps.push(map);
     }
     append(&section, &row);
@@ -118,30 +129,103 @@ fn nice_half(r: &Roots) -> f64 {
 
 /// Reads each map's field again when its text changed (not during a drag).
 pub(super) fn refresh(dom: &Dom, st: &State) {
-    for (k, map) in dom.maps.iter().enumerate() {
-        if map.drag.get().is_some() {
-            continue;
+    for k in 0..dom.maps.len() {
+        if dom.maps[k].drag.get().is_none() && sync(dom, st, k) == Sync::Read {
+            draw(dom, k);
         }
-        let textv = st.texts.get(map.field).cloned().unwrap_or_default();
-        if map.roots.borrow().text == textv && !textv.is_empty() {
-            continue;
-        }
-        match crate::tf::parse(&textv) {
-            Ok(g) => {
-                let mut r = map.roots.borrow_mut();
-                *r = Roots {
-                    gain: g.gain(),
-                    zeros: g.zeros(),
-                    poles: g.poles(),
-                    half: 1.0,
-                    text: textv,
-                };
-                r.half = nice_half(&r);
-            }
-            Err(_) => continue, // the field's own message says what is wrong
-        }
-        draw(dom, k);
     }
+}
+
+#[derive(PartialEq)]
+enum Sync {
+    Same,
+    Read,
+    Unreadable,
+}
+
+/// Brings map `k`'s roots in line with its field's text: the same text, read
+/// again, or a text that does not parse (then the map cannot be dragged: the
+/// field's own message says what is wrong, the map says to fix it first).
+fn sync(dom: &Dom, st: &State, k: usize) -> Sync {
+    let map = &dom.maps[k];
+    let textv = st.texts.get(map.field).cloned().unwrap_or_default();
+    if map.roots.borrow().text == textv && !textv.is_empty() {
+        return Sync::Same;
+    }
+    match crate::tf::parse(&textv) {
+        Ok(g) => {
+            let mut r = map.roots.borrow_mut();
+            *r = Roots {
+                gain: g.gain(),
+                zeros: g.zeros(),
+                poles: g.poles(),
+                half: 1.0,
+                text: textv,
+            };
+            r.half = nice_half(&r);
+            Sync::Read
+        }
+        Err(_) => {
+            say(
+                map,
+                &format!("{}: fix the field first, then drag", map.name),
+            );
+            Sync::Unreadable
+        }
+    }
+}
+
+/// Writes a map's note only when it changes (it is a live region).
+fn say(map: &PzMap, note: &str) {
+    if map.note.text_content().unwrap_or_default() != note {
+        map.note.set_text_content(Some(note));
+    }
+}
+
+/// The marker (is a pole, index) an event's target belongs to.
+fn marker_of(e: &web_sys::Event) -> Option<(bool, usize)> {
+    let t: Element = e.target()?.dyn_into().ok()?;
+    let m = t.closest(".ftc-pz-marker").ok()??;
+    let pole = m.get_attribute("data-kind")? == "pole";
+    Some((pole, m.get_attribute("data-index")?.parse().ok()?))
+}
+
+fn pointer_down(id: usize, k: usize, e: &web_sys::Event) {
+    let Some((pole, idx)) = marker_of(e) else {
+        return;
+    };
+    e.prevent_default();
+    with_instance(id, |dom, st, _| {
+        let map = &dom.maps[k];
+        let Some(pe) = e.dyn_ref::<web_sys::PointerEvent>() else {
+            return;
+        };
+        match sync(dom, st, k) {
+            Sync::Unreadable => return,
+            // The text changed since the map was drawn: the markers are redrawn first.
+            Sync::Read => {
+                draw(dom, k);
+                return;
+            }
+            Sync::Same => {}
+        }
+        let z = {
+            let r = map.roots.borrow();
+            let list = if pole { &r.poles } else { &r.zeros };
+            list.get(idx).copied()
+        };
+        if let Some(z) = z {
+            map.drag.set(Some((
+                pole,
+                idx,
+                (pe.client_x() as f64, pe.client_y() as f64),
+                z,
+            )));
+            *map.before.borrow_mut() = map.roots.borrow().text.clone();
+            // The map receives the moves even when the pointer leaves it.
+            let _ = map.svg.set_pointer_capture(pe.pointer_id());
+        }
+    });
 }
 
 fn to_px(half: f64, z: C64) -> (f64, f64) {
@@ -208,24 +292,28 @@ fn draw(dom: &Dom, k: usize) {
     );
     scale.set_text_content(Some(&crate::factored::short(h)));
     append(&map.svg, &scale);
-    let id = map.handle;
     for (is_pole, list) in [(false, &r.zeros), (true, &r.poles)] {
         for (i, &z) in list.iter().enumerate() {
             let (x, y) = to_px(h, z);
             let g = svg_el("g");
-            let double = z.im == 0.0
-                && list
-                    .iter()
-                    .enumerate()
-                    .filter(|&(j, w)| {
-                        j != i && w.im == 0.0 && (w.re - z.re).abs() <= 1e-9 * z.re.abs().max(1.0)
-                    })
+            // A real root typed more than once: "double", "triple", "4-fold".
+            let times = if z.im == 0.0 {
+                list.iter()
+                    .filter(|w| w.im == 0.0 && (w.re - z.re).abs() <= 1e-9 * z.re.abs().max(1.0))
                     .count()
-                    > 0;
+            } else {
+                1
+            };
+            let double = times > 1;
+            let many = match times {
+                2 => "double ".to_string(),
+                3 => "triple ".to_string(),
+                n if n > 3 => format!("{n}-fold "),
+                _ => String::new(),
+            };
             let kind = if is_pole { "pole" } else { "zero" };
             let label = format!(
-                "{}{kind} of {} at {}{}",
-                if double { "double " } else { "" },
+                "{many}{kind} of {} at {}{}",
                 map.name,
                 describe(z),
                 if double {
@@ -279,32 +367,6 @@ fn draw(dom: &Dom, k: usize) {
                 attrs(&c, &[("r", "5".into())]);
                 append(&g, &c);
             }
-            let (kk, pole, idx) = (k, is_pole, i);
-            listen(&g, "pointerdown", move |e| {
-                e.prevent_default();
-                with_instance(id, |dom, _, _| {
-                    let map = &dom.maps[kk];
-                    let Some(pe) = e.dyn_ref::<web_sys::PointerEvent>() else {
-                        return;
-                    };
-                    let z = {
-                        let r = map.roots.borrow();
-                        let list = if pole { &r.poles } else { &r.zeros };
-                        list.get(idx).copied()
-                    };
-                    if let Some(z) = z {
-                        map.drag.set(Some((
-                            pole,
-                            idx,
-                            (pe.client_x() as f64, pe.client_y() as f64),
-                            z,
-                        )));
-                        // The map receives the moves even when the pointer leaves it.
-                        let _ = map.svg.set_pointer_capture(pe.pointer_id());
-                    }
-                });
-            });
-            listen(&g, "keydown", move |e| key(id, kk, pole, idx, &e));
             append(&map.svg, &g);
         }
     }
@@ -315,8 +377,8 @@ fn draw(dom: &Dom, k: usize) {
         (_, true) => "G2: a zero in the right half plane: q/G2 is unstable".to_string(),
         _ => String::new(),
     };
-    map.note.set_text_content(Some(&note));
     drop(r);
+    say(map, &note);
     if let Some((pole, i)) = map.focus.take() {
         let sel = format!(
             "[data-kind={}][data-index=\"{i}\"]",
@@ -393,7 +455,14 @@ fn apply(dom: &Dom, st: &mut State, k: usize, pole: bool, i: usize, to: C64) -> 
     Some(text)
 }
 
-fn pointer(id: usize, k: usize, e: &web_sys::Event, end: bool) {
+#[derive(Clone, Copy, PartialEq)]
+enum Phase {
+    Move,
+    Up,
+    Cancel,
+}
+
+fn pointer(id: usize, k: usize, e: &web_sys::Event, phase: Phase) {
     let Some(pe) = e.dyn_ref::<web_sys::PointerEvent>() else {
         return;
     };
@@ -403,8 +472,22 @@ fn pointer(id: usize, k: usize, e: &web_sys::Event, end: bool) {
         let Some((pole, i, (x0, y0), z0)) = map.drag.get() else {
             return;
         };
-        if end {
+        if phase != Phase::Move {
             map.drag.set(None);
+        }
+        if phase == Phase::Cancel {
+            // The drag did not happen: the field's text as it was.
+            let before = map.before.borrow().clone();
+            if let Some(e) = dom.inputs.get(map.field) {
+                set_input_value(e, &before);
+            }
+            st.texts.insert(map.field.to_string(), before);
+            map.roots.borrow_mut().text.clear();
+            if sync(dom, st, k) == Sync::Read {
+                draw(dom, k);
+            }
+            edited = Some(map.field);
+            return;
         }
         let rect = map.svg.get_bounding_client_rect();
         let (dx, dy) = (pe.client_x() as f64 - x0, pe.client_y() as f64 - y0);
@@ -417,9 +500,30 @@ fn pointer(id: usize, k: usize, e: &web_sys::Event, end: bool) {
         if apply(dom, st, k, pole, i, to).is_some() {
             edited = Some(map.field);
         }
+        if phase == Phase::Up {
+            rescale(dom, k);
+        }
     });
     if let Some(field) = edited {
-        on_edit(id, field, end);
+        on_edit(id, field, phase != Phase::Move);
+    }
+}
+
+/// A root moved out of the view: the view grows to hold it (not during a drag,
+/// so the map does not rescale under the pointer).
+fn rescale(dom: &Dom, k: usize) {
+    let map = &dom.maps[k];
+    let grown = {
+        let mut r = map.roots.borrow_mut();
+        let want = nice_half(&r);
+        let grown = want > r.half;
+        if grown {
+            r.half = want;
+        }
+        grown
+    };
+    if grown {
+        draw(dom, k);
     }
 }
 
@@ -438,6 +542,10 @@ fn key(id: usize, k: usize, pole: bool, i: usize, e: &web_sys::Event) {
     let mut edited = None;
     with_instance(id, |dom, st, _| {
         let map = &dom.maps[k];
+        if sync(dom, st, k) != Sync::Same {
+            draw(dom, k);
+            return;
+        }
         let (half, z) = {
             let r = map.roots.borrow();
             let list = if pole { &r.poles } else { &r.zeros };
@@ -463,6 +571,8 @@ fn key(id: usize, k: usize, pole: bool, i: usize, e: &web_sys::Event) {
         .is_some()
         {
             edited = Some(map.field);
+            map.focus.set(Some((pole, i)));
+            rescale(dom, k);
         }
     });
     if let Some(field) = edited {

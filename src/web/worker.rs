@@ -60,6 +60,14 @@ struct Handle {
     live: Option<(crate::simulate::Live, f64)>,
 }
 
+impl Layers {
+    /// Nothing is known to be on the page's canvases: everything is drawn again.
+    fn forget(&mut self) {
+        self.drawn.iter_mut().for_each(|d| d.0.clear());
+        self.statics.iter_mut().for_each(String::clear);
+    }
+}
+
 /// The plots' canvases in the worker and what they last showed.
 #[derive(Default)]
 pub(super) struct Layers {
@@ -331,9 +339,10 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
             None
         };
         let simulated = now();
-        let bitmaps = match &st.last {
-            Some((out, sc)) => draw(&mut st.layers, &plots, dpr, stale, out, sc, None),
-            None => Vec::new(),
+        // While live, the live frames own the plots.
+        let bitmaps = match (&st.last, &st.live) {
+            (Some((out, sc)), None) => draw(&mut st.layers, &plots, dpr, stale, out, sc, None),
+            _ => Vec::new(),
         };
         // Stale plots are not refined: only a new edit changes them.
         let stride = if stale {
@@ -372,12 +381,19 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
 /// sample of the scenario's dt, k the largest that keeps 2 samples per pixel
 /// column of the widest plot. Each of those samples is exact (the same run at a
 /// coarser step; every event still at its time). `None` where a preview saves
-/// nothing or would differ in kind: noise (its sequence is tied to dt), a run
+/// nothing or would differ in kind: noise (its sequence is tied to dt), a limit,
+/// trigger or detector (decided between samples), a run
 /// that fails or warns about its step at the coarse step (the full run decides).
 fn simulate_preview(d: &Design, columns: u32) -> Option<Outcome> {
     let sc = &d.scenario;
     let k = (sc.samples().saturating_sub(1)) / (2 * columns.max(1) as usize);
-    if k < 2 || sc.noise_rms > 0.0 {
+    // The hybrid features decide by the state between samples (a trigger on a
+    // brief excursion, a dwell, the limit): a preview could differ in kind.
+    let hybrid = sc.noise_rms > 0.0
+        || sc.u2_limit.is_some()
+        || sc.detect_threshold.is_some()
+        || d.condition.is_some();
+    if k < 2 || hybrid {
         return None;
     }
     let mut coarse = d.clone();
@@ -483,6 +499,25 @@ pub(super) fn draw(
     bitmaps
 }
 
+/// Applies a live message's actions (`[["break", t], ["repair", t]]`);
+/// returns what could not be done.
+fn apply_actions(l: &mut crate::simulate::Live, msg: &JsValue, t: f64) -> Vec<String> {
+    let mut notes = Vec::new();
+    for a in js_sys::Array::from(&get(msg, "actions")).iter() {
+        let a = js_sys::Array::from(&a);
+        let at = a.get(1).as_f64().unwrap_or(t);
+        let done = match a.get(0).as_string().as_deref() {
+            Some("break") => l.break_now(at),
+            Some("repair") => l.repair_now(at),
+            _ => continue,
+        };
+        if let Err(e) = done {
+            notes.push(e.message);
+        }
+    }
+    notes
+}
+
 /// A live run's messages (`op`): `start` (texts, window), `frame` (the clock's
 /// time t and the actions since the last frame: `[["break", t], ["repair", t]]`),
 /// `stop` (answers with the texts of the scenario that replays it).
@@ -511,6 +546,7 @@ fn live(handle: u32, seq: JsValue, msg: &JsValue) {
                     .and_then(|d| {
                         crate::simulate::Live::new(&d, window).map_err(|e| e.to_string())
                     });
+                st.layers.forget();
                 match made {
                     Ok(l) => st.live = Some((l, window)),
                     Err(e) => set(&o, "error", &e.into()),
@@ -522,20 +558,20 @@ fn live(handle: u32, seq: JsValue, msg: &JsValue) {
                     return;
                 };
                 let t = get(msg, "t").as_f64().unwrap_or(0.0);
-                let mut notes = Vec::new();
-                for a in js_sys::Array::from(&get(msg, "actions")).iter() {
-                    let a = js_sys::Array::from(&a);
-                    let at = a.get(1).as_f64().unwrap_or(t);
-                    let done = match a.get(0).as_string().as_deref() {
-                        Some("break") => l.break_now(at),
-                        Some("repair") => l.repair_now(at),
-                        _ => continue,
-                    };
-                    if let Err(e) = done {
-                        notes.push(e.message);
-                    }
+                let mut notes = apply_actions(l, msg, t);
+                if let Err(e) = l.advance(t) {
+                    // The loop overflowed: the live run ends with the reason.
+                    set(&o, "fatal", &e.message.into());
+                    st.live = None;
+                    return;
                 }
-                l.advance(t);
+                if l.full() {
+                    notes.push(format!(
+                        "the live run holds at most {} samples: Stop to keep it as a scenario",
+                        crate::simulate::live_max_samples()
+                    ));
+                    set(&o, "full", &true.into());
+                }
                 let plots = plot_list(msg);
                 let dpr = get(msg, "dpr").as_f64().unwrap_or(1.0).max(1.0);
                 let out = l.outcome(*window);
@@ -566,8 +602,15 @@ fn live(handle: u32, seq: JsValue, msg: &JsValue) {
                     set(&o, "error", &notes.join("; ").into());
                 }
             }
-            "stop" => {
-                if let Some((l, _)) = st.live.take() {
+            "stop" | "cancel" => {
+                // Actions clicked just before Stop are part of the run.
+                let live = st.live.take().filter(|_| op == "stop");
+                if let Some((mut l, _)) = live {
+                    let t = l.now();
+                    let notes = apply_actions(&mut l, msg, t);
+                    if !notes.is_empty() {
+                        set(&o, "error", &notes.join("; ").into());
+                    }
                     match l.scenario() {
                         Ok(sc) => {
                             let texts: HashMap<&str, String> =
@@ -584,8 +627,8 @@ fn live(handle: u32, seq: JsValue, msg: &JsValue) {
                         Err(e) => set(&o, "error", &e.to_string().into()),
                     }
                 }
-                // The batch run that follows redraws every plot.
-                st.layers.drawn.iter_mut().for_each(|d| d.0.clear());
+                // The batch run that follows redraws every plot, both layers.
+                st.layers.forget();
             }
             _ => {}
         }

@@ -286,7 +286,7 @@ test('live mode: start, break, repair, stop, and the link replays the live trace
   const tPaused = await liveT();
   await page.waitForTimeout(300);
   assert.equal(await liveT(), tPaused, 'paused: the clock stands');
-  assert.match(await page.textContent('.ftc-live-readout'), /broken at [\d.]+ s · repaired at [\d.]+ s/);
+  assert.match(await page.textContent('.ftc-live-readout'), /broken at [\d.]+ s, repaired at [\d.]+ s/);
   assert.ok(await page.$eval('.ftc', (e) => Number(e.getAttribute('data-live-frames'))) > f0, 'frames kept coming');
   const live = await csvOf(page);
   // Stop: the run becomes a scenario with the actions' times, simulated as a batch.
@@ -364,7 +364,7 @@ test('pole-zero maps: a drag and the keyboard move a pole, the field is rewritte
   await double.first().focus();
   await page.keyboard.press('ArrowUp');
   await settle();
-  assert.match(await g1.inputValue(), /^1\/\(s\^2\+2s\+[\d.]+\)$/, 'a complex pair');
+  assert.match(await g1.inputValue(), /^1\/\(\(s\+1\)\^2\+[\d.]+\)$/, 'a complex pair');
   assert.deepEqual(problems, []);
   await page.close();
 });
@@ -603,28 +603,38 @@ test('each committed edit is one history entry, and Back after the first edit re
 test('a widget waiting behind another in the shared worker is not blamed for its time', async () => {
   const { page, problems } = await open(context, base, '/site/two-widgets.html');
   for (const id of ['#a', '#b']) await framesAtLeast(page, id, 1);
-  // Two heavy widgets at once: each takes about a second alone (the page's wasm is
-  // built for size, opt-level z), so together well over 2 s.
-  await page.evaluate(() => {
-    for (const id of ['h1', 'h2']) {
-      const w = document.createElement('ftc-playground');
-      w.id = id;
-      for (const [k, v] of Object.entries({ g1: '1/(s+1)^40', 'plant-g1': '1.1/(s+1)^40', 't-end': '12', dt: '0.0002', plots: 'fig4', inputs: 'dt' })) w.setAttribute(k, v);
-      document.body.prepend(w);
-    }
-  });
-  for (const id of ['#h1', '#h2']) {
-    await page.waitForFunction((s) => document.querySelector(s)?.getAttribute('data-busy') === '0' && Number(document.querySelector(s).getAttribute('data-frames')) >= 1, id, { timeout: 30000 });
+  const heavy = (id, tEnd) => page.evaluate(([id, tEnd]) => {
+    const w = document.createElement('ftc-playground');
+    w.id = id;
+    for (const [k, v] of Object.entries({ g1: '1/(s+1)^40', 'plant-g1': '1.1/(s+1)^40', 't-end': String(tEnd), dt: '0.0002', plots: 'fig4', inputs: 'dt' })) w.setAttribute(k, v);
+    document.body.prepend(w);
+  }, [id, tEnd]);
+  const settled = (id) => page.waitForFunction((s) => document.querySelector(s)?.getAttribute('data-busy') === '0' && Number(document.querySelector(s).getAttribute('data-frames')) >= 1, id, { timeout: 30000 });
+  const message = (id) => page.locator(id).locator('.ftc-field[data-field=dt] .ftc-msg').textContent();
+  // Calibrate on this machine: a horizon for which one heavy widget alone takes
+  // 1.0–1.6 s of the worker's time, so two of them together are well over the 2 s budget.
+  let tEnd = 12;
+  let alone = Infinity;
+  for (let i = 0; i < 4; i++) {
+    const t0 = Date.now();
+    await heavy('cal' + i, tEnd);
+    await page.waitForFunction((s) => Number(document.querySelector(s)?.getAttribute('data-frames')) >= 1, '#cal' + i, { timeout: 30000 });
+    const took = Date.now() - t0;
+    await settled('#cal' + i);
+    alone = /took too long/.test(await message('#cal' + i)) ? Infinity : took;
+    await page.evaluate((s) => document.querySelector(s).remove(), '#cal' + i);
+    if (alone >= 1000 && alone <= 1600) break;
+    tEnd = Math.min(12, tEnd * (Number.isFinite(alone) ? 1300 / alone : 0.3));
   }
+  assert.ok(alone < 1900, `a heavy widget alone takes ${alone} ms at t_end = ${tEnd}`);
+  await heavy('h1', tEnd);
+  await heavy('h2', tEnd);
+  for (const id of ['#h1', '#h2']) await settled(id);
+  const both = await Promise.all(['#h1', '#h2'].map(message));
+  assert.ok(both.filter((m) => /took too long/.test(m)).length === 0, `neither is blamed (each alone: ${alone} ms): ${both}`);
   for (const id of ['#h1', '#h2']) {
-    const msg = await page.locator(id).locator('.ftc-field[data-field=dt] .ftc-msg').textContent();
-    const stale = await page.$eval(id, (e) => e.shadowRoot.querySelector('.ftc').classList.contains('ftc-stale'));
-    // Either it finished, or it really took over 2 s itself; it never waits 2 s behind the other.
-    if (/took too long/.test(msg)) continue;
-    assert.ok(!stale, `${id} drew`);
+    assert.ok(!(await page.$eval(id, (e) => e.shadowRoot.querySelector('.ftc').classList.contains('ftc-stale'))), `${id} drew`);
   }
-  const both = await Promise.all(['#h1', '#h2'].map((id) => page.locator(id).locator('.ftc-field[data-field=dt] .ftc-msg').textContent()));
-  assert.ok(both.filter((m) => /took too long/.test(m)).length === 0, `neither is blamed: ${both}`);
   assert.deepEqual(problems, []);
   await page.close();
 });

@@ -23,7 +23,7 @@ fn same_roots(mut a: Vec<C64>, mut b: Vec<C64>, tol: f64) {
 check! {
     fn factored_text_parses_back_to_its_roots_and_gain() {
         assert_eq!(factored(1.0, &[c(-3.0, 0.0)], &[c(-1.0, 0.0), c(-2.0, 0.0)]), "(s+3)/((s+1)(s+2))");
-        assert_eq!(factored(2.5, &[], &[c(-1.0, 2.0), c(-1.0, -2.0)]), "2.5/(s^2+2s+5)");
+        assert_eq!(factored(2.5, &[], &[c(-1.0, 2.0), c(-1.0, -2.0)]), "2.5/((s+1)^2+4)");
         assert_eq!(factored(-1.0, &[c(0.0, 0.0)], &[c(-1.0, 0.0), c(-1.0, 0.0), c(4.0, 0.0)]), "-(s)/((s-4)(s+1)^2)");
         assert_eq!(factored(1.0, &[c(0.0, 1.0), c(0.0, -1.0)], &[c(-0.5, 0.0)]), "(s^2+1)/(s+0.5)");
         assert_eq!(factored(3.0, &[], &[]), "3");
@@ -32,6 +32,8 @@ check! {
             (0.37, vec![c(1.25, 0.0)], vec![c(-0.3, 4.1), c(-0.3, -4.1), c(-7.0, 0.0)]),
             (-12.0, vec![c(-0.001, 0.5), c(-0.001, -0.5)], vec![c(-2.0, 0.0), c(-2.0, 0.0), c(-2.0, 0.0)]),
             (1.0 / 3.0, vec![], vec![c(-1.0 / 7.0, 0.0), c(-123.456789, 0.0)]),
+            // A pair close to the axis stays a pair.
+            (1.0, vec![], vec![c(-1.0, 0.002), c(-1.0, -0.002), c(-5.0, 0.02), c(-5.0, -0.02)]),
         ] {
             let text = factored(k, &zeros, &poles);
             let g = tf::parse(&text).unwrap_or_else(|e| panic!("{text}: {e}"));

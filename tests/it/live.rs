@@ -25,7 +25,7 @@ fn live_vs_batch(sets: &[(&str, &str)], frames: &[f64], break_at: f64, repair_at
                 repaired = Some(live.repair_now(r).unwrap());
             }
         }
-        live.advance(t);
+        live.advance(t).unwrap();
     }
     let tb = broke.unwrap();
     assert!(tb >= break_at && tb < break_at + sc.dt * 1.5, "{tb}");
@@ -97,6 +97,9 @@ check! {
             5.55555,
             Some(9.87654),
         );
+        // The form's horizon and repair time do not bind a live run: a step after
+        // the horizon acts, a repair the user never asked for does not happen.
+        live_vs_batch(&[("repair_time", "12"), ("r2", "step(t-25)"), ("t_end", "20")], &clock(30.0, 5.0), 5.0, None);
     }
 }
 
@@ -105,13 +108,13 @@ check! {
         let d = Design::build(&Scenario::default()).unwrap();
         let mut live = Live::new(&d, 10.0).unwrap();
         assert!(live.repair_now(1.0).is_err());
-        live.advance(2.0);
+        live.advance(2.0).unwrap();
         live.break_now(2.0).unwrap();
         assert!(live.break_now(3.0).is_err());
         live.repair_now(3.0).unwrap();
         assert!(live.repair_now(4.0).is_err());
         // The window keeps at most twice its samples.
-        live.advance(60.0);
+        live.advance(60.0).unwrap();
         assert!(live.traces.t.len() <= 2 * 10_001 + 1);
         // The hybrid loop does not run live.
         let mut sc = Scenario::default();
