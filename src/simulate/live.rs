@@ -19,6 +19,25 @@ pub const MAX_LIVE_SAMPLES: usize = crate::scenario::PAGE_MAX_SAMPLES;
 /// Most samples kept for the scrolling window.
 pub const MAX_WINDOW_SAMPLES: usize = 600_000;
 
+/// The columns a live run records, in one order (u1 is r1: open loop).
+fn recorded(tr: &mut Traces) -> [&mut Vec<f64>; 13] {
+    [
+        &mut tr.t,
+        &mut tr.r1,
+        &mut tr.r2,
+        &mut tr.u1,
+        &mut tr.u2,
+        &mut tr.y,
+        &mut tr.y_nominal,
+        &mut tr.y_uncompensated,
+        &mut tr.d_hat,
+        &mut tr.g1u1,
+        &mut tr.g2u2,
+        &mut tr.lost,
+        &mut tr.d_hat_normal,
+    ]
+}
+
 /// One run's state between frames (a [`Stepper`] without its borrow).
 #[derive(Clone)]
 struct Saved {
@@ -110,10 +129,6 @@ impl Live {
         })
     }
 
-    pub fn dt(&self) -> f64 {
-        self.scenario.dt
-    }
-
     /// The time of the last recorded sample (0 before any).
     pub fn now(&self) -> f64 {
         self.next.saturating_sub(1) as f64 * self.scenario.dt
@@ -185,12 +200,12 @@ impl Live {
                 }
             }
             let r1 = self.value(0, w.r1);
-            let tr = &mut self.traces;
-            tr.t.push(tk);
-            tr.r1.push(r1);
-            tr.u1.push(r1);
+            // In the order of `recorded`.
             let vals = [
+                tk,
+                r1,
                 self.value(0, w.r2),
+                r1,
                 self.value(0, w.u2),
                 self.value(0, w.y),
                 self.value(1, w.y),
@@ -201,52 +216,24 @@ impl Live {
                 self.value(0, w.lost),
                 self.value(1, w.d_hat),
             ];
-            let tr = &mut self.traces;
-            for (col, v) in [
-                &mut tr.r2,
-                &mut tr.u2,
-                &mut tr.y,
-                &mut tr.y_nominal,
-                &mut tr.y_uncompensated,
-                &mut tr.d_hat,
-                &mut tr.g1u1,
-                &mut tr.g2u2,
-                &mut tr.lost,
-                &mut tr.d_hat_normal,
-            ]
-            .into_iter()
-            .zip(vals)
-            {
+            for (col, v) in recorded(&mut self.traces).into_iter().zip(vals) {
                 col.push(v);
             }
             self.next += 1;
         }
-        let tr = &self.traces;
-        for col in [
-            &tr.y,
-            &tr.y_nominal,
-            &tr.y_uncompensated,
-            &tr.u2,
-            &tr.d_hat,
-            &tr.g1u1,
-            &tr.g2u2,
-            &tr.lost,
-            &tr.r1,
-            &tr.r2,
-            &tr.d_hat_normal,
-        ] {
-            if let Some(k) = col[from.min(col.len())..]
-                .iter()
-                .position(|v| !v.is_finite())
-            {
-                return Err(Error::new(
-                    ErrorKind::Limit,
-                    format!(
-                        "the live run overflowed at t = {} s (an unstable loop or reference): Stop, and fix the unstable part",
-                        crate::tf::fmt_num(tr.t[from + k])
-                    ),
-                ));
-            }
+        // The first sample any column overflowed at.
+        let bad = recorded(&mut self.traces)
+            .into_iter()
+            .filter_map(|col| col[from..].iter().position(|v| !v.is_finite()))
+            .min();
+        if let Some(k) = bad {
+            return Err(Error::new(
+                ErrorKind::Limit,
+                format!(
+                    "the live run overflowed at t = {} s (an unstable loop or reference): Stop, and fix the unstable part",
+                    crate::tf::fmt_num(self.traces.t[from + k])
+                ),
+            ));
         }
         self.trim();
         Ok(())
@@ -273,22 +260,7 @@ impl Live {
         // Dropped in chunks, so the copy is amortised.
         if n > 2 * self.keep {
             let cut = n - self.keep;
-            let tr = &mut self.traces;
-            for col in [
-                &mut tr.t,
-                &mut tr.r1,
-                &mut tr.r2,
-                &mut tr.u1,
-                &mut tr.u2,
-                &mut tr.y,
-                &mut tr.y_nominal,
-                &mut tr.y_uncompensated,
-                &mut tr.d_hat,
-                &mut tr.g1u1,
-                &mut tr.g2u2,
-                &mut tr.lost,
-                &mut tr.d_hat_normal,
-            ] {
+            for col in recorded(&mut self.traces) {
                 col.drain(..cut);
             }
         }

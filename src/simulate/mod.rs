@@ -23,12 +23,7 @@ mod run;
 mod stepper;
 mod traces;
 
-pub use live::Live;
-
-/// Most samples a live run holds (the page's budget).
-pub fn live_max_samples() -> usize {
-    live::MAX_LIVE_SAMPLES
-}
+pub use live::{Live, MAX_LIVE_SAMPLES};
 pub use metrics::{fit_amplitude, Metrics};
 pub use run::{last_sample_at_or_before, simulate, simulate_with, LoopPoles, Outcome};
 pub use stepper::Stepper;

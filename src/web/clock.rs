@@ -154,9 +154,9 @@ fn show_controls(b: &LiveBar, c: Option<&LiveClock>) {
 
 fn live_message(id: usize, op: &str) -> js_sys::Object {
     let o = js_sys::Object::new();
-    let _ = js_sys::Reflect::set(&o, &"kind".into(), &"live".into());
-    let _ = js_sys::Reflect::set(&o, &"op".into(), &op.into());
-    let _ = js_sys::Reflect::set(&o, &"handle".into(), &(id as u32).into());
+    put(&o, "kind", &"live".into());
+    put(&o, "op", &op.into());
+    put(&o, "handle", &(id as u32).into());
     o
 }
 
@@ -170,22 +170,22 @@ fn take_actions(c: &mut LiveClock) -> js_sys::Array {
 }
 
 fn post_start(id: usize, st: &State) {
-    let o = js_sys::Object::new();
-    let put = |k: &str, v: &JsValue| {
-        let _ = js_sys::Reflect::set(&o, &k.into(), v);
-    };
-    put("kind", &"live".into());
-    put("op", &"start".into());
-    put("handle", &(id as u32).into());
+    let o = live_message(id, "start");
     put(
+        &o,
         "texts",
         &serde_json::to_string(&st.texts).unwrap_or_default().into(),
     );
     put(
+        &o,
         "window",
         &st.live.as_ref().map_or(10.0, |c| c.window).into(),
     );
     engine::post(&o);
+}
+
+fn put(o: &js_sys::Object, k: &str, v: &JsValue) {
+    let _ = js_sys::Reflect::set(o, &k.into(), v);
 }
 
 fn toggle_live(id: usize) {
@@ -197,7 +197,7 @@ fn toggle_live(id: usize) {
                 c.stopping = true;
                 c.running = false;
                 let o = live_message(id, "stop");
-                let _ = js_sys::Reflect::set(&o, &"actions".into(), &take_actions(c));
+                put(&o, "actions", &take_actions(c));
                 engine::post(&o);
             }
             None => {
@@ -307,15 +307,8 @@ fn request_frame(id: usize, generation: u32) {
 fn tick(id: usize, generation: u32, ts: f64) {
     let mut again = false;
     with_instance(id, |dom, st, id| {
-        let dpr = web_sys::window()
-            .map(|w| w.device_pixel_ratio())
-            .unwrap_or(1.0)
-            .max(1.0);
-        let plots = js_sys::Array::new();
-        for (i, (fig, _)) in dom.canvases.iter().enumerate() {
-            let (w, h) = frame::canvas_size(dom, st, i, dpr);
-            plots.push(&js_sys::Array::of3(&fig.key().into(), &w.into(), &h.into()));
-        }
+        let dpr = frame::device_pixel_ratio();
+        let plots = frame::plot_request(dom, st, dpr);
         let Some(c) = &mut st.live else { return };
         if c.generation != generation || GENERATION.with(|g| g.get()) != generation || c.stopping {
             return;
@@ -343,18 +336,12 @@ fn tick(id: usize, generation: u32, ts: f64) {
                 .ok();
             return;
         }
-        let o = js_sys::Object::new();
-        let put = |k: &str, v: &JsValue| {
-            let _ = js_sys::Reflect::set(&o, &k.into(), v);
-        };
-        put("kind", &"live".into());
-        put("op", &"frame".into());
-        put("handle", &(id as u32).into());
-        put("t", &c.t.into());
+        let o = live_message(id, "frame");
+        put(&o, "t", &c.t.into());
         c.sent_t = c.t;
-        put("actions", &take_actions(c));
-        put("plots", &plots);
-        put("dpr", &dpr.into());
+        put(&o, "actions", &take_actions(c));
+        put(&o, "plots", &plots);
+        put(&o, "dpr", &dpr.into());
         c.in_flight = engine::post(&o).is_some();
     });
     if again {
@@ -393,28 +380,7 @@ pub(super) fn on_live_reply(id: usize, data: &JsValue) {
                 if get(data, "full").is_truthy() {
                     c.running = false;
                 }
-                let dpr = web_sys::window()
-                    .map(|w| w.device_pixel_ratio())
-                    .unwrap_or(1.0)
-                    .max(1.0);
-                for entry in js_sys::Array::from(&get(data, "bitmaps")).iter() {
-                    let entry = js_sys::Array::from(&entry);
-                    let i = entry.get(0).as_f64().unwrap_or(-1.0);
-                    let axes = entry.get(1).as_bool().unwrap_or(false);
-                    let Ok(bitmap) = entry.get(2).dyn_into::<web_sys::ImageBitmap>() else {
-                        continue;
-                    };
-                    if let Some((_, plot)) =
-                        (i >= 0.0).then(|| dom.canvases.get(i as usize)).flatten()
-                    {
-                        frame::blit(
-                            dom,
-                            if axes { &plot.axes } else { &plot.curves },
-                            &bitmap,
-                            dpr,
-                        );
-                    }
-                }
+                frame::show_bitmaps(dom, &get(data, "bitmaps"));
                 let now = get(data, "now").as_f64().unwrap_or(0.0);
                 c.worker_now = now;
                 let mut line = format!("t = {now:.2} s");

@@ -74,15 +74,8 @@ pub(super) fn frame(id: usize) {
             return;
         }
         let t0 = perf_now();
-        let dpr = web_sys::window()
-            .map(|w| w.device_pixel_ratio())
-            .unwrap_or(1.0)
-            .max(1.0);
-        let plots = js_sys::Array::new();
-        for (i, (fig, _)) in dom.canvases.iter().enumerate() {
-            let (w, h) = canvas_size(dom, st, i, dpr);
-            plots.push(&js_sys::Array::of3(&fig.key().into(), &w.into(), &h.into()));
-        }
+        let dpr = device_pixel_ratio();
+        let plots = plot_request(dom, st, dpr);
         let texts = serde_json::to_string(&st.texts).unwrap_or_default();
         // The texts the watchdog gave up on are not sent again: an edit must change them.
         if st.gave_up.as_deref() == Some(texts.as_str()) {
@@ -204,10 +197,6 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
         }
         let start = perf_now();
         let sent_at = st.in_flight.take().map(|(_, t)| t).unwrap_or(start);
-        let dpr = web_sys::window()
-            .map(|w| w.device_pixel_ratio())
-            .unwrap_or(1.0)
-            .max(1.0);
         if let Some(p) = get(data, "payload").as_string() {
             // Messages and warnings are rewritten only when they change: a drag of
             // the fault time changes the plots and metrics, not the notes.
@@ -251,26 +240,8 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
             }
         }
         // While live, the live frames own the plots.
-        let bitmaps = if st.live.is_some() {
-            js_sys::Array::new()
-        } else {
-            js_sys::Array::from(&get(data, "bitmaps"))
-        };
-        for entry in bitmaps.iter() {
-            let entry = js_sys::Array::from(&entry);
-            let i = entry.get(0).as_f64().unwrap_or(-1.0);
-            let axes = entry.get(1).as_bool().unwrap_or(false);
-            let Ok(bitmap) = entry.get(2).dyn_into::<web_sys::ImageBitmap>() else {
-                continue;
-            };
-            if let Some((_, plot)) = (i >= 0.0).then(|| dom.canvases.get(i as usize)).flatten() {
-                blit(
-                    dom,
-                    if axes { &plot.axes } else { &plot.curves },
-                    &bitmap,
-                    dpr,
-                );
-            }
+        if st.live.is_none() {
+            show_bitmaps(dom, &get(data, "bitmaps"));
         }
         dom.root
             .class_list()
@@ -326,6 +297,45 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
             .set_attribute("data-busy", if busy { "1" } else { "0" })
             .ok();
     });
+}
+
+/// The device-pixel ratio plots are drawn at (at least 1).
+pub(super) fn device_pixel_ratio() -> f64 {
+    web_sys::window()
+        .map(|w| w.device_pixel_ratio())
+        .unwrap_or(1.0)
+        .max(1.0)
+}
+
+/// The plots a request asks the worker for: `[[figure key, width, height]]` in device pixels.
+pub(super) fn plot_request(dom: &Dom, st: &State, dpr: f64) -> js_sys::Array {
+    let plots = js_sys::Array::new();
+    for (i, (fig, _)) in dom.canvases.iter().enumerate() {
+        let (w, h) = canvas_size(dom, st, i, dpr);
+        plots.push(&js_sys::Array::of3(&fig.key().into(), &w.into(), &h.into()));
+    }
+    plots
+}
+
+/// Puts an answer's bitmaps (`[[plot index, is the static layer, bitmap]]`) on the plots.
+pub(super) fn show_bitmaps(dom: &Dom, bitmaps: &JsValue) {
+    let dpr = device_pixel_ratio();
+    for entry in js_sys::Array::from(bitmaps).iter() {
+        let entry = js_sys::Array::from(&entry);
+        let i = entry.get(0).as_f64().unwrap_or(-1.0);
+        let axes = entry.get(1).as_bool().unwrap_or(false);
+        let Ok(bitmap) = entry.get(2).dyn_into::<web_sys::ImageBitmap>() else {
+            continue;
+        };
+        if let Some((_, plot)) = (i >= 0.0).then(|| dom.canvases.get(i as usize)).flatten() {
+            blit(
+                dom,
+                if axes { &plot.axes } else { &plot.curves },
+                &bitmap,
+                dpr,
+            );
+        }
+    }
 }
 
 /// Hands a bitmap from the worker to a canvas of the page, resizing the

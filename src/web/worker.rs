@@ -568,7 +568,7 @@ fn live(handle: u32, seq: JsValue, msg: &JsValue) {
                 if l.full() {
                     notes.push(format!(
                         "the live run holds at most {} samples: Stop to keep it as a scenario",
-                        crate::simulate::live_max_samples()
+                        crate::simulate::MAX_LIVE_SAMPLES
                     ));
                     set(&o, "full", &true.into());
                 }
