@@ -40,6 +40,32 @@ pub const ALL: [Figure; 6] = [
 ];
 
 impl Figure {
+    /// Whether the figure can change when `field` changes in `sc` (a field it
+    /// does not depend on leaves its picture as it is).
+    ///
+    /// Figures 2 and 3 have no fault time. Their estimate d̂ = (1+Q)(G1u1 +
+    /// G2u2 − y) (eq. 10) sees u2 only through (G2 − G2_plant)u2, since y holds
+    /// G2_plant u2: with the plant's G2 the model's, and the estimator fed the
+    /// u2 that plant 2 receives, what shapes u2 alone (q, r2, the limit, when
+    /// to compensate) cannot move them. The frequency view is of the model's
+    /// blocks and r1's frequency.
+    pub fn depends_on(self, field: &str, sc: &Scenario) -> bool {
+        match self {
+            Figure::Bode => matches!(field, "g1" | "g2" | "q" | "Q" | "r1"),
+            Figure::EstimatorNormal | Figure::EstimatorBroken => {
+                let g2_exact = sc.plant_g2.trim().is_empty() || sc.plant_g2 == sc.g2;
+                let sees_applied = sc.u2_limit.is_none()
+                    || sc.estimator_input == crate::scenario::EstimatorInput::Applied;
+                let shapes_u2_only = matches!(
+                    field,
+                    "q" | "r2" | "u2_limit" | "compensate" | "detect_threshold" | "detect_dwell"
+                );
+                field != "fault_time" && !(g2_exact && sees_applied && shapes_u2_only)
+            }
+            _ => true,
+        }
+    }
+
     /// Short names for attributes and file names: fig2, fig3, fig4, recovery, effort.
     pub fn key(self) -> &'static str {
         match self {
@@ -210,14 +236,21 @@ pub enum Layer {
 pub fn static_key(fig: Figure, o: &Outcome, sc: &Scenario) -> String {
     let (curves, _) = curves(fig, o, sc);
     let (y0, y1) = range(&curves);
-    let (t0, t_end) = time_span(o);
+    let (t0, t_end) = time_span(o, sc);
     format!("{}|{t0:e}|{t_end:e}|{y0:e}|{y1:e}", fig.key())
 }
 
-/// The time axis: the run's span, or the live window's.
-fn time_span(o: &Outcome) -> (f64, f64) {
-    o.span
-        .unwrap_or((0.0, o.traces.t.last().copied().unwrap_or(1.0)))
+/// The time axis: the run's span, or the live window's. A preview's last
+/// sample may fall short of the full run's: its axis is the full run's, so the
+/// picture (and its cached static layer) does not jump when it refines.
+fn time_span(o: &Outcome, sc: &Scenario) -> (f64, f64) {
+    let last = o.traces.t.last().copied().unwrap_or(1.0);
+    let last = if o.stride > 1 {
+        (sc.samples() - 1) as f64 * sc.dt
+    } else {
+        last
+    };
+    o.span.unwrap_or((0.0, last))
 }
 
 fn draw_error<E: std::error::Error>(e: E) -> Error {
@@ -259,7 +292,7 @@ pub fn draw_layer<DB: DrawingBackend>(
     }
     let px = |v: f64| (v * scale).round() as u32;
     let font = |size: f64| ("sans-serif", size * scale).into_font();
-    let (t0, t_end) = time_span(o);
+    let (t0, t_end) = time_span(o, sc);
     let t_end = t_end.max(t0 + 1e-9);
     let (y0, y1) = range(&curves);
     let caption = if statics {

@@ -96,20 +96,37 @@ impl Traces {
     /// The CSV with `extra` columns after the standard ones (u2_applied when
     /// the actuator has a limit).
     pub fn to_csv_with(&self, extra: &[&str]) -> String {
+        let mut s = self.csv_header(extra);
+        s.push_str(&self.csv_rows(extra, 0..self.t.len()));
+        s
+    }
+
+    /// The CSV's header line.
+    pub fn csv_header(&self, extra: &[&str]) -> String {
         let names: Vec<&str> = CSV_COLUMNS.iter().chain(extra).copied().collect();
-        let cols: Vec<&[f64]> = names
+        names.join(",") + "\n"
+    }
+
+    /// The CSV lines of samples `rows`: the page streams a long file in such
+    /// chunks, so no more than one chunk's text exists in wasm at a time.
+    pub fn csv_rows(&self, extra: &[&str], rows: std::ops::Range<usize>) -> String {
+        use std::fmt::Write;
+        let cols: Vec<&[f64]> = CSV_COLUMNS
             .iter()
+            .chain(extra)
             .map(|c| self.column(c).unwrap_or(&[]))
             .collect();
-        let mut s = String::with_capacity(self.t.len() * 200);
-        s.push_str(&names.join(","));
-        s.push('\n');
-        for k in 0..self.t.len() {
+        let rows = rows.start.min(self.t.len())..rows.end.min(self.t.len());
+        let mut s = String::with_capacity(rows.len() * 24 * cols.len());
+        for k in rows {
             for (i, c) in cols.iter().enumerate() {
                 if i > 0 {
                     s.push(',');
                 }
-                s.push_str(&format!("{:?}", c[k]));
+                // A column shorter than t (none should be) leaves its cell empty.
+                if let Some(v) = c.get(k) {
+                    let _ = write!(s, "{v:?}");
+                }
             }
             s.push('\n');
         }

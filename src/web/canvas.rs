@@ -68,12 +68,6 @@ fn color(c: BackendColor) -> String {
 }
 
 impl OffscreenBackend {
-    /// On a transparent canvas (a layer drawn over another).
-    pub fn new(canvas: &OffscreenCanvas) -> Option<OffscreenBackend> {
-        let ctx = canvas.get_context("2d").ok()??.dyn_into().ok()?;
-        Some(Self::on(canvas, ctx))
-    }
-
     /// On an opaque canvas: a plot's static layer covers it with white, and an
     /// opaque surface is cheaper to draw onto and composite. The options count at
     /// a canvas's first context only.
@@ -86,6 +80,13 @@ impl OffscreenBackend {
             .dyn_into()
             .ok()?;
         Some(Self::on(canvas, ctx))
+    }
+
+    /// Covers the canvas with an image of its size (a plot's cached static layer).
+    pub fn copy_from(&self, layer: &web_sys::ImageBitmap) -> bool {
+        self.ctx
+            .draw_image_with_image_bitmap(layer, 0.0, 0.0)
+            .is_ok()
     }
 
     fn on(canvas: &OffscreenCanvas, ctx: OffscreenCanvasRenderingContext2d) -> OffscreenBackend {
@@ -261,8 +262,31 @@ impl DrawingBackend for OffscreenBackend {
         if let Some(p) = path.next() {
             self.stroke_into(s);
             self.move_to(p.0 as f64, p.1 as f64);
+            // Backend points are whole pixels: a point equal to the last one, or
+            // on the straight line on from it, adds nothing to the stroke. A
+            // curve of two samples per pixel column loses most of its vertices
+            // (less to write, parse and rasterise) and none of its pixels.
+            let (mut last, mut held): (BackendCoord, Option<BackendCoord>) = (p, None);
             for p in path {
-                self.line_to(p.0 as f64, p.1 as f64);
+                if let Some(h) = held {
+                    let (a, b) = ((h.0 - last.0, h.1 - last.1), (p.0 - h.0, p.1 - h.1));
+                    let straight = a.0 as i64 * b.1 as i64 == a.1 as i64 * b.0 as i64
+                        && a.0 as i64 * b.0 as i64 + a.1 as i64 * b.1 as i64 >= 0;
+                    if p == h || straight {
+                        if p != h {
+                            held = Some(p);
+                        }
+                        continue;
+                    }
+                    self.line_to(h.0 as f64, h.1 as f64);
+                    last = h;
+                }
+                if p != last {
+                    held = Some(p);
+                }
+            }
+            if let Some(h) = held {
+                self.line_to(h.0 as f64, h.1 as f64);
             }
         }
         Ok(())

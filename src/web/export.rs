@@ -24,7 +24,12 @@ pub(super) fn download_text(content: &str, mime: &str, name: &str) {
     let Ok(blob) = web_sys::Blob::new_with_str_sequence_and_options(&parts, &opts) else {
         return;
     };
-    let Ok(url) = web_sys::Url::create_object_url_with_blob(&blob) else {
+    download_blob(&blob, name);
+}
+
+/// Saves a file the worker built (the CSV) or the page did.
+pub(super) fn download_blob(blob: &web_sys::Blob, name: &str) {
+    let Ok(url) = web_sys::Url::create_object_url_with_blob(blob) else {
         return;
     };
     download_url(&url, name);

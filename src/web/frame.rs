@@ -131,7 +131,7 @@ pub(super) fn parent_width(canvas: &HtmlCanvasElement) -> f64 {
 pub(super) fn canvas_size(dom: &Dom, st: &State, i: usize, dpr: f64) -> (u32, u32) {
     let parent_w = match st.widths.get(i) {
         Some(&w) => w,
-        None => parent_width(&dom.canvases[i].1.axes),
+        None => parent_width(&dom.canvases[i].1.canvas),
     };
     let css_h = if dom.opts.compact { 200.0 } else { 260.0 };
     (
@@ -151,14 +151,13 @@ pub(super) fn on_reply(data: JsValue) {
         "hover" if id >= 0.0 => on_hover_reply(id as usize, &data),
         "csv" if id >= 0.0 => with_instance(id as usize, |dom, st, _| {
             if st.csv_wanted.take().is_some() {
-                let text = get(&data, "text").as_string().unwrap_or_default();
-                if text.is_empty() {
+                let Ok(blob) = get(&data, "blob").dyn_into::<web_sys::Blob>() else {
                     dom.status.set_text_content(Some(
                         "Nothing to export yet: no run has finished since the simulator restarted.",
                     ));
                     return;
-                }
-                download_text(&text, "text/csv", "ftc-traces.csv");
+                };
+                download_blob(&blob, "ftc-traces.csv");
                 if st.stale {
                     dom.status.set_text_content(Some(
                         "The CSV holds the last run that simulated: the inputs have changed since (the plots are stale).",
@@ -221,8 +220,13 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
                     st.stale = false;
                     st.simulated = true;
                     st.good_texts = st.sent_map.clone();
-                    show_design(dom, st, &panel, rewrite);
-                    super::pzmap::refresh(dom, st);
+                    // A preview answers for the plots; the panel below them (metrics,
+                    // block table, pole-zero maps) waits for the full run.
+                    let preview = get(data, "stride").as_f64().unwrap_or(1.0) > 1.0;
+                    show_design(dom, st, &panel, rewrite, preview);
+                    if !preview {
+                        super::pzmap::refresh(dom, st);
+                    }
                     if let (Some(line), Some(g)) = (&dom.goal, &panel.goal) {
                         super::panel::show_goal(dom, line, g);
                     }
@@ -317,23 +321,17 @@ pub(super) fn plot_request(dom: &Dom, st: &State, dpr: f64) -> js_sys::Array {
     plots
 }
 
-/// Puts an answer's bitmaps (`[[plot index, is the static layer, bitmap]]`) on the plots.
+/// Puts an answer's bitmaps (`[[plot index, bitmap]]`) on the plots.
 pub(super) fn show_bitmaps(dom: &Dom, bitmaps: &JsValue) {
     let dpr = device_pixel_ratio();
     for entry in js_sys::Array::from(bitmaps).iter() {
         let entry = js_sys::Array::from(&entry);
         let i = entry.get(0).as_f64().unwrap_or(-1.0);
-        let axes = entry.get(1).as_bool().unwrap_or(false);
-        let Ok(bitmap) = entry.get(2).dyn_into::<web_sys::ImageBitmap>() else {
+        let Ok(bitmap) = entry.get(1).dyn_into::<web_sys::ImageBitmap>() else {
             continue;
         };
         if let Some((_, plot)) = (i >= 0.0).then(|| dom.canvases.get(i as usize)).flatten() {
-            blit(
-                dom,
-                if axes { &plot.axes } else { &plot.curves },
-                &bitmap,
-                dpr,
-            );
+            blit(dom, &plot.canvas, &bitmap, dpr);
         }
     }
 }

@@ -19,7 +19,7 @@ mod panel;
 mod pzmap;
 mod worker;
 
-use export::{download_text, download_url, export};
+use export::{download_blob, download_text, download_url, export};
 use frame::{
     on_bode_hover, on_bode_leave, on_edit, on_reply, on_slider, on_timeout, on_worker_lost,
     parent_width, schedule, still_waiting,
@@ -108,26 +108,18 @@ struct Dom {
     opts: Options,
 }
 
-/// A plot's two canvases, stacked: the static layer (axes, grid, labels) and
-/// the curves over it (transparent). Each holds a "bitmaprenderer" context.
+/// A plot's canvas. It holds a "bitmaprenderer" context: the worker sends each
+/// picture whole (its cached static layer with the curves drawn over it), one
+/// opaque bitmap that the canvas takes over without a copy.
 #[derive(Clone)]
 struct PlotCanvases {
-    axes: HtmlCanvasElement,
-    curves: HtmlCanvasElement,
+    canvas: HtmlCanvasElement,
 }
 
 impl PlotCanvases {
-    /// The plot as one PNG (a data URL): both layers drawn onto one canvas.
+    /// The plot as one PNG (a data URL).
     fn png(&self) -> Option<String> {
-        let c: HtmlCanvasElement = document().create_element("canvas").ok()?.unchecked_into();
-        c.set_width(self.axes.width());
-        c.set_height(self.axes.height());
-        let ctx: web_sys::CanvasRenderingContext2d = c.get_context("2d").ok()??.dyn_into().ok()?;
-        for layer in [&self.axes, &self.curves] {
-            ctx.draw_image_with_html_canvas_element(layer, 0.0, 0.0)
-                .ok()?;
-        }
-        c.to_data_url().ok()
+        self.canvas.to_data_url().ok()
     }
 }
 

@@ -338,20 +338,16 @@ pub(super) fn mount(
     for &fig in &opts.plots {
         let fig_el = el(&doc, "figure", "ftc-plot");
         fig_el.set_attribute("data-plot", fig.key()).ok();
-        // Two canvases, one over the other: the axes change rarely, the curves on
-        // every edit, and each takes the worker's bitmap without a copy.
+        // One canvas per plot: the worker keeps the static layer (axes, grid,
+        // labels) and sends the picture whole, one layer for the compositor.
         let layers = el(&doc, "div", "ftc-layers");
         layers.set_attribute("role", "img").ok();
         layers.set_attribute("aria-label", fig.title()).ok();
-        let layer = |class: &str| -> HtmlCanvasElement {
-            let c = el(&doc, "canvas", class);
-            c.set_attribute("aria-hidden", "true").ok();
-            append(&layers, &c);
-            c.unchecked_into()
-        };
+        let c = el(&doc, "canvas", "");
+        c.set_attribute("aria-hidden", "true").ok();
+        append(&layers, &c);
         let plot = PlotCanvases {
-            axes: layer("ftc-axes"),
-            curves: layer("ftc-curves"),
+            canvas: c.unchecked_into(),
         };
         append(&fig_el, &layers);
         if opts.full {
@@ -483,7 +479,7 @@ pub(super) fn mount(
             st.widths = dom
                 .canvases
                 .iter()
-                .map(|(_, c)| parent_width(&c.axes))
+                .map(|(_, c)| parent_width(&c.canvas))
                 .collect();
             schedule(st, id, false)
         });

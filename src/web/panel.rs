@@ -100,7 +100,16 @@ pub(super) fn roots_text(r: &[[f64; 2]]) -> String {
         .join(", ")
 }
 
-pub(super) fn show_design(dom: &Dom, st: &mut State, out: &PanelData, notes: bool) {
+/// Writes the panel of an answer. A preview's metrics are not written: read
+/// off 1 sample in k they would miss what happens between samples (the peak of
+/// u2 at the fault), so the last full run's stay, dimmed, until the refinement.
+pub(super) fn show_design(
+    dom: &Dom,
+    st: &mut State,
+    out: &PanelData,
+    notes: bool,
+    preview: bool,
+) {
     let doc = document();
     for w in out.warnings.iter().filter(|_| notes) {
         // Under its field too, where the field has an input.
@@ -166,7 +175,7 @@ pub(super) fn show_design(dom: &Dom, st: &mut State, out: &PanelData, notes: boo
         );
         append(p, &lp);
     }
-    if let Some(m) = &dom.metrics {
+    if let Some(m) = dom.metrics.as_ref().filter(|_| !preview) {
         let mm = &out.metrics;
         let mut rows: Vec<(&str, String)> = Vec::new();
         let mut row = |k: &'static str, v: String| rows.push((k, v));

@@ -7,9 +7,9 @@
 //!
 //! Messages in: `{kind: "run", handle, seq, texts, plots: [[key, w, h]], dpr,
 //! resimulate}` and `{kind: "csv", handle, seq}`. Out: `{kind: "result", handle,
-//! seq, payload, bitmaps: [[index, axes, bitmap]], work_ms}` (`axes`: the
-//! bitmap is the plot's static layer, else its curves), `{kind: "csv", handle,
-//! seq, text}` and `{kind: "panic", message}`.
+//! seq, payload, bitmaps: [[index, bitmap]], work_ms}` (each bitmap the
+//! plot's whole picture), `{kind: "csv", handle,
+//! seq, blob}` (the file, built in chunks; none before a run) and `{kind: "panic", message}`.
 
 use super::canvas::OffscreenBackend;
 use super::get;
@@ -71,9 +71,13 @@ impl Layers {
 /// The plots' canvases in the worker and what they last showed.
 #[derive(Default)]
 pub(super) struct Layers {
-    /// Each plot's canvases: its static layer (axes, grid, labels; opaque) and
-    /// its curves (transparent, and blank again after each transfer).
+    /// Each plot's canvases: where its static layer (axes, grid, labels) is
+    /// drawn, and the picture sent (the static layer, the curves drawn over it;
+    /// opaque, so the transfer and the page's compositing are cheap).
     canvases: Vec<Option<(OffscreenCanvas, OffscreenCanvas)>>,
+    /// Each plot's static layer as last drawn: an immutable bitmap, which a
+    /// picture starts from without a snapshot of a canvas.
+    static_images: Vec<Option<web_sys::ImageBitmap>>,
     /// What each plot's curves last showed, and at which stride; an unchanged
     /// key is not redrawn.
     drawn: Vec<(String, usize)>,
@@ -178,6 +182,24 @@ fn bode_lines(b: &crate::freq::Bode, frac: f64) -> String {
     lines.join("\n")
 }
 
+/// Rows per chunk of a CSV file: about 2 MB of text in wasm at a time.
+const CSV_CHUNK_ROWS: usize = 10_000;
+
+/// The traces as a CSV file, built chunk by chunk into a Blob here in the
+/// worker: the page receives a handle to the file, never its text, and wasm
+/// never holds more than one chunk (500,000 samples are about 100 MB of text).
+fn csv_blob(traces: &crate::simulate::Traces, extra: &[&str]) -> Option<web_sys::Blob> {
+    let parts = js_sys::Array::new();
+    parts.push(&traces.csv_header(extra).into());
+    let n = traces.t.len();
+    for start in (0..n).step_by(CSV_CHUNK_ROWS) {
+        parts.push(&traces.csv_rows(extra, start..start + CSV_CHUNK_ROWS).into());
+    }
+    let opts = web_sys::BlobPropertyBag::new();
+    opts.set_type("text/csv");
+    web_sys::Blob::new_with_str_sequence_and_options(&parts, &opts).ok()
+}
+
 /// One message from the page.
 #[wasm_bindgen]
 pub fn worker_message(msg: JsValue) {
@@ -188,28 +210,28 @@ pub fn worker_message(msg: JsValue) {
     match kind.as_str() {
         "run" => run(handle, seq, &msg),
         "csv" => {
-            let text = HANDLES
-                .with(|h| {
-                    let h = h.borrow();
-                    let s = h.get(&handle)?;
-                    // During a live run the file holds its window.
-                    if let Some((l, _)) = &s.live {
-                        return Some(l.traces.to_csv_with(&[]));
-                    }
-                    let (o, sc) = s.last.as_ref()?;
-                    if o.stride == 1 {
-                        return Some(o.traces.to_csv_with(o.csv_extra()));
-                    }
-                    // The plots show a preview: the file holds the full run.
-                    let full = simulate(&Design::build(sc).ok()?).ok()?;
-                    Some(full.traces.to_csv_with(full.csv_extra()))
-                })
-                .unwrap_or_default();
+            let file = HANDLES.with(|h| {
+                let h = h.borrow();
+                let s = h.get(&handle)?;
+                // During a live run the file holds its window.
+                if let Some((l, _)) = &s.live {
+                    return csv_blob(&l.traces, &[]);
+                }
+                let (o, sc) = s.last.as_ref()?;
+                if o.stride == 1 {
+                    return csv_blob(&o.traces, o.csv_extra());
+                }
+                // The plots show a preview: the file holds the full run.
+                let full = simulate(&Design::build(sc).ok()?).ok()?;
+                csv_blob(&full.traces, full.csv_extra())
+            });
             let o = js_sys::Object::new();
             set(&o, "kind", &"csv".into());
             set(&o, "handle", &handle.into());
             set(&o, "seq", &seq);
-            set(&o, "text", &text.into());
+            if let Some(blob) = file {
+                set(&o, "blob", &blob);
+            }
             let _ = scope().post_message(&o);
         }
         "script" => {
@@ -301,9 +323,13 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
                             .collect::<Vec<_>>()
                             .join("\u{1f}")
                     };
+                    // A preview leaves the panel to the full run that follows it:
+                    // the block table goes with the first full answer of a design.
                     let key = field_key(&DESIGN_FIELDS);
-                    let changed = key != st.design_key;
-                    st.design_key = key;
+                    let changed = key != st.design_key && out.stride == 1;
+                    if out.stride == 1 {
+                        st.design_key = key;
+                    }
                     // The frequency view depends on the blocks and r1's frequency only:
                     // computed again when they change, else carried over.
                     let fkey = field_key(&["g1", "g2", "q", "Q", "r1"]);
@@ -366,8 +392,8 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
     }
     let list = js_sys::Array::new();
     let transfer = js_sys::Array::new();
-    for (i, axes, b) in bitmaps {
-        list.push(&js_sys::Array::of3(&(i as u32).into(), &axes.into(), &b));
+    for (i, b) in bitmaps {
+        list.push(&js_sys::Array::of2(&(i as u32).into(), &b));
         transfer.push(&b);
     }
     set(&o, "bitmaps", &list);
@@ -407,7 +433,7 @@ fn simulate_preview(d: &Design, columns: u32) -> Option<Outcome> {
 }
 
 /// Draws each plot whose inputs changed since it was last drawn; returns the
-/// bitmaps by plot index, with whether each is the static layer.
+/// bitmaps by plot index.
 pub(super) fn draw(
     st: &mut Layers,
     plots: &[(Figure, u32, u32)],
@@ -416,8 +442,9 @@ pub(super) fn draw(
     out: &Outcome,
     sc: &Scenario,
     live: Option<f64>,
-) -> Vec<(usize, bool, JsValue)> {
+) -> Vec<(usize, JsValue)> {
     st.canvases.resize(plots.len(), None);
+    st.static_images.resize(plots.len(), None);
     st.drawn.resize(plots.len(), (String::new(), 1));
     st.statics.resize(plots.len(), String::new());
     let mut bitmaps = Vec::new();
@@ -425,15 +452,11 @@ pub(super) fn draw(
         if w == 0 || h == 0 {
             continue;
         }
-        // Figures 2 and 3 (plant normal, plant broken throughout) do not depend on
-        // the fault time: dragging the slider leaves them as they are.
-        let independent_of_tf = matches!(
-            fig,
-            Figure::EstimatorNormal | Figure::EstimatorBroken | Figure::Bode
-        );
+        // Only the fields the figure depends on: dragging the fault time leaves
+        // Figures 2 and 3 as they are, typing q too when u2 cannot reach them.
         let fields: Vec<String> = FIELDS
             .iter()
-            .filter(|f| !(independent_of_tf && **f == "fault_time"))
+            .filter(|f| fig.depends_on(f, sc))
             .map(|f| sc.get(f))
             .collect();
         // A live frame draws the figures over time, every frame; the others keep
@@ -453,47 +476,48 @@ pub(super) fn draw(
         if st.drawn[i].0 == key && (st.drawn[i].1 == stride || st.drawn[i].1 == 1) {
             continue;
         }
-        let (axes, curves) = match &st.canvases[i] {
+        let (axes, picture) = match &st.canvases[i] {
             Some(pair) => pair.clone(),
             None => match (OffscreenCanvas::new(w, h), OffscreenCanvas::new(w, h)) {
                 (Ok(a), Ok(c)) => (a, c),
                 _ => continue,
             },
         };
-        for c in [&axes, &curves] {
+        for c in [&axes, &picture] {
             if c.width() != w || c.height() != h {
                 c.set_width(w);
                 c.set_height(h);
             }
         }
-        st.canvases[i] = Some((axes.clone(), curves.clone()));
+        st.canvases[i] = Some((axes.clone(), picture.clone()));
         let skey = format!("{}|{w}x{h}|{dpr}", plot::static_key(fig, out, sc));
-        let mut layers = Vec::with_capacity(2);
-        if st.statics[i] != skey {
-            layers.push((true, axes, Layer::Static));
-        }
-        layers.push((false, curves, Layer::Curves));
-        let mut ok = true;
-        for (is_axes, canvas, layer) in layers {
-            let backend = match layer {
-                Layer::Curves => OffscreenBackend::new(&canvas),
-                _ => OffscreenBackend::opaque(&canvas),
-            };
-            let drew = backend.is_some_and(|b| {
-                plot::draw_layer(&b.into_drawing_area(), fig, out, sc, dpr, stale, layer).is_ok()
+        if st.statics[i] != skey || st.static_images[i].is_none() {
+            let drew = OffscreenBackend::opaque(&axes).is_some_and(|b| {
+                plot::draw_layer(&b.into_drawing_area(), fig, out, sc, dpr, stale, Layer::Static)
+                    .is_ok()
             });
-            match canvas.transfer_to_image_bitmap() {
-                Ok(b) if drew => bitmaps.push((i, is_axes, b.into())),
-                _ => ok = false,
-            }
+            st.static_images[i] = drew
+                .then(|| axes.transfer_to_image_bitmap().ok())
+                .flatten();
         }
-        if ok {
-            st.drawn[i] = (key, stride);
-            st.statics[i] = skey;
-        } else {
+        let drew = st.static_images[i].as_ref().is_some_and(|image| {
+            OffscreenBackend::opaque(&picture).is_some_and(|b| {
+                b.copy_from(image)
+                    && plot::draw_layer(&b.into_drawing_area(), fig, out, sc, dpr, stale, Layer::Curves)
+                        .is_ok()
+            })
+        });
+        match picture.transfer_to_image_bitmap() {
+            Ok(b) if drew => {
+                bitmaps.push((i, b.into()));
+                st.drawn[i] = (key, stride);
+                st.statics[i] = skey;
+            }
             // Drawn again next time, both layers.
-            st.drawn[i].0.clear();
-            st.statics[i].clear();
+            _ => {
+                st.drawn[i].0.clear();
+                st.statics[i].clear();
+            }
         }
     }
     bitmaps
@@ -586,8 +610,8 @@ fn live(handle: u32, seq: JsValue, msg: &JsValue) {
                     Some(l.now()),
                 );
                 let list = js_sys::Array::new();
-                for (i, axes, b) in bitmaps {
-                    list.push(&js_sys::Array::of3(&(i as u32).into(), &axes.into(), &b));
+                for (i, b) in bitmaps {
+                    list.push(&js_sys::Array::of2(&(i as u32).into(), &b));
                     transfer.push(&b);
                 }
                 set(&o, "bitmaps", &list);

@@ -78,6 +78,47 @@ await measure('fault time', Array.from({ length: 40 }, (_, i) => String((2 + i *
 await measure('q(s)', Array.from({ length: 30 }, (_, i) => `1/(${(0.005 + i * 0.002).toFixed(3)}s+1)`), page.getByLabel('q(s)', { exact: true }));
 await measure('G1(s)', Array.from({ length: 20 }, (_, i) => `(s+${(3 + i * 0.1).toFixed(1)})/((s+1)(s+2))`), page.getByLabel('G1(s)', { exact: true }));
 
+// The floor: the same insertion into a bare text input added to the same page
+// (no listener of ours): what typing costs Chromium on this page and machine.
+{
+  await page.evaluate(() => { const i = document.createElement('input'); i.id = 'bench-floor'; i.style.cssText = 'position:fixed;top:0;left:0;width:200px'; document.body.append(i); });
+  const per = [];
+  const floor = page.locator('#bench-floor');
+  for (let i = 0; i < 30; i++) {
+    await floor.evaluate((e) => { e.focus(); e.select(); });
+    await frames();
+    const b0 = await busy();
+    await cdp.send('Input.insertText', { text: `1/(${(0.005 + i * 0.002).toFixed(3)}s+1)` });
+    await frames(); await frames();
+    if (i >= 3) per.push((await busy()) - b0 - probe);
+  }
+  await floor.evaluate((e) => e.remove());
+  console.log(JSON.stringify({ edit: 'a bare input on the same page (the floor)', main_thread_ms_median_browser: +med(per).toFixed(2) }));
+}
+
+// A drag of the fault time: the slider moves once per animation frame for 2 s
+// (input events, as a pointer drag sends); each frame, is Figure 4 new?
+{
+  await page.goto(base + '/app/');
+  await framesAtLeast(page, '.ftc', 1);
+  await page.waitForTimeout(500);
+  const r = await page.evaluate(() => new Promise((done) => {
+    const s = document.querySelector('.ftc-slider');
+    const c = document.querySelector('.ftc-plot[data-plot="fig4"] canvas');
+    const k = document.createElement('canvas'); const x = k.getContext('2d', { willReadFrequently: true });
+    const sig = () => { k.width = c.width; k.height = c.height; x.drawImage(c, 0, 0); const d = x.getImageData(0, 0, k.width, k.height).data; let h = 0; for (let i = 0; i < d.length; i += 8) h = (h * 31 + d[i] + d[i + 2] * 7) % 1000000007; return h; };
+    let n = 0, fresh = 0, last = sig(); const t0 = performance.now();
+    const tick = () => {
+      const now = sig(); if (n > 0 && now !== last) fresh++; last = now;
+      if (performance.now() - t0 > 2000) { done({ frames: n, frames_with_a_new_figure_4: fresh }); return; }
+      s.value = String(2 + 6 * ((n * 0.01) % 1)); s.dispatchEvent(new Event('input', { bubbles: true })); n++;
+      requestAnimationFrame(tick);
+    };
+    requestAnimationFrame(tick);
+  }));
+  console.log(JSON.stringify({ drag: 'fault time, one step per animation frame, 2 s', ...r }));
+}
+
 // Live mode (issue 9): the paper's example at ×1 for 10 s of the page's clock.
 // Each animation frame asks the worker for the samples up to the clock's time
 // unless the previous frame is still being drawn: that frame is missed.

@@ -58,9 +58,9 @@ export async function framesAtLeast(page, sel, frames) {
   }, [sel, frames], { timeout: 20000 });
 }
 
-// A plot is two stacked canvases (static layer, curves), each holding a
-// "bitmaprenderer" context (the worker's bitmaps, taken over without a copy):
-// a plot's pixels are read by drawing its layers, in order, onto one canvas.
+// A plot is a canvas holding a "bitmaprenderer" context (the worker's bitmaps,
+// taken over without a copy): its pixels are read by drawing it onto a 2D canvas
+// (every canvas of the plot's .ftc-layers, in order, should there be more).
 // Inline in each function: the page's CSP forbids eval.
 
 /// Count of non-white pixels of each plot under `sel`.

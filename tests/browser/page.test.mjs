@@ -2,6 +2,7 @@
 // Chromium: the page, its errors, its URL, its presets, the widgets and the docs page.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
+import fs from 'node:fs';
 import { serve, launch, open, framesAtLeast, inked, fingerprint } from './harness.mjs';
 
 let server, base, context;
@@ -154,6 +155,19 @@ test('downloads: CSV, scenario JSON and a PNG', async () => {
   await framesAtLeast(page, '.ftc', 1);
   const [csv] = await Promise.all([page.waitForEvent('download'), page.getByRole('button', { name: 'Download CSV' }).click()]);
   assert.equal(csv.suggestedFilename(), 'ftc-traces.csv');
+  // Built in the worker in chunks of 10,000 rows: every sample once, in order,
+  // across the chunks' seams (0–20 s at 1 ms: 20,001 rows, three chunks).
+  const lines = fs.readFileSync(await csv.path(), 'utf8').trimEnd().split('\n');
+  assert.equal(lines[0], 't,r1,r2,u1,u2,y,y_nominal,y_uncompensated,d_hat,g1u1,g2u2');
+  assert.equal(lines.length, 1 + 20001);
+  const rows = lines.slice(1).map((l) => l.split(',').map(Number));
+  rows.forEach((r, k) => {
+    assert.equal(r.length, 11, `row ${k}`);
+    assert.ok(r.every(Number.isFinite), `row ${k}`);
+    assert.ok(Math.abs(r[0] - k * 0.001) < 1e-12, `t at row ${k}`);
+  });
+  // y_nominal (no fault, so continuous) carries on across each seam.
+  for (const k of [9999, 10000, 19999]) assert.ok(Math.abs(rows[k + 1][6] - rows[k][6]) < 0.01, `y_nominal continuous at ${k}`);
   const [json] = await Promise.all([page.waitForEvent('download'), page.getByRole('button', { name: 'Download scenario JSON' }).click()]);
   assert.equal(json.suggestedFilename(), 'ftc-scenario.json');
   const [png] = await Promise.all([page.waitForEvent('download'), page.getByRole('button', { name: /Download Fig\. 4.*PNG/ }).click()]);
@@ -242,15 +256,20 @@ test('while an input moves the plots show a preview that says so, refined to the
   const metrics = () => page.$eval('.ftc-metrics', (e) => e.textContent);
   const n = Number(await page.$eval('.ftc', (e) => e.getAttribute('data-frames')));
   const p = Number(await page.$eval('.ftc', (e) => e.getAttribute('data-previews') || 0));
+  const before = await metrics();
   // An input event (typing, a drag), no change event: a preview first.
   await page.getByLabel('Fault time', { exact: true }).fill('7.3');
   await page.waitForFunction((k) => Number(document.querySelector('.ftc').getAttribute('data-previews') || 0) > k, p);
   const during = await page.$eval('.ftc', (e) => [e.classList.contains('ftc-preview'), e.getAttribute('data-busy')]);
   assert.deepEqual(during, [true, '1'], 'a preview is marked and the handle still owes the full run');
+  // Metrics read off 1 sample in k would miss u2's peak: the last full run's stay, marked.
+  assert.equal(await metrics(), before);
+  assert.match(await page.$eval('.ftc-metrics h2', (e) => getComputedStyle(e, '::after').content), /refining/);
   await framesAtLeast(page, '.ftc', n + 1);
   await page.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
   assert.equal(await page.$eval('.ftc', (e) => e.classList.contains('ftc-preview')), false);
   const refined = [await metrics(), await fingerprint(page, '.ftc')];
+  assert.notEqual(refined[0], before, 'the full run writes its own metrics');
   // The same scenario opened from a link, never previewed, gives the same metrics and pixels.
   const { page: p2 } = await open(context, base, '/app/#fault_time=7.3');
   await framesAtLeast(p2, '.ftc', 1);

@@ -58,3 +58,57 @@ check! {
         let _ = std::fs::remove_file(png);
     }
 }
+
+/// The page keeps Figures 2 and 3 when a field they do not depend on changes
+/// (`Figure::depends_on`). The claim is checked against the runs themselves:
+/// where it says "independent", the figures' traces do not move; where a G2
+/// mismatch lets u2 into d̂ (eq. 10), it says "depends" and they do move.
+fn estimator_traces(sets: &[(&str, &str)]) -> (ftc_playground::scenario::Scenario, Vec<Vec<f64>>) {
+    use ftc_playground::{design::Design, scenario::Scenario, simulate::simulate};
+    let mut sc = Scenario::default();
+    for (k, v) in sets {
+        sc.set(k, v).unwrap();
+    }
+    let o = simulate(&Design::build(&sc).unwrap()).unwrap();
+    let tr = o.traces;
+    (sc, vec![tr.d_hat_normal, tr.d_hat_broken, tr.g1u1])
+}
+
+check! {
+    fn figures_2_and_3_are_kept_only_where_their_traces_cannot_move() {
+        let figs = [Figure::EstimatorNormal, Figure::EstimatorBroken];
+        let bases: [&[(&str, &str)]; 3] = [
+            &[("t_end", "6"), ("dt", "0.002")],
+            &[("t_end", "6"), ("dt", "0.002"), ("plant_g1", "(s+3.5)/((s+1)(s+2.2))")],
+            &[("t_end", "6"), ("dt", "0.002"), ("u2_limit", "3")],
+        ];
+        let changes = [("q", "1/(0.2s+1)"), ("r2", "2*sin(t)+1"), ("u2_limit", "5")];
+        let mut kept = 0;
+        for base in bases {
+            let (sc, a) = estimator_traces(base);
+            for (field, value) in changes {
+                if figs.iter().any(|f| f.depends_on(field, &sc)) {
+                    continue;
+                }
+                let (_, b) = estimator_traces(&[base, &[(field, value)]].concat());
+                for (x, y) in a.iter().zip(&b) {
+                    let scale = x.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+                    let gap = x.iter().zip(y).fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+                    assert!(gap <= 1e-9 * scale, "{base:?} + {field}={value}: moved by {gap:e}");
+                }
+                kept += 1;
+            }
+        }
+        assert_eq!(kept, 9, "every change of u2 alone leaves the figures");
+        // A plant G2 other than the model's: u2 reaches d̂, the rule says so, and it moves.
+        let mismatch: &[(&str, &str)] = &[("t_end", "6"), ("dt", "0.002"), ("plant_g2", "(s+7)/((s+4)(s+5))")];
+        let (sc, a) = estimator_traces(mismatch);
+        assert!(figs.iter().all(|f| f.depends_on("q", &sc)));
+        let (_, b) = estimator_traces(&[mismatch, &[("q", "1/(0.2s+1)")]].concat());
+        let gap = a[1].iter().zip(&b[1]).fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+        assert!(gap > 1e-3, "{gap:e}");
+        // The fault time never reaches them; every figure over time depends on it.
+        assert!(figs.iter().all(|f| !f.depends_on("fault_time", &sc)));
+        assert!(Figure::Output.depends_on("fault_time", &sc) && Figure::Effort.depends_on("q", &sc));
+    }
+}
