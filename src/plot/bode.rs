@@ -68,8 +68,12 @@ pub(super) fn draw_bode<DB: DrawingBackend>(
             .y_label_area_size(px(56.0))
             .build_cartesian_2d((w0..w1).log_scale(), y0..y1)
             .map_err(draw_error)?;
+        // A label every 22 px or more: the phase panel is short, and plotters'
+        // default of ten labels would print them over each other.
+        let plot_h = chart.plotting_area().dim_in_pixel().1 as f64;
         let mut mesh = chart.configure_mesh();
-        mesh.y_desc(ylabel)
+        mesh.y_labels(((plot_h / (22.0 * scale)) as usize).clamp(2, 10))
+            .y_desc(ylabel)
             .label_style(font(11.0))
             .axis_desc_style(font(11.0))
             .max_light_lines(1)

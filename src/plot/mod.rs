@@ -46,8 +46,8 @@ impl Figure {
     /// Figures 2 and 3 have no fault time. Their estimate d̂ = (1+Q)(G1u1 +
     /// G2u2 − y) (eq. 10) sees u2 only through (G2 − G2_plant)u2, since y holds
     /// G2_plant u2: with the plant's G2 the model's, and the estimator fed the
-    /// u2 that plant 2 receives, what shapes u2 alone (q, r2, the limit, when
-    /// to compensate) cannot move them. The frequency view is of the model's
+    /// u2 that plant 2 receives, what shapes u2 alone (q, r2, the limit, the
+    /// detector that decides when to compensate) cannot move them. The frequency view is of the model's
     /// blocks and r1's frequency.
     pub fn depends_on(self, field: &str, sc: &Scenario) -> bool {
         match self {
@@ -403,10 +403,12 @@ pub fn draw_layer<DB: DrawingBackend>(
         legend.push((label, color, true));
     }
     draw_legend(chart.plotting_area(), &legend, scale)?;
-    if o.stride > 1 && !stale {
-        // A preview while an input moves: never a coarser result without saying so.
+    if o.stride > 1 {
+        // A preview while an input moves: never a coarser result without saying
+        // so, stale or not (a preview that an error then froze is not refined).
+        let note = if stale { "" } else { ", refining…" };
         area.draw_text(
-            &format!("preview: 1 sample in {}, refining…", o.stride),
+            &format!("preview: 1 sample in {}{note}", o.stride),
             &font(11.0).color(&RGBColor(110, 110, 110)),
             (px(70.0) as i32, px(26.0) as i32),
         )

@@ -33,7 +33,13 @@ pub(super) fn download_blob(blob: &web_sys::Blob, name: &str) {
         return;
     };
     download_url(&url, name);
-    let _ = web_sys::Url::revoke_object_url(&url);
+    // Revoked once the download has started: a large file may still be read.
+    let cb = Closure::once_into_js(move || {
+        let _ = web_sys::Url::revoke_object_url(&url);
+    });
+    if let Some(w) = web_sys::window() {
+        let _ = w.set_timeout_with_callback_and_timeout_and_arguments_0(cb.unchecked_ref(), 60_000);
+    }
 }
 
 pub(super) fn export(id: usize, what: &str) {

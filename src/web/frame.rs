@@ -278,6 +278,13 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
             .class_list()
             .toggle_with_force("ftc-preview", stride > 1.0)
             .ok();
+        // The metrics are a full run's: behind the plots from a preview on, until
+        // a full run answers (an error or a timeout in between keeps them behind).
+        if stride > 1.0 {
+            dom.root.class_list().add_1("ftc-metrics-behind").ok();
+        } else if st.simulated && !st.stale {
+            dom.root.class_list().remove_1("ftc-metrics-behind").ok();
+        }
         if stride > 1.0 {
             st.refine_owed = true;
             refine_after_rest(id, st.edits);
@@ -377,6 +384,7 @@ pub(super) fn on_worker_lost(why: &str) {
             // A live run lived in the worker: it is gone, and so are hover questions.
             super::clock::cancel(dom, st);
             st.hover = None;
+            dom.root.class_list().remove_1("ftc-preview").ok();
             let lost = st.in_flight.take().is_some();
             if lost && !why.is_empty() {
                 dom.status
@@ -400,6 +408,8 @@ pub(super) fn on_timeout(id: usize) {
         st.resimulate = true;
         st.in_flight = None;
         st.refine_owed = false;
+        // Not refining any more: the preview's note goes, the metrics stay behind.
+        dom.root.class_list().remove_1("ftc-preview").ok();
         if let Some(line) = &dom.goal {
             super::panel::goal_unchecked(dom, line, "the run took too long");
         }

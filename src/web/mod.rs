@@ -2,8 +2,8 @@
 //! playground handles on one page: the full playground (`mount_playground`)
 //! and embedded widgets (`mount_widget`). An edit sends the handle's texts to
 //! the engine's worker (`engine.rs`, `worker.rs`), which simulates and draws;
-//! the answer's bitmaps are copied onto the handle's canvases and its panel
-//! data written into the page. The main thread never simulates.
+//! each answer's bitmaps are taken over by the handle's canvases (no copy)
+//! and its panel data written into the page. The main thread never simulates.
 //!
 //! Text from users, attributes and the URL only ever reaches the page through
 //! `textContent` and input values, never as markup.
@@ -93,7 +93,7 @@ struct Dom {
     inputs: HashMap<&'static str, Element>,
     messages: HashMap<&'static str, Element>,
     slider: Option<HtmlInputElement>,
-    canvases: Vec<(Figure, PlotCanvases)>,
+    canvases: Vec<(Figure, PlotCanvas)>,
     status: Element,
     panel: Option<Element>,
     metrics: Option<Element>,
@@ -112,11 +112,11 @@ struct Dom {
 /// picture whole (its cached static layer with the curves drawn over it), one
 /// opaque bitmap that the canvas takes over without a copy.
 #[derive(Clone)]
-struct PlotCanvases {
+struct PlotCanvas {
     canvas: HtmlCanvasElement,
 }
 
-impl PlotCanvases {
+impl PlotCanvas {
     /// The plot as one PNG (a data URL).
     fn png(&self) -> Option<String> {
         self.canvas.to_data_url().ok()

@@ -315,6 +315,19 @@ pub(super) fn mount(
         ] {
             let b = text(&doc, "button", "", name);
             b.set_attribute("type", "button").ok();
+            if what == "csv" {
+                // The page's memory budget, said where it binds.
+                b.set_attribute(
+                    "title",
+                    &format!(
+                        "Every sample of the last run, built in chunks. The page simulates at most {} samples \
+                         (horizon / step + 1); ftc simulate on the command line goes to {}.",
+                        thousands(crate::scenario::PAGE_MAX_SAMPLES),
+                        thousands(crate::scenario::MAX_SAMPLES)
+                    ),
+                )
+                .ok();
+            }
             let what = what.to_string();
             listen(&b, "click", move |_| export(id, &what));
             append(&toolbar, &b);
@@ -346,7 +359,7 @@ pub(super) fn mount(
         let c = el(&doc, "canvas", "");
         c.set_attribute("aria-hidden", "true").ok();
         append(&layers, &c);
-        let plot = PlotCanvases {
+        let plot = PlotCanvas {
             canvas: c.unchecked_into(),
         };
         append(&fig_el, &layers);
@@ -514,4 +527,17 @@ pub fn set_widget_attribute(id: u32, attr: String, value: String) {
         st.last_field = Some(f.key);
         schedule(st, id, true);
     });
+}
+
+/// 500000 as "500,000".
+fn thousands(n: usize) -> String {
+    let digits = n.to_string();
+    let mut out = String::new();
+    for (i, c) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
 }

@@ -58,6 +58,9 @@ struct Handle {
     frequency_key: String,
     /// The live run, with its window in seconds.
     live: Option<(crate::simulate::Live, f64)>,
+    /// Whether the last texts had an error: a redraw without a run (a resize)
+    /// keeps the plots marked stale.
+    stale: bool,
 }
 
 impl Layers {
@@ -297,8 +300,9 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
     let payload = HANDLES.with(|h| {
         let mut h = h.borrow_mut();
         let st = h.entry(handle).or_default();
-        let mut stale = false;
+        let mut stale = st.stale;
         let payload = if resimulate || st.last.is_none() {
+            stale = false;
             match scenario_from(&texts).and_then(|sc| {
                 let mut errs = sc.check_numbers();
                 if !errs.iter().any(|e| e.field == "dt" || e.field == "t_end") {
@@ -364,6 +368,7 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
         } else {
             None
         };
+        st.stale = stale;
         let simulated = now();
         // While live, the live frames own the plots.
         let bitmaps = match (&st.last, &st.live) {
@@ -466,7 +471,7 @@ pub(super) fn draw(
             continue;
         }
         let key = format!(
-            "{}|{w}x{h}|{stale}|{live:?}|{}",
+            "{}|{w}x{h}|{dpr}|{stale}|{live:?}|{}",
             fig.key(),
             fields.join("\u{1f}")
         );
@@ -492,6 +497,9 @@ pub(super) fn draw(
         st.canvases[i] = Some((axes.clone(), picture.clone()));
         let skey = format!("{}|{w}x{h}|{dpr}", plot::static_key(fig, out, sc));
         if st.statics[i] != skey || st.static_images[i].is_none() {
+            if let Some(old) = st.static_images[i].take() {
+                old.close();
+            }
             let drew = OffscreenBackend::opaque(&axes).is_some_and(|b| {
                 plot::draw_layer(&b.into_drawing_area(), fig, out, sc, dpr, stale, Layer::Static)
                     .is_ok()

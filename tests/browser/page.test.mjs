@@ -260,14 +260,15 @@ test('while an input moves the plots show a preview that says so, refined to the
   // An input event (typing, a drag), no change event: a preview first.
   await page.getByLabel('Fault time', { exact: true }).fill('7.3');
   await page.waitForFunction((k) => Number(document.querySelector('.ftc').getAttribute('data-previews') || 0) > k, p);
-  const during = await page.$eval('.ftc', (e) => [e.classList.contains('ftc-preview'), e.getAttribute('data-busy')]);
-  assert.deepEqual(during, [true, '1'], 'a preview is marked and the handle still owes the full run');
-  // Metrics read off 1 sample in k would miss u2's peak: the last full run's stay, marked.
-  assert.equal(await metrics(), before);
-  assert.match(await page.$eval('.ftc-metrics h2', (e) => getComputedStyle(e, '::after').content), /refining/);
+  // One read (the full run follows 150 ms after the preview): metrics read off 1
+  // sample in k would miss u2's peak, so the last full run's stay, marked.
+  const during = await page.$eval('.ftc', (e) => [e.classList.contains('ftc-preview'), e.getAttribute('data-busy'),
+    e.querySelector('.ftc-metrics').textContent, getComputedStyle(e.querySelector('.ftc-metrics h2'), '::after').content]);
+  assert.deepEqual(during.slice(0, 3), [true, '1', before], 'a preview is marked, the handle still owes the full run, the metrics wait for it');
+  assert.match(during[3], /last full run's; refining/);
   await framesAtLeast(page, '.ftc', n + 1);
   await page.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
-  assert.equal(await page.$eval('.ftc', (e) => e.classList.contains('ftc-preview')), false);
+  assert.deepEqual(await page.$eval('.ftc', (e) => [e.classList.contains('ftc-preview'), e.classList.contains('ftc-metrics-behind')]), [false, false]);
   const refined = [await metrics(), await fingerprint(page, '.ftc')];
   assert.notEqual(refined[0], before, 'the full run writes its own metrics');
   // The same scenario opened from a link, never previewed, gives the same metrics and pixels.

@@ -77,12 +77,21 @@ fn estimator_traces(sets: &[(&str, &str)]) -> (ftc_playground::scenario::Scenari
 check! {
     fn figures_2_and_3_are_kept_only_where_their_traces_cannot_move() {
         let figs = [Figure::EstimatorNormal, Figure::EstimatorBroken];
-        let bases: [&[(&str, &str)]; 3] = [
+        let bases: [&[(&str, &str)]; 5] = [
             &[("t_end", "6"), ("dt", "0.002")],
-            &[("t_end", "6"), ("dt", "0.002"), ("plant_g1", "(s+3.5)/((s+1)(s+2.2))")],
+            &[("t_end", "6"), ("dt", "0.002"), ("plant_g1", "(s+3.5)/((s+1)(s+2.2))"), ("Q", "0.5/(s+2)")],
             &[("t_end", "6"), ("dt", "0.002"), ("u2_limit", "3")],
+            // A detector deciding when to compensate, and a noisy sensor.
+            &[("t_end", "6"), ("dt", "0.002"), ("detect_threshold", "0.05"), ("compensate", "on-detection"), ("noise_rms", "0.01")],
+            &[("t_end", "6"), ("dt", "0.002"), ("fault_mode", "stuck")],
         ];
-        let changes = [("q", "1/(0.2s+1)"), ("r2", "2*sin(t)+1"), ("u2_limit", "5")];
+        let changes = [
+            ("q", "1/(0.2s+1)"),
+            ("r2", "2*sin(t)+1"),
+            ("u2_limit", "5"),
+            ("detect_dwell", "0.2"),
+            ("compensate", "always"),
+        ];
         let mut kept = 0;
         for base in bases {
             let (sc, a) = estimator_traces(base);
@@ -99,7 +108,7 @@ check! {
                 kept += 1;
             }
         }
-        assert_eq!(kept, 9, "every change of u2 alone leaves the figures");
+        assert_eq!(kept, 25, "every change of u2 alone leaves the figures");
         // A plant G2 other than the model's: u2 reaches d̂, the rule says so, and it moves.
         let mismatch: &[(&str, &str)] = &[("t_end", "6"), ("dt", "0.002"), ("plant_g2", "(s+7)/((s+4)(s+5))")];
         let (sc, a) = estimator_traces(mismatch);
