@@ -303,6 +303,8 @@ pub fn draw_layer<DB: DrawingBackend>(
     let mut chart = ChartBuilder::on(area)
         .caption(fig.title(), caption)
         .margin(px(8.0))
+        // The last time label is centred on the axis's end: room for its half.
+        .margin_right(px(18.0))
         .x_label_area_size(px(34.0))
         .y_label_area_size(px(56.0))
         .build_cartesian_2d(t0..t_end, y0..y1)
