@@ -453,9 +453,15 @@ fn draw_legend<
     let line = px(20.0);
     let pad = px(6.0);
     let row = h + px(3.0);
-    let box_w = pad * 3 + line + w;
-    let box_h = pad * 2 + row * items.len() as i32;
-    let (aw, _) = area.dim_in_pixel();
+    // As many rows as the plot's height holds, then another column (a short
+    // panel, such as a compact widget's frequency view, would overflow).
+    let (aw, ah) = area.dim_in_pixel();
+    let fit = ((ah as i32 - 2 * pad - px(12.0)) / row.max(1)).max(1) as usize;
+    let columns = items.len().div_ceil(fit).max(1);
+    let rows = items.len().div_ceil(columns).max(1);
+    let column_w = line + pad + w + pad;
+    let box_w = pad + column_w * columns as i32;
+    let box_h = pad * 2 + row * rows as i32;
     let (x0, y0) = (aw as i32 - box_w - px(6.0), px(6.0));
     let canvas = area.strip_coord_spec();
     canvas
@@ -471,8 +477,8 @@ fn draw_legend<
         ))
         .map_err(draw_error)?;
     for (i, (label, color, dashed)) in items.iter().enumerate() {
-        let y = y0 + pad + row * i as i32 + h / 2;
-        let xl = x0 + pad;
+        let y = y0 + pad + row * (i % rows) as i32 + h / 2;
+        let xl = x0 + pad + column_w * (i / rows) as i32;
         let stroke = color.stroke_width(px(2.0).max(1) as u32);
         if *dashed {
             let seg = line / 3;
