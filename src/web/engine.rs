@@ -86,7 +86,9 @@ pub(super) fn post(msg: &js_sys::Object) -> Option<u32> {
 }
 
 /// Queues the watchdog for request `seq` of handle `id`: its 2 s start when
-/// the worker starts on it, after the requests before it are answered.
+/// the worker starts on it, after the requests before it are answered. Only a
+/// run is abandoned past its budget (the handle's `still_waiting`); a CSV file,
+/// bounded by the page's sample budget, holds the queue until it is done.
 pub(super) fn watch(id: usize, seq: u32) {
     let first = QUEUE.with(|q| {
         let mut q = q.borrow_mut();
@@ -128,10 +130,13 @@ fn answered(data: &JsValue) {
     let (Some(h), Some(seq)) = (get("handle"), get("seq")) else {
         return;
     };
+    // Only the answer to the running request starts the next one's budget: any
+    // other reply (a live frame) must not restart the running one's.
     let next = QUEUE.with(|q| {
         let mut q = q.borrow_mut();
+        let was_head = q.front() == Some(&(h as usize, seq as u32));
         q.retain(|&(i, s)| !(i == h as usize && s == seq as u32));
-        q.front().copied()
+        was_head.then(|| q.front().copied()).flatten()
     });
     if let Some((id, seq)) = next {
         arm(id, seq);

@@ -50,6 +50,11 @@ pub(super) fn export(id: usize, what: &str) {
                 let _ = js_sys::Reflect::set(&msg, &"kind".into(), &"csv".into());
                 let _ = js_sys::Reflect::set(&msg, &"handle".into(), &(id as u32).into());
                 st.csv_wanted = engine::post(&msg);
+                // Queued with the runs: a run asked for while the worker builds a
+                // long file starts its budget when the file is done, not before.
+                if let Some(seq) = st.csv_wanted {
+                    engine::watch(id, seq);
+                }
             }
         }
         "python" | "matlab" => {

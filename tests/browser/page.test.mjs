@@ -175,6 +175,44 @@ test('downloads: CSV, scenario JSON and a PNG', async () => {
   await page.close();
 });
 
+test('an edit queued behind long CSV files is not blamed for their time', async () => {
+  // 499,501 samples: each file is about 100 MB, built in the worker in chunks.
+  const { page, problems } = await open(context, base, '/app/#t_end=99.9&dt=0.0002');
+  await framesAtLeast(page, '.ftc', 1);
+  const idle = () => page.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0', null, { timeout: 60000 });
+  await idle();
+  const csv = page.getByRole('button', { name: 'Download CSV' });
+  // The worker's own time for one file, read inside the worker.
+  const worker = page.workers()[0];
+  await worker.evaluate(() => {
+    const handle = self.onmessage; const post = self.postMessage.bind(self);
+    self.onmessage = (e) => { if (e.data.kind === 'csv') self.__csvStart = performance.now(); handle(e); };
+    self.postMessage = (m, t) => { if (m && m.kind === 'csv') self.__csvMs = performance.now() - self.__csvStart; return post(m, t); };
+  });
+  await Promise.all([page.waitForEvent('download', { timeout: 60000 }), csv.click()]);
+  const one = await worker.evaluate(() => self.__csvMs);
+  // Enough files that the worker is busy past the 2 s budget before it reaches the run.
+  const files = Math.min(12, Math.ceil(2500 / Math.max(one, 50)) + 1);
+  const before = await page.$eval('.ftc-metrics', (e) => e.textContent);
+  const t0 = Date.now();
+  // The clicks and the edit in one task: the run is posted right behind the files.
+  await page.evaluate((n) => {
+    const button = [...document.querySelectorAll('.ftc-toolbar button')].find((b) => b.textContent === 'Download CSV');
+    for (let i = 0; i < n; i++) button.click();
+    const q = document.querySelector('.ftc-field[data-field=q] input');
+    q.value = '1/(0.05s+1)';
+    q.dispatchEvent(new Event('input', { bubbles: true }));
+    q.dispatchEvent(new Event('change', { bubbles: true }));
+  }, files);
+  await idle();
+  const waited = Date.now() - t0;
+  const said = (await page.textContent('.ftc-status')) + (await page.locator('.ftc-field[data-field=q] .ftc-msg').textContent());
+  assert.doesNotMatch(said, /too long/, `queued behind ${files} files (${waited} ms; one took ${one} ms)`);
+  assert.notEqual(await page.$eval('.ftc-metrics', (e) => e.textContent), before, 'the edit ran');
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
 test('two widgets on one page are independent; a bad attribute shows its message', async () => {
   const { page, problems } = await open(context, base, '/site/two-widgets.html');
   await framesAtLeast(page, '#a', 1);
