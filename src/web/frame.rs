@@ -126,6 +126,15 @@ pub(super) fn parent_width(canvas: &HtmlCanvasElement) -> f64 {
         .max(200) as f64
 }
 
+/// A plot's height in CSS px (widget.css gives `.ftc-layers` the same).
+fn plot_css_height(dom: &Dom) -> f64 {
+    if dom.opts.compact {
+        200.0
+    } else {
+        260.0
+    }
+}
+
 /// The device-pixel size a canvas is drawn at: its container's width (as the
 /// resize observer last saw it), a fixed height.
 pub(super) fn canvas_size(dom: &Dom, st: &State, i: usize, dpr: f64) -> (u32, u32) {
@@ -133,7 +142,7 @@ pub(super) fn canvas_size(dom: &Dom, st: &State, i: usize, dpr: f64) -> (u32, u3
         Some(&w) => w,
         None => parent_width(&dom.canvases[i].1.canvas),
     };
-    let css_h = if dom.opts.compact { 200.0 } else { 260.0 };
+    let css_h = plot_css_height(dom);
     (
         (parent_w * dpr).round() as u32,
         (css_h * dpr).round() as u32,
@@ -196,6 +205,9 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
         }
         let start = perf_now();
         let sent_at = st.in_flight.take().map(|(_, t)| t).unwrap_or(start);
+        // A preview (every k-th sample) answers for the plots; the panel below
+        // them (metrics, block table, pole-zero maps) waits for the full run.
+        let preview = get(data, "stride").as_f64().unwrap_or(1.0) > 1.0;
         if let Some(p) = get(data, "payload").as_string() {
             // Messages and warnings are rewritten only when they change: a drag of
             // the fault time changes the plots and metrics, not the notes.
@@ -215,14 +227,11 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
                 clear_messages(dom);
                 st.notes_key = notes_key;
             }
-            match Ok::<Payload, ()>(payload) {
-                Ok(Payload::Ok(panel)) => {
+            match payload {
+                Payload::Ok(panel) => {
                     st.stale = false;
                     st.simulated = true;
                     st.good_texts = st.sent_map.clone();
-                    // A preview answers for the plots; the panel below them (metrics,
-                    // block table, pole-zero maps) waits for the full run.
-                    let preview = get(data, "stride").as_f64().unwrap_or(1.0) > 1.0;
                     show_design(dom, st, &panel, rewrite, preview);
                     if !preview {
                         super::pzmap::refresh(dom, st);
@@ -231,7 +240,7 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
                         super::panel::show_goal(dom, line, g);
                     }
                 }
-                Ok(Payload::Errors(errs)) => {
+                Payload::Errors(errs) => {
                     st.stale = true;
                     if let Some(line) = &dom.goal {
                         super::panel::goal_unchecked(dom, line, "the inputs have an error");
@@ -240,7 +249,6 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
                         show_errors(dom, st, &errs);
                     }
                 }
-                Err(()) => {}
             }
         }
         // While live, the live frames own the plots.
@@ -272,24 +280,22 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
                 .ok();
         }
         // A preview is followed by the full run once the input rests; only full
-        // answers count as frames (tests and benchmarks wait on them).
-        let stride = get(data, "stride").as_f64().unwrap_or(1.0);
+        // answers count as frames (tests and benchmarks wait on them). The
+        // metrics are a full run's: behind the plots from a preview on, until a
+        // full run answers (an error or a timeout in between keeps them behind).
         dom.root
             .class_list()
-            .toggle_with_force("ftc-preview", stride > 1.0)
+            .toggle_with_force("ftc-preview", preview)
             .ok();
-        // The metrics are a full run's: behind the plots from a preview on, until
-        // a full run answers (an error or a timeout in between keeps them behind).
-        if stride > 1.0 {
+        if preview {
             dom.root.class_list().add_1("ftc-metrics-behind").ok();
-        } else if st.simulated && !st.stale {
-            dom.root.class_list().remove_1("ftc-metrics-behind").ok();
-        }
-        if stride > 1.0 {
             st.refine_owed = true;
             refine_after_rest(id, st.edits);
             count(dom, "data-previews");
         } else {
+            if st.simulated && !st.stale {
+                dom.root.class_list().remove_1("ftc-metrics-behind").ok();
+            }
             st.refine_owed = false;
             count_frame(dom);
         }
@@ -354,7 +360,7 @@ pub(super) fn blit(dom: &Dom, canvas: &HtmlCanvasElement, bitmap: &web_sys::Imag
         canvas.set_height(h);
         let style = canvas.style();
         let _ = style.set_property("width", &format!("{}px", (w as f64 / dpr).round()));
-        let css_h = if dom.opts.compact { 200.0 } else { 260.0 };
+        let css_h = plot_css_height(dom);
         let _ = style.set_property("height", &format!("{css_h}px"));
     }
     let Ok(Some(ctx)) = canvas.get_context("bitmaprenderer") else {

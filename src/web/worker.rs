@@ -67,7 +67,7 @@ impl Layers {
     /// Nothing is known to be on the page's canvases: everything is drawn again.
     fn forget(&mut self) {
         self.drawn.iter_mut().for_each(|d| d.0.clear());
-        self.statics.iter_mut().for_each(String::clear);
+        self.statics.iter_mut().for_each(drop_static);
     }
 }
 
@@ -78,14 +78,20 @@ pub(super) struct Layers {
     /// drawn, and the picture sent (the static layer, the curves drawn over it;
     /// opaque, so the transfer and the page's compositing are cheap).
     canvases: Vec<Option<(OffscreenCanvas, OffscreenCanvas)>>,
-    /// Each plot's static layer as last drawn: an immutable bitmap, which a
-    /// picture starts from without a snapshot of a canvas.
-    static_images: Vec<Option<web_sys::ImageBitmap>>,
     /// What each plot's curves last showed, and at which stride; an unchanged
     /// key is not redrawn.
     drawn: Vec<(String, usize)>,
-    /// What each plot's static layer last showed: sent again only when it changes.
-    statics: Vec<String>,
+    /// Each plot's static layer as last drawn, with its key: an immutable
+    /// bitmap, which a picture starts from without a snapshot of a canvas,
+    /// drawn again only when the key changes.
+    statics: Vec<Option<(String, web_sys::ImageBitmap)>>,
+}
+
+/// Forgets a plot's static layer and frees its bitmap.
+fn drop_static(slot: &mut Option<(String, web_sys::ImageBitmap)>) {
+    if let Some((_, image)) = slot.take() {
+        image.close();
+    }
 }
 
 /// The fields the design panel's block table shows.
@@ -395,13 +401,8 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
             &serde_json::to_string(&p).unwrap_or_default().into(),
         );
     }
-    let list = js_sys::Array::new();
     let transfer = js_sys::Array::new();
-    for (i, b) in bitmaps {
-        list.push(&js_sys::Array::of2(&(i as u32).into(), &b));
-        transfer.push(&b);
-    }
-    set(&o, "bitmaps", &list);
+    set(&o, "bitmaps", &bitmap_list(bitmaps, &transfer));
     set(&o, "stride", &(stride as u32).into());
     set(&o, "work_ms", &(now() - start).into());
     set(&o, "simulate_ms", &(simulated - start).into());
@@ -449,9 +450,8 @@ pub(super) fn draw(
     live: Option<f64>,
 ) -> Vec<(usize, JsValue)> {
     st.canvases.resize(plots.len(), None);
-    st.static_images.resize(plots.len(), None);
     st.drawn.resize(plots.len(), (String::new(), 1));
-    st.statics.resize(plots.len(), String::new());
+    st.statics.resize(plots.len(), None);
     let mut bitmaps = Vec::new();
     for (i, &(fig, w, h)) in plots.iter().enumerate() {
         if w == 0 || h == 0 {
@@ -496,19 +496,18 @@ pub(super) fn draw(
         }
         st.canvases[i] = Some((axes.clone(), picture.clone()));
         let skey = format!("{}|{w}x{h}|{dpr}", plot::static_key(fig, out, sc));
-        if st.statics[i] != skey || st.static_images[i].is_none() {
-            if let Some(old) = st.static_images[i].take() {
-                old.close();
-            }
+        if st.statics[i].as_ref().is_none_or(|(k, _)| *k != skey) {
+            drop_static(&mut st.statics[i]);
             let drew = OffscreenBackend::opaque(&axes).is_some_and(|b| {
                 plot::draw_layer(&b.into_drawing_area(), fig, out, sc, dpr, stale, Layer::Static)
                     .is_ok()
             });
-            st.static_images[i] = drew
+            st.statics[i] = drew
                 .then(|| axes.transfer_to_image_bitmap().ok())
-                .flatten();
+                .flatten()
+                .map(|image| (skey, image));
         }
-        let drew = st.static_images[i].as_ref().is_some_and(|image| {
+        let drew = st.statics[i].as_ref().is_some_and(|(_, image)| {
             OffscreenBackend::opaque(&picture).is_some_and(|b| {
                 b.copy_from(image)
                     && plot::draw_layer(&b.into_drawing_area(), fig, out, sc, dpr, stale, Layer::Curves)
@@ -519,16 +518,26 @@ pub(super) fn draw(
             Ok(b) if drew => {
                 bitmaps.push((i, b.into()));
                 st.drawn[i] = (key, stride);
-                st.statics[i] = skey;
             }
             // Drawn again next time, both layers.
             _ => {
                 st.drawn[i].0.clear();
-                st.statics[i].clear();
+                drop_static(&mut st.statics[i]);
             }
         }
     }
     bitmaps
+}
+
+/// An answer's `[[plot index, bitmap]]`, each bitmap also put in `transfer`
+/// (moved to the page, not copied).
+fn bitmap_list(bitmaps: Vec<(usize, JsValue)>, transfer: &js_sys::Array) -> js_sys::Array {
+    let list = js_sys::Array::new();
+    for (i, b) in bitmaps {
+        list.push(&js_sys::Array::of2(&(i as u32).into(), &b));
+        transfer.push(&b);
+    }
+    list
 }
 
 /// Applies a live message's actions (`[["break", t], ["repair", t]]`);
@@ -617,12 +626,7 @@ fn live(handle: u32, seq: JsValue, msg: &JsValue) {
                     &marks,
                     Some(l.now()),
                 );
-                let list = js_sys::Array::new();
-                for (i, b) in bitmaps {
-                    list.push(&js_sys::Array::of2(&(i as u32).into(), &b));
-                    transfer.push(&b);
-                }
-                set(&o, "bitmaps", &list);
+                set(&o, "bitmaps", &bitmap_list(bitmaps, &transfer));
                 set(&o, "now", &l.now().into());
                 if let Some(f) = l.fault_time {
                     set(&o, "fault_time", &f.into());

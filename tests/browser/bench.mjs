@@ -6,15 +6,11 @@
 // - the worker's time per request and the page's own main-thread time (data-* figures).
 // Edits: the fault time (40 values), q(s) (30), G1(s) (20), on the paper's example,
 // at 1400 × 1000, as ../shared/bench/edit_cost.mjs does.
-import { serve, launch, open, framesAtLeast } from './harness.mjs';
+import { serve, launch, framesAtLeast, openForEdits, EDITS } from './harness.mjs';
 
 const { server, base } = await serve();
 const context = await launch();
-const { page } = await open(context, base, '/app/');
-await page.setViewportSize({ width: 1400, height: 1000 });
-await framesAtLeast(page, '.ftc', 1);
-await page.waitForTimeout(1500);
-const cdp = await context.newCDPSession(page);
+const { page, cdp } = await openForEdits(context, base);
 await cdp.send('Performance.enable');
 const busy = async () => 1000 * (await cdp.send('Performance.getMetrics')).metrics.find((x) => x.name === 'TaskDuration').value;
 const frames = () => page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(() => r()))));
@@ -74,9 +70,10 @@ async function measure(label, values, locator) {
 }
 
 console.log(JSON.stringify({ probe_cost_ms: +probe.toFixed(2) }));
-await measure('fault time', Array.from({ length: 40 }, (_, i) => String((2 + i * 0.4).toFixed(2))), page.getByLabel('Fault time', { exact: true }));
-await measure('q(s)', Array.from({ length: 30 }, (_, i) => `1/(${(0.005 + i * 0.002).toFixed(3)}s+1)`), page.getByLabel('q(s)', { exact: true }));
-await measure('G1(s)', Array.from({ length: 20 }, (_, i) => `(s+${(3 + i * 0.1).toFixed(1)})/((s+1)(s+2))`), page.getByLabel('G1(s)', { exact: true }));
+for (const [key, n] of [['fault', 40], ['q', 30], ['g1', 20]]) {
+  const e = EDITS[key];
+  await measure(e.name, Array.from({ length: n }, (_, i) => e.value(i)), page.getByLabel(e.label, { exact: true }));
+}
 
 // The floor: the same insertion into a bare text input added to the same page
 // (no listener of ours): what typing costs Chromium on this page and machine.

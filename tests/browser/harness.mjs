@@ -50,6 +50,24 @@ export async function open(context, base, url) {
   return { page, problems };
 }
 
+/// The edits the benchmark and the trace make (../shared/bench/edit_cost.mjs's):
+/// for each field, its label and its i-th value.
+export const EDITS = {
+  fault: { name: 'fault time', label: 'Fault time', value: (i) => String((2 + i * 0.4).toFixed(2)) },
+  q: { name: 'q(s)', label: 'q(s)', value: (i) => `1/(${(0.005 + i * 0.002).toFixed(3)}s+1)` },
+  g1: { name: 'G1(s)', label: 'G1(s)', value: (i) => `(s+${(3 + i * 0.1).toFixed(1)})/((s+1)(s+2))` },
+};
+
+/// The full page at 1400 × 1000, drawn once and left to settle: where the
+/// benchmark and the trace measure edits. Returns the page and a CDP session.
+export async function openForEdits(context, base) {
+  const { page } = await open(context, base, '/app/');
+  await page.setViewportSize({ width: 1400, height: 1000 });
+  await framesAtLeast(page, '.ftc', 1);
+  await page.waitForTimeout(1500);
+  return { page, cdp: await context.newCDPSession(page) };
+}
+
 /// Waits until the handle `sel` has drawn `frames` frames.
 export async function framesAtLeast(page, sel, frames) {
   await page.waitForFunction(([s, n]) => {

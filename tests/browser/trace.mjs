@@ -2,19 +2,14 @@
 // devtools.timeline) of N edits of one field, summed by event name on the
 // renderer's main thread (self time of top-level tasks' children).
 // Usage: node trace.mjs [fault|q|g1] [edits]
-import { serve, launch, open, framesAtLeast } from './harness.mjs';
+import { serve, launch, openForEdits, EDITS } from './harness.mjs';
 
 const which = process.argv[2] || 'fault';
 const n = Number(process.argv[3] || 20);
 const { server, base } = await serve();
 const context = await launch();
-const { page } = await open(context, base, '/app/');
-await page.setViewportSize({ width: 1400, height: 1000 });
-await framesAtLeast(page, '.ftc', 1);
-await page.waitForTimeout(1500);
-const cdp = await context.newCDPSession(page);
-const label = { fault: 'Fault time', q: 'q(s)', g1: 'G1(s)' }[which];
-const value = (i) => which === 'fault' ? String((2 + i * 0.4).toFixed(2)) : which === 'q' ? `1/(${(0.005 + i * 0.002).toFixed(3)}s+1)` : `(s+${(3 + i * 0.1).toFixed(1)})/((s+1)(s+2))`;
+const { page, cdp } = await openForEdits(context, base);
+const { label, value } = EDITS[which];
 const loc = page.getByLabel(label, { exact: true });
 const frames = () => page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(() => r()))));
 const events = [];
