@@ -252,19 +252,26 @@ impl Scenario {
             .map_or(1, |tn| (tn / self.dt).round().max(1.0) as usize)
     }
 
-    /// Number of samples on the grid 0, dt, 2dt, … ≤ t_end.
+    /// Number of samples on the grid 0, dt, 2dt, … ≤ t_end, in f64: a count
+    /// past usize (4e9 on wasm32) must not saturate and then wrap to 0.
+    fn samples_f64(&self) -> f64 {
+        ((self.t_end / self.dt) * (1.0 + 4.0 * f64::EPSILON)).floor() + 1.0
+    }
+
+    /// Number of samples on the grid 0, dt, 2dt, … ≤ t_end (saturating: the
+    /// budgets are checked in f64 before any run).
     pub fn samples(&self) -> usize {
-        ((self.t_end / self.dt) * (1.0 + 4.0 * f64::EPSILON)).floor() as usize + 1
+        (self.samples_f64() as usize).max(1)
     }
 
     /// The page's memory budget, on the field that sets it.
     pub fn check_page_budget(&self) -> Result<()> {
-        let n = self.samples();
-        if n > PAGE_MAX_SAMPLES {
+        let n = self.samples_f64();
+        if n > PAGE_MAX_SAMPLES as f64 {
             return Err(Error::new(
                 ErrorKind::Limit,
                 format!(
-                    "{n} samples requested; the page simulates at most {PAGE_MAX_SAMPLES}: make the step at least {} s \
+                    "{n:.0} samples requested; the page simulates at most {PAGE_MAX_SAMPLES}: make the step at least {} s \
                      or the horizon shorter (ftc simulate on the command line goes to {MAX_SAMPLES})",
                     crate::tf::fmt_num(round_up(self.t_end / (PAGE_MAX_SAMPLES - 1) as f64))
                 ),

@@ -311,8 +311,15 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
             stale = false;
             match scenario_from(&texts).and_then(|sc| {
                 let mut errs = sc.check_numbers();
-                if !errs.iter().any(|e| e.field == "dt" || e.field == "t_end") {
-                    errs.extend(sc.check_page_budget().err());
+                // With a valid horizon and step, the page's budget is the tighter
+                // sample limit: its message, and the step it suggests, replace the
+                // command line's (whose step would still be too many for the page).
+                let valid = |f: f64| f.is_finite() && f > 0.0;
+                if valid(sc.t_end) && valid(sc.dt) {
+                    if let Err(page) = sc.check_page_budget() {
+                        errs.retain(|e| e.field != "dt");
+                        errs.push(page);
+                    }
                 }
                 if !errs.is_empty() {
                     return Err(errs);

@@ -496,6 +496,9 @@ test("issue 10's links: each answers at once, says what is wrong on its field, a
     ['#g1=1/(s%5E4%2B1)', 'g1', /unstable/, ['G1(s)', '(s+3)/((s+1)(s+2))']],
     ['#r1=step(t-5e6)', null, null, ['r2(t)', 'cos(t)']],
     ['#t_end=4.999999&dt=0.000001', 'dt', /at most 500000/, ['Sample step', '0.001']],
+    // Past the command line's limit too: the page's (tighter) budget speaks, and
+    // its suggested step fits it (10^9 / 2100 s is 476,191 samples).
+    ['#t_end=1e9', 'dt', /the page simulates at most 500000: make the step at least 2100 s/, ['Horizon', '20']],
     ['#g1=(((s%5E40)%5E40)%5E40)', 'g1', /degree/, ['G1(s)', '(s+3)/((s+1)(s+2))']],
     // Slow on purpose, and legitimately: 500,000 samples of a loop with two
     // degree-40 plants (about 90 states) take many seconds; the watchdog stops

@@ -177,3 +177,20 @@ check! {
         assert!(marked > 500, "{marked}");
     }
 }
+
+check! {
+    fn the_page_budget_counts_past_usize_on_every_target() {
+        // 10^12 + 1 samples: past a wasm32 usize, where a saturating cast plus
+        // one wrapped to 0 and let the page's budget pass.
+        let mut sc = ftc_playground::scenario::Scenario::default();
+        sc.t_end = 1e9;
+        let e = sc.check_page_budget().unwrap_err();
+        assert_eq!(e.field, "dt");
+        assert!(e.message.starts_with("1000000000001 samples requested; the page simulates at most 500000"), "{}", e.message);
+        // The step it suggests fits the budget.
+        assert!(e.message.contains("at least 2100 s"), "{}", e.message);
+        sc.dt = 2100.0;
+        assert!(sc.check_page_budget().is_ok());
+        assert_eq!(sc.samples(), 476_191);
+    }
+}
