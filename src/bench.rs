@@ -30,7 +30,7 @@ pub fn run_with(sc: &Scenario, reps: usize, now_ms: impl Fn() -> f64) -> Result<
         once(sc)?;
         times.push(now_ms() - t0);
     }
-    times.sort_by(f64::total_cmp);
+    crate::sort::sort_by(&mut times, f64::total_cmp);
     let median = times
         .get(times.len() / 2)
         .copied()

@@ -62,8 +62,10 @@ fn factors(roots: &[C64]) -> Vec<String> {
             upper.push(*r);
         }
     }
-    real.sort_by(|a, b| b.total_cmp(a));
-    upper.sort_by(|a, b| b.re.total_cmp(&a.re).then(a.im.total_cmp(&b.im)));
+    crate::sort::sort_by(&mut real, |a, b| b.total_cmp(a));
+    crate::sort::sort_by(&mut upper, |a, b| {
+        b.re.total_cmp(&a.re).then(a.im.total_cmp(&b.im))
+    });
     let mut texts: Vec<String> = real.iter().map(|&r| linear(r)).collect();
     texts.extend(upper.iter().map(|&r| quadratic(r)));
     // Equal texts are one factor with a power.

@@ -62,7 +62,7 @@ pub fn grid(blocks: &[&Tf], extra: &[f64]) -> Vec<f64> {
         .filter(|m| m.is_finite() && *m > 0.0)
         .chain(extra.iter().copied().filter(|w| w.is_finite() && *w > 0.0))
         .collect();
-    corners.sort_by(f64::total_cmp);
+    crate::sort::sort_by(&mut corners, f64::total_cmp);
     let (lo, hi) = match (corners.first(), corners.last()) {
         (Some(&a), Some(&b)) => (a / 10.0, b * 10.0),
         _ => (0.01, 100.0),
@@ -100,7 +100,7 @@ pub fn grid(blocks: &[&Tf], extra: &[f64]) -> Vec<f64> {
     }
     let (wlo, whi) = (10f64.powf(lo), 10f64.powf(hi));
     w.retain(|v| v.is_finite() && *v >= wlo && *v <= whi);
-    w.sort_by(f64::total_cmp);
+    crate::sort::sort_by(&mut w, f64::total_cmp);
     w.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs());
     w
 }

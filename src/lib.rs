@@ -25,6 +25,7 @@ pub mod roots;
 pub mod scenario;
 pub mod signal;
 pub mod simulate;
+pub mod sort;
 pub mod ss;
 pub mod tf;
 #[cfg(target_arch = "wasm32")]

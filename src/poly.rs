@@ -211,7 +211,7 @@ impl Poly {
 }
 
 pub fn sort_roots(r: &mut [C64]) {
-    r.sort_by(|a, b| a.re.total_cmp(&b.re).then(b.im.total_cmp(&a.im)));
+    crate::sort::sort_by(r, |a, b| a.re.total_cmp(&b.re).then(b.im.total_cmp(&a.im)));
 }
 
 /// Balancing by powers of two (Parlett and Reinsch) so the eigenvalues of a

@@ -338,7 +338,9 @@ fn settle(asc: &[f64], z: Vec<C64>, tol: f64) -> Vec<C64> {
                     break;
                 }
             }
-            ring.sort_by(|&a, &b| (z[a] - mean).norm().total_cmp(&(z[b] - mean).norm()));
+            crate::sort::sort_by(&mut ring, |&a, &b| {
+                (z[a] - mean).norm().total_cmp(&(z[b] - mean).norm())
+            });
             ring.pop();
         }
         if let Some(c) = multiple {

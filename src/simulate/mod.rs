@@ -369,7 +369,7 @@ fn diagram(design: &Design, mode: Mode) -> Result<Compiled> {
     };
     // A step after the horizon never acts: dropped here, at no cost per sample.
     jumps.retain(|j| j.0 <= sc.t_end);
-    jumps.sort_by(|a, b| a.0.total_cmp(&b.0));
+    crate::sort::sort_by(&mut jumps, |a, b| a.0.total_cmp(&b.0));
     Ok((d, wires, jumps, exo, on_fault))
 }
 

@@ -269,7 +269,9 @@ impl DrawingBackend for OffscreenBackend {
             let (mut last, mut held): (BackendCoord, Option<BackendCoord>) = (p, None);
             for p in path {
                 if let Some(h) = held {
-                    let d = |p: BackendCoord, q: BackendCoord| (q.0 as i64 - p.0 as i64, q.1 as i64 - p.1 as i64);
+                    let d = |p: BackendCoord, q: BackendCoord| {
+                        (q.0 as i64 - p.0 as i64, q.1 as i64 - p.1 as i64)
+                    };
                     let (a, b) = (d(last, h), d(h, p));
                     let straight = a.0 * b.1 == a.1 * b.0 && a.0 * b.0 + a.1 * b.1 >= 0;
                     if p == h || straight {

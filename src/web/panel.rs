@@ -103,13 +103,7 @@ pub(super) fn roots_text(r: &[[f64; 2]]) -> String {
 /// Writes the panel of an answer. A preview's metrics are not written: read
 /// off 1 sample in k they would miss what happens between samples (the peak of
 /// u2 at the fault), so the last full run's stay, dimmed, until the refinement.
-pub(super) fn show_design(
-    dom: &Dom,
-    st: &mut State,
-    out: &PanelData,
-    notes: bool,
-    preview: bool,
-) {
+pub(super) fn show_design(dom: &Dom, st: &mut State, out: &PanelData, notes: bool, preview: bool) {
     let doc = document();
     for w in out.warnings.iter().filter(|_| notes) {
         // Under its field too, where the field has an input.

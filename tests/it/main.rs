@@ -16,6 +16,7 @@
 //! - `fuzz`: generated text through the whole path, text → design → simulation.
 //! - `identities`: Theorem 3.2 over random scenarios against closed forms; linearity,
 //!   time shift, severity, sample step.
+//! - `sort`: the crate's small stable sort against the standard library's.
 //! - `cli`: the `ftc` binary (native only: it starts processes).
 
 macro_rules! check {
@@ -46,5 +47,6 @@ mod properties;
 mod scenario_io;
 mod signals;
 mod simulation;
+mod sort;
 mod tf_engine;
 mod tf_table;
