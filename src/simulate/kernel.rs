@@ -1,17 +1,55 @@
 //! The stepping loops: `z ← E z` with the outputs recorded, in fixed sizes
 //! the compiler unrolls and vectorises.
+//!
+//! A sample's state depends on the one before, so stepping one sample at a
+//! time waits on a chain of dependent multiply-adds. The loops go by blocks
+//! of [`BLOCK`] samples instead: every output of a block comes from the
+//! block's first state, `y_{k+b} = (O E^b) z_k`, and only `z_{k+B} = E^B z_k`
+//! waits on the one before. Same products, in a different order: each sample
+//! is still a few hundred products from the exact solution (the caller
+//! re-anchors), so the rounding is of the same size.
 
 use nalgebra::{DMatrix, DVector};
 
 /// Most signals one record call may ask for: the output map is a fixed 8-row block.
 pub(super) const MAX_SIGS: usize = 8;
 
-/// `count` samples of `z ← E z`, recording `O z` before each step. Small
-/// systems get a kernel of fixed size, which the compiler unrolls and
-/// vectorises: that is most of the speed of a re-simulation.
+/// Samples per block.
+const BLOCK: usize = 8;
+
+/// What a stretch of uniform samples is stepped with: `E = e^{M dt}` and the
+/// output map `O`, with `E^B` and `O E^b` (b < B) computed once.
+pub(super) struct Kernel {
+    step: DMatrix<f64>,
+    out: DMatrix<f64>,
+    block: DMatrix<f64>,
+    /// Rows `b·p .. (b+1)·p` hold `O E^b`, p the rows of `O`.
+    outs: DMatrix<f64>,
+}
+
+impl Kernel {
+    pub(super) fn new(step: DMatrix<f64>, out: DMatrix<f64>) -> Kernel {
+        let (p, n) = out.shape();
+        let mut outs = DMatrix::zeros(BLOCK * p, n);
+        let mut power = DMatrix::identity(n, n);
+        for b in 0..BLOCK {
+            outs.rows_mut(b * p, p).copy_from(&(&out * &power));
+            power = &step * &power;
+        }
+        Kernel {
+            step,
+            out,
+            block: power,
+            outs,
+        }
+    }
+}
+
+/// `count` samples of `z ← E z`, recording `O z` at each; returns the state
+/// at the last one. Small systems get a kernel of fixed size: that is most
+/// of the speed of a re-simulation.
 pub(super) fn step_many(
-    e: &DMatrix<f64>,
-    o: &DMatrix<f64>,
+    k: &Kernel,
     z0: &[f64],
     count: usize,
     out: &mut [&mut Vec<f64>],
@@ -20,8 +58,8 @@ pub(super) fn step_many(
     macro_rules! fixed {
         ($p:literal; $($n:literal)*) => {
             match z0.len() {
-                $($n => step_fixed::<$n, $p>(e, o, z0, count, out),)*
-                _ => step_dyn(e, o, z0, count, out),
+                $($n => step_fixed::<$n, $p>(k, z0, count, out),)*
+                _ => step_dyn(k, z0, count, out),
             }
         };
     }
@@ -33,7 +71,7 @@ pub(super) fn step_many(
         fixed!(8; 0 1 2 3 4 5 6 7 8)
     }
     #[cfg(not(target_arch = "wasm32"))]
-    if o.nrows() <= 2 {
+    if k.out.nrows() <= 2 {
         fixed!(2; 0 1 2 3 4 5 6 7 8 9 10 11 12)
     } else {
         fixed!(8; 0 1 2 3 4 5 6 7 8 9 10 11 12)
@@ -47,71 +85,84 @@ fn deinterleave<const P: usize>(buf: &[[f64; P]], out: &mut [&mut Vec<f64>]) {
     }
 }
 
+/// `a z` for a square matrix stored by columns.
+fn times<const N: usize>(cols: &[[f64; N]; N], z: &[f64; N]) -> [f64; N] {
+    let mut next = [0.0f64; N];
+    for j in 0..N {
+        for i in 0..N {
+            next[i] += cols[j][i] * z[j];
+        }
+    }
+    next
+}
+
 fn step_fixed<const N: usize, const P: usize>(
-    e: &DMatrix<f64>,
-    o: &DMatrix<f64>,
+    k: &Kernel,
     z0: &[f64],
     count: usize,
     out: &mut [&mut Vec<f64>],
 ) -> Vec<f64> {
     // Column-major copies: each product is a sum of columns scaled by the state.
-    let mut cols = [[0.0f64; N]; N];
-    let mut ocols = [[0.0f64; P]; N];
+    let mut step = [[0.0f64; N]; N];
+    let mut block = [[0.0f64; N]; N];
+    let mut outs = [[[0.0f64; P]; BLOCK]; N];
+    let p = k.out.nrows();
     for j in 0..N {
         for i in 0..N {
-            cols[j][i] = e[(i, j)];
+            step[j][i] = k.step[(i, j)];
+            block[j][i] = k.block[(i, j)];
         }
-        for i in 0..o.nrows() {
-            ocols[j][i] = o[(i, j)];
+        for (b, row) in outs[j].iter_mut().enumerate() {
+            for (i, v) in row.iter_mut().enumerate().take(p) {
+                *v = k.outs[(b * p + i, j)];
+            }
         }
     }
     let mut z = [0.0f64; N];
     z.copy_from_slice(z0);
     // Samples go through a small interleaved buffer, so memory stays flat for long runs.
     const CHUNK: usize = 2048;
-    let mut buf: Vec<[f64; P]> = Vec::with_capacity(CHUNK.min(count));
-    for step in 0..count {
-        let mut y = [0.0f64; P];
+    let mut buf: Vec<[f64; P]> = Vec::with_capacity(CHUNK.min(count) + BLOCK);
+    let mut done = 0;
+    while done < count {
+        let m = (count - done).min(BLOCK);
+        let mut y = [[0.0f64; P]; BLOCK];
         for j in 0..N {
-            for i in 0..P {
-                y[i] += ocols[j][i] * z[j];
+            let zj = z[j];
+            for b in 0..BLOCK {
+                for i in 0..P {
+                    y[b][i] += outs[j][b][i] * zj;
+                }
             }
         }
-        buf.push(y);
-        if buf.len() == CHUNK {
+        buf.extend_from_slice(&y[..m]);
+        if buf.len() >= CHUNK {
             deinterleave(&buf, out);
             buf.clear();
         }
-        if step + 1 < count {
-            let mut next = [0.0f64; N];
-            for j in 0..N {
-                let zj = z[j];
-                for i in 0..N {
-                    next[i] += cols[j][i] * zj;
-                }
+        done += m;
+        if done < count {
+            z = times(&block, &z);
+        } else {
+            // The state at the last sample, m - 1 steps into the block.
+            for _ in 1..m {
+                z = times(&step, &z);
             }
-            z = next;
         }
     }
     deinterleave(&buf, out);
     z.to_vec()
 }
 
-fn step_dyn(
-    e: &DMatrix<f64>,
-    o: &DMatrix<f64>,
-    z0: &[f64],
-    count: usize,
-    out: &mut [&mut Vec<f64>],
-) -> Vec<f64> {
+fn step_dyn(k: &Kernel, z0: &[f64], count: usize, out: &mut [&mut Vec<f64>]) -> Vec<f64> {
     let mut z = DVector::from_column_slice(z0);
     for step in 0..count {
-        let y = o * &z;
+        let y = &k.out * &z;
         for (i, v) in out.iter_mut().enumerate() {
             v.push(y[i]);
         }
         if step + 1 < count {
-            z = e * &z;
+            z = &k.step * &z;
         }
     }
     z.as_slice().to_vec()

@@ -177,6 +177,7 @@ fn linear_runs(design: &Design, sys: &System) -> Runs {
         at_fault.clone()
     } else {
         let mut u = Stepper::new(sys, Mode::HEALTHY_UNCOMPENSATED);
+        tr.y_uncompensated.reserve_exact(n);
         u.record(0, kf, dt, &[w.y], &mut [&mut tr.y_uncompensated]);
         u.advance_to(tf.max(u.time()));
         u
@@ -216,6 +217,7 @@ fn linear_runs(design: &Design, sys: &System) -> Runs {
     // Figure 3: the plant broken from t = 0 (and never repaired).
     let mut broken = Stepper::new(sys, Mode::HEALTHY);
     broken.inject_fault();
+    tr.d_hat_broken.reserve_exact(n);
     broken.record_last(0, n - 1, dt, &[w.d_hat], &mut [&mut tr.d_hat_broken]);
     Runs {
         traces: tr,

@@ -1,7 +1,7 @@
 //! The state of one run carried through time: exact steps between events,
 //! reference steps at their own times, the mode switched at any instant.
 
-use super::kernel::{step_many, MAX_SIGS};
+use super::kernel::{step_many, Kernel, MAX_SIGS};
 use super::run::last_sample_at_or_before;
 use super::{Mode, System};
 use crate::ss::Sig;
@@ -61,9 +61,8 @@ const ANCHOR: usize = 256;
 struct Carried {
     states: Vec<usize>,
     m: DMatrix<f64>,
-    step: DMatrix<f64>,
+    kernel: Kernel,
     anchor: DMatrix<f64>,
-    out: DMatrix<f64>,
 }
 
 impl<'a> Stepper<'a> {
@@ -224,9 +223,11 @@ impl<'a> Stepper<'a> {
         let na = states.len();
         let m = DMatrix::from_fn(na, na, |i, j| lti.m[(states[i], states[j])]);
         let c = Carried {
-            step: expm(&m, dt),
+            kernel: Kernel::new(
+                expm(&m, dt),
+                DMatrix::from_fn(sigs.len(), na, |i, j| lti.s[(sigs[i].0, states[j])]),
+            ),
             anchor: expm(&m, ANCHOR as f64 * dt),
-            out: DMatrix::from_fn(sigs.len(), na, |i, j| lti.s[(sigs[i].0, states[j])]),
             m,
             states,
         };
@@ -272,13 +273,13 @@ impl<'a> Stepper<'a> {
             let mut anchor = DVector::from_column_slice(&z0);
             let mut done = 0;
             while count - done > ANCHOR {
-                step_many(&c.step, &c.out, anchor.as_slice(), ANCHOR, out);
+                step_many(&c.kernel, anchor.as_slice(), ANCHOR, out);
                 anchor = &c.anchor * &anchor;
                 done += ANCHOR;
             }
-            step_many(&c.step, &c.out, anchor.as_slice(), count - done, out)
+            step_many(&c.kernel, anchor.as_slice(), count - done, out)
         } else {
-            step_many(&c.step, &c.out, &z0, count, out)
+            step_many(&c.kernel, &z0, count, out)
         };
         for (i, &j) in c.states.iter().enumerate() {
             self.z[j] = z[i];

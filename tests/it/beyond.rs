@@ -29,8 +29,10 @@ fn bits_hash(out: &ftc_playground::Outcome) -> u64 {
 check! {
     fn the_paper_example_is_unchanged_to_the_last_bit() {
         // Hashes of every trace as the main before issue 11 computed them (commit
-        // 0b2e0a5), for the paper's example and for one with mismatch, Q ≠ 0 and
-        // actuator loss: the new fields at their defaults change nothing.
+        // 0b2e0a5; taken again when the stepping went by blocks of 8 samples, which
+        // moves the last bits: 1e-13 at most against 0b2e0a5's traces), for the paper's
+        // example and for one with mismatch, Q ≠ 0 and actuator loss: the new fields
+        // at their defaults change nothing.
         let paper = run(&Scenario::default());
         let mut sc = Scenario::default();
         sc.set("plant_g1", "(s+3.3)/((s+1.1)(s+2))").unwrap();
@@ -42,9 +44,9 @@ check! {
         // Native and wasm differ in the last bits of sin (the platform's libm
         // against Rust's), so each target has its own pair.
         let expected: (u64, u64) = if cfg!(target_arch = "wasm32") {
-            (15944522220297568370, 4847658461475870453)
+            (278805779374933275, 5654291273277349324)
         } else {
-            (0x3113f242c1f968a, 0xcb5678a5328f6bc0)
+            (3782681960530492220, 16737856881554059644)
         };
         assert_eq!((bits_hash(&paper), bits_hash(&other)), expected);
     }

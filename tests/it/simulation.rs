@@ -326,3 +326,27 @@ check! {
         assert_eq!(out.metrics.u2_after_fault, None);
     }
 }
+
+check! {
+    fn every_sample_of_short_and_odd_stretches() {
+        // The stepping goes by blocks of samples: stretches between events of every
+        // length from 1 to 19 samples, each followed by another, must agree with the
+        // closed forms at every sample (a block's tail, and the state it hands on).
+        let dt = 0.01;
+        for len in 1..=19usize {
+            // The fault after `len` samples (between samples), the horizon 2 blocks and a bit later.
+            let tf = (len as f64 - 0.5) * dt;
+            let sc = Scenario { dt, fault_time: tf, t_end: tf + 0.2 + len as f64 * dt, ..Scenario::default() };
+            let out = run(&sc);
+            let tr = &out.traces;
+            assert_eq!(out.fault_index + 1, len, "fault index");
+            for k in 0..tr.t.len() {
+                let t = tr.t[k];
+                let (y, nominal, broken) = (Paper::y_ftc(t, tf), Paper::y_nominal(t), Paper::g1u1(t));
+                assert!((tr.y[k] - y).abs() < 1e-12, "len {len}, t {t}: y {} vs {y}", tr.y[k]);
+                assert!((tr.y_nominal[k] - nominal).abs() < 1e-12, "len {len}, t {t}: y_nominal");
+                assert!((tr.d_hat_broken[k] - broken).abs() < 1e-12, "len {len}, t {t}: d̂ broken");
+            }
+        }
+    }
+}
