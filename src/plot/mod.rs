@@ -233,11 +233,31 @@ pub enum Layer {
 }
 
 /// What the static layer of `fig` depends on: equal keys, equal axes.
-pub fn static_key(fig: Figure, o: &Outcome, sc: &Scenario) -> String {
-    let (curves, _) = curves(fig, o, sc);
-    let (y0, y1) = range(&curves);
+pub fn static_key(fig: Figure, o: &Outcome, sc: &Scenario, y: (f64, f64)) -> String {
     let (t0, t_end) = time_span(o, sc);
-    format!("{}|{t0:e}|{t_end:e}|{y0:e}|{y1:e}", fig.key())
+    format!("{}|{t0:e}|{t_end:e}|{:e}|{:e}", fig.key(), y.0, y.1)
+}
+
+/// The y axis a figure's data asks for (padded, rounded outward).
+pub fn y_range(fig: Figure, o: &Outcome, sc: &Scenario) -> (f64, f64) {
+    range(&curves(fig, o, sc).0)
+}
+
+/// Whether a picture that moves (a preview, a live frame) may keep the axis
+/// `held` instead of the one its data asks for (`wanted`): when the data, with
+/// its padding, fits inside and still spans 60 % of it. The axes and their
+/// cached drawing then stay while an input moves; a full run takes its own.
+pub fn keeps_axis(held: (f64, f64), wanted: (f64, f64)) -> bool {
+    let span = held.1 - held.0;
+    span > 0.0 && wanted.0 >= held.0 && wanted.1 <= held.1 && wanted.1 - wanted.0 >= 0.6 * span
+}
+
+/// The axis a moving picture takes when it cannot keep its own: `wanted`
+/// widened by a tenth of its span on each side, so that the data can grow
+/// a little further (typing a coefficient up) before the axis changes again.
+pub fn with_headroom(wanted: (f64, f64)) -> (f64, f64) {
+    let pad = 0.1 * (wanted.1 - wanted.0);
+    (wanted.0 - pad, wanted.1 + pad)
 }
 
 /// The time axis: the run's span, or the live window's. A preview's last
@@ -267,11 +287,13 @@ pub fn draw<DB: DrawingBackend>(
     scale: f64,
     stale: bool,
 ) -> Result<()> {
-    draw_layer(area, fig, o, sc, scale, stale, Layer::All)
+    draw_layer(area, fig, o, sc, scale, stale, Layer::All, None)
 }
 
 /// [`draw`], one layer of it. The curves layer lays out the chart exactly as
 /// the static one (the caption drawn transparent), so the two superpose.
+/// `y` is the y axis to draw in (a held one, see [`keeps_axis`]), else the data's.
+#[allow(clippy::too_many_arguments)]
 pub fn draw_layer<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     fig: Figure,
@@ -280,6 +302,7 @@ pub fn draw_layer<DB: DrawingBackend>(
     scale: f64,
     stale: bool,
     layer: Layer,
+    y: Option<(f64, f64)>,
 ) -> Result<()> {
     if fig == Figure::Bode {
         return draw_bode(area, o, scale, stale, layer);
@@ -294,7 +317,7 @@ pub fn draw_layer<DB: DrawingBackend>(
     let font = |size: f64| ("sans-serif", size * scale).into_font();
     let (t0, t_end) = time_span(o, sc);
     let t_end = t_end.max(t0 + 1e-9);
-    let (y0, y1) = range(&curves);
+    let (y0, y1) = y.unwrap_or_else(|| range(&curves));
     let caption = if statics {
         font(13.0).color(&BLACK)
     } else {

@@ -156,6 +156,12 @@ pub(super) fn on_reply(data: JsValue) {
     let seq = get(&data, "seq").as_f64().unwrap_or(-1.0) as u32;
     match kind.as_str() {
         "result" if id >= 0.0 => on_result(id as usize, seq, &data),
+        // A picture ahead of its answer; while live, the live frames own the plots.
+        "plot" if id >= 0.0 => with_instance(id as usize, |dom, st, _| {
+            if st.in_flight.map(|(s, _)| s) == Some(seq) && st.live.is_none() {
+                show_bitmaps(dom, &get(&data, "bitmaps"));
+            }
+        }),
         "live" if id >= 0.0 => super::clock::on_live_reply(id as usize, &data),
         "hover" if id >= 0.0 => on_hover_reply(id as usize, &data),
         "csv" if id >= 0.0 => with_instance(id as usize, |dom, st, _| {
@@ -324,12 +330,19 @@ pub(super) fn device_pixel_ratio() -> f64 {
         .max(1.0)
 }
 
-/// The plots a request asks the worker for: `[[figure key, width, height]]` in device pixels.
+/// The plots a request asks the worker for: `[[figure key, width, height,
+/// hidden]]`, sizes in device pixels, hidden when out of the viewport.
 pub(super) fn plot_request(dom: &Dom, st: &State, dpr: f64) -> js_sys::Array {
     let plots = js_sys::Array::new();
     for (i, (fig, _)) in dom.canvases.iter().enumerate() {
         let (w, h) = canvas_size(dom, st, i, dpr);
-        plots.push(&js_sys::Array::of3(&fig.key().into(), &w.into(), &h.into()));
+        let hidden = st.hidden.get(i).copied().unwrap_or(false);
+        plots.push(&js_sys::Array::of4(
+            &fig.key().into(),
+            &w.into(),
+            &h.into(),
+            &hidden.into(),
+        ));
     }
     plots
 }

@@ -90,6 +90,8 @@ struct Dom {
     /// handle's data-* figures (frames, timings) for tests and benchmarks.
     host: Element,
     resize: RefCell<Option<web_sys::ResizeObserver>>,
+    /// Tells which plots are in the viewport (a moving picture draws only those).
+    sight: RefCell<Option<web_sys::IntersectionObserver>>,
     inputs: HashMap<&'static str, Element>,
     messages: HashMap<&'static str, Element>,
     slider: Option<HtmlInputElement>,
@@ -154,6 +156,8 @@ struct State {
     notes_key: String,
     /// CSS widths of the canvases' containers, from the resize observer.
     widths: Vec<f64>,
+    /// Which canvases are out of the viewport, from the intersection observer.
+    hidden: Vec<bool>,
     /// The URL is written when an edit is committed, or once typing pauses.
     url_timer: Option<i32>,
     /// The metrics last shown, row by row.

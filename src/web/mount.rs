@@ -128,6 +128,9 @@ pub fn unmount_widget(id: u32) {
         if let Some(ro) = e.dom.resize.borrow_mut().take() {
             ro.disconnect();
         }
+        if let Some(io) = e.dom.sight.borrow_mut().take() {
+            io.disconnect();
+        }
         e.dom.root.set_text_content(None);
         engine::release(id);
     }
@@ -448,6 +451,7 @@ pub(super) fn mount(
         root: root.clone(),
         host,
         resize: RefCell::new(None),
+        sight: RefCell::new(None),
         inputs,
         messages,
         slider,
@@ -502,6 +506,39 @@ pub(super) fn mount(
         *dom.resize.borrow_mut() = Some(ro);
     }
     on_resize.forget();
+    // Which plots are in the viewport: a preview or a live frame draws only
+    // those, and a plot that scrolls into view is brought up to date at once.
+    let on_sight = Closure::<dyn FnMut(js_sys::Array)>::new(move |entries: js_sys::Array| {
+        with_instance(id, |dom, st, id| {
+            st.hidden.resize(dom.canvases.len(), false);
+            let mut shown = false;
+            for e in entries.iter() {
+                let Ok(e) = e.dyn_into::<web_sys::IntersectionObserverEntry>() else {
+                    continue;
+                };
+                let target = e.target();
+                if let Some(i) = dom
+                    .canvases
+                    .iter()
+                    .position(|(_, c)| c.canvas.is_same_node(Some(&target)))
+                {
+                    let hidden = !e.is_intersecting();
+                    shown |= st.hidden[i] && !hidden;
+                    st.hidden[i] = hidden;
+                }
+            }
+            if shown {
+                schedule(st, id, false)
+            }
+        });
+    });
+    if let Ok(io) = web_sys::IntersectionObserver::new(on_sight.as_ref().unchecked_ref()) {
+        for (_, c) in &dom.canvases {
+            io.observe(&c.canvas);
+        }
+        *dom.sight.borrow_mut() = Some(io);
+    }
+    on_sight.forget();
     with_instance(id, |dom, st, id| {
         if let Ok(sc) = scenario_from(&st.texts) {
             open_mismatch_if_set(dom, &sc);

@@ -84,13 +84,20 @@ pub(super) struct Layers {
     /// Each plot's static layer as last drawn, with its key: an immutable
     /// bitmap, which a picture starts from without a snapshot of a canvas,
     /// drawn again only when the key changes.
-    statics: Vec<Option<(String, web_sys::ImageBitmap)>>,
+    statics: Vec<Option<Static>>,
+}
+
+/// A plot's static layer: its key, the bitmap, and the y axis it was drawn in.
+struct Static {
+    key: String,
+    image: web_sys::ImageBitmap,
+    y: (f64, f64),
 }
 
 /// Forgets a plot's static layer and frees its bitmap.
-fn drop_static(slot: &mut Option<(String, web_sys::ImageBitmap)>) {
-    if let Some((_, image)) = slot.take() {
-        image.close();
+fn drop_static(slot: &mut Option<Static>) {
+    if let Some(s) = slot.take() {
+        s.image.close();
     }
 }
 
@@ -153,14 +160,29 @@ pub(super) fn scenario_from(texts: &HashMap<String, String>) -> Result<Scenario,
     }
 }
 
-/// The plots a request asks for: figure, width and height in device pixels.
-fn plot_list(msg: &JsValue) -> Vec<(Figure, u32, u32)> {
+/// A plot a request asks for.
+pub(super) struct PlotAsk {
+    fig: Figure,
+    /// Width and height in device pixels.
+    w: u32,
+    h: u32,
+    /// Out of the viewport: a preview or a live frame leaves it for the full run
+    /// (or for the redraw the page asks for when it scrolls into view).
+    hidden: bool,
+}
+
+/// The plots a request asks for: `[[key, width, height, hidden]]`.
+fn plot_list(msg: &JsValue) -> Vec<PlotAsk> {
     js_sys::Array::from(&get(msg, "plots"))
         .iter()
         .filter_map(|p| {
             let p = js_sys::Array::from(&p);
-            let fig = Figure::from_key(&p.get(0).as_string()?)?;
-            Some((fig, p.get(1).as_f64()? as u32, p.get(2).as_f64()? as u32))
+            Some(PlotAsk {
+                fig: Figure::from_key(&p.get(0).as_string()?)?,
+                w: p.get(1).as_f64()? as u32,
+                h: p.get(2).as_f64()? as u32,
+                hidden: p.get(3).as_bool().unwrap_or(false),
+            })
         })
         .collect()
 }
@@ -325,7 +347,7 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
                     return Err(errs);
                 }
                 let d = Design::build(&sc)?;
-                let columns = plots.iter().map(|p| p.1).max().unwrap_or(0);
+                let columns = plots.iter().map(|p| p.w).max().unwrap_or(0);
                 let out = match preview.then(|| simulate_preview(&d, columns)).flatten() {
                     Some(o) => o,
                     None => simulate(&d).map_err(|e| vec![e])?,
@@ -385,7 +407,30 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
         let simulated = now();
         // While live, the live frames own the plots.
         let bitmaps = match (&st.last, &st.live) {
-            (Some((out, sc)), None) => draw(&mut st.layers, &plots, dpr, stale, out, sc, None),
+            (Some((out, sc)), None) => {
+                // Each picture goes to the page as soon as it is drawn: the first
+                // plots show while the others are drawn.
+                let send = |i: usize, b: JsValue| {
+                    let o = js_sys::Object::new();
+                    set(&o, "kind", &"plot".into());
+                    set(&o, "handle", &handle.into());
+                    set(&o, "seq", &seq);
+                    let transfer = js_sys::Array::new();
+                    set(&o, "bitmaps", &bitmap_list(vec![(i, b)], &transfer));
+                    let _ = scope().post_message_with_transfer(&o, &transfer);
+                };
+                draw(
+                    &mut st.layers,
+                    &plots,
+                    dpr,
+                    stale,
+                    out,
+                    sc,
+                    None,
+                    Some(&send),
+                );
+                Vec::new()
+            }
             _ => Vec::new(),
         };
         // Stale plots are not refined: only a new edit changes them.
@@ -446,22 +491,27 @@ fn simulate_preview(d: &Design, columns: u32) -> Option<Outcome> {
 }
 
 /// Draws each plot whose inputs changed since it was last drawn; returns the
-/// bitmaps by plot index.
+/// bitmaps by plot index (or hands each to `send` as soon as it is drawn).
+#[allow(clippy::too_many_arguments)]
 pub(super) fn draw(
     st: &mut Layers,
-    plots: &[(Figure, u32, u32)],
+    plots: &[PlotAsk],
     dpr: f64,
     stale: bool,
     out: &Outcome,
     sc: &Scenario,
     live: Option<f64>,
+    send: Option<&dyn Fn(usize, JsValue)>,
 ) -> Vec<(usize, JsValue)> {
     st.canvases.resize(plots.len(), None);
     st.drawn.resize(plots.len(), (String::new(), 1));
-    st.statics.resize(plots.len(), None);
+    st.statics.resize_with(plots.len(), || None);
     let mut bitmaps = Vec::new();
-    for (i, &(fig, w, h)) in plots.iter().enumerate() {
-        if w == 0 || h == 0 {
+    // A picture that moves (a preview, a live frame) is drawn where it is seen,
+    // and in the axes it had while its data fits them.
+    let moving = out.stride > 1 || live.is_some();
+    for (i, &PlotAsk { fig, w, h, hidden }) in plots.iter().enumerate() {
+        if w == 0 || h == 0 || (hidden && moving) {
             continue;
         }
         // Only the fields the figure depends on: dragging the fault time leaves
@@ -502,28 +552,52 @@ pub(super) fn draw(
             }
         }
         st.canvases[i] = Some((axes.clone(), picture.clone()));
-        let skey = format!("{}|{w}x{h}|{dpr}", plot::static_key(fig, out, sc));
-        if st.statics[i].as_ref().is_none_or(|(k, _)| *k != skey) {
-            drop_static(&mut st.statics[i]);
-            let drew = OffscreenBackend::opaque(&axes).is_some_and(|b| {
-                plot::draw_layer(&b.into_drawing_area(), fig, out, sc, dpr, stale, Layer::Static)
-                    .is_ok()
-            });
-            st.statics[i] = drew
-                .then(|| axes.transfer_to_image_bitmap().ok())
-                .flatten()
-                .map(|image| (skey, image));
-        }
-        let drew = st.statics[i].as_ref().is_some_and(|(_, image)| {
+        let drew = if fig == Figure::Bode {
+            // The frequency view's axes follow its curves: no static layer to keep.
             OffscreenBackend::opaque(&picture).is_some_and(|b| {
-                b.copy_from(image)
-                    && plot::draw_layer(&b.into_drawing_area(), fig, out, sc, dpr, stale, Layer::Curves)
-                        .is_ok()
+                let area = b.into_drawing_area();
+                plot::draw_layer(&area, fig, out, sc, dpr, stale, Layer::All, None).is_ok()
             })
-        });
+        } else {
+            let wanted = plot::y_range(fig, out, sc);
+            let y = match &st.statics[i] {
+                Some(s) if moving && plot::keeps_axis(s.y, wanted) => s.y,
+                _ if moving => plot::with_headroom(wanted),
+                _ => wanted,
+            };
+            let skey = format!("{}|{w}x{h}|{dpr}", plot::static_key(fig, out, sc, y));
+            if st.statics[i].as_ref().is_none_or(|s| s.key != skey) {
+                drop_static(&mut st.statics[i]);
+                let drew = OffscreenBackend::opaque(&axes).is_some_and(|b| {
+                    let area = b.into_drawing_area();
+                    plot::draw_layer(&area, fig, out, sc, dpr, stale, Layer::Static, Some(y))
+                        .is_ok()
+                });
+                st.statics[i] = drew
+                    .then(|| axes.transfer_to_image_bitmap().ok())
+                    .flatten()
+                    .map(|image| Static {
+                        key: skey,
+                        image,
+                        y,
+                    });
+            }
+            st.statics[i].as_ref().is_some_and(|s| {
+                OffscreenBackend::opaque(&picture).is_some_and(|b| {
+                    b.copy_from(&s.image) && {
+                        let area = b.into_drawing_area();
+                        plot::draw_layer(&area, fig, out, sc, dpr, stale, Layer::Curves, Some(y))
+                            .is_ok()
+                    }
+                })
+            })
+        };
         match picture.transfer_to_image_bitmap() {
             Ok(b) if drew => {
-                bitmaps.push((i, b.into()));
+                match send {
+                    Some(send) => send(i, b.into()),
+                    None => bitmaps.push((i, b.into())),
+                }
                 st.drawn[i] = (key, stride);
             }
             // Drawn again next time, both layers.
@@ -632,6 +706,7 @@ fn live(handle: u32, seq: JsValue, msg: &JsValue) {
                     &out,
                     &marks,
                     Some(l.now()),
+                    None,
                 );
                 set(&o, "bitmaps", &bitmap_list(bitmaps, &transfer));
                 set(&o, "now", &l.now().into());

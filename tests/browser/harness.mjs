@@ -1,4 +1,4 @@
-// Serves dist/ at /app/ (a sub-path, as a documentation site would) and the
+// Serves dist/ (or $FTC_DIST: benchmarks compare two builds) at /app/ (a sub-path, as a documentation site would) and the
 // fixtures at /site/, and starts Debian's Chromium through playwright-core.
 import http from 'node:http';
 import fs from 'node:fs';
@@ -15,7 +15,7 @@ export function serve() {
   const server = http.createServer((req, res) => {
     const url = new URL(req.url, 'http://x');
     let file = null;
-    if (url.pathname.startsWith('/app/')) file = path.join(root, 'dist', url.pathname.slice(5) || 'index.html');
+    if (url.pathname.startsWith('/app/')) file = path.join(process.env.FTC_DIST || path.join(root, 'dist'), url.pathname.slice(5) || 'index.html');
     else if (url.pathname.startsWith('/site/')) file = path.join(here, 'fixtures', url.pathname.slice(6));
     if (file && file.endsWith('/')) file += 'index.html';
     if (!file || !fs.existsSync(file) || !fs.statSync(file).isFile()) { res.writeHead(404); res.end('not found'); return; }

@@ -320,6 +320,58 @@ test('while an input moves the plots show a preview that says so, refined to the
   await p2.close();
 });
 
+test('a preview draws only the plots in view; a plot out of view is drawn by the full run, and is right once scrolled into view', async () => {
+  const { page, problems } = await open(context, base, '/app/');
+  await page.setViewportSize({ width: 1000, height: 250 });
+  await framesAtLeast(page, '.ftc', 1);
+  await page.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
+  await page.waitForTimeout(300);
+  // The effort plot is below the fold; Figure 4 is scrolled into view.
+  await page.$eval('.ftc-plot[data-plot=fig4]', (e) => e.scrollIntoView({ block: 'start' }));
+  await page.waitForTimeout(300);
+  const hash = (key) => `(() => { const c = document.querySelector('.ftc-plot[data-plot=${key}] canvas');
+    const k = document.createElement('canvas'); k.width = c.width; k.height = c.height; const x = k.getContext('2d');
+    x.drawImage(c, 0, 0); const d = x.getImageData(0, 0, k.width, k.height).data; let h = 0;
+    for (let i = 0; i < d.length; i += 16) h = (h * 31 + d[i]) >>> 0; return h; })()`;
+  const inView = (key) => page.$eval(`.ftc-plot[data-plot=${key}] canvas`, (c) => { const r = c.getBoundingClientRect(); return r.bottom > 0 && r.top < innerHeight; });
+  assert.deepEqual([await inView('fig4'), await inView('effort')], [true, false], 'Figure 4 in view, the effort plot not');
+  const cdp = await page.context().newCDPSession(page);
+  const both = async () => JSON.parse((await cdp.send('Runtime.evaluate', { expression:
+    `JSON.stringify([document.querySelector('.ftc').classList.contains('ftc-preview'), ${hash('fig4')}, ${hash('effort')}])`, returnByValue: true })).result.value);
+  const [, fig4, effort] = await both();
+  const p = Number(await page.$eval('.ftc', (e) => e.getAttribute('data-previews') || 0));
+  const n = Number(await page.$eval('.ftc', (e) => e.getAttribute('data-frames')));
+  await page.getByLabel('q(s)', { exact: true }).fill('1/(0.3s+1)');
+  await page.waitForFunction((k) => Number(document.querySelector('.ftc').getAttribute('data-previews') || 0) > k, p);
+  const during = await both();
+  // Read in one evaluation: if the full run has not landed yet, the preview drew Figure 4 only.
+  if (during[0]) assert.deepEqual([during[1] !== fig4, during[2]], [true, effort], 'the preview redrew Figure 4, not the plot out of view');
+  await framesAtLeast(page, '.ftc', n + 1);
+  await page.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
+  const full = await both();
+  assert.ok(full[2] !== effort, 'the full run drew the plot out of view');
+  // Scrolled into view during the next preview, the plot is brought up to date without another edit.
+  const p2 = Number(await page.$eval('.ftc', (e) => e.getAttribute('data-previews') || 0));
+  await page.getByLabel('q(s)', { exact: true }).fill('1/(0.05s+1)');
+  await page.waitForFunction((k) => Number(document.querySelector('.ftc').getAttribute('data-previews') || 0) > k, p2);
+  await page.$eval('.ftc-plot[data-plot=effort]', (e) => e.scrollIntoView({ block: 'start' }));
+  await page.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
+  await page.waitForTimeout(300);
+  const settled = await both();
+  // The same scenario from a link at the same size: the same pixels in both plots.
+  const { page: q2 } = await open(context, base, '/app/#q=' + encodeURIComponent('1/(0.05s+1)'));
+  await q2.setViewportSize({ width: 1000, height: 250 });
+  await framesAtLeast(q2, '.ftc', 1);
+  await q2.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
+  await q2.waitForTimeout(300);
+  const c2 = await q2.context().newCDPSession(q2);
+  const ref = JSON.parse((await c2.send('Runtime.evaluate', { expression: `JSON.stringify([${hash('fig4')}, ${hash('effort')}])`, returnByValue: true })).result.value);
+  assert.deepEqual(settled.slice(1), ref, 'both plots show the settled scenario');
+  assert.deepEqual(problems, []);
+  await page.close();
+  await q2.close();
+});
+
 test('live mode: start, break, repair, stop, and the link replays the live traces', async () => {
   const { page, problems } = await open(context, base, '/app/');
   await framesAtLeast(page, '.ftc', 1);
