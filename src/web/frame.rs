@@ -363,9 +363,11 @@ pub(super) fn show_bitmaps(dom: &Dom, bitmaps: &JsValue) {
 }
 
 /// Hands a bitmap from the worker to a canvas of the page, resizing the
-/// canvas to it. A "bitmaprenderer" context takes the bitmap over without a
-/// copy or a draw on the main thread; the canvas stays readable (toDataURL,
-/// drawImage: PNG export, tests).
+/// canvas to it, and frees the bitmap. The canvas holds an opaque "2d"
+/// context, so that anyone can read its pixels as a plot's are usually read
+/// (`getContext("2d").getImageData`: measurements from outside, extensions,
+/// tests); a "bitmaprenderer" context would save one copy of the bitmap, but
+/// `getContext("2d")` on it is null.
 pub(super) fn blit(dom: &Dom, canvas: &HtmlCanvasElement, bitmap: &web_sys::ImageBitmap, dpr: f64) {
     let (w, h) = (bitmap.width(), bitmap.height());
     if canvas.width() != w || canvas.height() != h {
@@ -376,13 +378,17 @@ pub(super) fn blit(dom: &Dom, canvas: &HtmlCanvasElement, bitmap: &web_sys::Imag
         let css_h = plot_css_height(dom);
         let _ = style.set_property("height", &format!("{css_h}px"));
     }
-    let Ok(Some(ctx)) = canvas.get_context("bitmaprenderer") else {
-        return;
-    };
-    let Ok(ctx) = ctx.dyn_into::<web_sys::ImageBitmapRenderingContext>() else {
-        return;
-    };
-    ctx.transfer_from_image_bitmap(bitmap);
+    let opts = js_sys::Object::new();
+    let _ = js_sys::Reflect::set(&opts, &"alpha".into(), &false.into());
+    let ctx = canvas
+        .get_context_with_context_options("2d", &opts)
+        .ok()
+        .flatten()
+        .and_then(|c| c.dyn_into::<web_sys::CanvasRenderingContext2d>().ok());
+    if let Some(ctx) = ctx {
+        let _ = ctx.draw_image_with_image_bitmap(bitmap, 0.0, 0.0);
+    }
+    bitmap.close();
 }
 
 /// Whether handle `id` still waits for request `seq` (the watchdog asks).

@@ -110,9 +110,9 @@ struct Dom {
     opts: Options,
 }
 
-/// A plot's canvas. It holds a "bitmaprenderer" context: the worker sends each
+/// A plot's canvas. It holds an opaque "2d" context: the worker sends each
 /// picture whole (its cached static layer with the curves drawn over it), one
-/// opaque bitmap that the canvas takes over without a copy.
+/// opaque bitmap that the canvas draws (`frame::blit`).
 #[derive(Clone)]
 struct PlotCanvas {
     canvas: HtmlCanvasElement,

@@ -76,9 +76,9 @@ export async function framesAtLeast(page, sel, frames) {
   }, [sel, frames], { timeout: 20000 });
 }
 
-// A plot is a canvas holding a "bitmaprenderer" context (the worker's bitmaps,
-// taken over without a copy): its pixels are read by drawing it onto a 2D canvas
-// (every canvas of the plot's .ftc-layers, in order, should there be more).
+// A plot is a canvas holding an opaque 2d context (the worker's bitmaps drawn
+// on it): its pixels are read by drawing it onto another 2D canvas (every canvas
+// of the plot's .ftc-layers, in order, should there be more).
 // Inline in each function: the page's CSP forbids eval.
 
 /// Count of non-white pixels of each plot under `sel`.

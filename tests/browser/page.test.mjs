@@ -479,6 +479,26 @@ test('pole-zero maps: a drag and the keyboard move a pole, the field is rewritte
   await page.close();
 });
 
+test("a plot's pixels read as any canvas's: getContext('2d').getImageData, as tools and outside measurements read them", async () => {
+  const { page, problems } = await open(context, base, '/app/');
+  await framesAtLeast(page, '.ftc', 1);
+  await page.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
+  const read = await page.$$eval('.ftc-plot canvas', (cs) => cs.map((c) => {
+    const x = c.getContext('2d');
+    if (!x) return null;
+    const d = x.getImageData(0, 0, c.width, c.height).data;
+    let ink = 0;
+    for (let i = 0; i < d.length; i += 4) if (d[i] < 250 || d[i + 1] < 250 || d[i + 2] < 250) ink++;
+    return ink;
+  }));
+  assert.equal(read.length, 6);
+  // The same count as drawing each canvas onto another one (harness.mjs's way).
+  assert.deepEqual(read, await inked(page, '.ftc'));
+  for (const n of read) assert.ok(n > 2000, `a plot with ink: ${read}`);
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
 test('canvases follow the device pixel ratio and the window width', async () => {
   const { chromium } = await import('playwright-core');
   const { execSync } = await import('node:child_process');
