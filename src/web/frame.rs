@@ -157,11 +157,18 @@ pub(super) fn on_reply(data: JsValue) {
     match kind.as_str() {
         "result" if id >= 0.0 => on_result(id as usize, seq, &data),
         // A picture ahead of its answer; while live, the live frames own the plots.
-        "plot" if id >= 0.0 => with_instance(id as usize, |dom, st, _| {
-            if st.in_flight.map(|(s, _)| s) == Some(seq) && st.live.is_none() {
-                show_bitmaps(dom, &get(&data, "bitmaps"));
+        "plot" if id >= 0.0 => {
+            let mut shown = false;
+            with_instance(id as usize, |dom, st, _| {
+                if st.in_flight.map(|(s, _)| s) == Some(seq) && st.live.is_none() {
+                    show_bitmaps(dom, &get(&data, "bitmaps"));
+                    shown = true;
+                }
+            });
+            if !shown {
+                close_bitmaps(&get(&data, "bitmaps"));
             }
-        }),
+        }
         "live" if id >= 0.0 => super::clock::on_live_reply(id as usize, &data),
         "hover" if id >= 0.0 => on_hover_reply(id as usize, &data),
         "csv" if id >= 0.0 => with_instance(id as usize, |dom, st, _| {
@@ -207,7 +214,8 @@ pub(super) fn on_reply(data: JsValue) {
 pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
     with_instance(id, |dom, st, id| {
         if st.in_flight.map(|(s, _)| s) != Some(seq) {
-            return; // an answer to an abandoned request
+            close_bitmaps(&get(data, "bitmaps")); // an answer to an abandoned request
+            return;
         }
         let start = perf_now();
         let sent_at = st.in_flight.take().map(|(_, t)| t).unwrap_or(start);
@@ -260,6 +268,8 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
         // While live, the live frames own the plots.
         if st.live.is_none() {
             show_bitmaps(dom, &get(data, "bitmaps"));
+        } else {
+            close_bitmaps(&get(data, "bitmaps"));
         }
         dom.root
             .class_list()
@@ -296,7 +306,12 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
         if preview {
             dom.root.class_list().add_1("ftc-metrics-behind").ok();
             st.refine_owed = true;
-            refine_after_rest(id, st.edits);
+            // One timer per edit: a redraw answered as a preview (a plot scrolled
+            // into view) must not ask for the same full run again.
+            if st.refine_armed != Some(st.edits) {
+                st.refine_armed = Some(st.edits);
+                refine_after_rest(id, st.edits);
+            }
             count(dom, "data-previews");
         } else {
             if st.simulated && !st.stale {
@@ -348,6 +363,19 @@ pub(super) fn plot_request(dom: &Dom, st: &State, dpr: f64) -> js_sys::Array {
 }
 
 /// Puts an answer's bitmaps (`[[plot index, bitmap]]`) on the plots.
+/// Frees the bitmaps of an answer that is not shown (a bitmap holds its pixels
+/// until it is closed or collected).
+pub(super) fn close_bitmaps(bitmaps: &JsValue) {
+    for entry in js_sys::Array::from(bitmaps).iter() {
+        if let Ok(b) = js_sys::Array::from(&entry)
+            .get(1)
+            .dyn_into::<web_sys::ImageBitmap>()
+        {
+            b.close();
+        }
+    }
+}
+
 pub(super) fn show_bitmaps(dom: &Dom, bitmaps: &JsValue) {
     let dpr = device_pixel_ratio();
     for entry in js_sys::Array::from(bitmaps).iter() {

@@ -158,6 +158,8 @@ struct State {
     widths: Vec<f64>,
     /// Which canvases are out of the viewport, from the intersection observer.
     hidden: Vec<bool>,
+    /// The edit whose preview has armed the timer of its full run.
+    refine_armed: Option<u32>,
     /// The URL is written when an edit is committed, or once typing pauses.
     url_timer: Option<i32>,
     /// The metrics last shown, row by row.

@@ -527,7 +527,9 @@ pub(super) fn mount(
                     st.hidden[i] = hidden;
                 }
             }
-            if shown {
+            // Only a preview leaves plots out of view undrawn (live frames draw
+            // every frame, a full run every plot).
+            if shown && st.refine_owed && st.live.is_none() {
                 schedule(st, id, false)
             }
         });

@@ -120,54 +120,58 @@ pub(super) fn show_design(dom: &Dom, st: &mut State, out: &PanelData, notes: boo
         append(&dom.warnings, &li);
     }
     if let (Some(p), Some(blocks)) = (&dom.panel, &out.blocks) {
-        while p.child_element_count() > 1 {
-            if let Some(c) = p.last_element_child() {
-                c.remove();
-            }
-        }
-        let table = el(&doc, "table", "ftc-blocks");
-        let head = el(&doc, "tr", "");
-        for h in [
-            "block",
-            "transfer function",
-            "poles",
-            "zeros",
-            "stable",
-            "proper",
-            "minimum phase",
-        ] {
-            append(&head, &text(&doc, "th", "", h));
-        }
-        append(&table, &head);
-        for b in blocks {
-            let tr = el(&doc, "tr", "");
-            tr.set_attribute("data-field", &b.field).ok();
-            for c in [
-                b.name.clone(),
-                b.text.clone(),
-                roots_text(&b.facts.poles),
-                roots_text(&b.facts.zeros),
-                yes(b.facts.stable),
-                yes(b.facts.proper),
-                yes(b.facts.minimum_phase),
-            ] {
-                append(&tr, &text(&doc, "td", "", &c));
-            }
-            append(&table, &tr);
-        }
-        append(p, &table);
-        let lp = text(
-            &doc,
-            "p",
-            "",
-            &format!(
-                "Loop poles (reference generators excluded) before the fault: {}; after: {}. {} states in the simulated loop.",
-                roots_text(&out.loop_poles.healthy),
-                roots_text(&out.loop_poles.faulted),
-                out.states
-            ),
+        let rows: Vec<(&str, [String; 7])> = blocks
+            .iter()
+            .map(|b| {
+                let cells = [
+                    b.name.clone(),
+                    b.text.clone(),
+                    roots_text(&b.facts.poles),
+                    roots_text(&b.facts.zeros),
+                    yes(b.facts.stable),
+                    yes(b.facts.proper),
+                    yes(b.facts.minimum_phase),
+                ];
+                (b.field.as_str(), cells)
+            })
+            .collect();
+        let loop_text = format!(
+            "Loop poles (reference generators excluded) before the fault: {}; after: {}. {} states in the simulated loop.",
+            roots_text(&out.loop_poles.healthy),
+            roots_text(&out.loop_poles.faulted),
+            out.states
         );
-        append(p, &lp);
+        if !update_design_table(p, &rows, &loop_text) {
+            while p.child_element_count() > 1 {
+                if let Some(c) = p.last_element_child() {
+                    c.remove();
+                }
+            }
+            let table = el(&doc, "table", "ftc-blocks");
+            let head = el(&doc, "tr", "");
+            for h in [
+                "block",
+                "transfer function",
+                "poles",
+                "zeros",
+                "stable",
+                "proper",
+                "minimum phase",
+            ] {
+                append(&head, &text(&doc, "th", "", h));
+            }
+            append(&table, &head);
+            for (field, cells) in &rows {
+                let tr = el(&doc, "tr", "");
+                tr.set_attribute("data-field", field).ok();
+                for c in cells {
+                    append(&tr, &text(&doc, "td", "", c));
+                }
+                append(&table, &tr);
+            }
+            append(p, &table);
+            append(p, &text(&doc, "p", "", &loop_text));
+        }
     }
     if let Some(m) = dom.metrics.as_ref().filter(|_| !preview) {
         let mm = &out.metrics;
@@ -313,6 +317,55 @@ pub(super) fn show_design(dom: &Dom, st: &mut State, out: &PanelData, notes: boo
         }
         st.metric_rows = rows.into_iter().map(|(k, v)| (k.to_string(), v)).collect();
     }
+}
+
+/// Rewrites the design table in place when it has the same blocks: only the
+/// cells whose text changed, so the page lays out a few text nodes, not a new
+/// table. False when the table must be built afresh.
+fn update_design_table(p: &Element, rows: &[(&str, [String; 7])], loop_text: &str) -> bool {
+    let (Some(table), Some(lp)) = (
+        p.query_selector("table.ftc-blocks").ok().flatten(),
+        p.last_element_child().filter(|e| e.tag_name() == "P"),
+    ) else {
+        return false;
+    };
+    // The rows after the header, each with its cells.
+    let mut trs = Vec::new();
+    let mut tr = table
+        .first_element_child()
+        .and_then(|h| h.next_element_sibling());
+    while let Some(r) = tr {
+        tr = r.next_element_sibling();
+        trs.push(r);
+    }
+    let cells_of = |tr: &Element| {
+        let mut tds = Vec::new();
+        let mut td = tr.first_element_child();
+        while let Some(d) = td {
+            td = d.next_element_sibling();
+            tds.push(d);
+        }
+        tds
+    };
+    let fits = trs.len() == rows.len()
+        && trs.iter().zip(rows).all(|(tr, (field, cells))| {
+            tr.get_attribute("data-field").as_deref() == Some(*field)
+                && cells_of(tr).len() == cells.len()
+        });
+    if !fits {
+        return false;
+    }
+    for (tr, (_, cells)) in trs.iter().zip(rows) {
+        for (td, c) in cells_of(tr).iter().zip(cells) {
+            if td.text_content().as_deref() != Some(c.as_str()) {
+                td.set_text_content(Some(c));
+            }
+        }
+    }
+    if lp.text_content().as_deref() != Some(loop_text) {
+        lp.set_text_content(Some(loop_text));
+    }
+    true
 }
 
 pub(super) fn yes(b: bool) -> String {

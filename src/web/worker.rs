@@ -509,7 +509,9 @@ pub(super) fn draw(
     let mut bitmaps = Vec::new();
     // A picture that moves (a preview, a live frame) is drawn where it is seen,
     // and in the axes it had while its data fits them.
-    let moving = out.stride > 1 || live.is_some();
+    // A stale redraw of a preview's outcome (the full run then failed) is not
+    // refined: it draws every plot.
+    let moving = (out.stride > 1 && !stale) || live.is_some();
     for (i, &PlotAsk { fig, w, h, hidden }) in plots.iter().enumerate() {
         if w == 0 || h == 0 || (hidden && moving) {
             continue;

@@ -320,7 +320,7 @@ test('while an input moves the plots show a preview that says so, refined to the
   await p2.close();
 });
 
-test('a preview draws only the plots in view; a plot out of view is drawn by the full run, and is right once scrolled into view', async () => {
+test('a preview draws only the plots in view; a plot out of view is drawn by the full run, or at once when it scrolls into view', async () => {
   const { page, problems } = await open(context, base, '/app/');
   await page.setViewportSize({ width: 1000, height: 250 });
   await framesAtLeast(page, '.ftc', 1);
@@ -338,28 +338,61 @@ test('a preview draws only the plots in view; a plot out of view is drawn by the
   const cdp = await page.context().newCDPSession(page);
   const both = async () => JSON.parse((await cdp.send('Runtime.evaluate', { expression:
     `JSON.stringify([document.querySelector('.ftc').classList.contains('ftc-preview'), ${hash('fig4')}, ${hash('effort')}])`, returnByValue: true })).result.value);
-  const [, fig4, effort] = await both();
-  const p = Number(await page.$eval('.ftc', (e) => e.getAttribute('data-previews') || 0));
-  const n = Number(await page.$eval('.ftc', (e) => e.getAttribute('data-frames')));
-  await page.getByLabel('q(s)', { exact: true }).fill('1/(0.3s+1)');
-  await page.waitForFunction((k) => Number(document.querySelector('.ftc').getAttribute('data-previews') || 0) > k, p);
-  const during = await both();
-  // Read in one evaluation: if the full run has not landed yet, the preview drew Figure 4 only.
-  if (during[0]) assert.deepEqual([during[1] !== fig4, during[2]], [true, effort], 'the preview redrew Figure 4, not the plot out of view');
-  await framesAtLeast(page, '.ftc', n + 1);
-  await page.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
-  const full = await both();
-  assert.ok(full[2] !== effort, 'the full run drew the plot out of view');
-  // Scrolled into view during the next preview, the plot is brought up to date without another edit.
-  const p2 = Number(await page.$eval('.ftc', (e) => e.getAttribute('data-previews') || 0));
-  await page.getByLabel('q(s)', { exact: true }).fill('1/(0.05s+1)');
-  await page.waitForFunction((k) => Number(document.querySelector('.ftc').getAttribute('data-previews') || 0) > k, p2);
-  await page.$eval('.ftc-plot[data-plot=effort]', (e) => e.scrollIntoView({ block: 'start' }));
-  await page.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
+  const previews = () => page.$eval('.ftc', (e) => Number(e.getAttribute('data-previews') || 0));
+  // Types `value` into q and reads both plots in one evaluation as soon as the
+  // preview is shown: null when the full run (150 ms after) had already landed.
+  const typed = async (value) => {
+    const p = await previews();
+    // An input event without focus (a fill would scroll the field, and the plots, away).
+    await page.getByLabel('q(s)', { exact: true }).evaluate((e, v) => { e.value = v; e.dispatchEvent(new Event('input', { bubbles: true })); }, value);
+    await page.waitForFunction((k) => Number(document.querySelector('.ftc').getAttribute('data-previews') || 0) > k, p);
+    const r = await both();
+    return r[0] ? r : null;
+  };
+  const settle = () => page.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
+  // A slow machine may land the full run before the read: a few tries, one must see the preview.
+  let seen = 0;
+  for (const [i, tau] of ['0.3', '0.2', '0.15', '0.25'].entries()) {
+    const [, fig4, effort] = await both();
+    const during = await typed(`1/(${tau}s+1)`);
+    if (during) {
+      assert.deepEqual([during[1] !== fig4, during[2]], [true, effort], 'the preview redrew Figure 4, not the plot out of view');
+      seen++;
+    }
+    await settle();
+    assert.ok((await both())[2] !== effort, 'the full run drew the plot out of view');
+    if (seen && i >= 1) break;
+  }
+  assert.ok(seen > 0, 'a preview was read before its full run');
+  // Scrolled into view while a preview shows, the plot is drawn at once, by a
+  // redraw that answers as a preview (data-previews counts it), before the full run.
+  let drawnOnSight = false;
+  for (const tau of ['0.05', '0.07', '0.09', '0.11']) {
+    const effort = (await both())[2];
+    const during = await typed(`1/(${tau}s+1)`);
+    if (during && during[2] === effort) {
+      const p = await previews();
+      await page.$eval('.ftc-plot[data-plot=effort]', (e) => e.scrollIntoView({ block: 'start' }));
+      const at = await page.waitForFunction((old) => {
+        const c = document.querySelector('.ftc-plot[data-plot=effort] canvas');
+        const k = document.createElement('canvas'); k.width = c.width; k.height = c.height; const x = k.getContext('2d');
+        x.drawImage(c, 0, 0); const d = x.getImageData(0, 0, k.width, k.height).data; let h = 0;
+        for (let i = 0; i < d.length; i += 16) h = (h * 31 + d[i]) >>> 0;
+        return h !== old && [Number(document.querySelector('.ftc').getAttribute('data-previews') || 0)];
+      }, effort, { polling: 'raf' }).then((h) => h.jsonValue());
+      drawnOnSight ||= at[0] > p;
+    }
+    await settle();
+    if (drawnOnSight) break;
+    await page.$eval('.ftc-plot[data-plot=fig4]', (e) => e.scrollIntoView({ block: 'start' }));
+    await page.waitForTimeout(300);
+  }
+  assert.ok(drawnOnSight, 'a plot scrolled into view during a preview was drawn before the full run');
   await page.waitForTimeout(300);
   const settled = await both();
+  const last = await page.getByLabel('q(s)', { exact: true }).inputValue();
   // The same scenario from a link at the same size: the same pixels in both plots.
-  const { page: q2 } = await open(context, base, '/app/#q=' + encodeURIComponent('1/(0.05s+1)'));
+  const { page: q2 } = await open(context, base, '/app/#q=' + encodeURIComponent(last));
   await q2.setViewportSize({ width: 1000, height: 250 });
   await framesAtLeast(q2, '.ftc', 1);
   await q2.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
@@ -495,6 +528,28 @@ test("a plot's pixels read as any canvas's: getContext('2d').getImageData, as to
   // The same count as drawing each canvas onto another one (harness.mjs's way).
   assert.deepEqual(read, await inked(page, '.ftc'));
   for (const n of read) assert.ok(n > 2000, `a plot with ink: ${read}`);
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
+test('the design table follows each edit in place, and reads as the same scenario opened from a link', async () => {
+  const { page, problems } = await open(context, base, '/app/');
+  await framesAtLeast(page, '.ftc', 1);
+  await page.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
+  const table = await page.evaluateHandle(() => document.querySelector('.ftc-panel table.ftc-blocks'));
+  const panel = (pg) => pg.$eval('.ftc-panel', (p) => [...p.querySelectorAll('tr')].map((r) => r.textContent).concat(p.lastElementChild.textContent));
+  const before = await panel(page);
+  for (const [label, value, key] of [['G1(s)', '(s+5)/((s+1)(s+3))', 'g1'], ['q(s)', '1/(0.05s+1)^2', 'q'], ['G2(s)', '(s+2)/((s+1)(s+4))', 'g2']]) {
+    await edit(page, label, value);
+    const now = await panel(page);
+    assert.notDeepEqual(now, before, `the table changed with ${label}`);
+    const { page: p2 } = await open(context, base, '/app/#' + key + '=' + encodeURIComponent(value) + (key !== 'g1' ? '&g1=' + encodeURIComponent('(s+5)/((s+1)(s+3))') : '') + (key === 'g2' ? '&q=' + encodeURIComponent('1/(0.05s+1)^2') : ''));
+    await framesAtLeast(p2, '.ftc', 1);
+    await p2.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
+    assert.deepEqual(now, await panel(p2), `after ${label}: the same table as the link's`);
+    await p2.close();
+  }
+  assert.ok(await table.evaluate((t) => t.isConnected), 'the same table, rewritten in place');
   assert.deepEqual(problems, []);
   await page.close();
 });

@@ -30,7 +30,7 @@ check! {
     fn the_paper_example_is_unchanged_to_the_last_bit() {
         // Hashes of every trace as the main before issue 11 computed them (commit
         // 0b2e0a5; taken again when the stepping went by blocks of 8 samples, which
-        // moves the last bits: 1e-13 at most against 0b2e0a5's traces), for the paper's
+        // moves the last bits, within the closed-form tests' bounds), for the paper's
         // example and for one with mismatch, Q ≠ 0 and actuator loss: the new fields
         // at their defaults change nothing.
         let paper = run(&Scenario::default());

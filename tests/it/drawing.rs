@@ -127,9 +127,7 @@ check! {
         use ftc_playground::plot::{keeps_axis, with_headroom, y_range};
         use ftc_playground::scenario::Scenario;
         // Typing q's time constant up and down, as the page's previews see it: each
-        // figure keeps the axis it holds while its data fits with 60 % of the span
-        // used, else takes the data's axis widened by a tenth. The data is always
-        // inside the axis drawn, and the axis changes at a few of the edits only.
+        // figure holds its axis (and the cached drawing of it) through most edits.
         let taus: Vec<f64> = (0..30).map(|i| 0.005 + 0.01 * i as f64).chain((0..30).rev().map(|i| 0.005 + 0.01 * i as f64)).collect();
         for fig in [Figure::EstimatorNormal, Figure::Output, Figure::Recovery, Figure::Effort] {
             let mut held: Option<(f64, f64)> = None;
@@ -140,23 +138,24 @@ check! {
                 let d = ftc_playground::design::Design::build(&sc).unwrap();
                 let out = ftc_playground::simulate::simulate(&d).unwrap();
                 let wanted = y_range(fig, &out, &sc);
-                let axis = match held {
+                held = Some(match held {
                     Some(h) if keeps_axis(h, wanted) => h,
                     _ => {
                         changes += 1;
                         with_headroom(wanted)
                     }
-                };
-                assert!(axis.0 <= wanted.0 && wanted.1 <= axis.1, "{fig:?} tau {tau}: {wanted:?} outside {axis:?}");
-                // An axis just taken is kept by the same data.
-                assert!(keeps_axis(with_headroom(wanted), wanted));
-                held = Some(axis);
+                });
             }
             assert!(changes <= taus.len() / 3, "{fig:?}: the axis changed at {changes} of {} edits", taus.len());
         }
-        // Data outside, or using too little of the span, does not keep it.
+        // The rule's edges: data past either end, or using under 60 % of the span, lets go.
         assert!(!keeps_axis((0.0, 1.0), (-0.1, 0.9)));
+        assert!(!keeps_axis((0.0, 1.0), (0.1, 1.1)));
         assert!(!keeps_axis((0.0, 1.0), (0.2, 0.7)));
         assert!(keeps_axis((0.0, 1.0), (0.1, 0.8)));
+        assert!(keeps_axis((0.0, 1.0), (0.0, 1.0)));
+        assert!(!keeps_axis((1.0, 1.0), (1.0, 1.0)), "a held axis of no span is never kept");
+        assert!(!keeps_axis((f64::NAN, 1.0), (0.0, 0.9)), "nor one that is not a number");
+        assert_eq!(with_headroom((0.0, 10.0)), (-1.0, 11.0));
     }
 }
