@@ -362,7 +362,6 @@ pub(super) fn plot_request(dom: &Dom, st: &State, dpr: f64) -> js_sys::Array {
     plots
 }
 
-/// Puts an answer's bitmaps (`[[plot index, bitmap]]`) on the plots.
 /// Frees the bitmaps of an answer that is not shown (a bitmap holds its pixels
 /// until it is closed or collected).
 pub(super) fn close_bitmaps(bitmaps: &JsValue) {
@@ -376,6 +375,7 @@ pub(super) fn close_bitmaps(bitmaps: &JsValue) {
     }
 }
 
+/// Puts an answer's bitmaps (`[[plot index, bitmap]]`) on the plots.
 pub(super) fn show_bitmaps(dom: &Dom, bitmaps: &JsValue) {
     let dpr = device_pixel_ratio();
     for entry in js_sys::Array::from(bitmaps).iter() {

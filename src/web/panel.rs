@@ -330,33 +330,23 @@ fn update_design_table(p: &Element, rows: &[(&str, [String; 7])], loop_text: &st
         return false;
     };
     // The rows after the header, each with its cells.
-    let mut trs = Vec::new();
-    let mut tr = table
-        .first_element_child()
-        .and_then(|h| h.next_element_sibling());
-    while let Some(r) = tr {
-        tr = r.next_element_sibling();
-        trs.push(r);
-    }
-    let cells_of = |tr: &Element| {
-        let mut tds = Vec::new();
-        let mut td = tr.first_element_child();
-        while let Some(d) = td {
-            td = d.next_element_sibling();
-            tds.push(d);
-        }
-        tds
-    };
+    let trs: Vec<(Element, Vec<Element>)> = children(&table)
+        .into_iter()
+        .skip(1)
+        .map(|tr| {
+            let tds = children(&tr);
+            (tr, tds)
+        })
+        .collect();
     let fits = trs.len() == rows.len()
-        && trs.iter().zip(rows).all(|(tr, (field, cells))| {
-            tr.get_attribute("data-field").as_deref() == Some(*field)
-                && cells_of(tr).len() == cells.len()
+        && trs.iter().zip(rows).all(|((tr, tds), (field, cells))| {
+            tr.get_attribute("data-field").as_deref() == Some(*field) && tds.len() == cells.len()
         });
     if !fits {
         return false;
     }
-    for (tr, (_, cells)) in trs.iter().zip(rows) {
-        for (td, c) in cells_of(tr).iter().zip(cells) {
+    for ((_, tds), (_, cells)) in trs.iter().zip(rows) {
+        for (td, c) in tds.iter().zip(cells) {
             if td.text_content().as_deref() != Some(c.as_str()) {
                 td.set_text_content(Some(c));
             }
@@ -366,6 +356,17 @@ fn update_design_table(p: &Element, rows: &[(&str, [String; 7])], loop_text: &st
         lp.set_text_content(Some(loop_text));
     }
     true
+}
+
+/// An element's child elements, in order.
+fn children(e: &Element) -> Vec<Element> {
+    let mut all = Vec::new();
+    let mut next = e.first_element_child();
+    while let Some(c) = next {
+        next = c.next_element_sibling();
+        all.push(c);
+    }
+    all
 }
 
 pub(super) fn yes(b: bool) -> String {

@@ -121,6 +121,15 @@ fn scope() -> DedicatedWorkerGlobalScope {
     js_sys::global().unchecked_into()
 }
 
+/// A reply to handle `handle`'s request `seq`, of kind `kind`.
+fn reply(kind: &str, handle: u32, seq: &JsValue) -> js_sys::Object {
+    let o = js_sys::Object::new();
+    set(&o, "kind", &kind.into());
+    set(&o, "handle", &handle.into());
+    set(&o, "seq", seq);
+    o
+}
+
 fn set(o: &js_sys::Object, k: &str, v: &JsValue) {
     let _ = js_sys::Reflect::set(o, &JsValue::from_str(k), v);
 }
@@ -256,10 +265,7 @@ pub fn worker_message(msg: JsValue) {
                 let full = simulate(&Design::build(sc).ok()?).ok()?;
                 csv_blob(&full.traces, full.csv_extra())
             });
-            let o = js_sys::Object::new();
-            set(&o, "kind", &"csv".into());
-            set(&o, "handle", &handle.into());
-            set(&o, "seq", &seq);
+            let o = reply("csv", handle, &seq);
             if let Some(blob) = file {
                 set(&o, "blob", &blob);
             }
@@ -411,10 +417,7 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
                 // Each picture goes to the page as soon as it is drawn: the first
                 // plots show while the others are drawn.
                 let send = |i: usize, b: JsValue| {
-                    let o = js_sys::Object::new();
-                    set(&o, "kind", &"plot".into());
-                    set(&o, "handle", &handle.into());
-                    set(&o, "seq", &seq);
+                    let o = reply("plot", handle, &seq);
                     let transfer = js_sys::Array::new();
                     set(&o, "bitmaps", &bitmap_list(vec![(i, b)], &transfer));
                     let _ = scope().post_message_with_transfer(&o, &transfer);
@@ -442,10 +445,7 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
         (payload, bitmaps, simulated, stride)
     });
     let (payload, bitmaps, simulated, stride) = payload;
-    let o = js_sys::Object::new();
-    set(&o, "kind", &"result".into());
-    set(&o, "handle", &handle.into());
-    set(&o, "seq", &seq);
+    let o = reply("result", handle, &seq);
     if let Some(p) = payload {
         set(
             &o,
@@ -648,10 +648,7 @@ fn apply_actions(l: &mut crate::simulate::Live, msg: &JsValue, t: f64) -> Vec<St
 fn live(handle: u32, seq: JsValue, msg: &JsValue) {
     let start = now();
     let op = get(msg, "op").as_string().unwrap_or_default();
-    let o = js_sys::Object::new();
-    set(&o, "kind", &"live".into());
-    set(&o, "handle", &handle.into());
-    set(&o, "seq", &seq);
+    let o = reply("live", handle, &seq);
     set(&o, "op", &op.as_str().into());
     let transfer = js_sys::Array::new();
     HANDLES.with(|h| {
