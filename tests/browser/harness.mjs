@@ -68,6 +68,13 @@ export async function openForEdits(context, base) {
   return { page, cdp: await context.newCDPSession(page) };
 }
 
+/// Waits until the handle `sel` has drawn its first frame and owes nothing more
+/// (no request in flight or due, no full run owed to a preview).
+export async function settled(page, sel = '.ftc', timeout = 20000) {
+  await page.waitForFunction((s) => document.querySelector(s)?.getAttribute('data-busy') === '0'
+    && Number(document.querySelector(s).getAttribute('data-frames')) >= 1, sel, { timeout });
+}
+
 /// Waits until the handle `sel` has drawn `frames` frames.
 export async function framesAtLeast(page, sel, frames) {
   await page.waitForFunction(([s, n]) => {

@@ -3,7 +3,7 @@
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
-import { serve, launch, open, framesAtLeast, inked, fingerprint } from './harness.mjs';
+import { serve, launch, open, framesAtLeast, settled, inked, fingerprint } from './harness.mjs';
 
 let server, base, context;
 
@@ -289,8 +289,7 @@ test('each lesson of the course flips its goal to met when its widget is set to 
 
 test('while an input moves the plots show a preview that says so, refined to the full step once it rests', async () => {
   const { page, problems } = await open(context, base, '/app/');
-  await framesAtLeast(page, '.ftc', 1);
-  await page.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
+  await settled(page);
   const metrics = () => page.$eval('.ftc-metrics', (e) => e.textContent);
   const n = Number(await page.$eval('.ftc', (e) => e.getAttribute('data-frames')));
   const p = Number(await page.$eval('.ftc', (e) => e.getAttribute('data-previews') || 0));
@@ -311,8 +310,7 @@ test('while an input moves the plots show a preview that says so, refined to the
   assert.notEqual(refined[0], before, 'the full run writes its own metrics');
   // The same scenario opened from a link, never previewed, gives the same metrics and pixels.
   const { page: p2 } = await open(context, base, '/app/#fault_time=7.3');
-  await framesAtLeast(p2, '.ftc', 1);
-  await p2.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
+  await settled(p2);
   assert.equal(Number(await p2.$eval('.ftc', (e) => e.getAttribute('data-previews') || 0)), 0);
   assert.deepEqual([await p2.$eval('.ftc-metrics', (e) => e.textContent), await fingerprint(p2, '.ftc')], refined);
   assert.deepEqual(problems, []);
@@ -323,8 +321,7 @@ test('while an input moves the plots show a preview that says so, refined to the
 test('a preview draws only the plots in view; a plot out of view is drawn by the full run, or at once when it scrolls into view', async () => {
   const { page, problems } = await open(context, base, '/app/');
   await page.setViewportSize({ width: 1000, height: 250 });
-  await framesAtLeast(page, '.ftc', 1);
-  await page.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
+  await settled(page);
   await page.waitForTimeout(300);
   // The effort plot is below the fold; Figure 4 is scrolled into view.
   await page.$eval('.ftc-plot[data-plot=fig4]', (e) => e.scrollIntoView({ block: 'start' }));
@@ -389,17 +386,16 @@ test('a preview draws only the plots in view; a plot out of view is drawn by the
   }
   assert.ok(drawnOnSight, 'a plot scrolled into view during a preview was drawn before the full run');
   await page.waitForTimeout(300);
-  const settled = await both();
+  const shown = await both();
   const last = await page.getByLabel('q(s)', { exact: true }).inputValue();
   // The same scenario from a link at the same size: the same pixels in both plots.
   const { page: q2 } = await open(context, base, '/app/#q=' + encodeURIComponent(last));
   await q2.setViewportSize({ width: 1000, height: 250 });
-  await framesAtLeast(q2, '.ftc', 1);
-  await q2.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
+  await settled(q2);
   await q2.waitForTimeout(300);
   const c2 = await q2.context().newCDPSession(q2);
   const ref = JSON.parse((await c2.send('Runtime.evaluate', { expression: `JSON.stringify([${hash('fig4')}, ${hash('effort')}])`, returnByValue: true })).result.value);
-  assert.deepEqual(settled.slice(1), ref, 'both plots show the settled scenario');
+  assert.deepEqual(shown.slice(1), ref, 'both plots show the settled scenario');
   assert.deepEqual(problems, []);
   await page.close();
   await q2.close();
@@ -407,8 +403,7 @@ test('a preview draws only the plots in view; a plot out of view is drawn by the
 
 test('live mode: start, break, repair, stop, and the link replays the live traces', async () => {
   const { page, problems } = await open(context, base, '/app/');
-  await framesAtLeast(page, '.ftc', 1);
-  await page.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
+  await settled(page);
   const liveT = () => page.$eval('.ftc', (e) => Number(e.getAttribute('data-live-t') || -1));
   const until = (t) => page.waitForFunction((x) => Number(document.querySelector('.ftc').getAttribute('data-live-t') || -1) >= x, t, { timeout: 20000 });
   const csvOf = async (p) => {
@@ -465,8 +460,7 @@ test('live mode: start, break, repair, stop, and the link replays the live trace
 
 test('pole-zero maps: a drag and the keyboard move a pole, the field is rewritten in factored form and the plots follow', async () => {
   const { page, problems } = await open(context, base, '/app/');
-  await framesAtLeast(page, '.ftc', 1);
-  await page.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
+  await settled(page);
   const g1 = page.getByLabel('G1(s)', { exact: true });
   const settle = () => page.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0', null, { timeout: 20000 });
   const map = page.getByRole('group', { name: 'Pole-zero map of G1' });
@@ -514,8 +508,7 @@ test('pole-zero maps: a drag and the keyboard move a pole, the field is rewritte
 
 test("a plot's pixels read as any canvas's: getContext('2d').getImageData, as tools and outside measurements read them", async () => {
   const { page, problems } = await open(context, base, '/app/');
-  await framesAtLeast(page, '.ftc', 1);
-  await page.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
+  await settled(page);
   const read = await page.$$eval('.ftc-plot canvas', (cs) => cs.map((c) => {
     const x = c.getContext('2d');
     if (!x) return null;
@@ -534,8 +527,7 @@ test("a plot's pixels read as any canvas's: getContext('2d').getImageData, as to
 
 test('the design table follows each edit in place, and reads as the same scenario opened from a link', async () => {
   const { page, problems } = await open(context, base, '/app/');
-  await framesAtLeast(page, '.ftc', 1);
-  await page.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
+  await settled(page);
   const table = await page.evaluateHandle(() => document.querySelector('.ftc-panel table.ftc-blocks'));
   const panel = (pg) => pg.$eval('.ftc-panel', (p) => [...p.querySelectorAll('tr')].map((r) => r.textContent).concat(p.lastElementChild.textContent));
   const before = await panel(page);
@@ -544,8 +536,7 @@ test('the design table follows each edit in place, and reads as the same scenari
     const now = await panel(page);
     assert.notDeepEqual(now, before, `the table changed with ${label}`);
     const { page: p2 } = await open(context, base, '/app/#' + key + '=' + encodeURIComponent(value) + (key !== 'g1' ? '&g1=' + encodeURIComponent('(s+5)/((s+1)(s+3))') : '') + (key === 'g2' ? '&q=' + encodeURIComponent('1/(0.05s+1)^2') : ''));
-    await framesAtLeast(p2, '.ftc', 1);
-    await p2.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
+    await settled(p2);
     assert.deepEqual(now, await panel(p2), `after ${label}: the same table as the link's`);
     await p2.close();
   }
@@ -766,8 +757,7 @@ test('on a 390-px phone the page fits its width', async () => {
 
 test('each committed edit is one history entry, and Back after the first edit returns to the link', async () => {
   const { page, problems } = await open(context, base, '/app/#fault_time=7.5');
-  await framesAtLeast(page, '.ftc', 1);
-  await page.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
+  await settled(page);
   const length0 = await page.evaluate(() => history.length);
   const values = ['1/(0.3s+1)', '1/(0.2s+1)', '1/(0.1s+1)'];
   for (const v of values) {
@@ -797,7 +787,6 @@ test('a widget waiting behind another in the shared worker is not blamed for its
     for (const [k, v] of Object.entries({ g1: '1/(s+1)^40', 'plant-g1': '1.1/(s+1)^40', 't-end': String(tEnd), dt: '0.0002', plots: 'fig4', inputs: 'dt' })) w.setAttribute(k, v);
     document.body.prepend(w);
   }, [id, tEnd]);
-  const settled = (id) => page.waitForFunction((s) => document.querySelector(s)?.getAttribute('data-busy') === '0' && Number(document.querySelector(s).getAttribute('data-frames')) >= 1, id, { timeout: 30000 });
   const message = (id) => page.locator(id).locator('.ftc-field[data-field=dt] .ftc-msg').textContent();
   // Calibrate on this machine: a horizon for which one heavy widget alone takes
   // 1.0–1.6 s of the worker's time, so two of them together are well over the 2 s budget.
@@ -808,7 +797,7 @@ test('a widget waiting behind another in the shared worker is not blamed for its
     await heavy('cal' + i, tEnd);
     await page.waitForFunction((s) => Number(document.querySelector(s)?.getAttribute('data-frames')) >= 1, '#cal' + i, { timeout: 30000 });
     const took = Date.now() - t0;
-    await settled('#cal' + i);
+    await settled(page, '#cal' + i, 30000);
     alone = /took too long/.test(await message('#cal' + i)) ? Infinity : took;
     await page.evaluate((s) => document.querySelector(s).remove(), '#cal' + i);
     if (alone >= 1000 && alone <= 1600) break;
@@ -817,7 +806,7 @@ test('a widget waiting behind another in the shared worker is not blamed for its
   assert.ok(alone < 1900, `a heavy widget alone takes ${alone} ms at t_end = ${tEnd}`);
   await heavy('h1', tEnd);
   await heavy('h2', tEnd);
-  for (const id of ['#h1', '#h2']) await settled(id);
+  for (const id of ['#h1', '#h2']) await settled(page, id, 30000);
   const both = await Promise.all(['#h1', '#h2'].map(message));
   assert.ok(both.filter((m) => /took too long/.test(m)).length === 0, `neither is blamed (each alone: ${alone} ms): ${both}`);
   for (const id of ['#h1', '#h2']) {
