@@ -342,7 +342,8 @@ fn tick(id: usize, generation: u32, ts: f64) {
         put(&o, "actions", &take_actions(c));
         put(&o, "plots", &plots);
         put(&o, "dpr", &dpr.into());
-        c.in_flight = engine::post(&o).is_some();
+        let transfer = frame::attach(dom, &o);
+        c.in_flight = engine::post_with_transfer(&o, &transfer).is_some();
     });
     if again {
         request_frame(id, generation);

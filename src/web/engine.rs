@@ -15,6 +15,8 @@ pub(super) const BUDGET_MS: i32 = 2000;
 
 struct Engine {
     worker: Worker,
+    /// Counts the workers started: canvases transferred to one are its own.
+    generation: u32,
 }
 
 thread_local! {
@@ -29,6 +31,7 @@ thread_local! {
     /// Which arming of the watchdog is current; an older timer does nothing.
     static ARMED: std::cell::Cell<u32> = const { std::cell::Cell::new(0) };
     static ENGINE: RefCell<Option<Engine>> = const { RefCell::new(None) };
+    static STARTED: std::cell::Cell<u32> = const { std::cell::Cell::new(0) };
 }
 
 /// How to make the worker, set by the loader (main.js, embed.js): a function
@@ -64,11 +67,31 @@ fn start() -> Option<Engine> {
     });
     worker.set_onerror(Some(on_error.as_ref().unchecked_ref()));
     on_error.forget();
-    Some(Engine { worker })
+    let generation = STARTED.with(|g| {
+        g.set(g.get() + 1);
+        g.get()
+    });
+    Some(Engine { worker, generation })
+}
+
+/// The current worker's number (starting it if needed; 0 if it cannot start).
+pub(super) fn generation() -> u32 {
+    ENGINE.with(|e| {
+        let mut e = e.borrow_mut();
+        if e.is_none() {
+            *e = start();
+        }
+        e.as_ref().map_or(0, |e| e.generation)
+    })
 }
 
 /// Sends a message to the worker (starting it if needed); returns its sequence number.
 pub(super) fn post(msg: &js_sys::Object) -> Option<u32> {
+    post_with_transfer(msg, &js_sys::Array::new())
+}
+
+/// Sends a message, moving the objects in `transfer` (canvases) to the worker.
+pub(super) fn post_with_transfer(msg: &js_sys::Object, transfer: &js_sys::Array) -> Option<u32> {
     ENGINE.with(|e| {
         let mut e = e.borrow_mut();
         if e.is_none() {
@@ -80,7 +103,10 @@ pub(super) fn post(msg: &js_sys::Object) -> Option<u32> {
             s.get()
         });
         let _ = js_sys::Reflect::set(msg, &"seq".into(), &seq.into());
-        engine.worker.post_message(msg).ok()?;
+        engine
+            .worker
+            .post_message_with_transfer(msg, transfer)
+            .ok()?;
         Some(seq)
     })
 }

@@ -100,7 +100,8 @@ pub(super) fn frame(id: usize) {
         }
         st.resimulate = false;
         st.preview_next = false;
-        match engine::post(&msg) {
+        let transfer = attach(dom, &msg);
+        match engine::post_with_transfer(&msg, &transfer) {
             Some(seq) => {
                 st.in_flight = Some((seq, perf_now()));
                 dom.host.set_attribute("data-busy", "1").ok();
@@ -140,7 +141,7 @@ fn plot_css_height(dom: &Dom) -> f64 {
 pub(super) fn canvas_size(dom: &Dom, st: &State, i: usize, dpr: f64) -> (u32, u32) {
     let parent_w = match st.widths.get(i) {
         Some(&w) => w,
-        None => parent_width(&dom.canvases[i].1.canvas),
+        None => parent_width(&dom.canvases[i].1.shown()),
     };
     let css_h = plot_css_height(dom);
     (
@@ -149,11 +150,121 @@ pub(super) fn canvas_size(dom: &Dom, st: &State, i: usize, dpr: f64) -> (u32, u3
     )
 }
 
+/// A canvas that the browser cannot transfer: the page draws it, always.
+const PAGE_DRAWS: u32 = u32::MAX;
+
+/// Transfers the handle's canvases to the current worker where they are not
+/// its own yet: puts them in `msg` as `targets: [[index, OffscreenCanvas]]`
+/// and returns the list to transfer. A canvas already transferred to an
+/// earlier (terminated) worker keeps showing its last picture, stale; a new
+/// canvas, hidden until the worker first draws it ([`placed`]), is transferred
+/// instead. Where the browser has no `transferControlToOffscreen`, the canvas
+/// keeps drawing the worker's bitmaps ([`blit`]).
+pub(super) fn attach(dom: &Dom, msg: &js_sys::Object) -> js_sys::Array {
+    let transfer = js_sys::Array::new();
+    let generation = engine::generation();
+    if generation == 0 {
+        return transfer;
+    }
+    let targets = js_sys::Array::new();
+    for (i, (_, plot)) in dom.canvases.iter().enumerate() {
+        let owner = plot.worker.get();
+        if owner == generation || owner == PAGE_DRAWS {
+            continue;
+        }
+        let canvas = if owner == 0 {
+            plot.shown()
+        } else {
+            if let Some(old) = plot.pending.borrow_mut().take() {
+                old.remove();
+            }
+            let c: HtmlCanvasElement = el(&document(), "canvas", "").unchecked_into();
+            c.set_attribute("aria-hidden", "true").ok();
+            let _ = c.style().set_property("display", "none");
+            let _ = plot.shown().after_with_node_1(&c);
+            *plot.pending.borrow_mut() = Some(c.clone());
+            c
+        };
+        match canvas.transfer_control_to_offscreen() {
+            Ok(off) => {
+                targets.push(&js_sys::Array::of2(&(i as u32).into(), &off));
+                transfer.push(&off);
+                plot.worker.set(generation);
+            }
+            Err(_) => {
+                // The page draws this plot from now on, on a canvas of its own.
+                if let Some(c) = plot.pending.borrow_mut().take() {
+                    let _ = c.style().remove_property("display");
+                    swap(dom, plot, c);
+                }
+                plot.worker.set(PAGE_DRAWS);
+            }
+        }
+    }
+    if targets.length() > 0 {
+        let _ = js_sys::Reflect::set(msg, &"targets".into(), &targets);
+    }
+    transfer
+}
+
+/// Puts `new` in the place of the plot's canvas on the page.
+fn swap(dom: &Dom, plot: &PlotCanvas, new: HtmlCanvasElement) {
+    let old = plot.shown();
+    if let Some(io) = dom.sight.borrow().as_ref() {
+        io.unobserve(&old);
+        io.observe(&new);
+    }
+    if new.parent_node().is_some() {
+        old.remove();
+    } else {
+        let _ = old.replace_with_with_node_1(&new);
+    }
+    *plot.canvas.borrow_mut() = new;
+}
+
+/// The plots the worker drew on their canvases (`[[index, w, h]]`): a new
+/// canvas takes the place of the old one, and each gets its CSS size.
+pub(super) fn placed(dom: &Dom, drawn: &JsValue) {
+    if drawn.is_undefined() {
+        return;
+    }
+    let dpr = device_pixel_ratio();
+    for entry in js_sys::Array::from(drawn).iter() {
+        let entry = js_sys::Array::from(&entry);
+        let (Some(i), Some(w)) = (entry.get(0).as_f64(), entry.get(1).as_f64()) else {
+            continue;
+        };
+        let Some((_, plot)) = dom.canvases.get(i as usize) else {
+            continue;
+        };
+        let new = plot.pending.borrow_mut().take();
+        if let Some(c) = new {
+            let _ = c.style().remove_property("display");
+            swap(dom, plot, c);
+        }
+        css_size(dom, &plot.shown(), w, dpr);
+    }
+}
+
+/// A canvas `w` device pixels wide shows at its CSS width and the plots' height.
+fn css_size(dom: &Dom, canvas: &HtmlCanvasElement, w: f64, dpr: f64) {
+    let width = format!("{}px", (w / dpr).round());
+    let style = canvas.style();
+    if style.get_property_value("width").ok().as_deref() != Some(width.as_str()) {
+        let _ = style.set_property("width", &width);
+        let _ = style.set_property("height", &format!("{}px", plot_css_height(dom)));
+    }
+}
+
 /// A message from the engine's worker.
 pub(super) fn on_reply(data: JsValue) {
     let kind = get(&data, "kind").as_string().unwrap_or_default();
     let id = get(&data, "handle").as_f64().unwrap_or(-1.0);
     let seq = get(&data, "seq").as_f64().unwrap_or(-1.0) as u32;
+    // The worker drew these on the page's canvases whether the answer is shown or not.
+    if id >= 0.0 {
+        with_instance(id as usize, |dom, _, _| placed(dom, &get(&data, "drawn")));
+    }
     match kind.as_str() {
         "result" if id >= 0.0 => on_result(id as usize, seq, &data),
         // A picture ahead of its answer; while live, the live frames own the plots.
@@ -384,8 +495,12 @@ pub(super) fn show_bitmaps(dom: &Dom, bitmaps: &JsValue) {
         let Ok(bitmap) = entry.get(1).dyn_into::<web_sys::ImageBitmap>() else {
             continue;
         };
-        if let Some((_, plot)) = (i >= 0.0).then(|| dom.canvases.get(i as usize)).flatten() {
-            blit(dom, &plot.canvas, &bitmap, dpr);
+        match (i >= 0.0).then(|| dom.canvases.get(i as usize)).flatten() {
+            // A transferred canvas is drawn by its worker only.
+            Some((_, plot)) if matches!(plot.worker.get(), 0 | PAGE_DRAWS) => {
+                blit(dom, &plot.shown(), &bitmap, dpr)
+            }
+            _ => bitmap.close(),
         }
     }
 }
@@ -401,10 +516,7 @@ pub(super) fn blit(dom: &Dom, canvas: &HtmlCanvasElement, bitmap: &web_sys::Imag
     if canvas.width() != w || canvas.height() != h {
         canvas.set_width(w);
         canvas.set_height(h);
-        let style = canvas.style();
-        let _ = style.set_property("width", &format!("{}px", (w as f64 / dpr).round()));
-        let css_h = plot_css_height(dom);
-        let _ = style.set_property("height", &format!("{css_h}px"));
+        css_size(dom, canvas, w as f64, dpr);
     }
     let opts = js_sys::Object::new();
     let _ = js_sys::Reflect::set(&opts, &"alpha".into(), &false.into());

@@ -110,18 +110,40 @@ struct Dom {
     opts: Options,
 }
 
-/// A plot's canvas. It holds an opaque "2d" context: the worker sends each
-/// picture whole (its cached static layer with the curves drawn over it), one
-/// opaque bitmap that the canvas draws (`frame::blit`).
+/// A plot's canvas. Where the browser allows it, its control is transferred to
+/// the engine's worker, which draws each picture on it and commits it to the
+/// compositor without the main thread (`frame::attach`). Otherwise it holds an
+/// opaque "2d" context and draws the bitmap the worker sends (`frame::blit`).
+/// A transferred canvas belongs to one worker: after a restart the next one
+/// draws on a new canvas, kept hidden until its first picture replaces the old,
+/// which shows the last picture meanwhile.
 #[derive(Clone)]
 struct PlotCanvas {
-    canvas: HtmlCanvasElement,
+    canvas: Rc<RefCell<HtmlCanvasElement>>,
+    /// The new canvas, transferred to the current worker, not drawn yet.
+    pending: Rc<RefCell<Option<HtmlCanvasElement>>>,
+    /// The worker (`engine::generation`) the canvas (or the pending one) is
+    /// transferred to; 0 while the page draws it.
+    worker: Rc<std::cell::Cell<u32>>,
 }
 
 impl PlotCanvas {
-    /// The plot as one PNG (a data URL).
+    fn new(canvas: HtmlCanvasElement) -> PlotCanvas {
+        PlotCanvas {
+            canvas: Rc::new(RefCell::new(canvas)),
+            pending: Rc::default(),
+            worker: Rc::default(),
+        }
+    }
+
+    /// The canvas on the page.
+    fn shown(&self) -> HtmlCanvasElement {
+        self.canvas.borrow().clone()
+    }
+
+    /// The plot as one PNG (a data URL); a transferred canvas gives its last picture.
     fn png(&self) -> Option<String> {
-        self.canvas.to_data_url().ok()
+        self.shown().to_data_url().ok()
     }
 }
 

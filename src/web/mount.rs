@@ -362,9 +362,7 @@ pub(super) fn mount(
         let c = el(&doc, "canvas", "");
         c.set_attribute("aria-hidden", "true").ok();
         append(&layers, &c);
-        let plot = PlotCanvas {
-            canvas: c.unchecked_into(),
-        };
+        let plot = PlotCanvas::new(c.unchecked_into());
         append(&fig_el, &layers);
         if opts.full {
             let b = text(&doc, "button", "ftc-png", "PNG");
@@ -496,7 +494,7 @@ pub(super) fn mount(
             st.widths = dom
                 .canvases
                 .iter()
-                .map(|(_, c)| parent_width(&c.canvas))
+                .map(|(_, c)| parent_width(&c.shown()))
                 .collect();
             schedule(st, id, false)
         });
@@ -520,7 +518,7 @@ pub(super) fn mount(
                 if let Some(i) = dom
                     .canvases
                     .iter()
-                    .position(|(_, c)| c.canvas.is_same_node(Some(&target)))
+                    .position(|(_, c)| c.shown().is_same_node(Some(&target)))
                 {
                     let hidden = !e.is_intersecting();
                     shown |= st.hidden[i] && !hidden;
@@ -536,7 +534,7 @@ pub(super) fn mount(
     });
     if let Ok(io) = web_sys::IntersectionObserver::new(on_sight.as_ref().unchecked_ref()) {
         for (_, c) in &dom.canvases {
-            io.observe(&c.canvas);
+            io.observe(&c.shown());
         }
         *dom.sight.borrow_mut() = Some(io);
     }

@@ -1,14 +1,16 @@
 //! The engine's side of the worker protocol: it runs in a dedicated Worker
 //! (www/worker.js loads this same wasm), designs and simulates each request,
-//! draws the plots that changed on OffscreenCanvases and sends them back as
-//! ImageBitmaps with the design panel's data. The page's main thread never
-//! simulates and never rasterises a plot; a frozen computation freezes only
-//! this worker, which the page's watchdog replaces.
+//! and draws the plots that changed: on the page's canvases where their control
+//! was transferred here (the browser then shows them without the page's main
+//! thread), else on its own OffscreenCanvases, sent back as ImageBitmaps. The
+//! page's main thread never simulates and never rasterises a plot; a frozen
+//! computation freezes only this worker, which the page's watchdog replaces.
 //!
-//! Messages in: `{kind: "run", handle, seq, texts, plots: [[key, w, h]], dpr,
-//! resimulate}` and `{kind: "csv", handle, seq}`. Out: `{kind: "result", handle,
-//! seq, payload, bitmaps: [[index, bitmap]], work_ms}` (each bitmap the
-//! plot's whole picture), `{kind: "csv", handle,
+//! Messages in: `{kind: "run", handle, seq, texts, plots: [[key, w, h, hidden]],
+//! dpr, resimulate, preview, targets?: [[index, OffscreenCanvas]]}` and `{kind:
+//! "csv", handle, seq}`. Out: `{kind: "result", handle, seq, payload, bitmaps:
+//! [[index, bitmap]], drawn: [[index, w, h]], work_ms}` (each bitmap a plot's
+//! whole picture; `drawn`, the plots drawn on their canvases), `{kind: "csv", handle,
 //! seq, blob}` (the file, built in chunks; none before a run) and `{kind: "panic", message}`.
 
 use super::canvas::OffscreenBackend;
@@ -85,6 +87,47 @@ pub(super) struct Layers {
     /// bitmap, which a picture starts from without a snapshot of a canvas,
     /// drawn again only when the key changes.
     statics: Vec<Option<Static>>,
+    /// The page's canvases transferred here: a plot that has one is drawn on
+    /// it, and the browser shows it without the page's main thread.
+    targets: Vec<Option<OffscreenCanvas>>,
+    /// The plots drawn on their targets since the last reply, with their sizes
+    /// (`[[index, width, height]]` in the reply's `drawn`).
+    placed: Vec<(usize, u32, u32)>,
+}
+
+impl Layers {
+    /// Takes over the canvases of a message's `targets` (`[[index, canvas]]`).
+    fn attach(&mut self, msg: &JsValue) {
+        for t in js_sys::Array::from(&get(msg, "targets")).iter() {
+            let t = js_sys::Array::from(&t);
+            let (Some(i), Ok(c)) = (t.get(0).as_f64(), t.get(1).dyn_into::<OffscreenCanvas>())
+            else {
+                continue;
+            };
+            let i = i as usize;
+            if self.targets.len() <= i {
+                self.targets.resize(i + 1, None);
+            }
+            self.targets[i] = Some(c);
+            // A new canvas is blank: its plot is drawn again.
+            if let Some(d) = self.drawn.get_mut(i) {
+                d.0.clear();
+            }
+        }
+    }
+
+    /// The plots drawn on their targets since the last call, as a reply's `drawn`.
+    fn take_placed(&mut self) -> js_sys::Array {
+        let list = js_sys::Array::new();
+        for (i, w, h) in self.placed.drain(..) {
+            list.push(&js_sys::Array::of3(
+                &(i as u32).into(),
+                &w.into(),
+                &h.into(),
+            ));
+        }
+        list
+    }
 }
 
 /// A plot's static layer: its key, the bitmap, and the y axis it was drawn in.
@@ -247,6 +290,15 @@ pub fn worker_message(msg: JsValue) {
     let kind = get(&msg, "kind").as_string().unwrap_or_default();
     let handle = get(&msg, "handle").as_f64().unwrap_or(0.0) as u32;
     let seq = get(&msg, "seq");
+    if !get(&msg, "targets").is_undefined() {
+        HANDLES.with(|h| {
+            h.borrow_mut()
+                .entry(handle)
+                .or_default()
+                .layers
+                .attach(&msg)
+        });
+    }
     match kind.as_str() {
         "run" => run(handle, seq, &msg),
         "csv" => {
@@ -442,9 +494,9 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
         } else {
             st.last.as_ref().map_or(1, |(o, _)| o.stride)
         };
-        (payload, bitmaps, simulated, stride)
+        (payload, bitmaps, simulated, stride, st.layers.take_placed())
     });
-    let (payload, bitmaps, simulated, stride) = payload;
+    let (payload, bitmaps, simulated, stride, placed) = payload;
     let o = reply("result", handle, &seq);
     if let Some(p) = payload {
         set(
@@ -455,10 +507,50 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
     }
     let transfer = js_sys::Array::new();
     set(&o, "bitmaps", &bitmap_list(bitmaps, &transfer));
+    let shown = placed.length() > 0;
+    set(&o, "drawn", &placed);
     set(&o, "stride", &(stride as u32).into());
     set(&o, "work_ms", &(now() - start).into());
     set(&o, "simulate_ms", &(simulated - start).into());
-    let _ = scope().post_message_with_transfer(&o, &transfer);
+    post_when_shown(o, transfer, shown);
+}
+
+/// Posts a reply; one that drew on the page's canvases waits until the
+/// browser has taken those pictures. A worker's canvas commits its picture at
+/// the worker's next animation frame, so the reply goes in the task after it:
+/// a page that sees the answer (a test, a benchmark, the frame count) sees the
+/// pictures. A browser whose worker has no animation frames, or never runs
+/// one, gets the reply after 100 ms at the latest.
+fn post_when_shown(o: js_sys::Object, transfer: js_sys::Array, shown: bool) {
+    if !shown {
+        let _ = scope().post_message_with_transfer(&o, &transfer);
+        return;
+    }
+    let once = std::rc::Rc::new(RefCell::new(Some((o, transfer))));
+    let post = {
+        let once = once.clone();
+        move || {
+            if let Some((o, t)) = once.borrow_mut().take() {
+                let _ = scope().post_message_with_transfer(&o, &t);
+            }
+        }
+    };
+    let late = post.clone();
+    let after_frame = Closure::once_into_js(move || {
+        let cb = Closure::once_into_js(post);
+        let _ =
+            scope().set_timeout_with_callback_and_timeout_and_arguments_0(cb.unchecked_ref(), 0);
+    });
+    let has_frames =
+        js_sys::Reflect::has(&scope(), &"requestAnimationFrame".into()).unwrap_or(false);
+    if has_frames {
+        let _ = scope().request_animation_frame(after_frame.unchecked_ref());
+    }
+    let cb = Closure::once_into_js(late);
+    let _ = scope().set_timeout_with_callback_and_timeout_and_arguments_0(
+        cb.unchecked_ref(),
+        if has_frames { 100 } else { 0 },
+    );
 }
 
 /// The run at display resolution while an input moves (issue 10): every k-th
@@ -540,20 +632,23 @@ pub(super) fn draw(
         if st.drawn[i].0 == key && (st.drawn[i].1 == stride || st.drawn[i].1 == 1) {
             continue;
         }
-        let (axes, picture) = match &st.canvases[i] {
+        let (axes, own) = match &st.canvases[i] {
             Some(pair) => pair.clone(),
             None => match (OffscreenCanvas::new(w, h), OffscreenCanvas::new(w, h)) {
                 (Ok(a), Ok(c)) => (a, c),
                 _ => continue,
             },
         };
+        st.canvases[i] = Some((axes.clone(), own.clone()));
+        // The page's canvas where it is here, else a picture to send.
+        let target = st.targets.get(i).cloned().flatten();
+        let picture = target.clone().unwrap_or(own);
         for c in [&axes, &picture] {
             if c.width() != w || c.height() != h {
                 c.set_width(w);
                 c.set_height(h);
             }
         }
-        st.canvases[i] = Some((axes.clone(), picture.clone()));
         let drew = if fig == Figure::Bode {
             // The frequency view's axes follow its curves: no static layer to keep.
             OffscreenBackend::opaque(&picture).is_some_and(|b| {
@@ -594,6 +689,16 @@ pub(super) fn draw(
                 })
             })
         };
+        if target.is_some() {
+            if drew {
+                st.drawn[i] = (key, stride);
+                st.placed.push((i, w, h));
+            } else {
+                st.drawn[i].0.clear();
+                drop_static(&mut st.statics[i]);
+            }
+            continue;
+        }
         match picture.transfer_to_image_bitmap() {
             Ok(b) if drew => {
                 match send {
@@ -651,6 +756,7 @@ fn live(handle: u32, seq: JsValue, msg: &JsValue) {
     let o = reply("live", handle, &seq);
     set(&o, "op", &op.as_str().into());
     let transfer = js_sys::Array::new();
+    let mut shown = false;
     HANDLES.with(|h| {
         let mut h = h.borrow_mut();
         let st = h.entry(handle).or_default();
@@ -708,6 +814,9 @@ fn live(handle: u32, seq: JsValue, msg: &JsValue) {
                     None,
                 );
                 set(&o, "bitmaps", &bitmap_list(bitmaps, &transfer));
+                let placed = st.layers.take_placed();
+                shown = placed.length() > 0;
+                set(&o, "drawn", &placed);
                 set(&o, "now", &l.now().into());
                 if let Some(f) = l.fault_time {
                     set(&o, "fault_time", &f.into());
@@ -751,5 +860,5 @@ fn live(handle: u32, seq: JsValue, msg: &JsValue) {
         }
     });
     set(&o, "work_ms", &(now() - start).into());
-    let _ = scope().post_message_with_transfer(&o, &transfer);
+    post_when_shown(o, transfer, shown);
 }

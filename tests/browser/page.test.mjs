@@ -506,8 +506,35 @@ test('pole-zero maps: a drag and the keyboard move a pole, the field is rewritte
   await page.close();
 });
 
-test("a plot's pixels read as any canvas's: getContext('2d').getImageData, as tools and outside measurements read them", async () => {
+test('the worker draws on the plots\' own canvases (transferred to it); the page reads them as images and exports them as PNG', async () => {
   const { page, problems } = await open(context, base, '/app/');
+  await settled(page);
+  const seen = await page.$$eval('.ftc-plot canvas', (cs) => cs.map((c) => {
+    // A canvas whose control went to a worker has no context on the page.
+    let page2d;
+    try { page2d = c.getContext('2d') ? 'a context' : 'null'; } catch (e) { page2d = e.name; }
+    return { page2d, png: c.toDataURL('image/png').length };
+  }));
+  assert.equal(seen.length, 6);
+  for (const s of seen) {
+    assert.equal(s.page2d, 'InvalidStateError', 'drawn by the worker, not the page');
+    assert.ok(s.png > 5000, `a PNG of the picture: ${s.png} characters`);
+  }
+  for (const n of await inked(page, '.ftc')) assert.ok(n > 2000, 'a plot with ink');
+  const before = await fingerprint(page, '.ftc');
+  await edit(page, 'Fault time', '6');
+  assert.notEqual(await fingerprint(page, '.ftc'), before, 'an edit changes the pictures');
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
+test('without transferControlToOffscreen the page draws the worker\'s bitmaps on canvases anyone can read', async () => {
+  const page = await context.newPage();
+  const problems = [];
+  page.on('console', (m) => { if (m.type() === 'error') problems.push(m.text()); });
+  page.on('pageerror', (e) => problems.push(e.message));
+  await page.addInitScript(() => { delete HTMLCanvasElement.prototype.transferControlToOffscreen; });
+  await page.goto(base + '/app/');
   await settled(page);
   const read = await page.$$eval('.ftc-plot canvas', (cs) => cs.map((c) => {
     const x = c.getContext('2d');
@@ -521,7 +548,30 @@ test("a plot's pixels read as any canvas's: getContext('2d').getImageData, as to
   // The same count as drawing each canvas onto another one (harness.mjs's way).
   assert.deepEqual(read, await inked(page, '.ftc'));
   for (const n of read) assert.ok(n > 2000, `a plot with ink: ${read}`);
+  const before = await fingerprint(page, '.ftc');
+  await edit(page, 'q(s)', '1/(0.05s+1)');
+  assert.notEqual(await fingerprint(page, '.ftc'), before, 'an edit changes the pictures');
   assert.deepEqual(problems, []);
+  await page.close();
+});
+
+test('a run stopped by the watchdog leaves the last pictures, marked stale; the next worker draws on new canvases', async () => {
+  const { page, problems } = await open(context, base, '/app/');
+  await settled(page);
+  const good = await fingerprint(page, '.ftc');
+  await page.$$eval('.ftc-plot canvas', (cs) => cs.forEach((c) => c.setAttribute('data-first', '')));
+  // Legitimately slow (issue 10's link): two degree-40 plants at 500,000 samples.
+  await page.evaluate(() => { location.hash = '#g1=1/(s%2B1)%5E40&plant_g1=1.1/(s%2B1)%5E40&t_end=99.9&dt=0.0002'; });
+  await page.waitForFunction(() => /took too long/.test(document.querySelector('.ftc-field[data-field=dt] .ftc-msg')?.textContent || ''), null, { timeout: 10000 });
+  assert.ok(await page.$eval('.ftc', (e) => e.classList.contains('ftc-stale')), 'marked stale');
+  assert.equal(await fingerprint(page, '.ftc'), good, 'the last pictures stay');
+  await edit(page, 'Sample step', '0.01');
+  assert.ok(!(await page.$eval('.ftc', (e) => e.classList.contains('ftc-stale'))), 'fresh');
+  const after = await page.$$eval('.ftc-layers', (ls) => ls.map((l) => [...l.querySelectorAll('canvas')].map((c) => c.hasAttribute('data-first') ? 'old' : 'new').join()));
+  assert.deepEqual(after, Array(6).fill('new'), 'each plot has one canvas, a new one');
+  for (const n of await inked(page, '.ftc')) assert.ok(n > 2000, 'drawn by the next worker');
+  assert.notEqual(await fingerprint(page, '.ftc'), good, 'the new scenario\'s pictures');
+  assert.deepEqual(problems.filter((p) => !/took too long/.test(p)), []);
   await page.close();
 });
 
