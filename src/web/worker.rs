@@ -156,8 +156,21 @@ const DESIGN_FIELDS: [&str; 8] = [
     "severity",
 ];
 
+/// A reply waiting for its pictures to be shown; taken when posted.
+type WaitingReply = std::rc::Rc<RefCell<Option<(js_sys::Object, js_sys::Array)>>>;
+
 thread_local! {
     static HANDLES: RefCell<HashMap<u32, Handle>> = RefCell::new(HashMap::new());
+    static WAITING: RefCell<Vec<WaitingReply>> = const { RefCell::new(Vec::new()) };
+}
+
+/// Posts every reply still waiting for its pictures, oldest first.
+fn flush_replies() {
+    for r in WAITING.with(|w| std::mem::take(&mut *w.borrow_mut())) {
+        if let Some((o, t)) = r.borrow_mut().take() {
+            let _ = scope().post_message_with_transfer(&o, &t);
+        }
+    }
 }
 
 fn scope() -> DedicatedWorkerGlobalScope {
@@ -287,6 +300,7 @@ fn csv_blob(traces: &crate::simulate::Traces, extra: &[&str]) -> Option<web_sys:
 #[wasm_bindgen]
 pub fn worker_message(msg: JsValue) {
     install_panic_hook();
+    flush_replies();
     let kind = get(&msg, "kind").as_string().unwrap_or_default();
     let handle = get(&msg, "handle").as_f64().unwrap_or(0.0) as u32;
     let seq = get(&msg, "seq");
@@ -520,13 +534,21 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
 /// the worker's next animation frame, so the reply goes in the task after it:
 /// a page that sees the answer (a test, a benchmark, the frame count) sees the
 /// pictures. A browser whose worker has no animation frames, or never runs
-/// one, gets the reply after 100 ms at the latest.
+/// one, gets the reply after 100 ms at the latest. A message that arrives
+/// meanwhile sends the waiting replies first ([`flush_replies`]): the next
+/// request must not run while an answer waits (the watchdog would count its
+/// time against the answered one).
 fn post_when_shown(o: js_sys::Object, transfer: js_sys::Array, shown: bool) {
     if !shown {
         let _ = scope().post_message_with_transfer(&o, &transfer);
         return;
     }
-    let once = std::rc::Rc::new(RefCell::new(Some((o, transfer))));
+    let once: WaitingReply = std::rc::Rc::new(RefCell::new(Some((o, transfer))));
+    WAITING.with(|w| {
+        let mut w = w.borrow_mut();
+        w.retain(|r| r.borrow().is_some());
+        w.push(once.clone());
+    });
     let post = {
         let once = once.clone();
         move || {
