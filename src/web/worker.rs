@@ -778,7 +778,6 @@ fn live(handle: u32, seq: JsValue, msg: &JsValue) {
     let o = reply("live", handle, &seq);
     set(&o, "op", &op.as_str().into());
     let transfer = js_sys::Array::new();
-    let mut shown = false;
     HANDLES.with(|h| {
         let mut h = h.borrow_mut();
         let st = h.entry(handle).or_default();
@@ -836,9 +835,7 @@ fn live(handle: u32, seq: JsValue, msg: &JsValue) {
                     None,
                 );
                 set(&o, "bitmaps", &bitmap_list(bitmaps, &transfer));
-                let placed = st.layers.take_placed();
-                shown = placed.length() > 0;
-                set(&o, "drawn", &placed);
+                set(&o, "drawn", &st.layers.take_placed());
                 set(&o, "now", &l.now().into());
                 if let Some(f) = l.fault_time {
                     set(&o, "fault_time", &f.into());
@@ -882,5 +879,7 @@ fn live(handle: u32, seq: JsValue, msg: &JsValue) {
         }
     });
     set(&o, "work_ms", &(now() - start).into());
-    post_when_shown(o, transfer, shown);
+    // At once, not when the pictures are shown: the page's clock asks for the
+    // next frame on this answer, and waiting would halve the frame rate.
+    let _ = scope().post_message_with_transfer(&o, &transfer);
 }
