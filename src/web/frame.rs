@@ -151,7 +151,7 @@ pub(super) fn canvas_size(dom: &Dom, st: &State, i: usize, dpr: f64) -> (u32, u3
 }
 
 /// A canvas that the browser cannot transfer: the page draws it, always.
-const PAGE_DRAWS: u32 = u32::MAX;
+pub(super) const PAGE_DRAWS: u32 = u32::MAX;
 
 /// Transfers the handle's canvases to the current worker where they are not
 /// its own yet: puts them in `msg` as `targets: [[index, OffscreenCanvas]]`

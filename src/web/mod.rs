@@ -1,9 +1,10 @@
 //! The only module that touches the DOM. It mounts any number of independent
 //! playground handles on one page: the full playground (`mount_playground`)
 //! and embedded widgets (`mount_widget`). An edit sends the handle's texts to
-//! the engine's worker (`engine.rs`, `worker.rs`), which simulates and draws;
-//! each answer's bitmaps are taken over by the handle's canvases (no copy)
-//! and its panel data written into the page. The main thread never simulates.
+//! the engine's worker (`engine.rs`, `worker.rs`), which simulates and draws
+//! on the handle's canvases, transferred to it (or, where the browser cannot
+//! transfer a canvas, sends bitmaps the page draws); the answer's panel data
+//! is written into the page. The main thread never simulates or rasterises.
 //!
 //! Text from users, attributes and the URL only ever reaches the page through
 //! `textContent` and input values, never as markup.
@@ -123,7 +124,8 @@ struct PlotCanvas {
     /// The new canvas, transferred to the current worker, not drawn yet.
     pending: Rc<RefCell<Option<HtmlCanvasElement>>>,
     /// The worker (`engine::generation`) the canvas (or the pending one) is
-    /// transferred to; 0 while the page draws it.
+    /// transferred to: 0 before the first request, `frame::PAGE_DRAWS` where
+    /// the browser cannot transfer it.
     worker: Rc<std::cell::Cell<u32>>,
 }
 

@@ -93,6 +93,23 @@ for (const [key, n] of [['fault', 40], ['q', 30], ['g1', 20]]) {
   console.log(JSON.stringify({ edit: 'a bare input on the same page (the floor)', main_thread_ms_median_browser: +med(per).toFixed(2) }));
 }
 
+// The outside measurement's floor: Playwright's fill (edit_cost.mjs's edit) into a
+// clone of the fault-time input, which has the same label, place and styles but no
+// listener of ours.
+{
+  await page.evaluate(() => { const i = document.querySelector('.ftc-field[data-field=fault_time] input'); i.replaceWith(i.cloneNode(true)); });
+  const loc = page.getByLabel('Fault time', { exact: true }).first();
+  const per = [];
+  for (let i = 0; i < 40; i++) {
+    await frames();
+    const b0 = await busy();
+    await loc.fill(EDITS.fault.value(i));
+    await frames(); await frames();
+    if (i >= 3) per.push((await busy()) - b0 - probe);
+  }
+  console.log(JSON.stringify({ edit: "fill into the fault time's input without our listener (the outside floor)", main_thread_ms_median_browser: +med(per).toFixed(2) }));
+}
+
 // A drag of the fault time: the slider moves once per animation frame for 2 s
 // (input events, as a pointer drag sends); each frame, is Figure 4 new?
 {
