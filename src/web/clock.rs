@@ -353,6 +353,7 @@ fn tick(id: usize, generation: u32, ts: f64) {
 /// The worker's answer to a live message.
 pub(super) fn on_live_reply(id: usize, data: &JsValue) {
     with_instance(id, |dom, st, id| {
+        frame::placed(dom, &get(data, "drawn"));
         let op = get(data, "op").as_string().unwrap_or_default();
         let error = get(data, "error").as_string();
         let Some(c) = &mut st.live else { return };

@@ -156,15 +156,6 @@ fn answered(data: &JsValue) {
     let (Some(h), Some(seq)) = (get("handle"), get("seq")) else {
         return;
     };
-    // A picture sent ahead of its answer does not answer.
-    if js_sys::Reflect::get(data, &"kind".into())
-        .ok()
-        .and_then(|k| k.as_string())
-        .as_deref()
-        == Some("plot")
-    {
-        return;
-    }
     // Only the answer to the running request starts the next one's budget: any
     // other reply (a live frame) must not restart the running one's.
     let next = QUEUE.with(|q| {

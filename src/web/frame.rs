@@ -261,25 +261,8 @@ pub(super) fn on_reply(data: JsValue) {
     let kind = get(&data, "kind").as_string().unwrap_or_default();
     let id = get(&data, "handle").as_f64().unwrap_or(-1.0);
     let seq = get(&data, "seq").as_f64().unwrap_or(-1.0) as u32;
-    // The worker drew these on the page's canvases whether the answer is shown or not.
-    if id >= 0.0 {
-        with_instance(id as usize, |dom, _, _| placed(dom, &get(&data, "drawn")));
-    }
     match kind.as_str() {
         "result" if id >= 0.0 => on_result(id as usize, seq, &data),
-        // A picture ahead of its answer; while live, the live frames own the plots.
-        "plot" if id >= 0.0 => {
-            let mut shown = false;
-            with_instance(id as usize, |dom, st, _| {
-                if st.in_flight.map(|(s, _)| s) == Some(seq) && st.live.is_none() {
-                    show_bitmaps(dom, &get(&data, "bitmaps"));
-                    shown = true;
-                }
-            });
-            if !shown {
-                close_bitmaps(&get(&data, "bitmaps"));
-            }
-        }
         "live" if id >= 0.0 => super::clock::on_live_reply(id as usize, &data),
         "hover" if id >= 0.0 => on_hover_reply(id as usize, &data),
         "csv" if id >= 0.0 => with_instance(id as usize, |dom, st, _| {
@@ -324,6 +307,8 @@ pub(super) fn on_reply(data: JsValue) {
 
 pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
     with_instance(id, |dom, st, id| {
+        // The worker drew these on the page's canvases whether the answer is shown or not.
+        placed(dom, &get(data, "drawn"));
         if st.in_flight.map(|(s, _)| s) != Some(seq) {
             close_bitmaps(&get(data, "bitmaps")); // an answer to an abandoned request
             return;

@@ -156,20 +156,34 @@ const DESIGN_FIELDS: [&str; 8] = [
     "severity",
 ];
 
-/// A reply waiting for its pictures to be shown; taken when posted.
-type WaitingReply = std::rc::Rc<RefCell<Option<(js_sys::Object, js_sys::Array)>>>;
-
 thread_local! {
     static HANDLES: RefCell<HashMap<u32, Handle>> = RefCell::new(HashMap::new());
-    static WAITING: RefCell<Vec<WaitingReply>> = const { RefCell::new(Vec::new()) };
+    /// Replies waiting for their pictures to be shown (with their transfer lists), oldest first.
+    static WAITING: RefCell<Vec<(js_sys::Object, js_sys::Array)>> = const { RefCell::new(Vec::new()) };
+    /// Messages that came while a reply waited, oldest first.
+    static INBOX: RefCell<std::collections::VecDeque<JsValue>> = const { RefCell::new(std::collections::VecDeque::new()) };
+    static FLUSH: Closure<dyn FnMut()> = Closure::new(flush_replies);
+    /// Run in the worker's animation frame: the replies go in the task after it,
+    /// once the canvases have committed.
+    static AFTER_FRAME: Closure<dyn FnMut()> = Closure::new(|| {
+        FLUSH.with(|f| {
+            let _ = scope()
+                .set_timeout_with_callback_and_timeout_and_arguments_0(f.as_ref().unchecked_ref(), 0);
+        })
+    });
 }
 
-/// Posts every reply still waiting for its pictures, oldest first.
+/// Posts every reply still waiting for its pictures, oldest first, then
+/// handles the messages that came meanwhile, until one leaves a reply waiting.
 fn flush_replies() {
-    for r in WAITING.with(|w| std::mem::take(&mut *w.borrow_mut())) {
-        if let Some((o, t)) = r.borrow_mut().take() {
-            let _ = scope().post_message_with_transfer(&o, &t);
-        }
+    for (o, t) in WAITING.with(|w| std::mem::take(&mut *w.borrow_mut())) {
+        let _ = scope().post_message_with_transfer(&o, &t);
+    }
+    while WAITING.with(|w| w.borrow().is_empty()) {
+        let Some(msg) = INBOX.with(|i| i.borrow_mut().pop_front()) else {
+            break;
+        };
+        handle_message(msg);
     }
 }
 
@@ -296,11 +310,20 @@ fn csv_blob(traces: &crate::simulate::Traces, extra: &[&str]) -> Option<web_sys:
     web_sys::Blob::new_with_str_sequence_and_options(&parts, &opts).ok()
 }
 
-/// One message from the page.
+/// One message from the page. While a reply waits for its pictures, messages
+/// wait behind it ([`flush_replies`] takes them up), so the page always sees
+/// an answer before the next request runs.
 #[wasm_bindgen]
 pub fn worker_message(msg: JsValue) {
     install_panic_hook();
-    flush_replies();
+    if WAITING.with(|w| !w.borrow().is_empty()) {
+        INBOX.with(|i| i.borrow_mut().push_back(msg));
+        return;
+    }
+    handle_message(msg);
+}
+
+fn handle_message(msg: JsValue) {
     let kind = get(&msg, "kind").as_string().unwrap_or_default();
     let handle = get(&msg, "handle").as_f64().unwrap_or(0.0) as u32;
     let seq = get(&msg, "seq");
@@ -479,27 +502,7 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
         let simulated = now();
         // While live, the live frames own the plots.
         let bitmaps = match (&st.last, &st.live) {
-            (Some((out, sc)), None) => {
-                // Each picture goes to the page as soon as it is drawn: the first
-                // plots show while the others are drawn.
-                let send = |i: usize, b: JsValue| {
-                    let o = reply("plot", handle, &seq);
-                    let transfer = js_sys::Array::new();
-                    set(&o, "bitmaps", &bitmap_list(vec![(i, b)], &transfer));
-                    let _ = scope().post_message_with_transfer(&o, &transfer);
-                };
-                draw(
-                    &mut st.layers,
-                    &plots,
-                    dpr,
-                    stale,
-                    out,
-                    sc,
-                    None,
-                    Some(&send),
-                );
-                Vec::new()
-            }
+            (Some((out, sc)), None) => draw(&mut st.layers, &plots, dpr, stale, out, sc, None),
             _ => Vec::new(),
         };
         // Stale plots are not refined: only a new edit changes them.
@@ -534,45 +537,28 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
 /// the worker's next animation frame, so the reply goes in the task after it:
 /// a page that sees the answer (a test, a benchmark, the frame count) sees the
 /// pictures. A browser whose worker has no animation frames, or never runs
-/// one, gets the reply after 100 ms at the latest. A message that arrives
-/// meanwhile sends the waiting replies first ([`flush_replies`]): the next
-/// request must not run while an answer waits (the watchdog would count its
-/// time against the answered one).
+/// one, gets the reply after 100 ms at the latest. Messages that arrive
+/// meanwhile wait ([`worker_message`]): the next request must not run while an
+/// answer waits (the page's watchdog would count its time against the answered
+/// one), nor reply before it.
 fn post_when_shown(o: js_sys::Object, transfer: js_sys::Array, shown: bool) {
     if !shown {
         let _ = scope().post_message_with_transfer(&o, &transfer);
         return;
     }
-    let once: WaitingReply = std::rc::Rc::new(RefCell::new(Some((o, transfer))));
-    WAITING.with(|w| {
-        let mut w = w.borrow_mut();
-        w.retain(|r| r.borrow().is_some());
-        w.push(once.clone());
+    WAITING.with(|w| w.borrow_mut().push((o, transfer)));
+    // A worker without animation frames throws here (no such method).
+    let frames = AFTER_FRAME.with(|f| {
+        scope()
+            .request_animation_frame(f.as_ref().unchecked_ref())
+            .is_ok()
     });
-    let post = {
-        let once = once.clone();
-        move || {
-            if let Some((o, t)) = once.borrow_mut().take() {
-                let _ = scope().post_message_with_transfer(&o, &t);
-            }
-        }
-    };
-    let late = post.clone();
-    let after_frame = Closure::once_into_js(move || {
-        let cb = Closure::once_into_js(post);
-        let _ =
-            scope().set_timeout_with_callback_and_timeout_and_arguments_0(cb.unchecked_ref(), 0);
+    FLUSH.with(|f| {
+        let _ = scope().set_timeout_with_callback_and_timeout_and_arguments_0(
+            f.as_ref().unchecked_ref(),
+            if frames { 100 } else { 0 },
+        );
     });
-    let has_frames =
-        js_sys::Reflect::has(&scope(), &"requestAnimationFrame".into()).unwrap_or(false);
-    if has_frames {
-        let _ = scope().request_animation_frame(after_frame.unchecked_ref());
-    }
-    let cb = Closure::once_into_js(late);
-    let _ = scope().set_timeout_with_callback_and_timeout_and_arguments_0(
-        cb.unchecked_ref(),
-        if has_frames { 100 } else { 0 },
-    );
 }
 
 /// The run at display resolution while an input moves (issue 10): every k-th
@@ -604,9 +590,9 @@ fn simulate_preview(d: &Design, columns: u32) -> Option<Outcome> {
     Some(out)
 }
 
-/// Draws each plot whose inputs changed since it was last drawn; returns the
-/// bitmaps by plot index (or hands each to `send` as soon as it is drawn).
-#[allow(clippy::too_many_arguments)]
+/// Draws each plot whose inputs changed since it was last drawn: on the
+/// page's canvas where the worker holds it (noted in `st.placed`), else on its
+/// own, returned as a bitmap by plot index.
 pub(super) fn draw(
     st: &mut Layers,
     plots: &[PlotAsk],
@@ -615,7 +601,6 @@ pub(super) fn draw(
     out: &Outcome,
     sc: &Scenario,
     live: Option<f64>,
-    send: Option<&dyn Fn(usize, JsValue)>,
 ) -> Vec<(usize, JsValue)> {
     st.canvases.resize(plots.len(), None);
     st.drawn.resize(plots.len(), (String::new(), 1));
@@ -723,10 +708,7 @@ pub(super) fn draw(
         }
         match picture.transfer_to_image_bitmap() {
             Ok(b) if drew => {
-                match send {
-                    Some(send) => send(i, b.into()),
-                    None => bitmaps.push((i, b.into())),
-                }
+                bitmaps.push((i, b.into()));
                 st.drawn[i] = (key, stride);
             }
             // Drawn again next time, both layers.
@@ -832,7 +814,6 @@ fn live(handle: u32, seq: JsValue, msg: &JsValue) {
                     &out,
                     &marks,
                     Some(l.now()),
-                    None,
                 );
                 set(&o, "bitmaps", &bitmap_list(bitmaps, &transfer));
                 set(&o, "drawn", &st.layers.take_placed());
