@@ -49,7 +49,16 @@ fn new_worker() -> Option<Worker> {
 
 fn start() -> Option<Engine> {
     let worker = new_worker()?;
-    let on_message = Closure::<dyn FnMut(MessageEvent)>::new(|e: MessageEvent| {
+    let generation = STARTED.with(|g| {
+        g.set(g.get() + 1);
+        g.get()
+    });
+    let on_message = Closure::<dyn FnMut(MessageEvent)>::new(move |e: MessageEvent| {
+        // A terminated worker's last words (its canvases have new owners) are dropped.
+        let current = ENGINE.with(|en| en.borrow().as_ref().map(|en| en.generation));
+        if current != Some(generation) {
+            return;
+        }
         let data = e.data();
         answered(&data);
         super::on_reply(data)
@@ -67,10 +76,6 @@ fn start() -> Option<Engine> {
     });
     worker.set_onerror(Some(on_error.as_ref().unchecked_ref()));
     on_error.forget();
-    let generation = STARTED.with(|g| {
-        g.set(g.get() + 1);
-        g.get()
-    });
     Some(Engine { worker, generation })
 }
 

@@ -6,7 +6,6 @@ use super::*;
 pub(super) fn on_edit(id: usize, field: &'static str, commit: bool) {
     with_instance(id, |dom, st, id| {
         super::clock::cancel(dom, st);
-        st.edit_time = Some(perf_now());
         st.last_field = Some(field);
         if let Some(e) = dom.inputs.get(field) {
             let v = input_value(e);
@@ -34,7 +33,6 @@ pub(super) fn on_edit(id: usize, field: &'static str, commit: bool) {
 pub(super) fn on_slider(id: usize, value: &str, commit: bool) {
     with_instance(id, |dom, st, id| {
         super::clock::cancel(dom, st);
-        st.edit_time = Some(perf_now());
         st.last_field = Some("fault_time");
         if let Some(e) = dom.inputs.get("fault_time") {
             set_input_value(e, value);
@@ -73,7 +71,6 @@ pub(super) fn frame(id: usize) {
             st.dirty = true;
             return;
         }
-        let t0 = perf_now();
         let dpr = device_pixel_ratio();
         let plots = plot_request(dom, st, dpr);
         let texts = serde_json::to_string(&st.texts).unwrap_or_default();
@@ -113,9 +110,6 @@ pub(super) fn frame(id: usize) {
                 ));
             }
         }
-        dom.host
-            .set_attribute("data-send-ms", &format!("{:.2}", perf_now() - t0))
-            .ok();
     });
 }
 
@@ -223,18 +217,16 @@ fn swap(dom: &Dom, plot: &PlotCanvas, new: HtmlCanvasElement) {
 }
 
 /// The plots the worker drew on their canvases (`[[index, w, h]]`): a new
-/// canvas takes the place of the old one, and each gets its CSS size.
+/// canvas takes the place of the old one. Their CSS size is widget.css's (the
+/// container's width, the plots' height), which the worker draws at: nothing
+/// is written per answer.
 pub(super) fn placed(dom: &Dom, drawn: &JsValue) {
     if drawn.is_undefined() {
         return;
     }
-    let dpr = device_pixel_ratio();
     for entry in js_sys::Array::from(drawn).iter() {
-        let entry = js_sys::Array::from(&entry);
-        let (Some(i), Some(w)) = (entry.get(0).as_f64(), entry.get(1).as_f64()) else {
-            continue;
-        };
-        let Some((_, plot)) = dom.canvases.get(i as usize) else {
+        let i = js_sys::Array::from(&entry).get(0).as_f64().unwrap_or(-1.0);
+        let Some((_, plot)) = (i >= 0.0).then(|| dom.canvases.get(i as usize)).flatten() else {
             continue;
         };
         let new = plot.pending.borrow_mut().take();
@@ -242,7 +234,6 @@ pub(super) fn placed(dom: &Dom, drawn: &JsValue) {
             let _ = c.style().remove_property("display");
             swap(dom, plot, c);
         }
-        css_size(dom, &plot.shown(), w, dpr);
     }
 }
 
@@ -314,7 +305,7 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
             return;
         }
         let start = perf_now();
-        let sent_at = st.in_flight.take().map(|(_, t)| t).unwrap_or(start);
+        st.in_flight = None;
         // A preview (every k-th sample) answers for the plots; the panel below
         // them (metrics, block table, pole-zero maps) waits for the full run.
         let preview = get(data, "stride").as_f64().unwrap_or(1.0) > 1.0;
@@ -381,16 +372,8 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
             .set_attribute("data-simulate-ms", &format!("{sim:.2}"))
             .ok();
         dom.host
-            .set_attribute("data-round-trip-ms", &format!("{:.2}", end - sent_at))
-            .ok();
-        dom.host
             .set_attribute("data-frame-ms", &format!("{:.2}", end - start))
             .ok();
-        if let Some(t) = st.edit_time.take() {
-            dom.host
-                .set_attribute("data-edit-to-pixels-ms", &format!("{:.2}", end - t))
-                .ok();
-        }
         // A preview is followed by the full run once the input rests; only full
         // answers count as frames (tests and benchmarks wait on them). The
         // metrics are a full run's: behind the plots from a preview on, until a

@@ -116,7 +116,6 @@ pub(super) fn load_scenario(id: usize, sc: &Scenario) {
             s.set_value(&sc.get("fault_time"));
         }
         open_mismatch_if_set(dom, sc);
-        st.edit_time = Some(perf_now());
         schedule(st, id, true);
     });
 }

@@ -199,7 +199,6 @@ struct State {
     edits: u32,
     /// The live clock, while live mode runs.
     live: Option<clock::LiveClock>,
-    edit_time: Option<f64>,
     /// The history entry of the edit in progress exists: typing replaces it,
     /// and a committed edit (change event) closes it, so Back undoes one edit.
     entry_open: bool,
@@ -341,7 +340,9 @@ fn install_panic_hook() {
 }
 
 /// The wasm twin of `ftc bench`, for node: the paper's scenario re-simulated
-/// `reps` times; JSON with median and min milliseconds.
+/// `reps` times; JSON with median and min milliseconds. Only in the build for
+/// node (`--features node-bench`, `bash .ci/x bench`): the page does not carry it.
+#[cfg(feature = "node-bench")]
 #[wasm_bindgen]
 pub fn bench_json(reps: usize) -> String {
     match crate::bench::run_with(&Scenario::default(), reps.max(1), perf_now) {

@@ -354,8 +354,9 @@ pub(super) fn mount(
     for &fig in &opts.plots {
         let fig_el = el(&doc, "figure", "ftc-plot");
         fig_el.set_attribute("data-plot", fig.key()).ok();
-        // One canvas per plot: the worker keeps the static layer (axes, grid,
-        // labels) and sends the picture whole, one layer for the compositor.
+        // One canvas per plot, one layer for the compositor: the worker keeps
+        // the static layer (axes, grid, labels) and draws each picture whole on
+        // it (or sends it as a bitmap where the canvas cannot be transferred).
         let layers = el(&doc, "div", "ftc-layers");
         layers.set_attribute("role", "img").ok();
         layers.set_attribute("aria-label", fig.title()).ok();

@@ -7,10 +7,13 @@
 //! computation freezes only this worker, which the page's watchdog replaces.
 //!
 //! Messages in: `{kind: "run", handle, seq, texts, plots: [[key, w, h, hidden]],
-//! dpr, resimulate, preview, targets?: [[index, OffscreenCanvas]]}` and `{kind:
-//! "csv", handle, seq}`. Out: `{kind: "result", handle, seq, payload, bitmaps:
-//! [[index, bitmap]], drawn: [[index, w, h]], work_ms}` (each bitmap a plot's
-//! whole picture; `drawn`, the plots drawn on their canvases), `{kind: "csv", handle,
+//! dpr, resimulate, preview}`, `{kind: "live", op, …}` (start, frame, stop,
+//! cancel), `{kind: "csv" | "script" | "hover" | "release", handle, …}`; a run
+//! or live frame may carry `targets: [[index, OffscreenCanvas]]`, the handle's
+//! canvases transferred here. Out: `{kind: "result", handle, seq, payload,
+//! bitmaps: [[index, bitmap]], drawn: [[index, w, h]], work_ms}` (each bitmap a
+//! plot's whole picture; `drawn`, the plots drawn on their canvases; live
+//! frames answer likewise), `{kind: "csv", handle,
 //! seq, blob}` (the file, built in chunks; none before a run) and `{kind: "panic", message}`.
 
 use super::canvas::OffscreenBackend;
@@ -77,8 +80,9 @@ impl Layers {
 #[derive(Default)]
 pub(super) struct Layers {
     /// Each plot's canvases: where its static layer (axes, grid, labels) is
-    /// drawn, and the picture sent (the static layer, the curves drawn over it;
-    /// opaque, so the transfer and the page's compositing are cheap).
+    /// drawn, and the picture (the static layer, the curves drawn over it;
+    /// opaque): the page's canvas where the worker holds it, else its own,
+    /// sent as a bitmap.
     canvases: Vec<Option<(OffscreenCanvas, OffscreenCanvas)>>,
     /// What each plot's curves last showed, and at which stride; an unchanged
     /// key is not redrawn.
@@ -162,14 +166,40 @@ thread_local! {
     static WAITING: RefCell<Vec<(js_sys::Object, js_sys::Array)>> = const { RefCell::new(Vec::new()) };
     /// Messages that came while a reply waited, oldest first.
     static INBOX: RefCell<std::collections::VecDeque<JsValue>> = const { RefCell::new(std::collections::VecDeque::new()) };
-    static FLUSH: Closure<dyn FnMut()> = Closure::new(flush_replies);
+    /// The wait in progress: its number, when it began, the animation frames
+    /// asked for and not yet run, and the wait the queued zero timeout is for.
+    static WAIT: std::cell::Cell<(u32, f64, u32, u32)> = const { std::cell::Cell::new((0, 0.0, 0, 0)) };
+    /// The task after the frame: posts the replies of the wait it was set for.
+    static FLUSH: Closure<dyn FnMut()> = Closure::new(|| {
+        let (serial, _, _, zero) = WAIT.with(|w| w.get());
+        if zero == serial {
+            flush_replies();
+        }
+    });
+    /// The fallback: posts the replies of a wait that began 100 ms ago or more.
+    static LATE: Closure<dyn FnMut()> = Closure::new(|| {
+        if now() - WAIT.with(|w| w.get()).1 >= 99.0 {
+            flush_replies();
+        }
+    });
     /// Run in the worker's animation frame: the replies go in the task after it,
-    /// once the canvases have committed.
+    /// once the canvases have committed. Frames asked for by an earlier wait run
+    /// in the same animation frame as the current one's: only the last acts.
     static AFTER_FRAME: Closure<dyn FnMut()> = Closure::new(|| {
-        FLUSH.with(|f| {
-            let _ = scope()
-                .set_timeout_with_callback_and_timeout_and_arguments_0(f.as_ref().unchecked_ref(), 0);
-        })
+        let (serial, began, frames, _) = WAIT.with(|w| w.get());
+        let frames = frames.saturating_sub(1);
+        WAIT.with(|w| w.set((serial, began, frames, if frames == 0 { serial } else { 0 })));
+        if frames == 0 {
+            after(&FLUSH, 0);
+        }
+    });
+}
+
+/// Runs one of this module's callbacks after `ms` milliseconds.
+fn after(cb: &'static std::thread::LocalKey<Closure<dyn FnMut()>>, ms: i32) {
+    cb.with(|f| {
+        let _ = scope()
+            .set_timeout_with_callback_and_timeout_and_arguments_0(f.as_ref().unchecked_ref(), ms);
     });
 }
 
@@ -547,18 +577,21 @@ fn post_when_shown(o: js_sys::Object, transfer: js_sys::Array, shown: bool) {
         return;
     }
     WAITING.with(|w| w.borrow_mut().push((o, transfer)));
+    let (serial, _, frames, _) = WAIT.with(|w| w.get());
+    let serial = serial.wrapping_add(1).max(1);
     // A worker without animation frames throws here (no such method).
-    let frames = AFTER_FRAME.with(|f| {
+    let asked = AFTER_FRAME.with(|f| {
         scope()
             .request_animation_frame(f.as_ref().unchecked_ref())
             .is_ok()
     });
-    FLUSH.with(|f| {
-        let _ = scope().set_timeout_with_callback_and_timeout_and_arguments_0(
-            f.as_ref().unchecked_ref(),
-            if frames { 100 } else { 0 },
-        );
-    });
+    if asked {
+        WAIT.with(|w| w.set((serial, now(), frames + 1, 0)));
+        after(&LATE, 100);
+    } else {
+        WAIT.with(|w| w.set((serial, now(), frames, serial)));
+        after(&FLUSH, 0);
+    }
 }
 
 /// The run at display resolution while an input moves (issue 10): every k-th
@@ -639,16 +672,21 @@ pub(super) fn draw(
         if st.drawn[i].0 == key && (st.drawn[i].1 == stride || st.drawn[i].1 == 1) {
             continue;
         }
+        // The page's canvas where it is here, else a picture of our own to send.
+        let target = st.targets.get(i).cloned().flatten();
         let (axes, own) = match &st.canvases[i] {
             Some(pair) => pair.clone(),
-            None => match (OffscreenCanvas::new(w, h), OffscreenCanvas::new(w, h)) {
+            None => match (
+                OffscreenCanvas::new(w, h),
+                target
+                    .clone()
+                    .map_or_else(|| OffscreenCanvas::new(w, h), Ok),
+            ) {
                 (Ok(a), Ok(c)) => (a, c),
                 _ => continue,
             },
         };
         st.canvases[i] = Some((axes.clone(), own.clone()));
-        // The page's canvas where it is here, else a picture to send.
-        let target = st.targets.get(i).cloned().flatten();
         let picture = target.clone().unwrap_or(own);
         for c in [&axes, &picture] {
             if c.width() != w || c.height() != h {

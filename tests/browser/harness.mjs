@@ -83,9 +83,11 @@ export async function framesAtLeast(page, sel, frames) {
   }, [sel, frames], { timeout: 20000 });
 }
 
-// A plot is a canvas holding an opaque 2d context (the worker's bitmaps drawn
-// on it): its pixels are read by drawing it onto another 2D canvas (every canvas
-// of the plot's .ftc-layers, in order, should there be more).
+// A plot is a canvas whose control went to the worker (or, without
+// transferControlToOffscreen, one holding an opaque 2d context): either way its
+// pixels are read by drawing it onto another 2D canvas (every canvas of the
+// plot's .ftc-layers, in order: a new canvas waiting, hidden, after a worker
+// restart has no picture yet and adds nothing).
 // Inline in each function: the page's CSP forbids eval.
 
 /// Count of non-white pixels of each plot under `sel`.

@@ -509,18 +509,29 @@ test('pole-zero maps: a drag and the keyboard move a pole, the field is rewritte
 test('the worker draws on the plots\' own canvases (transferred to it); the page reads them as images and exports them as PNG', async () => {
   const { page, problems } = await open(context, base, '/app/');
   await settled(page);
-  const seen = await page.$$eval('.ftc-plot canvas', (cs) => cs.map((c) => {
+  const seen = await page.$$eval('.ftc-plot canvas', (cs) => Promise.all(cs.map(async (c) => {
     // A canvas whose control went to a worker has no context on the page.
     let page2d;
     try { page2d = c.getContext('2d') ? 'a context' : 'null'; } catch (e) { page2d = e.name; }
-    return { page2d, png: c.toDataURL('image/png').length };
-  }));
+    // Its PNG (the export's toDataURL), decoded: the picture's ink.
+    const img = new Image();
+    img.src = c.toDataURL('image/png');
+    await img.decode();
+    const k = document.createElement('canvas'); k.width = img.width; k.height = img.height;
+    const x = k.getContext('2d'); x.fillStyle = '#fff'; x.fillRect(0, 0, k.width, k.height); x.drawImage(img, 0, 0);
+    const d = x.getImageData(0, 0, k.width, k.height).data;
+    let png = 0;
+    for (let i = 0; i < d.length; i += 4) if (d[i] < 250 || d[i + 1] < 250 || d[i + 2] < 250) png++;
+    return { page2d, png, size: [img.width, c.width] };
+  })));
   assert.equal(seen.length, 6);
-  for (const s of seen) {
+  const ink = await inked(page, '.ftc');
+  seen.forEach((s, i) => {
     assert.equal(s.page2d, 'InvalidStateError', 'drawn by the worker, not the page');
-    assert.ok(s.png > 5000, `a PNG of the picture: ${s.png} characters`);
-  }
-  for (const n of await inked(page, '.ftc')) assert.ok(n > 2000, 'a plot with ink');
+    assert.equal(s.size[0], s.size[1], 'the PNG at the picture\'s size');
+    assert.equal(s.png, ink[i], 'the PNG holds the picture on screen');
+    assert.ok(s.png > 2000, `a plot with ink: ${s.png}`);
+  });
   const before = await fingerprint(page, '.ftc');
   await edit(page, 'Fault time', '6');
   assert.notEqual(await fingerprint(page, '.ftc'), before, 'an edit changes the pictures');
@@ -564,7 +575,15 @@ test('a run stopped by the watchdog leaves the last pictures, marked stale; the 
   await page.evaluate(() => { location.hash = '#g1=1/(s%2B1)%5E40&plant_g1=1.1/(s%2B1)%5E40&t_end=99.9&dt=0.0002'; });
   await page.waitForFunction(() => /took too long/.test(document.querySelector('.ftc-field[data-field=dt] .ftc-msg')?.textContent || ''), null, { timeout: 10000 });
   assert.ok(await page.$eval('.ftc', (e) => e.classList.contains('ftc-stale')), 'marked stale');
+  await page.waitForTimeout(300);
   assert.equal(await fingerprint(page, '.ftc'), good, 'the last pictures stay');
+  // An error for the next worker: nothing to draw, the old canvases keep showing.
+  await edit(page, 'G1(s)', '1/(s+');
+  await page.waitForTimeout(300);
+  assert.equal(await fingerprint(page, '.ftc'), good, 'the last pictures stay after an error');
+  assert.deepEqual(await page.$$eval('.ftc-layers', (ls) => ls.map((l) => [...l.querySelectorAll('canvas')].filter((c) => c.checkVisibility()).map((c) => c.hasAttribute('data-first')).join())),
+    Array(6).fill('true'), 'the old canvas is the one in view');
+  await edit(page, 'G1(s)', '1/(s+1)^40');
   await edit(page, 'Sample step', '0.01');
   assert.ok(!(await page.$eval('.ftc', (e) => e.classList.contains('ftc-stale'))), 'fresh');
   const after = await page.$$eval('.ftc-layers', (ls) => ls.map((l) => [...l.querySelectorAll('canvas')].map((c) => c.hasAttribute('data-first') ? 'old' : 'new').join()));
