@@ -342,8 +342,7 @@ fn tick(id: usize, generation: u32, ts: f64) {
         put(&o, "actions", &take_actions(c));
         put(&o, "plots", &plots);
         put(&o, "dpr", &dpr.into());
-        let transfer = frame::attach(dom, &o);
-        c.in_flight = engine::post_with_transfer(&o, &transfer).is_some();
+        c.in_flight = frame::post_with_canvases(dom, &o).is_some();
     });
     if again {
         request_frame(id, generation);

@@ -79,15 +79,20 @@ fn start() -> Option<Engine> {
     Some(Engine { worker, generation })
 }
 
-/// The current worker's number (starting it if needed; 0 if it cannot start).
-pub(super) fn generation() -> u32 {
+/// Runs `f` on the worker, starting it if needed; `None` if it cannot start.
+fn running<R>(f: impl FnOnce(&Engine) -> Option<R>) -> Option<R> {
     ENGINE.with(|e| {
         let mut e = e.borrow_mut();
         if e.is_none() {
             *e = start();
         }
-        e.as_ref().map_or(0, |e| e.generation)
+        f(e.as_ref()?)
     })
+}
+
+/// The current worker's number (starting it if needed; 0 if it cannot start).
+pub(super) fn generation() -> u32 {
+    running(|e| Some(e.generation)).unwrap_or(0)
 }
 
 /// Sends a message to the worker (starting it if needed); returns its sequence number.
@@ -97,12 +102,7 @@ pub(super) fn post(msg: &js_sys::Object) -> Option<u32> {
 
 /// Sends a message, moving the objects in `transfer` (canvases) to the worker.
 pub(super) fn post_with_transfer(msg: &js_sys::Object, transfer: &js_sys::Array) -> Option<u32> {
-    ENGINE.with(|e| {
-        let mut e = e.borrow_mut();
-        if e.is_none() {
-            *e = start();
-        }
-        let engine = e.as_ref()?;
+    running(|engine| {
         let seq = SEQ.with(|s| {
             s.set(s.get() + 1);
             s.get()

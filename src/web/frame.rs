@@ -97,10 +97,9 @@ pub(super) fn frame(id: usize) {
         }
         st.resimulate = false;
         st.preview_next = false;
-        let transfer = attach(dom, &msg);
-        match engine::post_with_transfer(&msg, &transfer) {
+        match post_with_canvases(dom, &msg) {
             Some(seq) => {
-                st.in_flight = Some((seq, perf_now()));
+                st.in_flight = Some(seq);
                 dom.host.set_attribute("data-busy", "1").ok();
                 engine::watch(id, seq);
             }
@@ -147,6 +146,13 @@ pub(super) fn canvas_size(dom: &Dom, st: &State, i: usize, dpr: f64) -> (u32, u3
 /// A canvas that the browser cannot transfer: the page draws it, always.
 pub(super) const PAGE_DRAWS: u32 = u32::MAX;
 
+/// Sends a request of the handle's that may draw, with its canvases where the
+/// worker does not hold them yet ([`attach`]); returns its sequence number.
+pub(super) fn post_with_canvases(dom: &Dom, msg: &js_sys::Object) -> Option<u32> {
+    let transfer = attach(dom, msg);
+    engine::post_with_transfer(msg, &transfer)
+}
+
 /// Transfers the handle's canvases to the current worker where they are not
 /// its own yet: puts them in `msg` as `targets: [[index, OffscreenCanvas]]`
 /// and returns the list to transfer. A canvas already transferred to an
@@ -154,7 +160,7 @@ pub(super) const PAGE_DRAWS: u32 = u32::MAX;
 /// canvas, hidden until the worker first draws it ([`placed`]), is transferred
 /// instead. Where the browser has no `transferControlToOffscreen`, the canvas
 /// keeps drawing the worker's bitmaps ([`blit`]).
-pub(super) fn attach(dom: &Dom, msg: &js_sys::Object) -> js_sys::Array {
+fn attach(dom: &Dom, msg: &js_sys::Object) -> js_sys::Array {
     let transfer = js_sys::Array::new();
     let generation = engine::generation();
     if generation == 0 {
@@ -187,10 +193,7 @@ pub(super) fn attach(dom: &Dom, msg: &js_sys::Object) -> js_sys::Array {
             }
             Err(_) => {
                 // The page draws this plot from now on, on a canvas of its own.
-                if let Some(c) = plot.pending.borrow_mut().take() {
-                    let _ = c.style().remove_property("display");
-                    swap(dom, plot, c);
-                }
+                show_pending(plot);
                 plot.worker.set(PAGE_DRAWS);
             }
         }
@@ -201,49 +204,30 @@ pub(super) fn attach(dom: &Dom, msg: &js_sys::Object) -> js_sys::Array {
     transfer
 }
 
-/// Puts `new` in the place of the plot's canvas on the page.
-fn swap(dom: &Dom, plot: &PlotCanvas, new: HtmlCanvasElement) {
-    let old = plot.shown();
-    if let Some(io) = dom.sight.borrow().as_ref() {
-        io.unobserve(&old);
-        io.observe(&new);
-    }
-    if new.parent_node().is_some() {
-        old.remove();
-    } else {
-        let _ = old.replace_with_with_node_1(&new);
-    }
+/// The plot's pending canvas, if any, takes the place of the one on the page.
+/// (The viewport observer watches the plot's container, not the canvas.)
+fn show_pending(plot: &PlotCanvas) {
+    let Some(new) = plot.pending.borrow_mut().take() else {
+        return;
+    };
+    let _ = new.style().remove_property("display");
+    plot.shown().remove();
     *plot.canvas.borrow_mut() = new;
 }
 
-/// The plots the worker drew on their canvases (`[[index, w, h]]`): a new
-/// canvas takes the place of the old one. Their CSS size is widget.css's (the
+/// The plots the worker drew on their canvases (`[index, …]`): a new canvas
+/// takes the place of the old one. Their CSS size is widget.css's (the
 /// container's width, the plots' height), which the worker draws at: nothing
 /// is written per answer.
 pub(super) fn placed(dom: &Dom, drawn: &JsValue) {
     if drawn.is_undefined() {
         return;
     }
-    for entry in js_sys::Array::from(drawn).iter() {
-        let i = js_sys::Array::from(&entry).get(0).as_f64().unwrap_or(-1.0);
-        let Some((_, plot)) = (i >= 0.0).then(|| dom.canvases.get(i as usize)).flatten() else {
-            continue;
-        };
-        let new = plot.pending.borrow_mut().take();
-        if let Some(c) = new {
-            let _ = c.style().remove_property("display");
-            swap(dom, plot, c);
+    for i in js_sys::Array::from(drawn).iter() {
+        let i = i.as_f64().unwrap_or(-1.0);
+        if let Some((_, plot)) = (i >= 0.0).then(|| dom.canvases.get(i as usize)).flatten() {
+            show_pending(plot);
         }
-    }
-}
-
-/// A canvas `w` device pixels wide shows at its CSS width and the plots' height.
-fn css_size(dom: &Dom, canvas: &HtmlCanvasElement, w: f64, dpr: f64) {
-    let width = format!("{}px", (w / dpr).round());
-    let style = canvas.style();
-    if style.get_property_value("width").ok().as_deref() != Some(width.as_str()) {
-        let _ = style.set_property("width", &width);
-        let _ = style.set_property("height", &format!("{}px", plot_css_height(dom)));
     }
 }
 
@@ -300,7 +284,7 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
     with_instance(id, |dom, st, id| {
         // The worker drew these on the page's canvases whether the answer is shown or not.
         placed(dom, &get(data, "drawn"));
-        if st.in_flight.map(|(s, _)| s) != Some(seq) {
+        if st.in_flight != Some(seq) {
             close_bitmaps(&get(data, "bitmaps")); // an answer to an abandoned request
             return;
         }
@@ -484,7 +468,10 @@ pub(super) fn blit(dom: &Dom, canvas: &HtmlCanvasElement, bitmap: &web_sys::Imag
     if canvas.width() != w || canvas.height() != h {
         canvas.set_width(w);
         canvas.set_height(h);
-        css_size(dom, canvas, w as f64, dpr);
+        let style = canvas.style();
+        let _ = style.set_property("width", &format!("{}px", (w as f64 / dpr).round()));
+        let css_h = plot_css_height(dom);
+        let _ = style.set_property("height", &format!("{css_h}px"));
     }
     let opts = js_sys::Object::new();
     let _ = js_sys::Reflect::set(&opts, &"alpha".into(), &false.into());
@@ -502,9 +489,7 @@ pub(super) fn blit(dom: &Dom, canvas: &HtmlCanvasElement, bitmap: &web_sys::Imag
 /// Whether handle `id` still waits for request `seq` (the watchdog asks).
 pub(super) fn still_waiting(id: usize, seq: u32) -> bool {
     let mut waiting = false;
-    with_instance(id, |_, st, _| {
-        waiting = st.in_flight.map(|(s, _)| s) == Some(seq)
-    });
+    with_instance(id, |_, st, _| waiting = st.in_flight == Some(seq));
     waiting
 }
 

@@ -159,8 +159,8 @@ struct State {
     /// A scenario has simulated: there are plots to keep (marked stale) on an error.
     simulated: bool,
     stale: bool,
-    /// The request the engine is working on for this handle, and when it was sent.
-    in_flight: Option<(u32, f64)>,
+    /// The request the engine is working on for this handle.
+    in_flight: Option<u32>,
     /// Edits arrived while a request was in flight: send again when it answers.
     dirty: bool,
     /// The field edited last: a request that takes too long is reported there.

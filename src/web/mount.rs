@@ -516,11 +516,11 @@ pub(super) fn mount(
                     continue;
                 };
                 let target = e.target();
-                if let Some(i) = dom
-                    .canvases
-                    .iter()
-                    .position(|(_, c)| c.shown().is_same_node(Some(&target)))
-                {
+                if let Some(i) = dom.canvases.iter().position(|(_, c)| {
+                    c.shown()
+                        .parent_node()
+                        .is_some_and(|p| p.is_same_node(Some(&target)))
+                }) {
                     let hidden = !e.is_intersecting();
                     shown |= st.hidden[i] && !hidden;
                     st.hidden[i] = hidden;
@@ -534,8 +534,11 @@ pub(super) fn mount(
         });
     });
     if let Ok(io) = web_sys::IntersectionObserver::new(on_sight.as_ref().unchecked_ref()) {
+        // Each plot's container: a canvas may be replaced (a worker restart).
         for (_, c) in &dom.canvases {
-            io.observe(&c.shown());
+            if let Some(p) = c.shown().parent_element() {
+                io.observe(&p);
+            }
         }
         *dom.sight.borrow_mut() = Some(io);
     }

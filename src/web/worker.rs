@@ -11,7 +11,7 @@
 //! cancel), `{kind: "csv" | "script" | "hover" | "release", handle, …}`; a run
 //! or live frame may carry `targets: [[index, OffscreenCanvas]]`, the handle's
 //! canvases transferred here. Out: `{kind: "result", handle, seq, payload,
-//! bitmaps: [[index, bitmap]], drawn: [[index, w, h]], work_ms}` (each bitmap a
+//! bitmaps: [[index, bitmap]], drawn: [index], work_ms}` (each bitmap a
 //! plot's whole picture; `drawn`, the plots drawn on their canvases; live
 //! frames answer likewise), `{kind: "csv", handle,
 //! seq, blob}` (the file, built in chunks; none before a run) and `{kind: "panic", message}`.
@@ -94,9 +94,8 @@ pub(super) struct Layers {
     /// The page's canvases transferred here: a plot that has one is drawn on
     /// it, and the browser shows it without the page's main thread.
     targets: Vec<Option<OffscreenCanvas>>,
-    /// The plots drawn on their targets since the last reply, with their sizes
-    /// (`[[index, width, height]]` in the reply's `drawn`).
-    placed: Vec<(usize, u32, u32)>,
+    /// The plots drawn on their targets since the last reply (the reply's `drawn`).
+    placed: Vec<usize>,
 }
 
 impl Layers {
@@ -122,15 +121,10 @@ impl Layers {
 
     /// The plots drawn on their targets since the last call, as a reply's `drawn`.
     fn take_placed(&mut self) -> js_sys::Array {
-        let list = js_sys::Array::new();
-        for (i, w, h) in self.placed.drain(..) {
-            list.push(&js_sys::Array::of3(
-                &(i as u32).into(),
-                &w.into(),
-                &h.into(),
-            ));
-        }
-        list
+        self.placed
+            .drain(..)
+            .map(|i| JsValue::from(i as u32))
+            .collect()
     }
 }
 
@@ -166,19 +160,17 @@ thread_local! {
     static WAITING: RefCell<Vec<(js_sys::Object, js_sys::Array)>> = const { RefCell::new(Vec::new()) };
     /// Messages that came while a reply waited, oldest first.
     static INBOX: RefCell<std::collections::VecDeque<JsValue>> = const { RefCell::new(std::collections::VecDeque::new()) };
-    /// The wait in progress: its number, when it began, the animation frames
-    /// asked for and not yet run, and the wait the queued zero timeout is for.
-    static WAIT: std::cell::Cell<(u32, f64, u32, u32)> = const { std::cell::Cell::new((0, 0.0, 0, 0)) };
+    static WAIT: std::cell::Cell<Wait> = const { std::cell::Cell::new(Wait { serial: 0, began: 0.0, frames: 0, zero: 0 }) };
     /// The task after the frame: posts the replies of the wait it was set for.
     static FLUSH: Closure<dyn FnMut()> = Closure::new(|| {
-        let (serial, _, _, zero) = WAIT.with(|w| w.get());
-        if zero == serial {
+        let w = WAIT.with(|w| w.get());
+        if w.zero == w.serial {
             flush_replies();
         }
     });
     /// The fallback: posts the replies of a wait that began 100 ms ago or more.
     static LATE: Closure<dyn FnMut()> = Closure::new(|| {
-        if now() - WAIT.with(|w| w.get()).1 >= 99.0 {
+        if now() - WAIT.with(|w| w.get()).began >= 99.0 {
             flush_replies();
         }
     });
@@ -186,13 +178,27 @@ thread_local! {
     /// once the canvases have committed. Frames asked for by an earlier wait run
     /// in the same animation frame as the current one's: only the last acts.
     static AFTER_FRAME: Closure<dyn FnMut()> = Closure::new(|| {
-        let (serial, began, frames, _) = WAIT.with(|w| w.get());
-        let frames = frames.saturating_sub(1);
-        WAIT.with(|w| w.set((serial, began, frames, if frames == 0 { serial } else { 0 })));
-        if frames == 0 {
+        let mut w = WAIT.with(|w| w.get());
+        w.frames = w.frames.saturating_sub(1);
+        w.zero = if w.frames == 0 { w.serial } else { 0 };
+        WAIT.with(|c| c.set(w));
+        if w.frames == 0 {
             after(&FLUSH, 0);
         }
     });
+}
+
+/// The wait in progress for a reply's pictures.
+#[derive(Clone, Copy)]
+struct Wait {
+    /// Counts the waits (never 0).
+    serial: u32,
+    /// When it began (the worker's clock, ms).
+    began: f64,
+    /// Animation frames asked for and not yet run, this wait's and earlier ones'.
+    frames: u32,
+    /// The wait the queued zero timeout is for (0: none).
+    zero: u32,
 }
 
 /// Runs one of this module's callbacks after `ms` milliseconds.
@@ -577,8 +583,9 @@ fn post_when_shown(o: js_sys::Object, transfer: js_sys::Array, shown: bool) {
         return;
     }
     WAITING.with(|w| w.borrow_mut().push((o, transfer)));
-    let (serial, _, frames, _) = WAIT.with(|w| w.get());
-    let serial = serial.wrapping_add(1).max(1);
+    let mut w = WAIT.with(|w| w.get());
+    w.serial = w.serial.wrapping_add(1).max(1);
+    w.began = now();
     // A worker without animation frames throws here (no such method).
     let asked = AFTER_FRAME.with(|f| {
         scope()
@@ -586,10 +593,15 @@ fn post_when_shown(o: js_sys::Object, transfer: js_sys::Array, shown: bool) {
             .is_ok()
     });
     if asked {
-        WAIT.with(|w| w.set((serial, now(), frames + 1, 0)));
+        w.frames += 1;
+        w.zero = 0;
+    } else {
+        w.zero = w.serial;
+    }
+    WAIT.with(|c| c.set(w));
+    if asked {
         after(&LATE, 100);
     } else {
-        WAIT.with(|w| w.set((serial, now(), frames, serial)));
         after(&FLUSH, 0);
     }
 }
@@ -737,7 +749,7 @@ pub(super) fn draw(
         if target.is_some() {
             if drew {
                 st.drawn[i] = (key, stride);
-                st.placed.push((i, w, h));
+                st.placed.push(i);
             } else {
                 st.drawn[i].0.clear();
                 drop_static(&mut st.statics[i]);

@@ -39,9 +39,11 @@ export async function launch() {
   return context;
 }
 
-/// Opens a page and collects console errors, page errors and foreign requests.
-export async function open(context, base, url) {
+/// Opens a page and collects console errors, page errors and foreign requests;
+/// `init`, if given, runs in the page before its own scripts.
+export async function open(context, base, url, init) {
   const page = await context.newPage();
+  if (init) await page.addInitScript(init);
   const problems = [];
   page.on('console', (m) => { if (m.type() === 'error') problems.push('console: ' + m.text()); });
   page.on('pageerror', (e) => problems.push('pageerror: ' + e.message));

@@ -540,12 +540,7 @@ test('the worker draws on the plots\' own canvases (transferred to it); the page
 });
 
 test('without transferControlToOffscreen the page draws the worker\'s bitmaps on canvases anyone can read', async () => {
-  const page = await context.newPage();
-  const problems = [];
-  page.on('console', (m) => { if (m.type() === 'error') problems.push(m.text()); });
-  page.on('pageerror', (e) => problems.push(e.message));
-  await page.addInitScript(() => { delete HTMLCanvasElement.prototype.transferControlToOffscreen; });
-  await page.goto(base + '/app/');
+  const { page, problems } = await open(context, base, '/app/', () => { delete HTMLCanvasElement.prototype.transferControlToOffscreen; });
   await settled(page);
   const read = await page.$$eval('.ftc-plot canvas', (cs) => cs.map((c) => {
     const x = c.getContext('2d');
