@@ -106,6 +106,13 @@ struct Curve<'a> {
     data: &'a [f64],
     color: RGBColor,
     dashed: bool,
+    /// An exact value between samples that the curve passes through: u2's right
+    /// limit at the fault, (t_f, u2(t_f+)). The compensator's feedthrough makes u2
+    /// jump there and decay within q's time constant, so the samples after t_f
+    /// catch a fraction of the jump that depends on where t_f falls on the grid:
+    /// a preview's step (every k-th sample) would show, and scale the axis to, a
+    /// different peak at each position of a fault-time drag.
+    event: Option<(f64, f64)>,
 }
 
 fn curves<'a>(fig: Figure, o: &'a Outcome, sc: &Scenario) -> (Vec<Curve<'a>>, &'static str) {
@@ -115,6 +122,16 @@ fn curves<'a>(fig: Figure, o: &'a Outcome, sc: &Scenario) -> (Vec<Curve<'a>>, &'
         data,
         color,
         dashed,
+        event: None,
+    };
+    // u2 just after the fault, in a run over the scenario's time (not a live window).
+    let jump = match (o.fault_time, o.metrics.u2_after_fault, o.span) {
+        (Some(t), Some(u), None) if u.is_finite() => Some((t, u)),
+        _ => None,
+    };
+    let u2 = |label| Curve {
+        event: jump,
+        ..c(label, &tr.u2, BLUE_, false)
     };
     match fig {
         Figure::EstimatorNormal => (
@@ -148,12 +165,12 @@ fn curves<'a>(fig: Figure, o: &'a Outcome, sc: &Scenario) -> (Vec<Curve<'a>>, &'
         ),
         Figure::Effort if sc.u2_limit.is_some() => (
             vec![
-                c("u2 commanded", &tr.u2, BLUE_, false),
+                u2("u2 commanded"),
                 c("u2 applied", &tr.u2_applied, ORANGE_, true),
             ],
             "input u2",
         ),
-        Figure::Effort => (vec![c("u2", &tr.u2, BLUE_, false)], "input u2"),
+        Figure::Effort => (vec![u2("u2")], "input u2"),
         // Drawn by draw_bode, from the outcome's frequency view.
         Figure::Bode => (Vec::new(), ""),
     }
@@ -200,7 +217,7 @@ fn range(curves: &[Curve]) -> (f64, f64) {
     let mut lo = f64::INFINITY;
     let mut hi = f64::NEG_INFINITY;
     for c in curves {
-        for &v in c.data {
+        for &v in c.data.iter().chain(c.event.as_ref().map(|e| &e.1)) {
             if v.is_finite() {
                 lo = lo.min(v);
                 hi = hi.max(v);
@@ -243,18 +260,31 @@ pub fn y_range(fig: Figure, o: &Outcome, sc: &Scenario) -> (f64, f64) {
     range(&curves(fig, o, sc).0)
 }
 
-/// Whether a picture that moves (a preview, a live frame) may keep the axis
-/// `held` instead of the one its data asks for (`wanted`): when the data, with
-/// its padding, fits inside and still spans 60 % of it. The axes and their
-/// cached drawing then stay while an input moves; a full run takes its own.
-pub fn keeps_axis(held: (f64, f64), wanted: (f64, f64)) -> bool {
-    let span = held.1 - held.0;
-    span > 0.0 && wanted.0 >= held.0 && wanted.1 <= held.1 && wanted.1 - wanted.0 >= 0.6 * span
+/// The y axis of a picture that moves (a preview, a live frame), given the axis
+/// it holds and the one its data asks for (`wanted`): the held axis while the
+/// data fits inside it and spans at least a quarter of it; else the union of
+/// both, while the data spans a quarter of that; else the data's own. Each new axis gets a
+/// tenth of its span as headroom on each side. So an axis only grows while an
+/// input moves (curves stay comparable from one position to the next, and the
+/// cached drawing of the axes stays), and lets go when the data shrinks well
+/// inside it; a full run takes its own.
+pub fn moving_axis(held: Option<(f64, f64)>, wanted: (f64, f64)) -> (f64, f64) {
+    let uses = |axis: (f64, f64)| {
+        let span = axis.1 - axis.0;
+        span > 0.0 && wanted.0 >= axis.0 && wanted.1 <= axis.1 && wanted.1 - wanted.0 >= 0.25 * span
+    };
+    match held {
+        Some(h) if uses(h) => h,
+        Some(h) if h.0.is_finite() && h.1.is_finite() => {
+            let union = (h.0.min(wanted.0), h.1.max(wanted.1));
+            with_headroom(if uses(union) { union } else { wanted })
+        }
+        _ => with_headroom(wanted),
+    }
 }
 
-/// The axis a moving picture takes when it cannot keep its own: `wanted`
-/// widened by a tenth of its span on each side, so that the data can grow
-/// a little further (typing a coefficient up) before the axis changes again.
+/// `wanted` widened by a tenth of its span on each side, so that the data can
+/// grow a little further (typing a coefficient up) before the axis changes again.
 pub fn with_headroom(wanted: (f64, f64)) -> (f64, f64) {
     let pad = 0.1 * (wanted.1 - wanted.0);
     (wanted.0 - pad, wanted.1 + pad)
@@ -356,7 +386,10 @@ pub fn draw_layer<DB: DrawingBackend>(
     let width = px(1.6).max(1);
     let mut legend: Vec<(&str, RGBColor, bool)> = Vec::new();
     for c in &curves {
-        let pts = decimate(&tr.t, c.data, columns);
+        let mut pts = decimate(&tr.t, c.data, columns);
+        if let Some(e) = c.event {
+            pts.insert(pts.partition_point(|p| p.0 <= e.0), e);
+        }
         let style = c.color.stroke_width(width);
         let color = c.color;
         if c.dashed {

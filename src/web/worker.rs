@@ -714,10 +714,10 @@ pub(super) fn draw(
             })
         } else {
             let wanted = plot::y_range(fig, out, sc);
-            let y = match &st.statics[i] {
-                Some(s) if moving && plot::keeps_axis(s.y, wanted) => s.y,
-                _ if moving => plot::with_headroom(wanted),
-                _ => wanted,
+            let y = if moving {
+                plot::moving_axis(st.statics[i].as_ref().map(|s| s.y), wanted)
+            } else {
+                wanted
             };
             let skey = format!("{}|{w}x{h}|{dpr}", plot::static_key(fig, out, sc, y));
             if st.statics[i].as_ref().is_none_or(|s| s.key != skey) {

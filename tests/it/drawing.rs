@@ -122,40 +122,92 @@ check! {
     }
 }
 
+/// How often an axis held by [`moving_axis`] changes over a sequence of wanted ranges.
+fn axis_changes(wanted: impl IntoIterator<Item = (f64, f64)>) -> usize {
+    use ftc_playground::plot::moving_axis;
+    let mut held: Option<(f64, f64)> = None;
+    let mut changes = 0;
+    for w in wanted {
+        let next = moving_axis(held, w);
+        changes += usize::from(held != Some(next));
+        held = Some(next);
+    }
+    changes
+}
+
+fn simulate_with(fields: &[(&str, String)]) -> (ftc_playground::simulate::Outcome, ftc_playground::scenario::Scenario) {
+    let mut sc = ftc_playground::scenario::Scenario::default();
+    for (k, v) in fields {
+        sc.set(k, v).unwrap();
+    }
+    let d = ftc_playground::design::Design::build(&sc).unwrap();
+    (ftc_playground::simulate::simulate(&d).unwrap(), sc)
+}
+
 check! {
     fn a_moving_picture_keeps_its_axis_while_the_data_fits() {
-        use ftc_playground::plot::{keeps_axis, with_headroom, y_range};
-        use ftc_playground::scenario::Scenario;
+        use ftc_playground::plot::{moving_axis, y_range};
         // Typing q's time constant up and down, as the page's previews see it: each
         // figure holds its axis (and the cached drawing of it) through most edits.
         let taus: Vec<f64> = (0..30).map(|i| 0.005 + 0.01 * i as f64).chain((0..30).rev().map(|i| 0.005 + 0.01 * i as f64)).collect();
         for fig in [Figure::EstimatorNormal, Figure::Output, Figure::Recovery, Figure::Effort] {
-            let mut held: Option<(f64, f64)> = None;
-            let mut changes = 0;
-            for &tau in &taus {
-                let mut sc = Scenario::default();
-                sc.set("q", &format!("1/({tau}s+1)")).unwrap();
-                let d = ftc_playground::design::Design::build(&sc).unwrap();
-                let out = ftc_playground::simulate::simulate(&d).unwrap();
-                let wanted = y_range(fig, &out, &sc);
-                held = Some(match held {
-                    Some(h) if keeps_axis(h, wanted) => h,
-                    _ => {
-                        changes += 1;
-                        with_headroom(wanted)
-                    }
-                });
-            }
+            let changes = axis_changes(taus.iter().map(|&tau| {
+                let (out, sc) = simulate_with(&[("q", format!("1/({tau}s+1)"))]);
+                y_range(fig, &out, &sc)
+            }));
             assert!(changes <= taus.len() / 3, "{fig:?}: the axis changed at {changes} of {} edits", taus.len());
         }
-        // The rule's edges: data past either end, or using under 60 % of the span, lets go.
-        assert!(!keeps_axis((0.0, 1.0), (-0.1, 0.9)));
-        assert!(!keeps_axis((0.0, 1.0), (0.1, 1.1)));
-        assert!(!keeps_axis((0.0, 1.0), (0.2, 0.7)));
-        assert!(keeps_axis((0.0, 1.0), (0.1, 0.8)));
-        assert!(keeps_axis((0.0, 1.0), (0.0, 1.0)));
-        assert!(!keeps_axis((1.0, 1.0), (1.0, 1.0)), "a held axis of no span is never kept");
-        assert!(!keeps_axis((f64::NAN, 1.0), (0.0, 0.9)), "nor one that is not a number");
-        assert_eq!(with_headroom((0.0, 10.0)), (-1.0, 11.0));
+        // The rule's edges: data inside, over a quarter of the span, keeps it; data
+        // past an end grows it to the union (with a tenth of headroom each side)
+        // while the data spans a quarter of that; data well inside, or far off,
+        // takes its own.
+        let own = |w: (f64, f64)| (w.0 - 0.1 * (w.1 - w.0), w.1 + 0.1 * (w.1 - w.0));
+        assert_eq!(moving_axis(Some((0.0, 1.0)), (0.3, 0.6)), (0.0, 1.0));
+        assert_eq!(moving_axis(Some((0.0, 1.0)), (0.0, 1.0)), (0.0, 1.0));
+        assert_eq!(moving_axis(Some((0.0, 1.0)), (0.5, 1.5)), own((0.0, 1.5)));
+        assert_eq!(moving_axis(Some((0.0, 1.0)), (0.4, 0.6)), own((0.4, 0.6)));
+        assert_eq!(moving_axis(Some((0.0, 1.0)), (5.0, 6.0)), own((5.0, 6.0)));
+        assert_eq!(moving_axis(None, (0.0, 10.0)), (-1.0, 11.0));
+        assert_eq!(moving_axis(Some((f64::NAN, 1.0)), (0.0, 10.0)), (-1.0, 11.0), "a held axis that is not a number is let go");
+        assert_eq!(moving_axis(Some((1.0, 1.0)), (0.0, 10.0)), (-1.0, 11.0), "as is one of no span");
     }
 }
+
+check! {
+    fn a_fault_time_drag_keeps_the_effort_axis_and_shows_u2_just_after_the_fault() {
+        use ftc_playground::plot::y_range;
+        let run = |tf: f64, dt: f64, t_end: f64| {
+            simulate_with(&[("fault_time", tf.to_string()), ("dt", dt.to_string()), ("t_end", t_end.to_string())])
+        };
+        // u2 jumps at t_f (q/G2 is biproper) and decays within q's 10 ms: its right
+        // limit, from samples 1e-6 s apart, is what the effort plot's axis must hold.
+        let (fine, _) = run(2.0, 1e-6, 2.001);
+        let kf = (2.0f64 / 1e-6).round() as usize;
+        let right_limit = fine.traces.u2[kf + 1];
+        assert!(right_limit.abs() > 10.0 * fine.traces.u2[kf].abs().max(1.0), "a jump: {right_limit}");
+        // The page's previews of a fault-time drag (every 17th sample of 1 ms), in
+        // the steps of ../shared/bench/edit_cost.mjs and in a mouse's small ones.
+        let (preview, sc) = run(2.0, 0.017, 20.0);
+        let near = (right_limit - preview.metrics.u2_after_fault.unwrap()).abs();
+        assert!(near <= 1e-3 * right_limit.abs(), "u2(t_f+) {right_limit} against {near:e}");
+        let wanted = y_range(Figure::Effort, &preview, &sc);
+        assert!(wanted.0 <= right_limit && right_limit <= wanted.1, "{wanted:?} holds {right_limit}");
+        // Steps of 0.4 s swing u2(t_f+), which follows G1u1(t_f), from +98 to -88:
+        // the axis changes with it, and holds it at every position.
+        for i in 0..40 {
+            let (preview, sc) = run(2.0 + 0.4 * i as f64, 0.017, 20.0);
+            let (lo, hi) = y_range(Figure::Effort, &preview, &sc);
+            let jump = preview.metrics.u2_after_fault.unwrap();
+            assert!(lo <= jump && jump <= hi, "t_f = {}: ({lo}, {hi}) holds {jump}", 2.0 + 0.4 * i as f64);
+        }
+        // A mouse's steps of 10 ms: the axis stays, where the samples alone (the
+        // peak caught between 5 % and 90 % of the jump, by where t_f falls on the
+        // preview's grid) changed it at most positions.
+        let changes = axis_changes((0..40).map(|i| {
+            let (preview, sc) = run(2.0 + 0.01 * i as f64, 0.017, 20.0);
+            y_range(Figure::Effort, &preview, &sc)
+        }));
+        assert!(changes <= 2, "steps of 10 ms: the effort axis changed at {changes} of 40 positions");
+    }
+}
+
