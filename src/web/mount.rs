@@ -507,6 +507,8 @@ pub(super) fn mount(
     on_resize.forget();
     // Which plots are in the viewport: a preview or a live frame draws only
     // those, and a plot that scrolls into view is brought up to date at once.
+    // A plot counts as in view from a tenth of its area on: a row of pixels at
+    // the window's edge (the effort plot at 1400 × 1000) waits for the full run.
     let on_sight = Closure::<dyn FnMut(js_sys::Array)>::new(move |entries: js_sys::Array| {
         with_instance(id, |dom, st, id| {
             st.hidden.resize(dom.canvases.len(), false);
@@ -521,7 +523,7 @@ pub(super) fn mount(
                         .parent_node()
                         .is_some_and(|p| p.is_same_node(Some(&target)))
                 }) {
-                    let hidden = !e.is_intersecting();
+                    let hidden = !e.is_intersecting() || e.intersection_ratio() < IN_VIEW;
                     shown |= st.hidden[i] && !hidden;
                     st.hidden[i] = hidden;
                 }
@@ -533,7 +535,11 @@ pub(super) fn mount(
             }
         });
     });
-    if let Ok(io) = web_sys::IntersectionObserver::new(on_sight.as_ref().unchecked_ref()) {
+    let sight = web_sys::IntersectionObserverInit::new();
+    sight.set_threshold(&js_sys::Array::of2(&0.0.into(), &IN_VIEW.into()));
+    if let Ok(io) =
+        web_sys::IntersectionObserver::new_with_options(on_sight.as_ref().unchecked_ref(), &sight)
+    {
         // Each plot's container: a canvas may be replaced (a worker restart).
         for (_, c) in &dom.canvases {
             if let Some(p) = c.shown().parent_element() {
@@ -551,6 +557,9 @@ pub(super) fn mount(
     });
     id
 }
+
+/// The share of a plot's area in the viewport from which a preview draws it.
+const IN_VIEW: f64 = 0.1;
 
 /// A scenario attribute of a mounted widget changed (`el.setAttribute('q', …)`):
 /// the field takes the new text and the widget answers as to an edit. Display
