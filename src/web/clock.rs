@@ -435,12 +435,7 @@ pub(super) fn on_live_reply(id: usize, data: &JsValue) {
                         st.texts.insert(f.to_string(), v.clone());
                     }
                 }
-                if let (Some(s), Some(v)) = (&dom.slider, texts.get("t_end")) {
-                    s.set_max(v);
-                }
-                if let (Some(s), Some(v)) = (&dom.slider, texts.get("fault_time")) {
-                    s.set_value(v);
-                }
+                super::sync_slider(dom, st);
                 st.commit_pending = true;
                 st.edits = st.edits.wrapping_add(1);
                 // The repair time is in the section "Beyond the ideal loop": opened to show it.

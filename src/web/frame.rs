@@ -8,18 +8,13 @@ pub(super) fn on_edit(id: usize, field: &'static str, commit: bool) {
         super::clock::cancel(dom, st);
         st.last_field = Some(field);
         if let Some(e) = dom.inputs.get(field) {
-            let v = input_value(e);
-            if field == "fault_time" {
-                if let Some(s) = &dom.slider {
-                    s.set_value(&v);
-                }
-            }
-            if field == "t_end" {
-                if let Some(s) = &dom.slider {
-                    s.set_max(&v);
-                }
-            }
-            st.texts.insert(field.to_string(), v);
+            st.texts.insert(field.to_string(), input_value(e));
+        }
+        // The slider follows typing once the edit is committed or its full run
+        // answers (on_result): moving it relays out and repaints its field, which
+        // cost each keystroke about a millisecond of the main thread.
+        if commit {
+            sync_slider(dom, st);
         }
         st.edits = st.edits.wrapping_add(1);
         st.preview_next = !commit;
@@ -45,6 +40,19 @@ pub(super) fn on_slider(id: usize, value: &str, commit: bool) {
             st.commit_pending = true;
         }
     });
+}
+
+/// Puts the fault-time slider at the texts' fault time, within their horizon,
+/// where it is not there already.
+pub(super) fn sync_slider(dom: &Dom, st: &State) {
+    let Some(s) = &dom.slider else { return };
+    let text = |f: &str| st.texts.get(f).map(String::as_str).unwrap_or_default();
+    if s.max() != text("t_end") {
+        s.set_max(text("t_end"));
+    }
+    if s.value() != text("fault_time") {
+        s.set_value(text("fault_time"));
+    }
 }
 
 /// Coalesces the edits of one event task into one request, sent as soon as
@@ -320,6 +328,7 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
                     show_design(dom, st, &panel, rewrite, preview);
                     if !preview {
                         super::pzmap::refresh(dom, st);
+                        sync_slider(dom, st);
                     }
                     if let (Some(line), Some(g)) = (&dom.goal, &panel.goal) {
                         super::panel::show_goal(dom, line, g);

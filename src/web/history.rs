@@ -111,10 +111,7 @@ pub(super) fn load_scenario(id: usize, sc: &Scenario) {
         for (f, e) in &dom.inputs {
             set_input_value(e, &sc.get(f));
         }
-        if let Some(s) = &dom.slider {
-            s.set_max(&sc.get("t_end"));
-            s.set_value(&sc.get("fault_time"));
-        }
+        super::sync_slider(dom, st);
         open_mismatch_if_set(dom, sc);
         schedule(st, id, true);
     });

@@ -127,6 +127,12 @@ test('the slider moves the fault time and redraws', async () => {
   await framesAtLeast(page, '.ftc', n + 1);
   assert.equal(await page.getByLabel('Fault time', { exact: true }).inputValue(), '4');
   assert.notEqual(await fingerprint(page, '.ftc'), before);
+  // Typing: the slider follows once the full run answers (a preview leaves it
+  // where it was), and takes a typed horizon as its end.
+  await page.getByLabel('Horizon', { exact: true }).fill('30');
+  await page.getByLabel('Fault time', { exact: true }).fill('25');
+  await settled(page);
+  assert.deepEqual(await page.getByLabel('Fault time (slider)').evaluate((s) => [s.max, s.value]), ['30', '25']);
   await page.close();
 });
 
