@@ -2,6 +2,9 @@
 // from outside the page and printed beside the page's own figures:
 // - main-thread busy per edit: Chromium's own Performance metrics (CDP TaskDuration
 //   before and after each edit), less the cost of the probe itself (idle frames);
+//   beside it the main thread's CPU time in the same window (ThreadTime): on a
+//   machine with few cores the gap is time the main thread waited for a core in
+//   its tasks (the worker, the compositor and the test driver run meanwhile);
 // - input to changed pixels: a canvas the edit changes, polled every animation frame;
 // - the worker's time per request and the page's own main-thread time (data-* figures).
 // Edits: the fault time (40 values), q(s) (30), G1(s) (20), on the paper's example,
@@ -12,7 +15,9 @@ const { server, base } = await serve();
 const context = await launch();
 const { page, cdp } = await openForEdits(context, base);
 await cdp.send('Performance.enable');
-const busy = async () => 1000 * (await cdp.send('Performance.getMetrics')).metrics.find((x) => x.name === 'TaskDuration').value;
+// [wall, cpu] ms so far: TaskDuration and ThreadTime.
+const metrics = async () => { const m = (await cdp.send('Performance.getMetrics')).metrics; return ['TaskDuration', 'ThreadTime'].map((n) => 1000 * m.find((x) => x.name === n).value); };
+const busy = async () => (await metrics())[0];
 const frames = () => page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(() => r()))));
 const med = (a) => { const b = [...a].sort((x, y) => x - y); return b.length ? b[Math.floor(b.length / 2)] : null; };
 const own = (name) => page.$eval('.ftc', (e, n) => Number(e.getAttribute(n)), name);
@@ -31,22 +36,26 @@ const armLatency = () => page.evaluate(() => {
   });
 });
 
-const idle = [];
-for (let i = 0; i < 20; i++) { await frames(); const b0 = await busy(); await frames(); await frames(); idle.push((await busy()) - b0); }
-const probe = med(idle);
+const idle = [], idleCpu = [];
+for (let i = 0; i < 20; i++) {
+  await frames(); const [b0, c0] = await metrics(); await frames(); await frames(); const [b1, c1] = await metrics();
+  idle.push(b1 - b0); idleCpu.push(c1 - c0);
+}
+const probe = med(idle), probeCpu = med(idleCpu);
 
 async function measure(label, values, locator) {
-  const per = [], lat = [], worker = [], sim = [], page_ms = [];
+  const per = [], perCpu = [], lat = [], worker = [], sim = [], page_ms = [];
   for (let i = 0; i < values.length; i++) {
     // The text is selected outside the measured window, then replaced as one
     // keyboard insertion (CDP Input.insertText: one input event, as a paste or an
     // IME commit): the window holds the page's work, not Playwright's locator.
     await locator.evaluate((e) => { e.focus(); e.select(); });
     await frames();
-    const b0 = await busy();
+    const [b0, c0] = await metrics();
     await cdp.send('Input.insertText', { text: values[i] });
     await frames(); await frames();
-    if (i >= 3) { per.push((await busy()) - b0 - probe); worker.push(await own('data-worker-ms')); sim.push(await own('data-simulate-ms')); page_ms.push(await own('data-frame-ms')); }
+    const [b1, c1] = await metrics();
+    if (i >= 3) { per.push(b1 - b0 - probe); perCpu.push(c1 - c0 - probeCpu); worker.push(await own('data-worker-ms')); sim.push(await own('data-simulate-ms')); page_ms.push(await own('data-frame-ms')); }
   }
   for (let i = 0; i < values.length; i++) {
     await frames();
@@ -60,6 +69,7 @@ async function measure(label, values, locator) {
     edit: label,
     main_thread_ms_median_browser: +med(per).toFixed(2),
     main_thread_ms_max_browser: +Math.max(...per).toFixed(2),
+    main_thread_cpu_ms_median_browser: +med(perCpu).toFixed(2),
     input_to_changed_pixels_ms_median: lat.length ? +med(lat).toFixed(1) : null,
     worker_ms_median_page: +med(worker).toFixed(2),
     worker_simulate_ms_median_page: +med(sim).toFixed(2),
@@ -69,7 +79,7 @@ async function measure(label, values, locator) {
   return row;
 }
 
-console.log(JSON.stringify({ probe_cost_ms: +probe.toFixed(2) }));
+console.log(JSON.stringify({ probe_cost_ms: +probe.toFixed(2), probe_cpu_ms: +probeCpu.toFixed(2) }));
 for (const [key, n] of [['fault', 40], ['q', 30], ['g1', 20]]) {
   const e = EDITS[key];
   await measure(e.name, Array.from({ length: n }, (_, i) => e.value(i)), page.getByLabel(e.label, { exact: true }));
@@ -99,15 +109,16 @@ for (const [key, n] of [['fault', 40], ['q', 30], ['g1', 20]]) {
 {
   await page.evaluate(() => { const i = document.querySelector('.ftc-field[data-field=fault_time] input'); i.replaceWith(i.cloneNode(true)); });
   const loc = page.getByLabel('Fault time', { exact: true }).first();
-  const per = [];
+  const per = [], perCpu = [];
   for (let i = 0; i < 40; i++) {
     await frames();
-    const b0 = await busy();
+    const [b0, c0] = await metrics();
     await loc.fill(EDITS.fault.value(i));
     await frames(); await frames();
-    if (i >= 3) per.push((await busy()) - b0 - probe);
+    const [b1, c1] = await metrics();
+    if (i >= 3) { per.push(b1 - b0 - probe); perCpu.push(c1 - c0 - probeCpu); }
   }
-  console.log(JSON.stringify({ edit: "fill into the fault time's input without our listener (the outside floor)", main_thread_ms_median_browser: +med(per).toFixed(2) }));
+  console.log(JSON.stringify({ edit: "fill into the fault time's input without our listener (the outside floor)", main_thread_ms_median_browser: +med(per).toFixed(2), main_thread_cpu_ms_median_browser: +med(perCpu).toFixed(2) }));
 }
 
 // A drag of the fault time: the slider moves once per animation frame for 2 s
