@@ -125,8 +125,10 @@ fn curves<'a>(fig: Figure, o: &'a Outcome, sc: &Scenario) -> (Vec<Curve<'a>>, &'
         event: None,
     };
     // u2 just after the fault, in a run over the scenario's time (not a live window).
+    // Not after the last sample (a fault within the last step of the horizon).
+    let last = tr.t.last().copied().unwrap_or(f64::NEG_INFINITY);
     let jump = match (o.fault_time, o.metrics.u2_after_fault, o.span) {
-        (Some(t), Some(u), None) if u.is_finite() => Some((t, u)),
+        (Some(t), Some(u), None) if u.is_finite() && t <= last => Some((t, u)),
         _ => None,
     };
     let u2 = |label| Curve {
@@ -166,7 +168,13 @@ fn curves<'a>(fig: Figure, o: &'a Outcome, sc: &Scenario) -> (Vec<Curve<'a>>, &'
         Figure::Effort if sc.u2_limit.is_some() => (
             vec![
                 u2("u2 commanded"),
-                c("u2 applied", &tr.u2_applied, ORANGE_, true),
+                // The actuator applies the commanded u2 within ±U.
+                Curve {
+                    event: jump
+                        .zip(sc.u2_limit.filter(|&l| l > 0.0))
+                        .map(|((t, u), l)| (t, u.clamp(-l, l))),
+                    ..c("u2 applied", &tr.u2_applied, ORANGE_, true)
+                },
             ],
             "input u2",
         ),
@@ -260,26 +268,36 @@ pub fn y_range(fig: Figure, o: &Outcome, sc: &Scenario) -> (f64, f64) {
     range(&curves(fig, o, sc).0)
 }
 
+/// How much of a held axis a preview's data must span for the axis to stay.
+pub const PREVIEW_SHARE: f64 = 0.25;
+/// The same for a live frame, whose window scrolls past what made the axis.
+pub const LIVE_SHARE: f64 = 0.6;
+
 /// The y axis of a picture that moves (a preview, a live frame), given the axis
 /// it holds and the one its data asks for (`wanted`): the held axis while the
-/// data fits inside it and spans at least a quarter of it; else the union of
-/// both, while the data spans a quarter of that; else the data's own. Each new axis gets a
-/// tenth of its span as headroom on each side. So an axis only grows while an
-/// input moves (curves stay comparable from one position to the next, and the
-/// cached drawing of the axes stays), and lets go when the data shrinks well
-/// inside it; a full run takes its own.
-pub fn moving_axis(held: Option<(f64, f64)>, wanted: (f64, f64)) -> (f64, f64) {
+/// data fits inside it and spans at least `share` of it; else the held one
+/// grown to take the data with its headroom (a tenth of its span each side),
+/// while the data spans `share` of that; else the data's own with its headroom.
+/// So while an input moves an axis mostly grows (curves stay comparable from one
+/// position to the next, and the cached drawing of the axes stays), and lets go
+/// when the data shrinks well inside it; a full run takes its own.
+pub fn moving_axis(held: Option<(f64, f64)>, wanted: (f64, f64), share: f64) -> (f64, f64) {
     let uses = |axis: (f64, f64)| {
         let span = axis.1 - axis.0;
-        span > 0.0 && wanted.0 >= axis.0 && wanted.1 <= axis.1 && wanted.1 - wanted.0 >= 0.25 * span
+        span > 0.0 && wanted.0 >= axis.0 && wanted.1 <= axis.1 && wanted.1 - wanted.0 >= share * span
     };
+    let padded = with_headroom(wanted);
     match held {
         Some(h) if uses(h) => h,
         Some(h) if h.0.is_finite() && h.1.is_finite() => {
-            let union = (h.0.min(wanted.0), h.1.max(wanted.1));
-            with_headroom(if uses(union) { union } else { wanted })
+            let grown = (h.0.min(padded.0), h.1.max(padded.1));
+            if uses(grown) {
+                grown
+            } else {
+                padded
+            }
         }
-        _ => with_headroom(wanted),
+        _ => padded,
     }
 }
 
@@ -322,7 +340,7 @@ pub fn draw<DB: DrawingBackend>(
 
 /// [`draw`], one layer of it. The curves layer lays out the chart exactly as
 /// the static one (the caption drawn transparent), so the two superpose.
-/// `y` is the y axis to draw in (a held one, see [`keeps_axis`]), else the data's.
+/// `y` is the y axis to draw in (a held one, see [`moving_axis`]), else the data's.
 #[allow(clippy::too_many_arguments)]
 pub fn draw_layer<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,

@@ -43,15 +43,27 @@ pub(super) fn on_slider(id: usize, value: &str, commit: bool) {
 }
 
 /// Puts the fault-time slider at the texts' fault time, within their horizon,
-/// where it is not there already.
+/// where it is not there already. Numbers, not texts: the scenario reads " 5",
+/// "5." and "1e1" as the slider cannot, and the slider holds a fault after the
+/// horizon at its end.
 pub(super) fn sync_slider(dom: &Dom, st: &State) {
     let Some(s) = &dom.slider else { return };
-    let text = |f: &str| st.texts.get(f).map(String::as_str).unwrap_or_default();
-    if s.max() != text("t_end") {
-        s.set_max(text("t_end"));
+    let number = |f: &str| {
+        st.texts
+            .get(f)
+            .and_then(|t| t.trim().parse::<f64>().ok())
+            .filter(|v| v.is_finite())
+    };
+    if let Some(end) = number("t_end").filter(|&v| v > 0.0) {
+        if s.max().parse::<f64>().ok() != Some(end) {
+            s.set_max(&end.to_string());
+        }
     }
-    if s.value() != text("fault_time") {
-        s.set_value(text("fault_time"));
+    let end = s.max().parse::<f64>().unwrap_or(f64::INFINITY);
+    if let Some(tf) = number("fault_time").map(|v| v.clamp(0.0, end)) {
+        if s.value_as_number() != tf {
+            s.set_value_as_number(tf);
+        }
     }
 }
 
@@ -417,13 +429,22 @@ pub(super) fn device_pixel_ratio() -> f64 {
         .max(1.0)
 }
 
+/// The share of a plot's area in the viewport from which a preview draws it.
+pub(super) const IN_VIEW: f64 = 0.1;
+
 /// The plots a request asks the worker for: `[[figure key, width, height,
-/// hidden]]`, sizes in device pixels, hidden when out of the viewport.
+/// hidden]]`, sizes in device pixels; hidden, for a preview, under a tenth in
+/// the viewport, for a live frame, out of it.
 pub(super) fn plot_request(dom: &Dom, st: &State, dpr: f64) -> js_sys::Array {
     let plots = js_sys::Array::new();
     for (i, (fig, _)) in dom.canvases.iter().enumerate() {
         let (w, h) = canvas_size(dom, st, i, dpr);
-        let hidden = st.hidden.get(i).copied().unwrap_or(false);
+        let share = st.in_view.get(i).copied().unwrap_or(1.0);
+        let hidden = if st.live.is_some() {
+            share <= 0.0
+        } else {
+            share < IN_VIEW
+        };
         plots.push(&js_sys::Array::of4(
             &fig.key().into(),
             &w.into(),

@@ -23,7 +23,7 @@ mod worker;
 use export::{download_blob, download_text, download_url, export};
 use frame::{
     on_bode_hover, on_bode_leave, on_edit, on_reply, on_slider, on_timeout, on_worker_lost,
-    parent_width, schedule, still_waiting, sync_slider,
+    parent_width, schedule, still_waiting, sync_slider, IN_VIEW,
 };
 use history::{apply_preset, open_mismatch_if_set, restore_from_url, url_soon, PRESETS};
 pub use mount::{
@@ -180,8 +180,9 @@ struct State {
     notes_key: String,
     /// CSS widths of the canvases' containers, from the resize observer.
     widths: Vec<f64>,
-    /// Which canvases are out of the viewport, from the intersection observer.
-    hidden: Vec<bool>,
+    /// The share of each plot's area in the viewport, from the intersection
+    /// observer (0 when it does not intersect at all; 1 until it reports).
+    in_view: Vec<f64>,
     /// The edit whose preview has armed the timer of its full run.
     refine_armed: Option<u32>,
     /// The URL is written when an edit is committed, or once typing pauses.

@@ -505,13 +505,14 @@ pub(super) fn mount(
         *dom.resize.borrow_mut() = Some(ro);
     }
     on_resize.forget();
-    // Which plots are in the viewport: a preview or a live frame draws only
-    // those, and a plot that scrolls into view is brought up to date at once.
-    // A plot counts as in view from a tenth of its area on: a row of pixels at
-    // the window's edge (the effort plot at 1400 × 1000) waits for the full run.
+    // How much of each plot is in the viewport: a preview draws only those with
+    // a tenth of their area in view (a row of pixels at the window's edge, as the
+    // effort plot at 1400 × 1000, waits for the full run), a live frame those in
+    // view at all (live mode has no full run to catch up); a plot that comes into
+    // view while its full run is owed is brought up to date at once.
     let on_sight = Closure::<dyn FnMut(js_sys::Array)>::new(move |entries: js_sys::Array| {
         with_instance(id, |dom, st, id| {
-            st.hidden.resize(dom.canvases.len(), false);
+            st.in_view.resize(dom.canvases.len(), 1.0);
             let mut shown = false;
             for e in entries.iter() {
                 let Ok(e) = e.dyn_into::<web_sys::IntersectionObserverEntry>() else {
@@ -523,13 +524,16 @@ pub(super) fn mount(
                         .parent_node()
                         .is_some_and(|p| p.is_same_node(Some(&target)))
                 }) {
-                    let hidden = !e.is_intersecting() || e.intersection_ratio() < IN_VIEW;
-                    shown |= st.hidden[i] && !hidden;
-                    st.hidden[i] = hidden;
+                    // Touching the viewport's edge intersects with a ratio of 0.
+                    let share = if e.is_intersecting() {
+                        e.intersection_ratio().max(f64::MIN_POSITIVE)
+                    } else {
+                        0.0
+                    };
+                    shown |= st.in_view[i] < IN_VIEW && share >= IN_VIEW;
+                    st.in_view[i] = share;
                 }
             }
-            // Only a preview leaves plots out of view undrawn (live frames draw
-            // every frame, a full run every plot).
             if shown && st.refine_owed && st.live.is_none() {
                 schedule(st, id, false)
             }
@@ -557,9 +561,6 @@ pub(super) fn mount(
     });
     id
 }
-
-/// The share of a plot's area in the viewport from which a preview draws it.
-const IN_VIEW: f64 = 0.1;
 
 /// A scenario attribute of a mounted widget changed (`el.setAttribute('q', …)`):
 /// the field takes the new text and the widget answers as to an edit. Display

@@ -652,7 +652,7 @@ pub(super) fn draw(
     st.statics.resize_with(plots.len(), || None);
     let mut bitmaps = Vec::new();
     // A picture that moves (a preview, a live frame) is drawn where it is seen,
-    // and in the axes it had while its data fits them.
+    // in the axes it holds while its data fits them (moving_axis).
     // A stale redraw of a preview's outcome (the full run then failed) is not
     // refined: it draws every plot.
     let moving = (out.stride > 1 && !stale) || live.is_some();
@@ -715,7 +715,12 @@ pub(super) fn draw(
         } else {
             let wanted = plot::y_range(fig, out, sc);
             let y = if moving {
-                plot::moving_axis(st.statics[i].as_ref().map(|s| s.y), wanted)
+                let share = if live.is_some() {
+                    plot::LIVE_SHARE
+                } else {
+                    plot::PREVIEW_SHARE
+                };
+                plot::moving_axis(st.statics[i].as_ref().map(|s| s.y), wanted, share)
             } else {
                 wanted
             };

@@ -127,12 +127,17 @@ test('the slider moves the fault time and redraws', async () => {
   await framesAtLeast(page, '.ftc', n + 1);
   assert.equal(await page.getByLabel('Fault time', { exact: true }).inputValue(), '4');
   assert.notEqual(await fingerprint(page, '.ftc'), before);
-  // Typing: the slider follows once the full run answers (a preview leaves it
-  // where it was), and takes a typed horizon as its end.
+  // Typing: the slider follows once the full run answers, as a number ("1e1" is
+  // 10 to the scenario, a text the slider cannot hold), takes a typed horizon as
+  // its end, and holds a fault after the horizon there.
+  const slider = () => page.getByLabel('Fault time (slider)').evaluate((s) => [s.max, s.value]);
   await page.getByLabel('Horizon', { exact: true }).fill('30');
-  await page.getByLabel('Fault time', { exact: true }).fill('25');
+  await page.getByLabel('Fault time', { exact: true }).fill('1e1');
   await settled(page);
-  assert.deepEqual(await page.getByLabel('Fault time (slider)').evaluate((s) => [s.max, s.value]), ['30', '25']);
+  assert.deepEqual(await slider(), ['30', '10']);
+  await page.getByLabel('Fault time', { exact: true }).fill('35');
+  await settled(page);
+  assert.deepEqual(await slider(), ['30', '30']);
   await page.close();
 });
 

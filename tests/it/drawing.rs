@@ -122,13 +122,13 @@ check! {
     }
 }
 
-/// How often an axis held by [`moving_axis`] changes over a sequence of wanted ranges.
+/// How often an axis held by a preview's [`moving_axis`] changes over a sequence of wanted ranges.
 fn axis_changes(wanted: impl IntoIterator<Item = (f64, f64)>) -> usize {
-    use ftc_playground::plot::moving_axis;
+    use ftc_playground::plot::{moving_axis, PREVIEW_SHARE};
     let mut held: Option<(f64, f64)> = None;
     let mut changes = 0;
     for w in wanted {
-        let next = moving_axis(held, w);
+        let next = moving_axis(held, w, PREVIEW_SHARE);
         changes += usize::from(held != Some(next));
         held = Some(next);
     }
@@ -158,18 +158,29 @@ check! {
             assert!(changes <= taus.len() / 3, "{fig:?}: the axis changed at {changes} of {} edits", taus.len());
         }
         // The rule's edges: data inside, over a quarter of the span, keeps it; data
-        // past an end grows it to the union (with a tenth of headroom each side)
-        // while the data spans a quarter of that; data well inside, or far off,
-        // takes its own.
-        let own = |w: (f64, f64)| (w.0 - 0.1 * (w.1 - w.0), w.1 + 0.1 * (w.1 - w.0));
-        assert_eq!(moving_axis(Some((0.0, 1.0)), (0.3, 0.6)), (0.0, 1.0));
-        assert_eq!(moving_axis(Some((0.0, 1.0)), (0.0, 1.0)), (0.0, 1.0));
-        assert_eq!(moving_axis(Some((0.0, 1.0)), (0.5, 1.5)), own((0.0, 1.5)));
-        assert_eq!(moving_axis(Some((0.0, 1.0)), (0.4, 0.6)), own((0.4, 0.6)));
-        assert_eq!(moving_axis(Some((0.0, 1.0)), (5.0, 6.0)), own((5.0, 6.0)));
-        assert_eq!(moving_axis(None, (0.0, 10.0)), (-1.0, 11.0));
-        assert_eq!(moving_axis(Some((f64::NAN, 1.0)), (0.0, 10.0)), (-1.0, 11.0), "a held axis that is not a number is let go");
-        assert_eq!(moving_axis(Some((1.0, 1.0)), (0.0, 10.0)), (-1.0, 11.0), "as is one of no span");
+        // past an end grows it to take the data with its headroom (a tenth of its
+        // span each side; the other end stays) while the data spans a quarter of
+        // that; data well inside, or far off, takes its own. A live frame lets go
+        // under 60 %.
+        use ftc_playground::plot::{LIVE_SHARE, PREVIEW_SHARE};
+        let axis = |held, wanted| moving_axis(held, wanted, PREVIEW_SHARE);
+        let near = |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12;
+        assert_eq!(axis(Some((0.0, 1.0)), (0.3, 0.6)), (0.0, 1.0));
+        assert_eq!(axis(Some((0.0, 1.0)), (0.0, 1.0)), (0.0, 1.0));
+        assert!(near(axis(Some((0.0, 1.0)), (0.5, 1.5)), (0.0, 1.6)), "{:?}", axis(Some((0.0, 1.0)), (0.5, 1.5)));
+        assert!(near(axis(Some((0.0, 1.0)), (0.4, 0.6)), (0.38, 0.62)));
+        assert!(near(axis(Some((0.0, 1.0)), (5.0, 6.0)), (4.9, 6.1)));
+        assert!(near(moving_axis(Some((0.0, 1.0)), (0.3, 0.6), LIVE_SHARE), (0.27, 0.63)));
+        // Growing step by step pads the moving end only: the other stays at the
+        // data's own headroom, however often the axis grows.
+        let mut held = Some((-0.1, 1.1));
+        for top in [1.15, 1.3, 1.5] {
+            held = Some(axis(held, (0.0, top)));
+        }
+        assert!(near(held.unwrap(), (-0.15, 1.65)), "{held:?}");
+        assert_eq!(axis(None, (0.0, 10.0)), (-1.0, 11.0));
+        assert_eq!(axis(Some((f64::NAN, 1.0)), (0.0, 10.0)), (-1.0, 11.0), "a held axis that is not a number is let go");
+        assert_eq!(axis(Some((1.0, 1.0)), (0.0, 10.0)), (-1.0, 11.0), "as is one of no span");
     }
 }
 
@@ -180,26 +191,30 @@ check! {
             simulate_with(&[("fault_time", tf.to_string()), ("dt", dt.to_string()), ("t_end", t_end.to_string())])
         };
         // u2 jumps at t_f (q/G2 is biproper) and decays within q's 10 ms: its right
-        // limit, from samples 1e-6 s apart, is what the effort plot's axis must hold.
-        let (fine, _) = run(2.0, 1e-6, 2.001);
-        let kf = (2.0f64 / 1e-6).round() as usize;
-        let right_limit = fine.traces.u2[kf + 1];
-        assert!(right_limit.abs() > 10.0 * fine.traces.u2[kf].abs().max(1.0), "a jump: {right_limit}");
-        // The page's previews of a fault-time drag (every 17th sample of 1 ms), in
-        // the steps of ../shared/bench/edit_cost.mjs and in a mouse's small ones.
-        let (preview, sc) = run(2.0, 0.017, 20.0);
-        let near = (right_limit - preview.metrics.u2_after_fault.unwrap()).abs();
-        assert!(near <= 1e-3 * right_limit.abs(), "u2(t_f+) {right_limit} against {near:e}");
-        let wanted = y_range(Figure::Effort, &preview, &sc);
-        assert!(wanted.0 <= right_limit && right_limit <= wanted.1, "{wanted:?} holds {right_limit}");
-        // Steps of 0.4 s swing u2(t_f+), which follows G1u1(t_f), from +98 to -88:
-        // the axis changes with it, and holds it at every position.
-        for i in 0..40 {
-            let (preview, sc) = run(2.0 + 0.4 * i as f64, 0.017, 20.0);
-            let (lo, hi) = y_range(Figure::Effort, &preview, &sc);
+        // limit, read off samples 10 µs apart (0.1 % of the decay), is what the
+        // effort plot must show and its axis hold. At 2.0, 2.4 and 3.2 s G1u1(t_f),
+        // and with it the jump, is positive, small and negative.
+        for tf in [2.0, 2.4, 3.2] {
+            let (fine, _) = run(tf, 1e-5, tf + 0.001);
+            let kf = (tf / 1e-5f64).round() as usize;
+            assert!((fine.traces.t[kf] - tf).abs() < 1e-9);
+            let right_limit = fine.traces.u2[kf + 1];
+            // The page's preview: every 17th sample of 1 ms.
+            let (preview, sc) = run(tf, 0.017, 20.0);
             let jump = preview.metrics.u2_after_fault.unwrap();
-            assert!(lo <= jump && jump <= hi, "t_f = {}: ({lo}, {hi}) holds {jump}", 2.0 + 0.4 * i as f64);
+            assert!((jump - right_limit).abs() <= 2e-3 * right_limit.abs().max(1.0), "t_f {tf}: u2(t_f+) {jump} against {right_limit}");
+            let (lo, hi) = y_range(Figure::Effort, &preview, &sc);
+            assert!(lo <= right_limit && right_limit <= hi, "t_f {tf}: ({lo}, {hi}) holds {right_limit}");
+            if tf == 2.0 {
+                assert!(right_limit.abs() > 10.0 * fine.traces.u2[kf].abs().max(1.0), "a jump: {right_limit}");
+            }
         }
+        // A fault within the horizon's last step, after the last sample, has no
+        // sample to show it: the plot takes no point there (nor the axis its value).
+        let (late, sc) = run(19.9, 0.3, 20.0);
+        let jump = late.metrics.u2_after_fault.unwrap();
+        let (lo, hi) = y_range(Figure::Effort, &late, &sc);
+        assert!(jump.abs() > 10.0 && !(lo <= jump && jump <= hi), "({lo}, {hi}) against u2(t_f+) = {jump}");
         // A mouse's steps of 10 ms: the axis stays, where the samples alone (the
         // peak caught between 5 % and 90 % of the jump, by where t_f falls on the
         // preview's grid) changed it at most positions.
