@@ -372,7 +372,7 @@ impl Design {
                 "g2",
                 format!(
                     "G2 is not minimum phase (zeros at {}): they become poles of q/G2, so the compensator is unstable \
-                     and the compensated output diverges after the fault",
+                     and u2 diverges after the fault (y follows once rounding undoes the cancellation)",
                     list(&bad)
                 ),
             );

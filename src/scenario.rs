@@ -305,6 +305,19 @@ impl Scenario {
         }
         if errs.is_empty() {
             let n = self.t_end / self.dt;
+            // One step at least: a run of the sample at t = 0 alone has no plot and
+            // no metric after the fault.
+            if n < 1.0 {
+                errs.push(limit(
+                    "dt",
+                    format!(
+                        "the sample step ({} s) is longer than the horizon ({} s): no sample follows t = 0; try {} s",
+                        crate::tf::fmt_num(self.dt),
+                        crate::tf::fmt_num(self.t_end),
+                        crate::tf::fmt_num(self.t_end / 1000.0)
+                    ),
+                ));
+            }
             if n + 1.0 > MAX_SAMPLES as f64 {
                 errs.push(limit(
                     "dt",

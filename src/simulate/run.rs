@@ -431,25 +431,29 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
     }
     let dt = sc.dt;
     let traces = tr;
-    // Every trace of every run is finite, or the run is an error.
+    // Every trace of every run is finite, or the run is an error. From the first
+    // sample that is not, every trace is (0 · ∞ in the step mixes every state):
+    // the error names the unstable block the design warned of, not a trace.
     let finite = super::traces::all_finite;
-    let overflowed = super::ALL_COLUMNS.iter().find_map(|&name| {
-        let col = traces.column(name)?;
-        if finite(col) {
-            return None;
-        }
-        Some((name, col.iter().position(|v| !v.is_finite())?))
-    });
-    if let Some((name, k)) = overflowed {
+    let first_bad = super::ALL_COLUMNS
+        .iter()
+        .filter_map(|&name| traces.column(name).filter(|c| !finite(c)))
+        .filter_map(|col| col.iter().position(|v| !v.is_finite()))
+        .min();
+    if let Some(k) = first_bad {
+        let unstable = design.warnings.iter().find(|w| w.message.contains("unstable"));
+        let (field, cause) = match unstable {
+            Some(w) => (w.field.as_str(), w.message.split(':').next().unwrap_or_default()),
+            None => ("t_end", "an unstable loop or a growing reference"),
+        };
         return Err(Error::new(
             ErrorKind::Math,
             format!(
-                "the simulation overflowed: {name} grows beyond double precision by t = {} s (an unstable block, \
-                 loop or reference); shorten the horizon or fix the unstable part",
+                "the simulation overflowed by t = {} s: {cause}; shorten the horizon or fix the unstable part",
                 crate::tf::fmt_num(k as f64 * dt)
             ),
         )
-        .in_field("t_end"));
+        .in_field(field));
     }
     let mut warnings = design.warnings.clone();
     // The steady-state prediction needs the loop linear after the fault.
@@ -457,6 +461,18 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
         && sc.repair_time.is_none()
         && sc.compensate == crate::scenario::Compensate::Always;
     let mut metrics = metrics(design, &traces, kf, fault_time, u2_after_fault, linear);
+    // A fault within the horizon's last step: the metrics after it hold no sample.
+    if let Some(tf) = fault_time.filter(|_| kf + 1 >= traces.t.len()) {
+        warnings.push(Warning {
+            field: "dt".into(),
+            message: format!(
+                "no sample follows the fault (t_f = {} s, the last sample at {} s): the figures after the fault read 0 \
+                 for want of samples; make the sample step shorter",
+                crate::tf::fmt_num(tf),
+                crate::tf::fmt_num(traces.t.last().copied().unwrap_or(0.0))
+            ),
+        });
+    }
     if let (Some(r), Some(tf), true) = (sc.repair_time, fault_time, design.condition.is_some()) {
         if r <= tf {
             warnings.push(Warning {

@@ -194,3 +194,27 @@ check! {
         assert_eq!(sc.samples(), 476_191);
     }
 }
+
+check! {
+    fn a_step_past_the_horizon_is_an_error_and_a_fault_after_the_last_sample_a_warning() {
+        use ftc_playground::scenario::Scenario;
+        // dt longer than the horizon: the sample at t = 0 alone, no figure after the fault.
+        let sc = Scenario { t_end: 20.0, dt: 30.0, ..Scenario::default() };
+        let e = sc.check_numbers();
+        assert!(e.iter().any(|e| e.field == "dt" && e.message.contains("longer than the horizon") && e.message.contains("try 0.02 s")), "{e:?}");
+        // One step exactly: samples at 0 and t_end, a run.
+        let sc = Scenario { t_end: 20.0, dt: 20.0, ..Scenario::default() };
+        assert!(sc.check_numbers().is_empty());
+        assert_eq!(sc.samples(), 2);
+        // A fault after the last sample (18 s, the step 9 s) within the horizon: the
+        // metrics after it hold no sample, and a warning on the step says so.
+        let sc = Scenario { dt: 9.0, fault_time: 19.0, ..Scenario::default() };
+        let out = ftc_playground::simulate::simulate(&ftc_playground::design::Design::build(&sc).unwrap()).unwrap();
+        assert_eq!(out.traces.t.last().copied(), Some(18.0));
+        assert!(out.warnings.iter().any(|w| w.field == "dt" && w.message.starts_with("no sample follows the fault")), "{:?}", out.warnings);
+        // A sample after the fault: no such warning.
+        let sc = Scenario { dt: 9.0, fault_time: 17.0, ..Scenario::default() };
+        let out = ftc_playground::simulate::simulate(&ftc_playground::design::Design::build(&sc).unwrap()).unwrap();
+        assert!(!out.warnings.iter().any(|w| w.message.starts_with("no sample follows")), "{:?}", out.warnings);
+    }
+}

@@ -282,6 +282,14 @@ check! {
         let sc = Scenario { r1: "exp(400t)".into(), t_end: 3.0, fault_time: 2.0, ..Scenario::default() };
         let e = simulate(&Design::build(&sc).unwrap()).unwrap_err();
         assert!(e.field == "t_end" && e.message.contains("overflowed"), "{e}");
+        // A fast unstable block: the error is on its field and names its pole, not a
+        // reference that the growth made infinite too (0 · ∞ mixes every state).
+        for (field, text, pole) in [("g1", "1/(s-100)", "100"), ("q", "1/(0.01s-1)", "100"), ("Q", "1/(s-100)", "100")] {
+            let mut sc = Scenario::default();
+            sc.set(field, text).unwrap();
+            let e = simulate(&Design::build(&sc).unwrap()).unwrap_err();
+            assert!(e.field == field && e.message.contains("overflowed") && e.message.contains(pole) && !e.message.contains("r1"), "{field}: {e}");
+        }
     }
 }
 
