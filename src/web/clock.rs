@@ -393,7 +393,7 @@ pub(super) fn on_live_reply(id: usize, data: &JsValue) {
                     said.push_str(&format!(", repaired at {} s", crate::tf::fmt_num(r)));
                 }
                 if !said.is_empty() {
-                    line.push_str(&format!(" · {}", said.to_lowercase()));
+                    line.push_str(&format!(" · {}", said.to_ascii_lowercase()));
                 }
                 // The status line (a live region) says each action once.
                 if said != c.said {
