@@ -155,9 +155,10 @@ fn compensator_of(g2: &Tf, q: &Tf) -> Result<Tf, Error> {
     Err(Error::new(
         ErrorKind::Design,
         format!(
-            "q/G2 = {c} is improper by {} degree(s): q needs relative degree at least {need} (that of G2), it has {}; try q = 1/(0.01*s+1)^{need}",
+            "q/G2 = {c} is improper by {} degree(s): q needs relative degree at least {need} (that of G2), it has {}; try q = 1/(0.01*s+1){}",
             -c.relative_degree(),
-            q.relative_degree()
+            q.relative_degree(),
+            if need > 1 { format!("^{need}") } else { String::new() }
         ),
     )
     .in_field("q"))

@@ -321,6 +321,20 @@ fn time_span(o: &Outcome, sc: &Scenario) -> (f64, f64) {
     o.span.unwrap_or((0.0, last))
 }
 
+/// A tick's label: plotters' own, but zero without a sign (a tick computed as
+/// -1e-17 printed "-0.0") and from 10^4 on in exponent form, which a label
+/// area of 56 px holds ("-2.0e4", not "-20000.0").
+pub fn tick_label(v: &f64) -> String {
+    if v.abs() >= 1e4 {
+        return format!("{v:.1e}");
+    }
+    let s = <plotters::coord::types::RangedCoordf64 as plotters::coord::ranged1d::ValueFormatter<f64>>::format(v);
+    match s.strip_prefix('-') {
+        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.into(),
+        _ => s,
+    }
+}
+
 fn draw_error<E: std::error::Error>(e: E) -> Error {
     Error::new(ErrorKind::Format, format!("drawing failed: {e}"))
 }
@@ -389,6 +403,8 @@ pub fn draw_layer<DB: DrawingBackend>(
                 "t [s]"
             })
             .y_desc(ylabel)
+            .x_label_formatter(&tick_label)
+            .y_label_formatter(&tick_label)
             .label_style(font(11.0))
             .axis_desc_style(font(11.0))
             .max_light_lines(1)

@@ -578,6 +578,29 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
             ),
         });
     }
+    // A reference's sinusoid sampled under 4 times a period: the traces alias
+    // (sin(0.4πt) every 10 s is 0 at every sample).
+    let fastest_ref = [&design.r1, &design.r2]
+        .iter()
+        .flat_map(|r| &r.terms)
+        .filter_map(|(k, b)| match b {
+            crate::signal::Basis::Sin(w, _) if *k != 0.0 => Some(w.abs()),
+            _ => None,
+        })
+        .fold(0.0, f64::max);
+    if fastest_ref * dt > std::f64::consts::FRAC_PI_2 {
+        let period = std::f64::consts::TAU / fastest_ref;
+        warnings.push(Warning {
+            field: "dt".into(),
+            message: format!(
+                "the sample step is long for the references: a sinusoid of period {} s gets {} samples a period, under 4, \
+                 so the traces alias; try {} s",
+                crate::tf::fmt_num(period),
+                crate::tf::fmt_num((period / dt * 10.0).floor() / 10.0),
+                crate::tf::fmt_num(period / 20.0)
+            ),
+        });
+    }
     if design.mismatch_g1() || design.mismatch_g2() {
         for (name, poles) in [("before", &healthy_poles), ("after", &faulted_poles)] {
             let bad: Vec<C64> = poles.iter().copied().filter(|p| p.re >= 0.0).collect();

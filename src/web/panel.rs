@@ -196,7 +196,7 @@ pub(super) fn show_design(dom: &Dom, st: &mut State, out: &PanelData, notes: boo
         row(
             "steady-state error amplitude",
             match (mm.predicted_error_amplitude, mm.measured_error_amplitude) {
-                (Some(p), Some(me)) => format!("predicted {} (A·s·|q(1+Q) − 1|·|G1| at ω), measured {} over the last period", fmt(p), fmt(me)),
+                (Some(p), Some(me)) => format!("predicted {} (A·severity·|q(1+Q) − 1|·|G1| at ω), measured {} over the last period", fmt(p), fmt(me)),
                 (Some(p), None) => format!("predicted {}; the horizon ends less than a period after the fault", fmt(p)),
                 _ => "no prediction: r1 is not a single sinusoid, the plant differs from the model, or the fault is not a lasting loss in the linear loop".into(),
             },

@@ -216,5 +216,12 @@ check! {
         let sc = Scenario { dt: 9.0, fault_time: 17.0, ..Scenario::default() };
         let out = ftc_playground::simulate::simulate(&ftc_playground::design::Design::build(&sc).unwrap()).unwrap();
         assert!(!out.warnings.iter().any(|w| w.message.starts_with("no sample follows")), "{:?}", out.warnings);
+        // r1 = sin(0.4πt) (period 5 s) every 10 s is 0 at every sample: a warning on
+        // the step; every 1 ms (5000 samples a period), none.
+        let run = |sc: &Scenario| ftc_playground::simulate::simulate(&ftc_playground::design::Design::build(sc).unwrap()).unwrap();
+        let out = run(&Scenario { t_end: 1e4, dt: 10.0, ..Scenario::default() });
+        assert!(out.traces.r1.iter().all(|v| v.abs() < 1e-9), "aliased to zero");
+        assert!(out.warnings.iter().any(|w| w.field == "dt" && w.message.contains("period 5 s gets 0.5 samples a period")), "{:?}", out.warnings);
+        assert!(!run(&Scenario::default()).warnings.iter().any(|w| w.message.contains("alias")));
     }
 }

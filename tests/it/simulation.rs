@@ -246,10 +246,10 @@ check! {
         // q = 1 makes q/G2 improper by G2's relative degree.
         let errs = Design::build(&Scenario { q: "1".into(), ..Scenario::default() }).unwrap_err();
         let e = errs.iter().find(|e| e.field == "q").expect("an error on q");
-        assert!(e.is_design() && e.message.contains("relative degree at least 1") && e.message.contains("^1"), "{e}");
+        assert!(e.is_design() && e.message.contains("relative degree at least 1") && e.message.ends_with("try q = 1/(0.01*s+1)"), "{e}");
         // A relative-degree-2 G2 needs q of degree 2.
         let errs = Design::build(&Scenario { g2: "1/((s+4)(s+5))".into(), ..Scenario::default() }).unwrap_err();
-        assert!(errs.iter().any(|e| e.field == "q" && e.message.contains("at least 2")));
+        assert!(errs.iter().any(|e| e.field == "q" && e.message.contains("at least 2") && e.message.ends_with("1/(0.01*s+1)^2")), "{errs:?}");
         // Every broken field is reported at once.
         let errs = Design::build(&Scenario { g1: "1/(s+".into(), r2: "sin(".into(), ..Scenario::default() }).unwrap_err();
         assert!(errs.iter().any(|e| e.field == "g1") && errs.iter().any(|e| e.field == "r2"));
