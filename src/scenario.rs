@@ -454,6 +454,23 @@ impl Scenario {
         parts.join("&")
     }
 
+    /// A link's fields as texts, for the page: each known field with its decoded
+    /// text, parsed or not (a field that does not parse keeps its text, and the
+    /// run's error says so under it), and what could not be read (an unknown
+    /// field, a value that is not percent-encoding), in words.
+    pub fn fragment_texts(frag: &str) -> (Vec<(&'static str, String)>, Vec<String>) {
+        let (mut texts, mut odd) = (Vec::new(), Vec::new());
+        for part in frag.trim_start_matches('#').split('&').filter(|p| !p.is_empty()) {
+            let (k, v) = part.split_once('=').unwrap_or((part, ""));
+            match (FIELDS.iter().find(|&&f| f == k), decode(v)) {
+                (Some(&f), Some(v)) => texts.push((f, v)),
+                (Some(_), None) => odd.push(format!("the value of '{k}' is not valid percent-encoding")),
+                (None, _) => odd.push(format!("'{k}' is not a field")),
+            }
+        }
+        (texts, odd)
+    }
+
     /// Reads a fragment written by [`Scenario::to_fragment`]; unknown keys are an error.
     pub fn from_fragment(frag: &str) -> Result<Scenario> {
         let mut s = Scenario::default();

@@ -439,9 +439,7 @@ pub(super) fn on_live_reply(id: usize, data: &JsValue) {
                 st.commit_pending = true;
                 st.edits = st.edits.wrapping_add(1);
                 // The repair time is in the section "Beyond the ideal loop": opened to show it.
-                if let Ok(sc) = scenario_from(&st.texts) {
-                    open_mismatch_if_set(dom, &sc);
-                }
+                open_mismatch_if_set(dom, &st.texts);
                 schedule(st, id, true);
             }
             _ => {}

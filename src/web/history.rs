@@ -80,55 +80,60 @@ pub(super) fn push_url(st: &State, push: bool) -> bool {
     done.is_ok()
 }
 
-/// The scenario in the page's URL fragment, or the paper's example and why.
-pub(super) fn scenario_from_url() -> (Scenario, Option<Error>) {
+/// The link's scenario as the page's texts: the paper's example with each field
+/// the link sets, parsed or not (its error shows under it, and the address keeps
+/// the link until an edit makes it valid), and a sentence on what it could not
+/// read, if anything.
+pub(super) fn texts_from_url() -> (HashMap<String, String>, Option<String>) {
     let hash = web_sys::window()
         .and_then(|w| w.location().hash().ok())
         .unwrap_or_default();
-    match Scenario::from_fragment(&hash) {
-        Ok(s) => (s, None),
-        Err(e) => (Scenario::default(), Some(e)),
-    }
+    let mut texts = scenario_texts(&Scenario::default());
+    let (set, odd) = Scenario::fragment_texts(&hash);
+    texts.extend(set.into_iter().map(|(k, v)| (k.to_string(), v)));
+    let note = (!odd.is_empty()).then(|| format!("The link has what the page cannot read ({}): left out.", odd.join("; ")));
+    (texts, note)
 }
 
 pub(super) fn restore_from_url(id: usize) {
-    let (sc, err) = scenario_from_url();
-    load_scenario(id, &sc);
-    if let Some(e) = err {
-        note(
-            id,
-            &format!("The link's scenario was not valid ({e}); showing the paper's example."),
-        );
+    let (texts, odd) = texts_from_url();
+    load_texts(id, texts);
+    if let Some(n) = odd {
+        note(id, &n);
     }
 }
 
 pub(super) fn load_scenario(id: usize, sc: &Scenario) {
+    load_texts(id, scenario_texts(sc));
+}
+
+fn load_texts(id: usize, texts: HashMap<String, String>) {
     with_instance(id, |dom, st, id| {
         // A loaded scenario is a committed edit: its answer closes the history entry.
         st.commit_pending = true;
         st.last_field = None;
-        st.texts = scenario_texts(sc);
         for (f, e) in &dom.inputs {
-            set_input_value(e, &sc.get(f));
+            set_input_value(e, texts.get(*f).map(String::as_str).unwrap_or_default());
         }
+        st.texts = texts;
         super::sync_slider(dom, st);
-        open_mismatch_if_set(dom, sc);
+        open_mismatch_if_set(dom, &st.texts);
         schedule(st, id, true);
     });
 }
 
 /// A real plant that differs from the model should not hide in a closed section.
 /// Opens each section of inputs (mismatch, beyond the ideal loop) that holds a
-/// field the scenario sets away from its default.
-pub(super) fn open_mismatch_if_set(dom: &Dom, sc: &Scenario) {
+/// field the texts set away from its default (or to a text that does not parse).
+pub(super) fn open_mismatch_if_set(dom: &Dom, texts: &HashMap<String, String>) {
     let d = Scenario::default();
     for (name, section) in [
         ("mismatch", crate::scenario::Section::Mismatch),
         ("beyond", crate::scenario::Section::Beyond),
     ] {
-        let set = crate::scenario::FIELD_TABLE
-            .iter()
-            .any(|f| f.section == section && sc.get(f.key) != d.get(f.key));
+        let set = crate::scenario::FIELD_TABLE.iter().any(|f| {
+            f.section == section && texts.get(f.key).is_some_and(|t| *t != d.get(f.key))
+        });
         if set {
             if let Ok(Some(e)) = dom
                 .root

@@ -15,13 +15,10 @@ pub fn mount_playground(root: Element) -> Result<(), JsValue> {
         full: true,
         goal: None,
     };
-    let (sc, err) = super::history::scenario_from_url();
-    let id = mount(root.clone(), root, opts, scenario_texts(&sc));
-    if let Some(e) = err {
-        note(
-            id,
-            &format!("The link's scenario was not valid ({e}); showing the paper's example."),
-        );
+    let (texts, odd) = super::history::texts_from_url();
+    let id = mount(root.clone(), root, opts, texts);
+    if let Some(n) = odd {
+        note(id, &n);
     }
     let win = web_sys::window().ok_or("no window")?;
     let on_pop = Closure::<dyn FnMut(web_sys::Event)>::new(move |_| restore_from_url(id));
@@ -554,9 +551,7 @@ pub(super) fn mount(
     }
     on_sight.forget();
     with_instance(id, |dom, st, id| {
-        if let Ok(sc) = scenario_from(&st.texts) {
-            open_mismatch_if_set(dom, &sc);
-        }
+        open_mismatch_if_set(dom, &st.texts);
         schedule(st, id, true)
     });
     id

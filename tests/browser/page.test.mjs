@@ -141,6 +141,25 @@ test('the slider moves the fault time and redraws', async () => {
   await page.close();
 });
 
+test('a link with a bad field keeps the rest, says what it left out, and recovers', async () => {
+  const { page, problems } = await open(context, base, '/app/#g1=1%2F(s%2B1)&foo=bar&fault_time=abc');
+  await settled(page);
+  assert.equal(await page.getByLabel('G1(s)', { exact: true }).inputValue(), '1/(s+1)');
+  assert.match(await page.textContent('.ftc-note'), /'foo' is not a field/);
+  assert.match(await page.textContent('.ftc-field[data-field=fault_time] .ftc-msg'), /abc/);
+  // The address keeps the link until the inputs are valid again.
+  assert.equal(new URL(page.url()).hash, '#g1=1%2F(s%2B1)&foo=bar&fault_time=abc');
+  const n = Number(await page.$eval('.ftc', (e) => e.getAttribute('data-frames')));
+  await page.getByLabel('Fault time', { exact: true }).fill('6');
+  await page.getByLabel('Fault time', { exact: true }).press('Enter');
+  await framesAtLeast(page, '.ftc', n + 1);
+  await settled(page);
+  assert.equal(await page.textContent('.ftc-field[data-field=fault_time] .ftc-msg'), '');
+  await page.waitForFunction(() => location.hash.includes('fault_time=6') && location.hash.includes('g1=') && !location.hash.includes('foo'));
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
 test('a preset loads, with its warning', async () => {
   const { page, problems } = await open(context, base, '/app/');
   await framesAtLeast(page, '.ftc', 1);

@@ -40,5 +40,11 @@ check! {
         assert!(Scenario::from_fragment("fault_time=abc").unwrap_err().field == "fault_time");
         assert!(Scenario::from_fragment("zzz=1").is_err());
         assert!(Scenario::from_fragment("g1=%ZZ").is_err());
+        // The page reads a link field by field: what parses or not stays with its
+        // field (its error is the run's), what is not a field is named and left out.
+        let (texts, odd) = Scenario::fragment_texts("#g1=1%2F(s%2B1)&foo=bar&fault_time=abc&q=%ZZ");
+        assert_eq!(texts, vec![("g1", "1/(s+1)".to_string()), ("fault_time", "abc".to_string())]);
+        assert_eq!(odd, vec!["'foo' is not a field".to_string(), "the value of 'q' is not valid percent-encoding".to_string()]);
+        assert_eq!(Scenario::fragment_texts(""), (vec![], vec![]));
     }
 }
