@@ -296,16 +296,15 @@ pub(super) fn mount(
             append(&presets, &o);
         }
         append(&toolbar, &presets);
-        // A menu of actions: it goes back to its prompt once a preset is loaded,
-        // so it never names a scenario that edits or Back have since changed.
         listen(&presets, "change", move |ev| {
-            let Some(s) = ev.target().and_then(|t| t.dyn_into::<HtmlSelectElement>().ok()) else {
-                return;
-            };
-            if let Ok(i) = s.value().parse::<usize>() {
+            let v = ev
+                .target()
+                .and_then(|t| t.dyn_into::<HtmlSelectElement>().ok())
+                .map(|s| s.value())
+                .unwrap_or_default();
+            if let Ok(i) = v.parse::<usize>() {
                 apply_preset(id, i);
             }
-            s.set_value("");
         });
         for (name, what) in [
             ("Download CSV", "csv"),

@@ -167,8 +167,6 @@ test('a preset loads, with its warning', async () => {
   await page.getByLabel('Preset').selectOption({ label: 'Non-minimum-phase G2 (warning)' });
   await framesAtLeast(page, '.ftc', n + 1);
   assert.equal(await page.getByLabel('G2(s)', { exact: true }).inputValue(), '(-s+6)/((s+4)(s+5))');
-  // The menu goes back to its prompt: edits and Back would make a name shown there wrong.
-  assert.equal(await page.getByLabel('Preset').inputValue(), '');
   assert.match(await page.textContent('.ftc-warnings'), /not minimum phase/);
   // The warning also stands under the field it is about.
   assert.match(await page.textContent('.ftc-field[data-field=g2] .ftc-msg'), /not minimum phase/);
