@@ -165,6 +165,19 @@ fn compensator_of(g2: &Tf, q: &Tf) -> Result<Tf, Error> {
 }
 
 impl Design {
+    /// The highest angular frequency (rad/s) of a sinusoid in r1 or r2, 0 if none:
+    /// a step of π/2 over it samples that sinusoid 4 times a period.
+    pub fn fastest_sinusoid(&self) -> f64 {
+        [&self.r1, &self.r2]
+            .iter()
+            .flat_map(|r| &r.terms)
+            .filter_map(|(k, b)| match b {
+                crate::signal::Basis::Sin(w, _) if *k != 0.0 => Some(w.abs()),
+                _ => None,
+            })
+            .fold(0.0, f64::max)
+    }
+
     /// Parses and checks everything; all errors at once, each naming its field.
     pub fn build(sc: &Scenario) -> Result<Design, Vec<Error>> {
         let mut errs = sc.check_numbers();

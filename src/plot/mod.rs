@@ -322,13 +322,14 @@ fn time_span(o: &Outcome, sc: &Scenario) -> (f64, f64) {
 }
 
 /// A tick's label: plotters' own, but zero without a sign (a tick computed as
-/// -1e-17 printed "-0.0") and from 10^4 on in exponent form, which a label
-/// area of 56 px holds ("-2.0e4", not "-20000.0").
+/// -1e-17 printed "-0.0"), and one past 7 characters in the shortest exponent
+/// form that tells it apart, which a label area of 56 px holds ("-2e4", not
+/// "-20000.0"; "1.0001e4" beside "1e4").
 pub fn tick_label(v: &f64) -> String {
-    if v.abs() >= 1e4 {
-        return format!("{v:.1e}");
-    }
     let s = <plotters::coord::types::RangedCoordf64 as plotters::coord::ranged1d::ValueFormatter<f64>>::format(v);
+    if s.len() > 7 && v.abs() >= 1.0 {
+        return format!("{v:e}");
+    }
     match s.strip_prefix('-') {
         Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.into(),
         _ => s,

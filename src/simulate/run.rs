@@ -441,7 +441,11 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
         .filter_map(|col| col.iter().position(|v| !v.is_finite()))
         .min();
     if let Some(k) = first_bad {
-        let unstable = design.warnings.iter().find(|w| w.message.contains("unstable"));
+        // A block with poles in the right half plane, or G2's zeros there (the
+        // compensator's poles); not a cancelled factor the run never sees.
+        let unstable = design.warnings.iter().find(|w| {
+            w.message.contains("unstable (poles at") || w.message.starts_with("G2 is not minimum phase")
+        });
         let (field, cause) = match unstable {
             Some(w) => (w.field.as_str(), w.message.split(':').next().unwrap_or_default()),
             None => ("t_end", "an unstable loop or a growing reference"),
@@ -461,15 +465,17 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
         && sc.repair_time.is_none()
         && sc.compensate == crate::scenario::Compensate::Always;
     let mut metrics = metrics(design, &traces, kf, fault_time, u2_after_fault, linear);
-    // A fault within the horizon's last step: the metrics after it hold no sample.
-    if let Some(tf) = fault_time.filter(|_| kf + 1 >= traces.t.len()) {
+    // A fixed fault within the horizon's last step: no sample shows it (a hybrid
+    // run does not even reach it), and the metrics after it hold no sample.
+    let last = traces.t.last().copied().unwrap_or(0.0);
+    if design.condition.is_none() && sc.fault_time < sc.t_end && sc.fault_time >= last {
         warnings.push(Warning {
             field: "dt".into(),
             message: format!(
                 "no sample follows the fault (t_f = {} s, the last sample at {} s): the figures after the fault read 0 \
-                 for want of samples; make the sample step shorter",
-                crate::tf::fmt_num(tf),
-                crate::tf::fmt_num(traces.t.last().copied().unwrap_or(0.0))
+                 for want of samples; make the sample step shorter or the horizon longer",
+                crate::tf::fmt_num(sc.fault_time),
+                crate::tf::fmt_num(last)
             ),
         });
     }
@@ -580,14 +586,7 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
     }
     // A reference's sinusoid sampled under 4 times a period: the traces alias
     // (sin(0.4πt) every 10 s is 0 at every sample).
-    let fastest_ref = [&design.r1, &design.r2]
-        .iter()
-        .flat_map(|r| &r.terms)
-        .filter_map(|(k, b)| match b {
-            crate::signal::Basis::Sin(w, _) if *k != 0.0 => Some(w.abs()),
-            _ => None,
-        })
-        .fold(0.0, f64::max);
+    let fastest_ref = design.fastest_sinusoid();
     if fastest_ref * dt > std::f64::consts::FRAC_PI_2 {
         let period = std::f64::consts::TAU / fastest_ref;
         warnings.push(Warning {

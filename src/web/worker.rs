@@ -615,7 +615,11 @@ fn post_when_shown(o: js_sys::Object, transfer: js_sys::Array, shown: bool) {
 /// that fails or warns about its step at the coarse step (the full run decides).
 fn simulate_preview(d: &Design, columns: u32) -> Option<Outcome> {
     let sc = &d.scenario;
-    let k = (sc.samples().saturating_sub(1)) / (2 * columns.max(1) as usize);
+    // Every reference sinusoid still sampled 4 times a period (the full run's rule
+    // for an aliasing warning, which would drop the preview).
+    let alias = (std::f64::consts::FRAC_PI_2 / (d.fastest_sinusoid() * sc.dt)).floor();
+    let k = ((sc.samples().saturating_sub(1)) / (2 * columns.max(1) as usize))
+        .min(if alias >= 1.0 { alias as usize } else { 1 });
     // The hybrid features decide by the state between samples (a trigger on a
     // brief excursion, a dwell, the limit): a preview could differ in kind.
     let hybrid = sc.noise_rms > 0.0

@@ -212,6 +212,10 @@ check! {
         let out = ftc_playground::simulate::simulate(&ftc_playground::design::Design::build(&sc).unwrap()).unwrap();
         assert_eq!(out.traces.t.last().copied(), Some(18.0));
         assert!(out.warnings.iter().any(|w| w.field == "dt" && w.message.starts_with("no sample follows the fault")), "{:?}", out.warnings);
+        // The same with an actuator limit (a hybrid run, which stops at the last sample).
+        let sc = Scenario { dt: 9.0, fault_time: 19.0, u2_limit: Some(50.0), ..Scenario::default() };
+        let out = ftc_playground::simulate::simulate(&ftc_playground::design::Design::build(&sc).unwrap()).unwrap();
+        assert!(out.warnings.iter().any(|w| w.field == "dt" && w.message.starts_with("no sample follows the fault")), "{:?}", out.warnings);
         // A sample after the fault: no such warning.
         let sc = Scenario { dt: 9.0, fault_time: 17.0, ..Scenario::default() };
         let out = ftc_playground::simulate::simulate(&ftc_playground::design::Design::build(&sc).unwrap()).unwrap();
@@ -223,5 +227,9 @@ check! {
         assert!(out.traces.r1.iter().all(|v| v.abs() < 1e-9), "aliased to zero");
         assert!(out.warnings.iter().any(|w| w.field == "dt" && w.message.contains("period 5 s gets 0.5 samples a period")), "{:?}", out.warnings);
         assert!(!run(&Scenario::default()).warnings.iter().any(|w| w.message.contains("alias")));
+        // The fastest sinusoid of the references, which a preview's step keeps under π/2.
+        let d = |r1: &str, r2: &str| ftc_playground::design::Design::build(&Scenario { r1: r1.into(), r2: r2.into(), ..Scenario::default() }).unwrap();
+        assert_eq!(d("sin(3t) + 2cos(5t)", "0.5*sin(7t+1)").fastest_sinusoid(), 7.0);
+        assert_eq!(d("step(t-1)", "0*sin(9t)").fastest_sinusoid(), 0.0);
     }
 }

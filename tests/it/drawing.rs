@@ -230,10 +230,11 @@ check! {
 check! {
     fn tick_labels_have_no_negative_zero_and_fit_large_values() {
         use ftc_playground::plot::tick_label;
-        let labels: Vec<String> = [0.0, -0.0, -1e-17, 90.0, -10.0, 2.5, 1.8e6, -2.3e5, -2.3e4].iter().map(tick_label).collect();
+        let labels: Vec<String> = [0.0, -0.0, -1e-17, 90.0, -10.0, 2.5, 1.8e6, -2.3e5, -2.3e4, 100000.0, 100001.0].iter().map(tick_label).collect();
         assert!(labels[..3].iter().all(|l| !l.starts_with('-') && l.chars().all(|c| c == '0' || c == '.')), "{labels:?}");
         assert!(labels[3].starts_with("90") && labels[4].starts_with("-10") && labels[5].starts_with("2.5"), "{labels:?}");
-        assert_eq!(labels[6..8], ["1.8e6", "-2.3e5"].map(String::from)[..], "{labels:?}");
-        assert_eq!(labels[8], "-2.3e4", "{labels:?}");
+        // Past 7 characters, the shortest exponent form: neighbours stay apart.
+        assert_eq!(labels[6..], ["1.8e6", "-2.3e5", "-2.3e4", "1e5", "1.00001e5"].map(String::from)[..], "{labels:?}");
+        assert!(labels.iter().all(|l| l.len() <= 9), "{labels:?}");
     }
 }

@@ -290,6 +290,13 @@ check! {
             let e = simulate(&Design::build(&sc).unwrap()).unwrap_err();
             assert!(e.field == field && e.message.contains("overflowed") && e.message.contains(pole) && !e.message.contains("r1"), "{field}: {e}");
         }
+        // A cancelled unstable factor is not what grows (the run never has it): a
+        // growing reference overflows, on the horizon.
+        let sc = Scenario { g1: "(s-1)/((s-1)(s+1))".into(), r1: "exp(50t)".into(), ..Scenario::default() };
+        let d = Design::build(&sc).unwrap();
+        assert!(d.warnings.iter().any(|w| w.field == "g1" && w.message.contains("cancelled")));
+        let e = simulate(&d).unwrap_err();
+        assert!(e.field == "t_end" && !e.message.contains("cancelled"), "{e}");
     }
 }
 
