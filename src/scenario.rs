@@ -460,9 +460,8 @@ impl Scenario {
     /// field, a value that is not percent-encoding), in words.
     pub fn fragment_texts(frag: &str) -> (Vec<(&'static str, String)>, Vec<String>) {
         let (mut texts, mut odd) = (Vec::new(), Vec::new());
-        for part in frag.trim_start_matches('#').split('&').filter(|p| !p.is_empty()) {
-            let (k, v) = part.split_once('=').unwrap_or((part, ""));
-            match (FIELDS.iter().find(|&&f| f == k), decode(v)) {
+        for (k, v) in fragment_parts(frag) {
+            match (FIELDS.iter().find(|&&f| f == k), v) {
                 (Some(&f), Some(v)) => texts.push((f, v)),
                 (Some(_), None) => odd.push(format!("the value of '{k}' is not valid percent-encoding")),
                 (None, _) => odd.push(format!("'{k}' is not a field")),
@@ -474,10 +473,8 @@ impl Scenario {
     /// Reads a fragment written by [`Scenario::to_fragment`]; unknown keys are an error.
     pub fn from_fragment(frag: &str) -> Result<Scenario> {
         let mut s = Scenario::default();
-        let frag = frag.trim_start_matches('#');
-        for part in frag.split('&').filter(|p| !p.is_empty()) {
-            let (k, v) = part.split_once('=').unwrap_or((part, ""));
-            let v = decode(v).ok_or_else(|| {
+        for (k, v) in fragment_parts(frag) {
+            let v = v.ok_or_else(|| {
                 Error::new(
                     ErrorKind::Format,
                     format!("the link's value for '{k}' is not valid percent-encoding"),
@@ -642,6 +639,18 @@ fn encode(s: &str) -> String {
         }
     }
     out
+}
+
+/// A fragment's `key=value` parts (a leading `#` dropped), each value decoded,
+/// or `None` where it is not valid percent-encoding.
+fn fragment_parts(frag: &str) -> impl Iterator<Item = (&str, Option<String>)> {
+    frag.trim_start_matches('#')
+        .split('&')
+        .filter(|p| !p.is_empty())
+        .map(|part| {
+            let (k, v) = part.split_once('=').unwrap_or((part, ""));
+            (k, decode(v))
+        })
 }
 
 fn decode(s: &str) -> Option<String> {
