@@ -165,17 +165,19 @@ fn compensator_of(g2: &Tf, q: &Tf) -> Result<Tf, Error> {
 }
 
 impl Design {
-    /// The highest angular frequency (rad/s) of a sinusoid in r1 or r2, 0 if none:
-    /// a step of π/2 over it samples that sinusoid 4 times a period.
-    pub fn fastest_sinusoid(&self) -> f64 {
-        [&self.r1, &self.r2]
+    /// The longest sample step that samples every sinusoid of r1 and r2 at least
+    /// 4 times a period (π/2 over the fastest ω; infinite without one): past it
+    /// the traces alias, and a run warns on the step.
+    pub fn alias_free_step(&self) -> f64 {
+        let fastest = [&self.r1, &self.r2]
             .iter()
             .flat_map(|r| &r.terms)
             .filter_map(|(k, b)| match b {
                 crate::signal::Basis::Sin(w, _) if *k != 0.0 => Some(w.abs()),
                 _ => None,
             })
-            .fold(0.0, f64::max)
+            .fold(0.0, f64::max);
+        std::f64::consts::FRAC_PI_2 / fastest
     }
 
     /// Parses and checks everything; all errors at once, each naming its field.

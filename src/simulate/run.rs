@@ -586,9 +586,9 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
     }
     // A reference's sinusoid sampled under 4 times a period: the traces alias
     // (sin(0.4πt) every 10 s is 0 at every sample).
-    let fastest_ref = design.fastest_sinusoid();
-    if fastest_ref * dt > std::f64::consts::FRAC_PI_2 {
-        let period = std::f64::consts::TAU / fastest_ref;
+    let step = design.alias_free_step();
+    if dt > step {
+        let period = 4.0 * step;
         warnings.push(Warning {
             field: "dt".into(),
             message: format!(

@@ -615,9 +615,9 @@ fn post_when_shown(o: js_sys::Object, transfer: js_sys::Array, shown: bool) {
 /// that fails or warns about its step at the coarse step (the full run decides).
 fn simulate_preview(d: &Design, columns: u32) -> Option<Outcome> {
     let sc = &d.scenario;
-    // Every reference sinusoid still sampled 4 times a period (the full run's rule
-    // for an aliasing warning, which would drop the preview).
-    let alias = (std::f64::consts::FRAC_PI_2 / (d.fastest_sinusoid() * sc.dt)).floor();
+    // Every reference sinusoid still sampled 4 times a period (past that the run
+    // warns of aliasing on the step, which would drop the preview).
+    let alias = (d.alias_free_step() / sc.dt).floor();
     let k = ((sc.samples().saturating_sub(1)) / (2 * columns.max(1) as usize))
         .min(if alias >= 1.0 { alias as usize } else { 1 });
     // The hybrid features decide by the state between samples (a trigger on a

@@ -227,9 +227,10 @@ check! {
         assert!(out.traces.r1.iter().all(|v| v.abs() < 1e-9), "aliased to zero");
         assert!(out.warnings.iter().any(|w| w.field == "dt" && w.message.contains("period 5 s gets 0.5 samples a period")), "{:?}", out.warnings);
         assert!(!run(&Scenario::default()).warnings.iter().any(|w| w.message.contains("alias")));
-        // The fastest sinusoid of the references, which a preview's step keeps under π/2.
+        // The longest step that keeps the fastest sinusoid of the references (ω = 7)
+        // sampled 4 times a period, which a preview's step keeps to: π/2 over ω.
         let d = |r1: &str, r2: &str| ftc_playground::design::Design::build(&Scenario { r1: r1.into(), r2: r2.into(), ..Scenario::default() }).unwrap();
-        assert_eq!(d("sin(3t) + 2cos(5t)", "0.5*sin(7t+1)").fastest_sinusoid(), 7.0);
-        assert_eq!(d("step(t-1)", "0*sin(9t)").fastest_sinusoid(), 0.0);
+        assert_eq!(d("sin(3t) + 2cos(5t)", "0.5*sin(7t+1)").alias_free_step(), std::f64::consts::FRAC_PI_2 / 7.0);
+        assert_eq!(d("step(t-1)", "0*sin(9t)").alias_free_step(), f64::INFINITY);
     }
 }
