@@ -124,16 +124,21 @@ fn load_texts(id: usize, texts: HashMap<String, String>) {
 
 /// A real plant that differs from the model should not hide in a closed section.
 /// Opens each section of inputs (mismatch, beyond the ideal loop) that holds a
-/// field the texts set away from its default (or to a text that does not parse).
+/// field the texts set away from its default (or to a text that does not parse),
+/// compared as the scenario reads them ("0.0" is the default 0).
 pub(super) fn open_mismatch_if_set(dom: &Dom, texts: &HashMap<String, String>) {
     let d = Scenario::default();
+    let away = |key: &str, text: &str| {
+        let mut s = d.clone();
+        s.set(key, text).map_or(true, |_| s.get(key) != d.get(key))
+    };
     for (name, section) in [
         ("mismatch", crate::scenario::Section::Mismatch),
         ("beyond", crate::scenario::Section::Beyond),
     ] {
-        let set = crate::scenario::FIELD_TABLE.iter().any(|f| {
-            f.section == section && texts.get(f.key).is_some_and(|t| *t != d.get(f.key))
-        });
+        let set = crate::scenario::FIELD_TABLE
+            .iter()
+            .any(|f| f.section == section && texts.get(f.key).is_some_and(|t| away(f.key, t)));
         if set {
             if let Ok(Some(e)) = dom
                 .root

@@ -160,6 +160,17 @@ test('a link with a bad field keeps the rest, says what it left out, and recover
   await page.close();
 });
 
+test('a link that writes a default another way opens no section', async () => {
+  const { page, problems } = await open(context, base, '/app/#noise_rms=0.0&fault_value=0.00&plant_g1=');
+  await settled(page);
+  assert.deepEqual(await page.$$eval('.ftc-advanced', (ds) => ds.map((d) => d.open)), [false, false]);
+  await page.goto(base + '/app/#noise_rms=0.01');
+  await settled(page);
+  assert.equal(await page.$eval('.ftc-advanced[data-section=beyond]', (d) => d.open), true);
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
 test('a preset loads, with its warning', async () => {
   const { page, problems } = await open(context, base, '/app/');
   await framesAtLeast(page, '.ftc', 1);
