@@ -20,6 +20,9 @@ const USAGE: &str = "usage:
   ftc report [FLAGS] [--goal \"max_error < 0.05 and peak_u2 <= 20\"]   design checks and metrics, as JSON
                                       (with a goal: whether the run meets it, comparison by comparison)
   ftc bench [FLAGS] [--reps N]        time the full re-simulation, as JSON
+  ftc sweep --over NAME=FROM:TO:COUNT[:log] [--over ...] [--metrics m1,m2] [--goal \"...\"] [--format csv|json]
+            [--summarise AXIS] [--threads N] [--yes] [--out FILE] [FLAGS]   one row per point, streamed in order
+            (NAME: a parameter or a numeric field; FROM:TO counts whole numbers; a,b,c lists values)
   ftc plot --figure N [--format svg|png] [--out FILE] [FLAGS]   a figure of the paper (2, 3, 4, 5 recovery, 6 u2, 7 frequency view)
   ftc export --format python|matlab [--out FILE] [FLAGS]   a script that rebuilds the loop with python-control or MATLAB
 
@@ -27,6 +30,7 @@ FLAGS (defaults: the paper's example; --flag VALUE or --flag=VALUE)
   --g1 E --g2 E --q E --Q E --r1 E --r2 E --fault-time T
   --fault-mode output-loss|actuator-loss|stuck|bias|drift --severity S --plant-g1 E --plant-g2 E
   --t-end T --dt H --scenario FILE.json
+  --param NAME=VALUE (repeatable) or --params \"k=1.2, tau=0.01\": named parameters, used by name in any expression
 beyond the ideal loop (all off by default):
   --fault-value V (bias offset, drift slope per s) --repair-time T --fault-when \"y > 0.9\"
   --u2-limit U --estimator-input applied|commanded
@@ -42,11 +46,11 @@ const MAX_SCENARIO_BYTES: usize = 1 << 20;
 
 /// One line on stderr. A failed write is ignored: there is nowhere left to say
 /// so, and `eprintln!` would panic.
-fn say(line: &str) {
+pub(crate) fn say(line: &str) {
     let _ = writeln!(io::stderr().lock(), "{line}");
 }
 
-fn fail(e: &Error, text: Option<&str>) -> ExitCode {
+pub(crate) fn fail(e: &Error, text: Option<&str>) -> ExitCode {
     say(&format!("error: {e}"));
     if let Some(m) = text.and_then(|t| e.marked(t)) {
         say(&m);
@@ -54,13 +58,13 @@ fn fail(e: &Error, text: Option<&str>) -> ExitCode {
     ExitCode::from(2)
 }
 
-fn usage_error(msg: &str) -> ExitCode {
+pub(crate) fn usage_error(msg: &str) -> ExitCode {
     say(&format!("error: {msg}\n{USAGE}"));
     ExitCode::from(2)
 }
 
 /// The end of a command whose output could not be written.
-fn write_failed(e: io::Error) -> ExitCode {
+pub(crate) fn write_failed(e: io::Error) -> ExitCode {
     if e.kind() == io::ErrorKind::BrokenPipe {
         // The reader has what it wanted; not an error.
         return ExitCode::SUCCESS;
@@ -69,7 +73,7 @@ fn write_failed(e: io::Error) -> ExitCode {
     ExitCode::from(2)
 }
 
-fn put(r: io::Result<()>) -> Result<(), ExitCode> {
+pub(crate) fn put(r: io::Result<()>) -> Result<(), ExitCode> {
     r.map_err(write_failed)
 }
 
@@ -86,6 +90,8 @@ fn put_json(out: &mut dyn Write, v: &impl serde::Serialize, pretty: bool) -> Res
 
 struct Opts {
     scenario: Scenario,
+    /// `ftc sweep`'s own flags, in order (`--over` repeats).
+    sweep: Vec<(String, String)>,
     format: Option<String>,
     reps: usize,
     figure: Option<u32>,
@@ -101,6 +107,7 @@ fn own_flags(cmd: &str) -> &'static [&'static str] {
         "plot" => &["figure", "format", "out"],
         "export" => &["format", "out"],
         "report" => &["goal"],
+        "sweep" => &["over", "metrics", "goal", "format", "summarise", "summarize", "threads", "yes", "out"],
         _ => &[],
     }
 }
@@ -114,7 +121,10 @@ fn field_of(name: &str) -> Option<String> {
 }
 
 fn is_flag(cmd: &str, name: &str) -> bool {
-    name == "scenario" || own_flags(cmd).contains(&name) || field_of(name).is_some()
+    let scenario = cmd != "analyze";
+    (scenario && matches!(name, "scenario" | "param"))
+        || own_flags(cmd).contains(&name)
+        || field_of(name).is_some()
 }
 
 /// Reads a scenario file, refusing directories, files over [`MAX_SCENARIO_BYTES`]
@@ -156,6 +166,7 @@ where
 fn parse_flags(cmd: &str, args: &[String]) -> Result<Opts, ExitCode> {
     let mut o = Opts {
         scenario: Scenario::default(),
+        sweep: Vec::new(),
         format: None,
         reps: 50,
         figure: None,
@@ -163,6 +174,7 @@ fn parse_flags(cmd: &str, args: &[String]) -> Result<Opts, ExitCode> {
         goal: None,
     };
     let mut sets: Vec<(String, String)> = Vec::new();
+    let mut params: Vec<String> = Vec::new();
     let mut i = 0;
     while i < args.len() {
         let arg = args[i].as_str();
@@ -185,6 +197,7 @@ fn parse_flags(cmd: &str, args: &[String]) -> Result<Opts, ExitCode> {
         }
         let value = match inline {
             Some(v) => v,
+            None if name == "yes" => String::new(),
             None => {
                 // A flag right after a flag means the value was left out.
                 let next = args.get(i).filter(|v| {
@@ -206,6 +219,7 @@ fn parse_flags(cmd: &str, args: &[String]) -> Result<Opts, ExitCode> {
                 })?;
                 o.scenario = Scenario::from_json(&text).map_err(|e| fail(&e, None))?;
             }
+            "param" => params.push(value),
             "format" => o.format = Some(value),
             "out" => {
                 if value.is_empty() {
@@ -218,6 +232,7 @@ fn parse_flags(cmd: &str, args: &[String]) -> Result<Opts, ExitCode> {
                 crate::goal::Goal::parse(&value).map_err(|e| fail(&e, Some(&value)))?;
                 o.goal = Some(value)
             }
+            "over" | "metrics" | "summarise" | "summarize" | "threads" | "yes" => o.sweep.push((name.to_string(), value)),
             "figure" => o.figure = Some(bounded("figure", &value, FIGURES)?),
             _ => sets.extend(field_of(name).map(|f| (f, value))),
         }
@@ -227,6 +242,21 @@ fn parse_flags(cmd: &str, args: &[String]) -> Result<Opts, ExitCode> {
         o.scenario
             .set(&field, &value)
             .map_err(|e| fail(&e, Some(&value)))?;
+    }
+    // `--param k=1.2` sets one parameter over the file's and --params' values.
+    if !params.is_empty() {
+        let base = &o.scenario.params;
+        let mut all = crate::param::Params::parse(base).map_err(|e| fail(&e.in_field("params"), Some(base)))?;
+        for def in &params {
+            let one = crate::param::Params::parse(def)
+                .map_err(|e| fail(&Error { field: "param".into(), ..e }, Some(def)))?;
+            if one.values.len() != 1 {
+                return Err(usage_error(&format!("--param takes one NAME=VALUE, not '{def}'")));
+            }
+            let (k, v) = &one.values[0];
+            all.set(k, *v);
+        }
+        o.scenario.params = all.to_text();
     }
     Ok(o)
 }
@@ -344,6 +374,10 @@ fn run(args: &[String], out: &mut dyn Write) -> Result<(), ExitCode> {
                 }
                 None => put(out.write_all(script.as_bytes()))?,
             }
+        }
+        "sweep" => {
+            let o = parse_flags(cmd, rest)?;
+            return crate::cli_sweep::sweep(o.scenario, &o.sweep, o.goal.as_deref(), o.format.as_deref(), o.out.as_deref(), out);
         }
         "help" | "--help" | "-h" => put(writeln!(out, "{USAGE}"))?,
         other => return Err(usage_error(&format!("unknown command '{other}'"))),

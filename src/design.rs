@@ -183,11 +183,16 @@ impl Design {
     /// Parses and checks everything; all errors at once, each naming its field.
     pub fn build(sc: &Scenario) -> Result<Design, Vec<Error>> {
         let mut errs = sc.check_numbers();
+        let params = crate::param::Params::parse(&sc.params).unwrap_or_else(|e| {
+            errs.push(e.in_field("params"));
+            crate::param::Params::default()
+        });
+        let mut used = Vec::new();
         let mut parse_tf = |field: &str, text: &str, empty_ok: bool| -> Option<Tf> {
             if empty_ok && text.trim().is_empty() {
                 return None;
             }
-            match tf::parse(text) {
+            match tf::parse_with(text, &params, &mut used) {
                 Ok(g) => Some(g),
                 Err(e) => {
                     errs.push(e.in_field(field));
@@ -205,7 +210,7 @@ impl Design {
         };
         let pg1 = parse_tf("plant_g1", &sc.plant_g1, true);
         let pg2 = parse_tf("plant_g2", &sc.plant_g2, true);
-        let mut parse_sig = |field: &str, text: &str| match signal::parse(text) {
+        let mut parse_sig = |field: &str, text: &str| match signal::parse_with(text, &params, &mut used) {
             Ok(s) => Some(s),
             Err(e) => {
                 errs.push(e.in_field(field));
@@ -327,6 +332,23 @@ impl Design {
                 message,
             })
         };
+        let unused: Vec<&str> = params
+            .names()
+            .into_iter()
+            .filter(|n| !used.iter().any(|u| u == n))
+            .collect();
+        if !unused.is_empty() {
+            warn(
+                "params",
+                format!(
+                    "{} {} defined but used in no field: use {} by name in an expression, or remove {}",
+                    unused.join(", "),
+                    if unused.len() == 1 { "is" } else { "are" },
+                    if unused.len() == 1 { "it" } else { "them" },
+                    if unused.len() == 1 { "it" } else { "them" },
+                ),
+            );
+        }
         if sc.fault_time > sc.t_end && sc.fault_when.trim().is_empty() {
             warn(
                 "fault_time",

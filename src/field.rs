@@ -74,7 +74,7 @@ const fn with_choices(f: Field, choices: &'static [(&'static str, &'static str)]
 }
 
 /// Every field, in the order the page shows them.
-pub const FIELD_COUNT: usize = 24;
+pub const FIELD_COUNT: usize = 25;
 pub const FIELD_TABLE: [Field; FIELD_COUNT] = [
     field("g1", "G1(s)", "", "g1", "--g1", false),
     field("g2", "G2(s)", "", "g2", "--g2", false),
@@ -130,6 +130,14 @@ pub const FIELD_TABLE: [Field; FIELD_COUNT] = [
             false,
         ),
         Section::Mismatch,
+    ),
+    field(
+        "params",
+        "Parameters",
+        "e.g. k=1.2, tau=0.01; use them by name",
+        "params",
+        "--params",
+        false,
     ),
     field("t_end", "Horizon", "s", "t-end", "--t-end", true),
     field("dt", "Sample step", "s", "dt", "--dt", true),

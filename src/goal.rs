@@ -4,7 +4,7 @@
 
 use crate::design::Design;
 use crate::error::{Error, ErrorKind, Result};
-use crate::simulate::Outcome;
+use crate::simulate::{Outcome, Plan};
 use serde::{Deserialize, Serialize};
 
 /// A quantity a goal may name: its name, what it is (shown beside the value),
@@ -13,6 +13,38 @@ pub struct Quantity {
     pub name: &'static str,
     pub meaning: &'static str,
     read: fn(&Outcome, &Design) -> Option<f64>,
+    /// The runs it is read off besides the fault run (a sweep takes no others).
+    pub needs: Plan,
+    /// Read off the frequency view ([`Outcome::with_frequency`]).
+    pub frequency: bool,
+}
+
+impl Quantity {
+    /// Its value on a run, when the run measures it and it is finite.
+    pub fn read(&self, o: &Outcome, d: &Design) -> Option<f64> {
+        (self.read)(o, d).filter(|v| v.is_finite())
+    }
+}
+
+const FAULT: Plan = Plan::FAULT_RUN;
+const NOMINAL: Plan = Plan::FAULT_RUN.with_nominal();
+
+const fn q(name: &'static str, meaning: &'static str, needs: Plan, read: fn(&Outcome, &Design) -> Option<f64>) -> Quantity {
+    Quantity {
+        name,
+        meaning,
+        read,
+        needs,
+        frequency: false,
+    }
+}
+
+const fn in_frequency(q: Quantity) -> Quantity {
+    Quantity { frequency: true, ..q }
+}
+
+fn detection(o: &Outcome) -> Option<&crate::simulate::metrics::Detection> {
+    o.metrics.detection.as_ref()
 }
 
 /// A number measured after the fault: not measured when no fault acts in the run.
@@ -33,73 +65,85 @@ fn high_frequency_gain(g: &crate::tf::Tf) -> f64 {
     }
 }
 
-pub const QUANTITIES: [Quantity; 12] = [
-    Quantity {
-        name: "max_error",
-        meaning: "max |y − y_nominal| after the fault",
-        read: |o, _| after_fault(o, o.metrics.max_error_compensated),
-    },
-    Quantity {
-        name: "rms_error",
-        meaning: "RMS of y − y_nominal after the fault",
-        read: |o, _| after_fault(o, o.metrics.rms_error_compensated),
-    },
-    Quantity {
-        name: "max_error_uncompensated",
-        meaning: "max |y − y_nominal| after the fault, no compensator",
-        read: |o, _| after_fault(o, o.metrics.max_error_uncompensated),
-    },
-    Quantity {
-        name: "steady_error",
-        meaning: "measured steady amplitude of y − y_nominal",
-        read: |o, _| o.metrics.measured_error_amplitude,
-    },
-    Quantity {
-        name: "predicted_error",
-        meaning: "predicted steady amplitude of y − y_nominal",
-        read: |o, _| o.metrics.predicted_error_amplitude,
-    },
-    Quantity {
-        name: "max_estimate_error",
-        meaning: "max |d̂ − lost output| after the fault",
-        read: |o, _| after_fault(o, o.metrics.max_estimate_error),
-    },
-    Quantity {
-        name: "max_d_hat_normal",
-        meaning: "max |d̂| with the plant normal (Figure 2)",
-        read: |o, _| Some(max_abs(&o.traces.d_hat_normal)),
-    },
-    Quantity {
-        name: "peak_u2",
-        meaning: "max |u2|",
-        read: |o, _| Some(o.metrics.peak_u2.abs()),
-    },
-    Quantity {
-        name: "compensator_hf_gain",
-        meaning: "|q/G2| at high frequency",
-        read: |_, d| Some(high_frequency_gain(&d.compensator)),
-    },
-    Quantity {
-        name: "compensator_peak",
-        meaning: "largest |q/G2(jω)|",
-        read: |o, _| o.metrics.frequency.as_ref()?.peak_compensator.map(|p| p.1),
-    },
-    Quantity {
-        name: "Q_peak",
-        meaning: "largest |Q(jω)|",
-        read: |o, d| {
-            let w = &o.bode.w;
-            (!w.is_empty()).then(|| {
-                w.iter()
-                    .fold(0.0, |m: f64, &x| m.max(d.q_est.freq_response(x).norm()))
-            })
-        },
-    },
-    Quantity {
-        name: "noise_rms_u2",
-        meaning: "RMS of the noise's share of u2 after the fault",
-        read: |o, _| o.metrics.noise.as_ref().map(|n| n.rms_u2_measured),
-    },
+pub const QUANTITIES: [Quantity; 24] = [
+    q("max_error", "max |y − y_nominal| after the fault", NOMINAL, |o, _| {
+        after_fault(o, o.metrics.max_error_compensated)
+    }),
+    q("rms_error", "RMS of y − y_nominal after the fault", NOMINAL, |o, _| {
+        after_fault(o, o.metrics.rms_error_compensated)
+    }),
+    q(
+        "max_error_uncompensated",
+        "max |y − y_nominal| after the fault, no compensator",
+        Plan { uncompensated: true, ..NOMINAL },
+        |o, _| after_fault(o, o.metrics.max_error_uncompensated),
+    ),
+    q("steady_error", "measured steady amplitude of y − y_nominal", NOMINAL, |o, _| {
+        o.metrics.measured_error_amplitude
+    }),
+    q("predicted_error", "predicted steady amplitude of y − y_nominal", FAULT, |o, _| {
+        o.metrics.predicted_error_amplitude
+    }),
+    q("max_estimate_error", "max |d̂ − lost output| after the fault", FAULT, |o, _| {
+        after_fault(o, o.metrics.max_estimate_error)
+    }),
+    q("max_d_hat_normal", "max |d̂| with the plant normal (Figure 2)", NOMINAL, |o, _| {
+        Some(max_abs(&o.traces.d_hat_normal))
+    }),
+    q("peak_u2", "max |u2| (commanded) at the samples", FAULT, |o, _| Some(o.metrics.peak_u2.abs())),
+    q("peak_u2_time", "when |u2| is largest", FAULT, |o, _| Some(o.metrics.peak_u2_time)),
+    q("u2_after_fault", "u2 just after the fault, u2(t_f+)", FAULT, |o, _| o.metrics.u2_after_fault),
+    q("compensator_hf_gain", "|q/G2| at high frequency", FAULT, |_, d| {
+        Some(high_frequency_gain(&d.compensator))
+    }),
+    in_frequency(q("compensator_peak", "largest |q/G2(jω)|", FAULT, |o, _| {
+        o.metrics.frequency.as_ref()?.peak_compensator.map(|p| p.1)
+    })),
+    in_frequency(q("Q_peak", "largest |Q(jω)|", FAULT, |o, d| {
+        let w = &o.bode.w;
+        (!w.is_empty()).then(|| {
+            w.iter()
+                .fold(0.0, |m: f64, &x| m.max(d.q_est.freq_response(x).norm()))
+        })
+    })),
+    q(
+        "noise_rms_u2",
+        "RMS of the noise's share of u2 after the fault",
+        Plan { noise_share: true, ..FAULT },
+        |o, _| o.metrics.noise.as_ref().map(|n| n.rms_u2_measured),
+    ),
+    q(
+        "noise_rms_y",
+        "RMS of the noise's share of y after the fault",
+        Plan { noise_share: true, ..FAULT },
+        |o, _| o.metrics.noise.as_ref().map(|n| n.rms_y_measured),
+    ),
+    q("fault_time", "when the fault happened (fixed or triggered)", FAULT, |o, _| o.fault_time),
+    q("saturated_time", "total time u2 spent at its limit", FAULT, |o, _| o.metrics.saturated_time),
+    q("detection_time", "t_d, the first declaration at or after the fault", FAULT, |o, _| {
+        detection(o)?.detection_time
+    }),
+    q("detection_delay", "t_d − t_f", FAULT, |o, _| detection(o)?.detection_delay),
+    q("detected", "1 when the fault was declared, else 0", FAULT, |o, _| {
+        let d = detection(o)?;
+        o.fault_time.map(|_| if d.detection_time.is_some() { 1.0 } else { 0.0 })
+    }),
+    q("false_alarms", "declarations before the fault", FAULT, |o, _| {
+        Some(detection(o)?.false_alarms as f64)
+    }),
+    q(
+        "max_error_always",
+        "max |y − y_nominal| over the run, compensating always",
+        Plan { other_policy: true, ..NOMINAL },
+        |o, _| Some(detection(o)?.max_error_always),
+    ),
+    q(
+        "max_error_on_detection",
+        "max |y − y_nominal| over the run, compensating on detection",
+        Plan { other_policy: true, ..NOMINAL },
+        |o, _| Some(detection(o)?.max_error_on_detection),
+    ),
+    q("states", "states of the loop's linear system", FAULT, |o, _| Some(o.states as f64)),
 ];
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -242,6 +286,11 @@ impl Goal {
         Ok(Goal { clauses })
     }
 
+    /// The quantities it reads (indices into [`QUANTITIES`]).
+    pub fn quantities(&self) -> Vec<usize> {
+        self.clauses.iter().map(|c| c.quantity).collect()
+    }
+
     /// The goal on one run.
     pub fn check(&self, o: &Outcome, d: &Design) -> GoalStatus {
         let clauses: Vec<ClauseStatus> = self
@@ -249,7 +298,7 @@ impl Goal {
             .iter()
             .map(|c| {
                 let q = &QUANTITIES[c.quantity];
-                let value = (q.read)(o, d).filter(|v| v.is_finite());
+                let value = q.read(o, d);
                 ClauseStatus {
                     text: format!(
                         "{} {} {}",

@@ -9,6 +9,8 @@ pub mod analysis;
 pub mod bench;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod cli;
+#[cfg(not(target_arch = "wasm32"))]
+mod cli_sweep;
 pub mod condition;
 pub mod design;
 pub mod error;
@@ -19,6 +21,7 @@ pub mod field;
 pub mod freq;
 pub mod goal;
 pub mod noise;
+pub mod param;
 pub mod plot;
 pub mod poly;
 pub mod roots;
@@ -27,6 +30,7 @@ pub mod signal;
 pub mod simulate;
 pub mod sort;
 pub mod ss;
+pub mod sweep;
 pub mod tf;
 #[cfg(target_arch = "wasm32")]
 pub mod web;

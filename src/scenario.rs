@@ -164,6 +164,51 @@ pub struct Scenario {
     /// How long each noise value holds (a multiple of dt); none: dt.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub noise_dt: Option<f64>,
+    /// Named parameters, `k=1.2, tau=0.01`, used by name in the expression
+    /// fields; in JSON an object `{"k": 1.2}` (or this text).
+    #[serde(skip_serializing_if = "String::is_empty", with = "params_json")]
+    pub params: String,
+}
+
+/// `params` in JSON: an object of numbers when the text reads as parameters,
+/// the text itself otherwise (so a scenario with a typo still round-trips).
+mod params_json {
+    use crate::param::Params;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(text: &String, s: S) -> Result<S::Ok, S::Error> {
+        match Params::parse(text) {
+            Ok(p) => {
+                let map: serde_json::Map<String, serde_json::Value> = p
+                    .values
+                    .into_iter()
+                    .map(|(k, v)| (k, serde_json::Value::from(v)))
+                    .collect();
+                map.serialize(s)
+            }
+            Err(_) => text.serialize(s),
+        }
+    }
+
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Form {
+        Text(String),
+        Map(std::collections::BTreeMap<String, f64>),
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<String, D::Error> {
+        Ok(match Form::deserialize(d)? {
+            Form::Text(t) => t,
+            Form::Map(m) => {
+                let mut p = Params::default();
+                for (k, v) in m {
+                    p.set(&k, v);
+                }
+                p.to_text()
+            }
+        })
+    }
 }
 
 fn is_one(v: &u64) -> bool {
@@ -229,6 +274,7 @@ impl Default for Scenario {
             noise_rms: 0.0,
             noise_seed: 1,
             noise_dt: None,
+            params: String::new(),
         }
     }
 }
@@ -516,6 +562,7 @@ impl Scenario {
             "noise_rms" => format!("{}", self.noise_rms),
             "noise_seed" => format!("{}", self.noise_seed),
             "noise_dt" => self.noise_dt.map(|v| format!("{v}")).unwrap_or_default(),
+            "params" => self.params.clone(),
             _ => String::new(),
         }
     }
@@ -561,6 +608,7 @@ impl Scenario {
             "detect_dwell" => self.detect_dwell = num(value)?,
             "noise_rms" => self.noise_rms = num(value)?,
             "noise_dt" => self.noise_dt = opt(value)?,
+            "params" => self.params = value.into(),
             "noise_seed" => {
                 self.noise_seed = value.trim().parse::<u64>().map_err(|_| {
                     Error::at(

@@ -53,9 +53,18 @@ pub const MAX_RATE: f64 = 1e9;
 
 /// Reads text such as `sin(0.4*pi*t)` or `r1(t) = 0.5 step(t-3) + cos(2t)`.
 pub fn parse(text: &str) -> Result<Signal> {
+    parse_with(text, &crate::param::Params::default(), &mut Vec::new())
+}
+
+/// [`parse`] with named parameters, each replaced by its value; `used`
+/// collects the names the text uses.
+pub fn parse_with(text: &str, params: &crate::param::Params, used: &mut Vec<String>) -> Result<Signal> {
     let (offset, body) = expr::strip_label(text, "t");
-    let e = expr::parse(body, &["t", "pi"], EXPECTED).map_err(|e| e.shifted(offset))?;
-    let s = eval(&e).map_err(|e| e.shifted(offset))?;
+    let mut vars = vec!["t", "pi"];
+    vars.extend(params.names());
+    let e = expr::parse(body, &vars, EXPECTED).map_err(|e| e.shifted(offset))?;
+    let e = params.substitute(e, used);
+    let s = eval(&e).map_err(|e| params.explain(e).shifted(offset))?;
     let whole = (offset, text.len());
     let finite = s.terms.iter().all(|(k, b)| {
         k.is_finite()

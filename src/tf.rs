@@ -3,6 +3,7 @@
 
 use crate::error::{Error, ErrorKind, Result};
 use crate::expr::{self, Expr, Node};
+use crate::param::Params;
 use crate::poly::{Poly, C64};
 use crate::ss::Ss;
 
@@ -61,9 +62,18 @@ pub fn tf(num: &[f64], den: &[f64]) -> Result<Tf> {
 
 /// Reads text such as `(s+3)/((s+1)(s+2))` or `G1(s) = 1/(0.01s+1)`.
 pub fn parse(text: &str) -> Result<Tf> {
+    parse_with(text, &Params::default(), &mut Vec::new())
+}
+
+/// [`parse`] with named parameters, each replaced by its value; `used`
+/// collects the names the text uses.
+pub fn parse_with(text: &str, params: &Params, used: &mut Vec<String>) -> Result<Tf> {
     let (offset, body) = expr::strip_label(text, "s");
-    let e = expr::parse(body, &["s", "pi"], "a number, s or '('").map_err(|e| e.shifted(offset))?;
-    let (num, den) = eval(&e).map_err(|e| e.shifted(offset))?;
+    let mut vars = vec!["s", "pi"];
+    vars.extend(params.names());
+    let e = expr::parse(body, &vars, "a number, s or '('").map_err(|e| e.shifted(offset))?;
+    let e = params.substitute(e, used);
+    let (num, den) = eval(&e).map_err(|e| params.explain(e).shifted(offset))?;
     if num.degree().max(den.degree()) > MAX_DEGREE {
         return Err(Error::at(
             ErrorKind::Limit,

@@ -54,6 +54,38 @@ pub(super) fn step_many(
     count: usize,
     out: &mut [&mut Vec<f64>],
 ) -> Vec<f64> {
+    // Wider vectors where the processor has them: the same multiplies and adds
+    // in the same order (no fused multiply-add), so the same bits.
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the processor has AVX-512F, checked just above.
+            return unsafe { step_many_avx512(k, z0, count, out) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has AVX2, checked just above.
+            return unsafe { step_many_avx2(k, z0, count, out) };
+        }
+    }
+    dispatch(k, z0, count, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn step_many_avx512(k: &Kernel, z0: &[f64], count: usize, out: &mut [&mut Vec<f64>]) -> Vec<f64> {
+    dispatch(k, z0, count, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn step_many_avx2(k: &Kernel, z0: &[f64], count: usize, out: &mut [&mut Vec<f64>]) -> Vec<f64> {
+    dispatch(k, z0, count, out)
+}
+
+/// The kernel of the loop's size; inlined into each of the callers above, so
+/// each is compiled for its own instruction set.
+#[inline(always)]
+fn dispatch(k: &Kernel, z0: &[f64], count: usize, out: &mut [&mut Vec<f64>]) -> Vec<f64> {
     // Two output widths (2 and 8) keep the number of compiled kernels, and the wasm, small.
     macro_rules! fixed {
         ($p:literal; $($n:literal)*) => {
@@ -79,6 +111,7 @@ pub(super) fn step_many(
 }
 
 /// Copies interleaved samples out to one vector per signal.
+#[inline(always)]
 fn deinterleave<const P: usize>(buf: &[[f64; P]], out: &mut [&mut Vec<f64>]) {
     for (o, v) in out.iter_mut().enumerate() {
         v.extend(buf.iter().map(|row| row[o]));
@@ -86,6 +119,7 @@ fn deinterleave<const P: usize>(buf: &[[f64; P]], out: &mut [&mut Vec<f64>]) {
 }
 
 /// `a z` for a square matrix stored by columns.
+#[inline(always)]
 fn times<const N: usize>(cols: &[[f64; N]; N], z: &[f64; N]) -> [f64; N] {
     let mut next = [0.0f64; N];
     for j in 0..N {
@@ -96,6 +130,7 @@ fn times<const N: usize>(cols: &[[f64; N]; N], z: &[f64; N]) -> [f64; N] {
     next
 }
 
+#[inline(always)]
 fn step_fixed<const N: usize, const P: usize>(
     k: &Kernel,
     z0: &[f64],

@@ -79,6 +79,10 @@ pub(super) fn metrics(
     let n = tr.t.len();
     let after = kf + 1..n;
     let stats = |a: &[f64], b: &[f64]| {
+        // A run the plan left out (a sweep point that does not read it).
+        if a.len() < n || b.len() < n {
+            return (0.0, 0.0);
+        }
         let mut max = 0.0f64;
         let mut sq = 0.0;
         for k in after.clone() {
@@ -120,7 +124,7 @@ pub(super) fn metrics(
         let period = 2.0 * std::f64::consts::PI / w;
         let t_end = tr.t[n - 1];
         let start = t_end - period;
-        if fault_time.is_none_or(|tf| start <= tf) || start < 0.0 {
+        if fault_time.is_none_or(|tf| start <= tf) || start < 0.0 || tr.y_nominal.len() < n {
             return None;
         }
         let ks: Vec<usize> = (0..n).filter(|&k| tr.t[k] >= start).collect();

@@ -14,6 +14,65 @@ pub struct LoopPoles {
     pub faulted: Vec<[f64; 2]>,
 }
 
+/// Which of a scenario's runs to take. The page, `ftc simulate` and
+/// `ftc report` take them all ([`Plan::FULL`]); a sweep point takes only
+/// those its metrics read (`goal::Quantity::needs`). The runs taken are the
+/// same computation either way, so what they produce is the same to the bit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Plan {
+    /// The nominal run after the fault (y_nominal, d̂ of Figure 2).
+    pub nominal: bool,
+    /// The fault run without compensation.
+    pub uncompensated: bool,
+    /// Figure 3's run, broken from t = 0.
+    pub broken: bool,
+    /// With a detector, the fault run under the other compensation policy.
+    pub other_policy: bool,
+    /// With noise, the fault run again without it (the noise's share).
+    pub noise_share: bool,
+    /// The loop's poles before and after the fault (and the stiffness warning).
+    pub poles: bool,
+    /// The derived traces a display or a file shows (u1, u2 applied without a
+    /// limit, zero noise), copies of others that no metric reads.
+    pub copies: bool,
+}
+
+impl Plan {
+    pub const FULL: Plan = Plan {
+        nominal: true,
+        uncompensated: true,
+        broken: true,
+        other_policy: true,
+        noise_share: true,
+        poles: true,
+        copies: true,
+    };
+    /// The fault run alone.
+    pub const FAULT_RUN: Plan = Plan {
+        nominal: false,
+        uncompensated: false,
+        broken: false,
+        other_policy: false,
+        noise_share: false,
+        poles: false,
+        copies: false,
+    };
+    pub const fn with_nominal(self) -> Plan {
+        Plan { nominal: true, ..self }
+    }
+    pub const fn union(self, o: Plan) -> Plan {
+        Plan {
+            nominal: self.nominal || o.nominal,
+            uncompensated: self.uncompensated || o.uncompensated,
+            broken: self.broken || o.broken,
+            other_policy: self.other_policy || o.other_policy,
+            noise_share: self.noise_share || o.noise_share,
+            poles: self.poles || o.poles,
+            copies: self.copies || o.copies,
+        }
+    }
+}
+
 /// A finished simulation.
 #[derive(Clone, Debug, Serialize)]
 pub struct Outcome {
@@ -138,7 +197,7 @@ struct Runs {
 
 /// The linear runs: the fault at a fixed time, the mode known in advance; the
 /// four runs share the healthy prefix.
-fn linear_runs(design: &Design, sys: &System) -> Runs {
+fn linear_runs(design: &Design, sys: &System, plan: &Plan) -> Runs {
     let sc = &design.scenario;
     let n = sc.samples();
     let dt = sc.dt;
@@ -169,27 +228,33 @@ fn linear_runs(design: &Design, sys: &System) -> Runs {
         c.extend_from_slice(v);
         c
     };
-    tr.y_nominal = with_prefix(&tr.y);
-    tr.d_hat_normal = with_prefix(&tr.d_hat);
+    if plan.nominal {
+        tr.y_nominal = with_prefix(&tr.y);
+        tr.d_hat_normal = with_prefix(&tr.d_hat);
+    }
     let shared = !design.mismatch_g1() && !design.mismatch_g2();
-    let mut u_run = if shared {
+    let u_run = if !plan.uncompensated {
+        None
+    } else if shared {
         tr.y_uncompensated = with_prefix(&tr.y);
-        at_fault.clone()
+        Some(at_fault.clone())
     } else {
         let mut u = Stepper::new(sys, Mode::HEALTHY_UNCOMPENSATED);
         tr.y_uncompensated.reserve_exact(n);
         u.record(0, kf, dt, &[w.y], &mut [&mut tr.y_uncompensated]);
         u.advance_to(tf.max(u.time()));
-        u
+        Some(u)
     };
     if has_suffix {
-        nominal.record_last(
-            k0,
-            k1,
-            dt,
-            &[w.y, w.d_hat],
-            &mut [&mut tr.y_nominal, &mut tr.d_hat_normal],
-        );
+        if plan.nominal {
+            nominal.record_last(
+                k0,
+                k1,
+                dt,
+                &[w.y, w.d_hat],
+                &mut [&mut tr.y_nominal, &mut tr.d_hat_normal],
+            );
+        }
         let mut faulty = at_fault;
         faulty.inject_fault();
         let repair = sc.repair_time.filter(|&r| r > tf);
@@ -202,23 +267,27 @@ fn linear_runs(design: &Design, sys: &System) -> Runs {
             &w.fault_run(),
             &mut tr.fault_run(),
         );
-        u_run.set_mode(Mode::HEALTHY_UNCOMPENSATED);
-        u_run.inject_fault();
-        faulted_until_repair(
-            u_run,
-            repair,
-            k0,
-            k1,
-            dt,
-            &[w.y],
-            &mut [&mut tr.y_uncompensated],
-        );
+        if let Some(mut u_run) = u_run {
+            u_run.set_mode(Mode::HEALTHY_UNCOMPENSATED);
+            u_run.inject_fault();
+            faulted_until_repair(
+                u_run,
+                repair,
+                k0,
+                k1,
+                dt,
+                &[w.y],
+                &mut [&mut tr.y_uncompensated],
+            );
+        }
     }
     // Figure 3: the plant broken from t = 0 (and never repaired).
-    let mut broken = Stepper::new(sys, Mode::HEALTHY);
-    broken.inject_fault();
-    tr.d_hat_broken.reserve_exact(n);
-    broken.record_last(0, n - 1, dt, &[w.d_hat], &mut [&mut tr.d_hat_broken]);
+    if plan.broken {
+        let mut broken = Stepper::new(sys, Mode::HEALTHY);
+        broken.inject_fault();
+        tr.d_hat_broken.reserve_exact(n);
+        broken.record_last(0, n - 1, dt, &[w.d_hat], &mut [&mut tr.d_hat_broken]);
+    }
     Runs {
         traces: tr,
         kf,
@@ -233,7 +302,7 @@ fn linear_runs(design: &Design, sys: &System) -> Runs {
 
 /// The runs with state-dependent switches (actuator limit, conditional
 /// trigger), each from t = 0 through hybrid::run.
-fn hybrid_runs(design: &Design, sys: &System) -> Result<Runs> {
+fn hybrid_runs(design: &Design, sys: &System, plan: &Plan) -> Result<Runs> {
     use super::hybrid::{run, FaultAt, Noise, Policy};
     let sc = &design.scenario;
     let n = sc.samples();
@@ -301,7 +370,7 @@ fn hybrid_runs(design: &Design, sys: &System) -> Result<Runs> {
         found
     };
     // The other compensation policy, for the comparison of the two.
-    let other = match detect {
+    let other = match detect.filter(|_| plan.other_policy) {
         Some(_) => {
             let mut y = Vec::with_capacity(n);
             let other_start = if on_detection {
@@ -325,42 +394,48 @@ fn hybrid_runs(design: &Design, sys: &System) -> Result<Runs> {
     };
     let tf = found.fault_time;
     let fixed = tf.map_or(FaultAt::Never, FaultAt::Time);
-    run(
-        sys,
-        Mode::HEALTHY,
-        policy(FaultAt::Never, None, None, false),
-        noise,
-        n,
-        dt,
-        &[w.y, w.d_hat],
-        &mut [&mut tr.y_nominal, &mut tr.d_hat_normal],
-    )?;
-    run(
-        sys,
-        Mode::HEALTHY_UNCOMPENSATED,
-        policy(fixed, sc.repair_time, None, false),
-        noise,
-        n,
-        dt,
-        &[w.y],
-        &mut [&mut tr.y_uncompensated],
-    )?;
-    run(
-        sys,
-        Mode::HEALTHY,
-        policy(FaultAt::FromStart, None, None, false),
-        noise,
-        n,
-        dt,
-        &[w.d_hat],
-        &mut [&mut tr.d_hat_broken],
-    )?;
+    if plan.nominal {
+        run(
+            sys,
+            Mode::HEALTHY,
+            policy(FaultAt::Never, None, None, false),
+            noise,
+            n,
+            dt,
+            &[w.y, w.d_hat],
+            &mut [&mut tr.y_nominal, &mut tr.d_hat_normal],
+        )?;
+    }
+    if plan.uncompensated {
+        run(
+            sys,
+            Mode::HEALTHY_UNCOMPENSATED,
+            policy(fixed, sc.repair_time, None, false),
+            noise,
+            n,
+            dt,
+            &[w.y],
+            &mut [&mut tr.y_uncompensated],
+        )?;
+    }
+    if plan.broken {
+        run(
+            sys,
+            Mode::HEALTHY,
+            policy(FaultAt::FromStart, None, None, false),
+            noise,
+            n,
+            dt,
+            &[w.d_hat],
+            &mut [&mut tr.d_hat_broken],
+        )?;
+    }
     let kf = match tf {
         Some(t) => last_sample_at_or_before(t, dt).min(n - 1),
         None => n - 1,
     };
     // The noise's own share: the fault run again without it, the trigger's time fixed.
-    let noise_share = match noise {
+    let noise_share = match noise.filter(|_| plan.noise_share) {
         Some(_) => {
             let (mut y, mut u2) = (Vec::with_capacity(n), Vec::with_capacity(n));
             run(
@@ -398,6 +473,12 @@ fn hybrid_runs(design: &Design, sys: &System) -> Result<Runs> {
 }
 
 pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
+    simulate_planned(design, sys, &Plan::FULL)
+}
+
+/// [`simulate_with`] taking only the runs of `plan`: the traces of the runs
+/// left out are empty, and so are the metrics read off them.
+pub fn simulate_planned(design: &Design, sys: &System, plan: &Plan) -> Result<Outcome> {
     let sc = &design.scenario;
     if let Some(e) = sc.check_numbers().into_iter().next() {
         return Err(e);
@@ -407,9 +488,9 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
         || sc.detect_threshold.is_some()
         || sc.noise_rms > 0.0
     {
-        hybrid_runs(design, sys)?
+        hybrid_runs(design, sys, plan)?
     } else {
-        linear_runs(design, sys)
+        linear_runs(design, sys, plan)
     };
     let Runs {
         traces: mut tr,
@@ -422,12 +503,14 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
         noise_share,
     } = runs;
     tr.t = (0..tr.y.len()).map(|k| k as f64 * sc.dt).collect();
-    tr.u1 = tr.r1.clone();
-    if tr.u2_applied.is_empty() {
-        tr.u2_applied = tr.u2.clone();
-    }
-    if tr.noise.is_empty() {
-        tr.noise = vec![0.0; tr.y.len()];
+    if plan.copies {
+        tr.u1 = tr.r1.clone();
+        if tr.u2_applied.is_empty() {
+            tr.u2_applied = tr.u2.clone();
+        }
+        if tr.noise.is_empty() {
+            tr.noise = vec![0.0; tr.y.len()];
+        }
     }
     let dt = sc.dt;
     let traces = tr;
@@ -561,8 +644,11 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
             Vec::new()
         })
     };
-    let healthy_poles = poles(Mode::HEALTHY, "before");
-    let faulted_poles = poles(Mode::FAULTED, "after");
+    let (healthy_poles, faulted_poles) = if plan.poles {
+        (poles(Mode::HEALTHY, "before"), poles(Mode::FAULTED, "after"))
+    } else {
+        (Vec::new(), Vec::new())
+    };
     // One exact step holds every time scale of the loop; when the fastest is far
     // beyond the sample step the slow traces lose digits (about 1e-15 times the
     // ratio, measured), so the run says so.

@@ -1,0 +1,166 @@
+//! Named parameters: `k=1.2, tau=0.01` in the scenario's `params` field, used
+//! by name in any expression field (`k*(s+3)/((s+1)(s+2))`, `1/(tau*s+1)`,
+//! `sin(w*t)`). A parameter is replaced by its number in the parsed tree, so
+//! an expression with `k` is exactly the expression with k's value typed in.
+
+use crate::error::{Error, ErrorKind, Result};
+use crate::expr::{Expr, Node};
+
+/// Names an expression gives a meaning of its own: never a parameter.
+pub const RESERVED: [&str; 13] = [
+    "s", "t", "pi", "e", "j", "i", "step", "sin", "cos", "exp", "tf", "zpk", "inf",
+];
+
+/// Most parameters a scenario may define (each is a slider on the page).
+pub const MAX_PARAMS: usize = 32;
+
+/// The parameters of a scenario, in the order they are written.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Params {
+    pub values: Vec<(String, f64)>,
+}
+
+fn is_identifier(name: &str) -> bool {
+    let mut chars = name.chars();
+    chars
+        .next()
+        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
+}
+
+impl Params {
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.values.iter().find(|(n, _)| n == name).map(|p| p.1)
+    }
+
+    pub fn names(&self) -> Vec<&str> {
+        self.values.iter().map(|(n, _)| n.as_str()).collect()
+    }
+
+    /// Sets `name` to `value`, adding it at the end when it is new.
+    pub fn set(&mut self, name: &str, value: f64) {
+        match self.values.iter_mut().find(|(n, _)| n == name) {
+            Some(p) => p.1 = value,
+            None => self.values.push((name.to_string(), value)),
+        }
+    }
+
+    /// Reads `k=1.2, tau=0.01` (commas, semicolons or new lines between
+    /// definitions); every error has its span in the text.
+    pub fn parse(text: &str) -> Result<Params> {
+        let mut out = Params::default();
+        let mut start = 0;
+        for part in text.split([',', ';', '\n']) {
+            let span = (start, start + part.len());
+            start += part.len() + 1;
+            if part.trim().is_empty() {
+                continue;
+            }
+            let at = |msg: String| Error::at(ErrorKind::Syntax, span, msg);
+            let Some((name, value)) = part.split_once('=') else {
+                return Err(at(format!(
+                    "'{}' is not a definition: write NAME=VALUE, e.g. k=1.2",
+                    part.trim()
+                )));
+            };
+            let name = name.trim();
+            if !is_identifier(name) {
+                return Err(at(format!(
+                    "'{name}' is not a name: a parameter starts with a letter and holds letters, digits and _"
+                )));
+            }
+            if RESERVED.contains(&name) {
+                return Err(at(format!(
+                    "'{name}' is reserved in expressions: the reserved names are {}; pick another name",
+                    RESERVED.join(", ")
+                )));
+            }
+            if out.get(name).is_some() {
+                return Err(at(format!("'{name}' is defined twice: keep one definition")));
+            }
+            let v: f64 = value.trim().parse().map_err(|_| {
+                at(format!(
+                    "the value of '{name}' must be a number such as 1.2 or 1e-3, not '{}'",
+                    value.trim()
+                ))
+            })?;
+            if !v.is_finite() {
+                return Err(at(format!("the value of '{name}' must be finite, not {v}")));
+            }
+            if out.values.len() == MAX_PARAMS {
+                return Err(at(format!("at most {MAX_PARAMS} parameters may be defined")));
+            }
+            out.values.push((name.to_string(), v));
+        }
+        Ok(out)
+    }
+
+    /// The text [`Params::parse`] reads back to the same values (shortest
+    /// round-trip numbers).
+    pub fn to_text(&self) -> String {
+        self.values
+            .iter()
+            .map(|(n, v)| format!("{n}={v}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    /// The tree with each parameter replaced by its value: `k` becomes the
+    /// number, `k(s+1)` (parsed as a call) the product. `used` collects the
+    /// names replaced.
+    pub fn substitute(&self, e: Expr, used: &mut Vec<String>) -> Expr {
+        let span = e.span;
+        if let Node::Name(n) | Node::Call(n, _) = &e.node {
+            if self.get(n).is_some() {
+                note(used, n);
+            }
+        }
+        let mut sub = |x: Box<Expr>| Box::new(self.substitute(*x, used));
+        let node = match e.node {
+            Node::Name(n) => match self.get(&n) {
+                Some(v) => Node::Num(v),
+                None => Node::Name(n),
+            },
+            Node::Call(n, arg) => match self.get(&n) {
+                Some(v) => {
+                    let head = Expr {
+                        node: Node::Num(v),
+                        span: (span.0, span.0 + n.len()),
+                    };
+                    Node::Mul(Box::new(head), sub(arg))
+                }
+                None => Node::Call(n, sub(arg)),
+            },
+            Node::Num(v) => Node::Num(v),
+            Node::Neg(a) => Node::Neg(sub(a)),
+            Node::Add(a, b) => Node::Add(sub(a), sub(b)),
+            Node::Sub(a, b) => Node::Sub(sub(a), sub(b)),
+            Node::Mul(a, b) => Node::Mul(sub(a), sub(b)),
+            Node::Div(a, b) => Node::Div(sub(a), sub(b)),
+            Node::Pow(a, b) => Node::Pow(sub(a), sub(b)),
+        };
+        Expr { node, span }
+    }
+
+    /// An unknown-name error, told which parameters exist.
+    pub fn explain(&self, e: Error) -> Error {
+        if !e.message.starts_with("unknown name") {
+            return e;
+        }
+        let tail = if self.values.is_empty() {
+            "; no parameters are defined: define one in the parameters (params), e.g. k=1.2".to_string()
+        } else {
+            format!("; the parameters defined are {}", self.names().join(", "))
+        };
+        Error {
+            message: format!("{}{tail}", e.message),
+            ..e
+        }
+    }
+}
+
+fn note(used: &mut Vec<String>, name: &str) {
+    if !used.iter().any(|u| u == name) {
+        used.push(name.to_string());
+    }
+}
