@@ -155,7 +155,7 @@ pub(crate) fn sweep(
             }
         }
     };
-    let done = sweep::run_parallel(&s, threads, &INTERRUPTED, progress, |row| match summary.as_mut() {
+    let done = sweep::run_parallel(&s, 0..total, threads, &INTERRUPTED, progress, |row| match summary.as_mut() {
         Some(sm) => {
             for g in sm.add(&s, &row) {
                 let line = if format == "csv" { sm.csv_row(&g) } else { sm.json_row(&g).to_string() };

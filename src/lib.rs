@@ -24,6 +24,8 @@ pub mod noise;
 pub mod param;
 pub mod plot;
 pub mod poly;
+#[cfg(feature = "python")]
+mod python;
 pub mod roots;
 pub mod scenario;
 pub mod signal;

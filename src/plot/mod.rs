@@ -610,6 +610,21 @@ fn register_font() {
 
 /// `ftc plot`: one figure as an SVG or PNG file, 900×420 pixels.
 #[cfg(not(target_arch = "wasm32"))]
+/// A figure as SVG text (Jupyter's `_repr_svg_`), drawn as `write_file` draws it.
+#[cfg(not(target_arch = "wasm32"))]
+pub fn svg_string(o: &Outcome, sc: &Scenario, number: u32) -> Result<String> {
+    register_font();
+    let fig = Figure::from_number(number).ok_or_else(|| {
+        Error::new(ErrorKind::Format, format!("there is no figure {number}: use 2 to 7")).in_field("figure")
+    })?;
+    let mut text = String::new();
+    {
+        let root = SVGBackend::with_string(&mut text, (900, 420)).into_drawing_area();
+        draw(&root, fig, o, sc, 1.0, false)?;
+    }
+    Ok(text)
+}
+
 pub fn write_file(o: &Outcome, sc: &Scenario, number: u32, format: &str, path: &str) -> Result<()> {
     register_font();
     let fig = Figure::from_number(number).ok_or_else(|| {

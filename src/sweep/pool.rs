@@ -25,25 +25,28 @@ impl Progress for () {
     fn update(&mut self, _: u64, _: u64) {}
 }
 
-/// Runs every point on `threads` threads and hands the rows to `emit` in
-/// order. Stops early when `stop` is set or `emit` returns false: the rows
-/// handed on are then a prefix of the sweep's. Returns how many were.
+/// Runs the points `range` (all: `0..sweep.points()`) on `threads` threads
+/// and hands the rows to `emit` in order. Stops early when `stop` is set or
+/// `emit` returns false: the rows handed on are then a prefix of the range's.
+/// Returns how many were.
 pub fn run_parallel(
     sweep: &Sweep,
+    range: std::ops::Range<u64>,
     threads: usize,
     stop: &AtomicBool,
     progress: &mut dyn Progress,
     mut emit: impl FnMut(Row) -> bool,
 ) -> u64 {
-    let total = sweep.points();
+    let (first, end) = (range.start, range.end.min(sweep.points()));
+    let total = end.saturating_sub(first);
     let threads = threads.clamp(1, 256) as u64;
-    let next = AtomicU64::new(0);
+    let next = AtomicU64::new(first);
     // The index of the next row to hand on, which bounds how far threads run ahead.
-    let written = Mutex::new(0u64);
+    let written = Mutex::new(first);
     let moved = Condvar::new();
     let quit = AtomicBool::new(false);
     let (tx, rx) = mpsc::channel::<Row>();
-    let mut handed = 0u64;
+    let mut handed = first;
     std::thread::scope(|scope| {
         for _ in 0..threads.min(total.max(1)) {
             let tx = tx.clone();
@@ -55,7 +58,7 @@ pub fn run_parallel(
                         return;
                     }
                     let i = next.fetch_add(1, Ordering::Relaxed);
-                    if i >= total {
+                    if i >= end {
                         return;
                     }
                     {
@@ -97,12 +100,12 @@ pub fn run_parallel(
                 *written.lock().unwrap_or_else(|p| p.into_inner()) = handed;
                 moved.notify_all();
             }
-            progress.update(handed, total);
+            progress.update(handed - first, total);
             if !open {
                 quit.store(true, Ordering::Relaxed);
                 moved.notify_all();
             }
         }
     });
-    handed
+    handed - first
 }
