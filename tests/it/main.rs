@@ -17,6 +17,7 @@
 //! - `identities`: Theorem 3.2 over random scenarios against closed forms; linearity,
 //!   time shift, severity, sample step.
 //! - `sort`: the crate's small stable sort against the standard library's.
+//! - `sweep`: named parameters, sweep points against single runs, the Monte Carlo closed form.
 //! - `cli`: the `ftc` binary (native only: it starts processes).
 
 macro_rules! check {
@@ -48,5 +49,6 @@ mod scenario_io;
 mod signals;
 mod simulation;
 mod sort;
+mod sweep;
 mod tf_engine;
 mod tf_table;
