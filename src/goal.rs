@@ -4,7 +4,7 @@
 
 use crate::design::Design;
 use crate::error::{Error, ErrorKind, Result};
-use crate::simulate::{Outcome, Plan};
+use crate::simulate::{signal_bits as bits, Outcome, Plan};
 use serde::{Deserialize, Serialize};
 
 /// A quantity a goal may name: its name, what it is (shown beside the value),
@@ -84,10 +84,10 @@ pub const QUANTITIES: [Quantity; 24] = [
     q("predicted_error", "predicted steady amplitude of y − y_nominal", FAULT, |o, _| {
         o.metrics.predicted_error_amplitude
     }),
-    q("max_estimate_error", "max |d̂ − lost output| after the fault", FAULT, |o, _| {
+    q("max_estimate_error", "max |d̂ − lost output| after the fault", FAULT.with_signals(bits::D_HAT | bits::LOST), |o, _| {
         after_fault(o, o.metrics.max_estimate_error)
     }),
-    q("max_d_hat_normal", "max |d̂| with the plant normal (Figure 2)", NOMINAL, |o, _| {
+    q("max_d_hat_normal", "max |d̂| with the plant normal (Figure 2)", NOMINAL.with_signals(bits::D_HAT), |o, _| {
         Some(max_abs(&o.traces.d_hat_normal))
     }),
     q("peak_u2", "max |u2| (commanded) at the samples", FAULT, |o, _| Some(o.metrics.peak_u2.abs())),

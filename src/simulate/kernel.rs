@@ -33,7 +33,17 @@ impl Kernel {
         let mut outs = DMatrix::zeros(BLOCK * p, n);
         let mut power = DMatrix::identity(n, n);
         for b in 0..BLOCK {
-            outs.rows_mut(b * p, p).copy_from(&(&out * &power));
+            // Row by row, each entry summed in one order: a signal's map does
+            // not depend on which other signals are recorded with it.
+            for i in 0..p {
+                for c in 0..n {
+                    let mut acc = 0.0;
+                    for k in 0..n {
+                        acc += out[(i, k)] * power[(k, c)];
+                    }
+                    outs[(b * p + i, c)] = acc;
+                }
+            }
             power = &step * &power;
         }
         Kernel {

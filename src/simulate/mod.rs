@@ -25,7 +25,7 @@ mod traces;
 
 pub use live::{Live, MAX_LIVE_SAMPLES};
 pub use metrics::{fit_amplitude, Metrics};
-pub use run::{last_sample_at_or_before, simulate, simulate_planned, simulate_with, LoopPoles, Outcome, Plan};
+pub use run::{last_sample_at_or_before, simulate, simulate_planned, simulate_with, LoopPoles, Outcome, Plan, signal_bits};
 pub use stepper::Stepper;
 pub use traces::{Traces, ALL_COLUMNS, CSV_COLUMNS};
 

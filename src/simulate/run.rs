@@ -35,6 +35,24 @@ pub struct Plan {
     /// The derived traces a display or a file shows (u1, u2 applied without a
     /// limit, zero noise), copies of others that no metric reads.
     pub copies: bool,
+    /// Which signals of the fault run a linear run records, by bit in the
+    /// order of `Traces::fault_run` (r1 r2 y d̂ g1u1 g2u2 u2 lost); y and u2
+    /// always, since an overflow shows there first. The states carried are
+    /// those of all eight either way.
+    pub signals: u8,
+}
+
+/// Bits of [`Plan::signals`].
+#[allow(dead_code)]
+pub mod signal_bits {
+    pub const R1: u8 = 1;
+    pub const R2: u8 = 2;
+    pub const Y: u8 = 4;
+    pub const D_HAT: u8 = 8;
+    pub const G1U1: u8 = 16;
+    pub const G2U2: u8 = 32;
+    pub const U2: u8 = 64;
+    pub const LOST: u8 = 128;
 }
 
 impl Plan {
@@ -46,6 +64,7 @@ impl Plan {
         noise_share: true,
         poles: true,
         copies: true,
+        signals: 0xff,
     };
     /// The fault run alone.
     pub const FAULT_RUN: Plan = Plan {
@@ -56,7 +75,14 @@ impl Plan {
         noise_share: false,
         poles: false,
         copies: false,
+        signals: signal_bits::Y | signal_bits::U2,
     };
+    pub const fn with_signals(self, bits: u8) -> Plan {
+        Plan {
+            signals: self.signals | bits,
+            ..self
+        }
+    }
     pub const fn with_nominal(self) -> Plan {
         Plan { nominal: true, ..self }
     }
@@ -69,6 +95,7 @@ impl Plan {
             noise_share: self.noise_share || o.noise_share,
             poles: self.poles || o.poles,
             copies: self.copies || o.copies,
+            signals: self.signals | o.signals,
         }
     }
 }
@@ -148,12 +175,14 @@ pub fn last_sample_at_or_before(t: f64, dt: f64) -> usize {
 /// Records a faulted run over samples k0..=k1, repaired at `repair` if that
 /// comes before the last sample: the sample at the repair time still shows the
 /// fault (its left limit), as the sample at the fault time shows the plant normal.
+#[allow(clippy::too_many_arguments)]
 fn faulted_until_repair(
     mut run: Stepper,
     repair: Option<f64>,
     k0: usize,
     k1: usize,
     dt: f64,
+    carry: &[crate::ss::Sig],
     sigs: &[crate::ss::Sig],
     out: &mut [&mut Vec<f64>],
 ) {
@@ -165,10 +194,20 @@ fn faulted_until_repair(
             }
             run.advance_to(r.max(run.time()));
             run.repair();
-            run.record_last(kr + 1, k1, dt, sigs, out);
+            run.record_last_carrying(carry, kr + 1, k1, dt, sigs, out);
         }
-        None => run.record_last(k0, k1, dt, sigs, out),
+        None => run.record_last_carrying(carry, k0, k1, dt, sigs, out),
     }
+}
+
+/// The fault run's traces that `bits` (of [`Plan::signals`]) select.
+fn fault_outs(tr: &mut Traces, bits: u8) -> Vec<&mut Vec<f64>> {
+    tr.fault_run()
+        .into_iter()
+        .enumerate()
+        .filter(|(i, _)| bits & (1 << i) != 0)
+        .map(|(_, v)| v)
+        .collect()
 }
 
 /// The three runs of a scenario (fault compensated, nominal, fault
@@ -209,11 +248,14 @@ fn linear_runs(design: &Design, sys: &System, plan: &Plan) -> Runs {
     // Nominal run up to the fault: the fault run shares it, and so does the
     // uncompensated run when d̂ is identically zero before the fault.
     let mut tr = Traces::default();
-    for v in tr.fault_run() {
+    let bits = plan.signals | signal_bits::Y | signal_bits::U2;
+    let all_sigs = w.fault_run();
+    let sigs: Vec<crate::ss::Sig> = (0..8).filter(|i| bits & (1 << i) != 0).map(|i| all_sigs[i]).collect();
+    for v in fault_outs(&mut tr, bits) {
         v.reserve_exact(n);
     }
     let mut nominal = Stepper::new(sys, Mode::HEALTHY);
-    nominal.record(0, kf, dt, &w.fault_run(), &mut tr.fault_run());
+    nominal.record(0, kf, dt, &sigs, &mut fault_outs(&mut tr, bits));
     nominal.advance_to(tf.max(nominal.time()));
     let at_fault = nominal.clone();
     let u2_after_fault = {
@@ -228,8 +270,12 @@ fn linear_runs(design: &Design, sys: &System, plan: &Plan) -> Runs {
         c.extend_from_slice(v);
         c
     };
+    // Figure 2's d̂ continues the fault run's prefix, when that has it.
+    let d_hat_normal = plan.nominal && bits & signal_bits::D_HAT != 0;
     if plan.nominal {
         tr.y_nominal = with_prefix(&tr.y);
+    }
+    if d_hat_normal {
         tr.d_hat_normal = with_prefix(&tr.d_hat);
     }
     let shared = !design.mismatch_g1() && !design.mismatch_g2();
@@ -246,39 +292,20 @@ fn linear_runs(design: &Design, sys: &System, plan: &Plan) -> Runs {
         Some(u)
     };
     if has_suffix {
-        if plan.nominal {
-            nominal.record_last(
-                k0,
-                k1,
-                dt,
-                &[w.y, w.d_hat],
-                &mut [&mut tr.y_nominal, &mut tr.d_hat_normal],
-            );
+        // The states of y and d̂ either way, so y_nominal has the same bits.
+        if d_hat_normal {
+            nominal.record_last(k0, k1, dt, &[w.y, w.d_hat], &mut [&mut tr.y_nominal, &mut tr.d_hat_normal]);
+        } else if plan.nominal {
+            nominal.record_last_carrying(&[w.y, w.d_hat], k0, k1, dt, &[w.y], &mut [&mut tr.y_nominal]);
         }
         let mut faulty = at_fault;
         faulty.inject_fault();
         let repair = sc.repair_time.filter(|&r| r > tf);
-        faulted_until_repair(
-            faulty,
-            repair,
-            k0,
-            k1,
-            dt,
-            &w.fault_run(),
-            &mut tr.fault_run(),
-        );
+        faulted_until_repair(faulty, repair, k0, k1, dt, &all_sigs, &sigs, &mut fault_outs(&mut tr, bits));
         if let Some(mut u_run) = u_run {
             u_run.set_mode(Mode::HEALTHY_UNCOMPENSATED);
             u_run.inject_fault();
-            faulted_until_repair(
-                u_run,
-                repair,
-                k0,
-                k1,
-                dt,
-                &[w.y],
-                &mut [&mut tr.y_uncompensated],
-            );
+            faulted_until_repair(u_run, repair, k0, k1, dt, &[w.y], &[w.y], &mut [&mut tr.y_uncompensated]);
         }
     }
     // Figure 3: the plant broken from t = 0 (and never repaired).

@@ -184,7 +184,22 @@ impl<'a> Stepper<'a> {
     /// Like [`record`](Self::record), carrying only the states `sigs` need;
     /// it consumes the stepper, since the states it leaves behind are stale.
     pub(crate) fn record_last(
+        self,
+        k0: usize,
+        k1: usize,
+        dt: f64,
+        sigs: &[Sig],
+        out: &mut [&mut Vec<f64>],
+    ) {
+        self.record_last_carrying(sigs, k0, k1, dt, sigs, out)
+    }
+
+    /// [`record_last`](Self::record_last) carrying the states that `carry`
+    /// need (a superset of `sigs`): recording fewer signals of a run then
+    /// steps the same states, and gives each signal the same values.
+    pub(crate) fn record_last_carrying(
         mut self,
+        carry: &[Sig],
         k0: usize,
         k1: usize,
         dt: f64,
@@ -194,7 +209,7 @@ impl<'a> Stepper<'a> {
         let lti = self.sys.lti(self.mode);
         let live = self.live_states();
         let mut need: Vec<bool> = vec![false; live.len()];
-        for s in sigs {
+        for s in carry {
             for j in 0..live.len() {
                 if live[j] && lti.s[(s.0, j)] != 0.0 {
                     need[j] = true;

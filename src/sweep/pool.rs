@@ -15,6 +15,8 @@ use std::sync::{mpsc, Condvar, Mutex};
 
 /// Most rows finished ahead of the next one handed on.
 const WINDOW: u64 = 4096;
+/// Points a thread takes at once.
+const BATCH: u64 = 8;
 
 /// What the caller learns as rows arrive: rows handed on and the total.
 pub trait Progress {
@@ -45,7 +47,7 @@ pub fn run_parallel(
     let written = Mutex::new(first);
     let moved = Condvar::new();
     let quit = AtomicBool::new(false);
-    let (tx, rx) = mpsc::channel::<Row>();
+    let (tx, rx) = mpsc::channel::<Vec<Row>>();
     let mut handed = first;
     std::thread::scope(|scope| {
         for _ in 0..threads.min(total.max(1)) {
@@ -57,7 +59,8 @@ pub fn run_parallel(
                     if quit.load(Ordering::Relaxed) || stop.load(Ordering::Relaxed) {
                         return;
                     }
-                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    // A few points at a time: one wake-up of the receiver per batch.
+                    let i = next.fetch_add(BATCH, Ordering::Relaxed);
                     if i >= end {
                         return;
                     }
@@ -67,7 +70,14 @@ pub fn run_parallel(
                             w = moved.wait(w).unwrap_or_else(|p| p.into_inner());
                         }
                     }
-                    if tx.send(sweep.run_point(i, &mut cache)).is_err() {
+                    let mut rows = Vec::with_capacity(BATCH as usize);
+                    for j in i..(i + BATCH).min(end) {
+                        rows.push(sweep.run_point(j, &mut cache));
+                        if stop.load(Ordering::Relaxed) {
+                            break;
+                        }
+                    }
+                    if tx.send(rows).is_err() {
                         return;
                     }
                 }
@@ -79,8 +89,10 @@ pub fn run_parallel(
         // Poll so that an interrupt is seen while a long point runs.
         loop {
             match rx.recv_timeout(std::time::Duration::from_millis(50)) {
-                Ok(row) => {
-                    pending.insert(row.index, row);
+                Ok(rows) => {
+                    for row in rows {
+                        pending.insert(row.index, row);
+                    }
                 }
                 Err(mpsc::RecvTimeoutError::Timeout) => {}
                 Err(mpsc::RecvTimeoutError::Disconnected) => break,

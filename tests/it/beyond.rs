@@ -30,7 +30,9 @@ check! {
     fn the_paper_example_is_unchanged_to_the_last_bit() {
         // Hashes of every trace as the main before issue 11 computed them (commit
         // 0b2e0a5; taken again when the stepping went by blocks of 8 samples, which
-        // moves the last bits, within the closed-form tests' bounds), for the paper's
+        // moves the last bits, within the closed-form tests' bounds, and again when the
+        // kernel's output map was summed row by row, so that a signal's values do
+        // not depend on which others a run records), for the paper's
         // example and for one with mismatch, Q ≠ 0 and actuator loss: the new fields
         // at their defaults change nothing.
         let paper = run(&Scenario::default());
@@ -46,7 +48,7 @@ check! {
         let expected: (u64, u64) = if cfg!(target_arch = "wasm32") {
             (278805779374933275, 5654291273277349324)
         } else {
-            (3782681960530492220, 16737856881554059644)
+            (13263315365631402692, 16737856881554059644)
         };
         assert_eq!((bits_hash(&paper), bits_hash(&other)), expected);
     }
