@@ -24,6 +24,7 @@ const USAGE: &str = "usage:
             [--summarise AXIS] [--threads N] [--yes] [--out FILE] [FLAGS]   one row per point, streamed in order
             (NAME: a parameter or a numeric field; FROM:TO counts whole numbers; a,b,c lists values)
   ftc plot --figure N [--format svg|png] [--out FILE] [FLAGS]   a figure of the paper (2, 3, 4, 5 recovery, 6 u2, 7 frequency view)
+  ftc plot --sweep FILE.csv [--kind lines|heatmap|roc] [--metric NAME] [--format svg|png] [--out FILE]   a sweep's figure
   ftc export --format python|matlab [--out FILE] [FLAGS]   a script that rebuilds the loop with python-control or MATLAB
 
 FLAGS (defaults: the paper's example; --flag VALUE or --flag=VALUE)
@@ -104,7 +105,7 @@ fn own_flags(cmd: &str) -> &'static [&'static str] {
     match cmd {
         "simulate" => &["format"],
         "bench" => &["reps"],
-        "plot" => &["figure", "format", "out"],
+        "plot" => &["figure", "format", "out", "sweep", "metric", "kind"],
         "export" => &["format", "out"],
         "report" => &["goal"],
         "sweep" => &["over", "metrics", "goal", "format", "summarise", "summarize", "threads", "yes", "out"],
@@ -146,6 +147,18 @@ fn read_scenario(path: &str) -> Result<String, String> {
         ));
     }
     String::from_utf8(bytes).map_err(|_| format!("scenario: {path} is not UTF-8 text"))
+}
+
+/// A text file of at most `max` bytes.
+fn read_bounded(path: &str, max: u64) -> Result<String, String> {
+    let cannot = |e: io::Error| format!("cannot read {path}: {e}");
+    let file = std::fs::File::open(path).map_err(cannot)?;
+    let mut bytes = Vec::new();
+    file.take(max + 1).read_to_end(&mut bytes).map_err(cannot)?;
+    if bytes.len() as u64 > max {
+        return Err(format!("{path} is larger than {} MiB", max >> 20));
+    }
+    String::from_utf8(bytes).map_err(|_| format!("{path} is not UTF-8 text"))
 }
 
 /// A whole number in `range`, or a usage error naming the flag and the range.
@@ -232,7 +245,9 @@ fn parse_flags(cmd: &str, args: &[String]) -> Result<Opts, ExitCode> {
                 crate::goal::Goal::parse(&value).map_err(|e| fail(&e, Some(&value)))?;
                 o.goal = Some(value)
             }
-            "over" | "metrics" | "summarise" | "summarize" | "threads" | "yes" => o.sweep.push((name.to_string(), value)),
+            "over" | "metrics" | "summarise" | "summarize" | "threads" | "yes" | "sweep" | "metric" | "kind" => {
+                o.sweep.push((name.to_string(), value))
+            }
             "figure" => o.figure = Some(bounded("figure", &value, FIGURES)?),
             _ => sets.extend(field_of(name).map(|f| (f, value))),
         }
@@ -333,6 +348,26 @@ fn run(args: &[String], out: &mut dyn Write) -> Result<(), ExitCode> {
             let o = parse_flags(cmd, rest)?;
             let stats = crate::bench::run(&o.scenario, o.reps).map_err(|e| fail(&e, None))?;
             put_json(out, &stats, false)?;
+        }
+        "plot" if rest.iter().any(|a| a == "--sweep" || a.starts_with("--sweep=")) => {
+            let o = parse_flags(cmd, rest)?;
+            let get = |k: &str| o.sweep.iter().rev().find(|(n, _)| n == k).map(|(_, v)| v.clone());
+            let file = get("sweep").unwrap_or_default();
+            let text = read_bounded(&file, 1 << 29).map_err(|msg| {
+                say(&format!("error: sweep: {msg}"));
+                ExitCode::from(2)
+            })?;
+            let table = crate::sweep::table::Table::from_csv(&text).map_err(|e| fail(&e, None))?;
+            let kind = match get("kind") {
+                Some(k) => crate::plot::sweep::Kind::parse(&k)
+                    .ok_or_else(|| usage_error(&format!("--kind takes lines, heatmap or roc, not '{k}'")))?,
+                None => crate::plot::sweep::Kind::default_for(&table),
+            };
+            let format = o.format.clone().unwrap_or_else(|| "svg".into());
+            let path = o.out.clone().unwrap_or_else(|| format!("sweep.{format}"));
+            crate::plot::write_sweep_file(&table, kind, get("metric").as_deref(), &format, &path)
+                .map_err(|e| fail(&e, None))?;
+            say(&format!("wrote {path}"));
         }
         "plot" => {
             let o = parse_flags(cmd, rest)?;

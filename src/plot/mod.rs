@@ -11,6 +11,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 mod bode;
+pub mod sweep;
 use bode::draw_bode;
 
 /// The plots of the playground; the first three are the paper's Figures 2–4.
@@ -608,8 +609,18 @@ fn register_font() {
     });
 }
 
-/// `ftc plot`: one figure as an SVG or PNG file, 900×420 pixels.
+/// `ftc plot --sweep`: a sweep's figure as an SVG or PNG file, 900×520 pixels.
 #[cfg(not(target_arch = "wasm32"))]
+pub fn write_sweep_file(t: &crate::sweep::table::Table, kind: sweep::Kind, metric: Option<&str>, format: &str, path: &str) -> Result<()> {
+    register_font();
+    let size = (900, 520);
+    match format {
+        "svg" => sweep::draw_sweep(&SVGBackend::new(path, size).into_drawing_area(), t, kind, metric),
+        "png" => sweep::draw_sweep(&BitMapBackend::new(path, size).into_drawing_area(), t, kind, metric),
+        f => Err(Error::new(ErrorKind::Format, format!("unknown format '{f}': use svg or png")).in_field("format")),
+    }
+}
+
 /// A figure as SVG text (Jupyter's `_repr_svg_`), drawn as `write_file` draws it.
 #[cfg(not(target_arch = "wasm32"))]
 pub fn svg_string(o: &Outcome, sc: &Scenario, number: u32) -> Result<String> {
@@ -625,6 +636,8 @@ pub fn svg_string(o: &Outcome, sc: &Scenario, number: u32) -> Result<String> {
     Ok(text)
 }
 
+/// `ftc plot`: one figure as an SVG or PNG file, 900×420 pixels.
+#[cfg(not(target_arch = "wasm32"))]
 pub fn write_file(o: &Outcome, sc: &Scenario, number: u32, format: &str, path: &str) -> Result<()> {
     register_font();
     let fig = Figure::from_number(number).ok_or_else(|| {

@@ -12,6 +12,7 @@ mod axis;
 #[cfg(not(target_arch = "wasm32"))]
 mod pool;
 pub mod summary;
+pub mod table;
 
 pub use axis::{sweepable_fields, Axis, Target, MAX_AXIS_VALUES};
 #[cfg(not(target_arch = "wasm32"))]
@@ -259,10 +260,21 @@ pub fn error_text(e: &Error) -> String {
     }
 }
 
+/// A number in shortest round-trip form, in exponent form when very small or
+/// large (`{}` alone writes 1e-300 with 300 zeros).
+pub fn num(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 || (1e-5..1e16).contains(&a) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
 /// One row as CSV (numbers in shortest round-trip form; empty where none).
 pub fn csv_row(s: &Sweep, r: &Row) -> String {
-    let mut cells: Vec<String> = r.coords.iter().map(|v| format!("{v}")).collect();
-    cells.extend(r.values.iter().map(|v| v.map(|x| format!("{x}")).unwrap_or_default()));
+    let mut cells: Vec<String> = r.coords.iter().map(|v| num(*v)).collect();
+    cells.extend(r.values.iter().map(|v| v.map(num).unwrap_or_default()));
     if s.goal.is_some() {
         cells.push(r.met.map(|m| if m { "1" } else { "0" }.to_string()).unwrap_or_default());
     }

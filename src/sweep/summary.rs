@@ -237,20 +237,21 @@ impl Summary {
     }
 
     pub fn csv_row(&self, r: &SummaryRow) -> String {
-        let num = |v: Option<f64>| v.map(|x| format!("{x}")).unwrap_or_default();
-        let mut cells: Vec<String> = r.coords.iter().map(|v| format!("{v}")).collect();
+        use super::num as n;
+        let num = |v: Option<f64>| v.map(n).unwrap_or_default();
+        let mut cells: Vec<String> = r.coords.iter().map(|v| n(*v)).collect();
         cells.push(r.runs.to_string());
         cells.push(r.errors.to_string());
         for s in &r.stats {
             match s {
                 Some(s) => cells.extend(
-                    [s.count as f64, s.mean, s.std, s.q05, s.q50, s.q95].map(|v| format!("{v}")),
+                    [s.count as f64, s.mean, s.std, s.q05, s.q50, s.q95].map(n),
                 ),
                 None => cells.extend(std::iter::repeat_n(String::new(), 6)),
             }
         }
         if let Some(d) = &r.detection {
-            cells.push(format!("{}", d.false_alarm_probability));
+            cells.push(n(d.false_alarm_probability));
             cells.push(num(d.detection_probability));
             cells.push(num(d.delay.map(|s| s.mean)));
             cells.push(num(d.delay.map(|s| s.q05)));

@@ -1,0 +1,259 @@
+//! A sweep's figures on any backend: lines over one axis, a heatmap over two
+//! with the goal's boundary drawn between the cells that meet it and those
+//! that do not, and the ROC curve of a threshold summarised over seeds.
+
+use super::{draw_error, tick_label, BLUE_, GRAY_};
+use crate::error::{Error, ErrorKind, Result};
+use crate::sweep::table::{is_geometric, Table};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    Lines,
+    Heatmap,
+    Roc,
+}
+
+impl Kind {
+    pub fn parse(s: &str) -> Option<Kind> {
+        match s {
+            "lines" => Some(Kind::Lines),
+            "heatmap" => Some(Kind::Heatmap),
+            "roc" => Some(Kind::Roc),
+            _ => None,
+        }
+    }
+    /// What a table draws as when no kind is asked for.
+    pub fn default_for(t: &Table) -> Kind {
+        if t.is_roc() && t.axes().len() == 1 {
+            Kind::Roc
+        } else if t.axes().len() >= 2 {
+            Kind::Heatmap
+        } else {
+            Kind::Lines
+        }
+    }
+}
+
+fn fail(msg: String) -> Error {
+    Error::new(ErrorKind::Format, msg).in_field("sweep")
+}
+
+/// A colour from dark blue through green to yellow (viridis' ends and middle).
+fn ramp(x: f64) -> RGBColor {
+    let stops = [(68.0, 1.0, 84.0), (59.0, 82.0, 139.0), (33.0, 145.0, 140.0), (94.0, 201.0, 98.0), (253.0, 231.0, 37.0)];
+    let x = x.clamp(0.0, 1.0) * (stops.len() - 1) as f64;
+    let i = (x.floor() as usize).min(stops.len() - 2);
+    let f = x - i as f64;
+    let (a, b) = (stops[i], stops[i + 1]);
+    let mix = |p: f64, q: f64| (p + (q - p) * f).round() as u8;
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+/// Cell edges around each value: midpoints (geometric on a log axis).
+fn edges(v: &[f64], log: bool) -> Vec<f64> {
+    let mid = |a: f64, b: f64| if log { (a * b).sqrt() } else { (a + b) / 2.0 };
+    let mut e = Vec::with_capacity(v.len() + 1);
+    if v.len() == 1 {
+        let w = if log { v[0] * 0.1 } else { v[0].abs().max(1.0) * 0.1 };
+        return if log { vec![v[0] / 1.25, v[0] * 1.25] } else { vec![v[0] - w, v[0] + w] };
+    }
+    let first = if log { v[0] * v[0] / mid(v[0], v[1]) } else { 2.0 * v[0] - mid(v[0], v[1]) };
+    e.push(first);
+    for w in v.windows(2) {
+        e.push(mid(w[0], w[1]));
+    }
+    let n = v.len();
+    e.push(if log { v[n - 1] * v[n - 1] / mid(v[n - 2], v[n - 1]) } else { 2.0 * v[n - 1] - mid(v[n - 2], v[n - 1]) });
+    e
+}
+
+fn span(v: &[f64]) -> (f64, f64) {
+    let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+    if !(hi > lo) {
+        let w = lo.abs().max(1.0) * 0.05;
+        (lo - w, hi + w)
+    } else {
+        let pad = (hi - lo) * 0.05;
+        (lo - pad, hi + pad)
+    }
+}
+
+/// Draws `kind` of the table's `metric` column on `area`.
+pub fn draw_sweep<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &Table, kind: Kind, metric: Option<&str>) -> Result<()> {
+    area.fill(&WHITE).map_err(draw_error)?;
+    let font = |size: f64| ("sans-serif", size).into_font();
+    let axes = t.axes();
+    let metric_col = match metric {
+        Some(m) => t
+            .column(m)
+            .or_else(|| t.column(&format!("{m}_mean")))
+            .ok_or_else(|| fail(format!("the file has no column '{m}': its columns are {}", t.columns.join(", "))))?,
+        None => match kind {
+            Kind::Roc => 0,
+            _ => *t.metrics().first().ok_or_else(|| fail("the file has no metric column to draw".into()))?,
+        },
+    };
+    let name = t.columns.get(metric_col).cloned().unwrap_or_default();
+    match kind {
+        Kind::Roc => {
+            let (fa, pd) = match (t.column("false_alarm_probability"), t.column("detection_probability")) {
+                (Some(a), Some(b)) => (a, b),
+                _ => return Err(fail("an ROC needs a summary with a detector: ftc sweep --over detect_threshold=… --over noise_seed=1:1000 --summarise noise_seed".into())),
+            };
+            let mut pts: Vec<(f64, f64)> = t.rows.iter().filter_map(|r| Some((r[fa]?, r[pd]?))).collect();
+            crate::sort::sort_by(&mut pts, |a, b| a.0.total_cmp(&b.0));
+            let mut chart = ChartBuilder::on(area)
+                .caption("ROC: detection against false alarms over the threshold", font(13.0))
+                .margin(8)
+                .margin_right(18)
+                .x_label_area_size(34)
+                .y_label_area_size(56)
+                .build_cartesian_2d(0.0..1.0, 0.0..1.0)
+                .map_err(draw_error)?;
+            chart
+                .configure_mesh()
+                .x_desc("P(false alarm before the fault)")
+                .y_desc("P(fault detected)")
+                .max_light_lines(1)
+                .light_line_style(RGBColor(238, 238, 238))
+                .bold_line_style(RGBColor(215, 215, 215))
+                .label_style(font(11.0))
+                .axis_desc_style(font(11.0))
+                .draw()
+                .map_err(draw_error)?;
+            chart
+                .draw_series(LineSeries::new(vec![(0.0, 0.0), (1.0, 1.0)], GRAY_.stroke_width(1)))
+                .map_err(draw_error)?;
+            chart.draw_series(LineSeries::new(pts.clone(), BLUE_.stroke_width(2))).map_err(draw_error)?;
+            chart
+                .draw_series(pts.iter().map(|&p| Circle::new(p, 3, BLUE_.filled())))
+                .map_err(draw_error)?;
+        }
+        Kind::Lines => {
+            let x = *axes.first().ok_or_else(|| fail("the file has no axis column".into()))?;
+            let mut pts: Vec<(f64, f64)> = t.rows.iter().filter_map(|r| Some((r[x]?, r[metric_col]?))).collect();
+            if pts.is_empty() {
+                return Err(fail(format!("'{name}' has no value in the file")));
+            }
+            crate::sort::sort_by(&mut pts, |a, b| a.0.total_cmp(&b.0));
+            let xs: Vec<f64> = pts.iter().map(|p| p.0).collect();
+            let ys: Vec<f64> = pts.iter().map(|p| p.1).collect();
+            let (y0, y1) = span(&ys);
+            let title = format!("{name} over {}", t.columns[x]);
+            let mut builder = ChartBuilder::on(area);
+            builder.caption(title, font(13.0)).margin(8).margin_right(18).x_label_area_size(34).y_label_area_size(56);
+            let xl = t.columns[x].clone();
+            if is_geometric(&t.distinct(x)) {
+                let (a, b) = (xs[0], xs[xs.len() - 1]);
+                let mut chart = builder.build_cartesian_2d((a..b).log_scale(), y0..y1).map_err(draw_error)?;
+                chart.configure_mesh().x_desc(xl).y_desc(name.clone()).y_label_formatter(&tick_label).label_style(font(11.0)).max_light_lines(1).light_line_style(RGBColor(238, 238, 238)).bold_line_style(RGBColor(215, 215, 215)).draw().map_err(draw_error)?;
+                chart.draw_series(LineSeries::new(pts.clone(), BLUE_.stroke_width(2))).map_err(draw_error)?;
+                chart.draw_series(pts.iter().map(|&p| Circle::new(p, 2, BLUE_.filled()))).map_err(draw_error)?;
+            } else {
+                let (a, b) = span(&xs);
+                let mut chart = builder.build_cartesian_2d(a..b, y0..y1).map_err(draw_error)?;
+                chart
+                    .configure_mesh()
+                    .x_desc(xl)
+                    .y_desc(name.clone())
+                    .x_label_formatter(&tick_label)
+                    .y_label_formatter(&tick_label)
+                    .label_style(font(11.0))
+                    .max_light_lines(1)
+                    .light_line_style(RGBColor(238, 238, 238))
+                    .bold_line_style(RGBColor(215, 215, 215))
+                    .draw()
+                    .map_err(draw_error)?;
+                chart.draw_series(LineSeries::new(pts.clone(), BLUE_.stroke_width(2))).map_err(draw_error)?;
+                chart.draw_series(pts.iter().map(|&p| Circle::new(p, 2, BLUE_.filled()))).map_err(draw_error)?;
+            }
+        }
+        Kind::Heatmap => {
+            if axes.len() < 2 {
+                return Err(fail("a heatmap needs two axes: the file has fewer".into()));
+            }
+            let (xc, yc) = (axes[0], axes[1]);
+            let (xv, yv) = (t.distinct(xc), t.distinct(yc));
+            let (xlog, ylog) = (is_geometric(&xv), is_geometric(&yv));
+            let (xe, ye) = (edges(&xv, xlog), edges(&yv, ylog));
+            let vals: Vec<f64> = t.rows.iter().filter_map(|r| r[metric_col]).collect();
+            if vals.is_empty() {
+                return Err(fail(format!("'{name}' has no value in the file")));
+            }
+            let (lo, hi) = vals.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+            let goal = t.column("goal_met");
+            let (plot, bar) = area.split_horizontally(area.dim_in_pixel().0.saturating_sub(90));
+            let title = format!("{name} over {} × {}{}", t.columns[xc], t.columns[yc], if goal.is_some() { " (black line: the goal's boundary)" } else { "" });
+            let cell = |i: usize, j: usize| [(xe[i], ye[j]), (xe[i + 1], ye[j + 1])];
+            let index = |v: f64, of: &[f64]| of.iter().position(|&x| x == v);
+            // met[i][j]: the goal at (x_i, y_j), where a row holds it.
+            let mut met = vec![vec![None; yv.len()]; xv.len()];
+            let mut color = vec![vec![None; yv.len()]; xv.len()];
+            for r in &t.rows {
+                if let (Some(x), Some(y)) = (r[xc].and_then(|v| index(v, &xv)), r[yc].and_then(|v| index(v, &yv))) {
+                    color[x][y] = r[metric_col];
+                    met[x][y] = goal.and_then(|g| r[g]).map(|m| m == 1.0);
+                }
+            }
+            macro_rules! heat {
+                ($chart:expr) => {{
+                    let mut chart = $chart;
+                    chart
+                        .configure_mesh()
+                        .disable_mesh()
+                        .x_desc(t.columns[xc].clone())
+                        .y_desc(t.columns[yc].clone())
+                        .label_style(font(11.0))
+                        .draw()
+                        .map_err(draw_error)?;
+                    for i in 0..xv.len() {
+                        for j in 0..yv.len() {
+                            let c = match color[i][j] {
+                                Some(v) => ramp(if hi > lo { (v - lo) / (hi - lo) } else { 0.5 }).filled(),
+                                // A failed point: grey, hatched by its absence of colour.
+                                None => RGBColor(200, 200, 200).filled(),
+                            };
+                            chart.draw_series(std::iter::once(Rectangle::new(cell(i, j), c))).map_err(draw_error)?;
+                        }
+                    }
+                    // The goal's boundary: the cell edges between a met and an unmet point.
+                    let line = BLACK.stroke_width(2);
+                    for i in 0..xv.len() {
+                        for j in 0..yv.len() {
+                            if let Some(m) = met[i][j] {
+                                if i + 1 < xv.len() && met[i + 1][j].is_some_and(|n| n != m) {
+                                    chart.draw_series(std::iter::once(PathElement::new(vec![(xe[i + 1], ye[j]), (xe[i + 1], ye[j + 1])], line))).map_err(draw_error)?;
+                                }
+                                if j + 1 < yv.len() && met[i][j + 1].is_some_and(|n| n != m) {
+                                    chart.draw_series(std::iter::once(PathElement::new(vec![(xe[i], ye[j + 1]), (xe[i + 1], ye[j + 1])], line))).map_err(draw_error)?;
+                                }
+                            }
+                        }
+                    }
+                }};
+            }
+            let mut builder = ChartBuilder::on(&plot);
+            builder.caption(title, font(13.0)).margin(8).x_label_area_size(34).y_label_area_size(56);
+            let (xr, yr) = ((xe[0], xe[xe.len() - 1]), (ye[0], ye[ye.len() - 1]));
+            match (xlog, ylog) {
+                (true, true) => heat!(builder.build_cartesian_2d((xr.0..xr.1).log_scale(), (yr.0..yr.1).log_scale()).map_err(draw_error)?),
+                (true, false) => heat!(builder.build_cartesian_2d((xr.0..xr.1).log_scale(), yr.0..yr.1).map_err(draw_error)?),
+                (false, true) => heat!(builder.build_cartesian_2d(xr.0..xr.1, (yr.0..yr.1).log_scale()).map_err(draw_error)?),
+                (false, false) => heat!(builder.build_cartesian_2d(xr.0..xr.1, yr.0..yr.1).map_err(draw_error)?),
+            }
+            // The colour bar, from the smallest value at the bottom to the largest.
+            let (_, bh) = bar.dim_in_pixel();
+            let (top, bottom) = (40i32, bh as i32 - 40);
+            for k in 0..(bottom - top).max(1) {
+                let f = 1.0 - k as f64 / (bottom - top).max(1) as f64;
+                bar.draw(&Rectangle::new([(10, top + k), (28, top + k + 1)], ramp(f).filled())).map_err(draw_error)?;
+            }
+            let label = |v: f64| tick_label(&v);
+            bar.draw(&Text::new(label(hi), (32, top - 6), font(10.0))).map_err(draw_error)?;
+            bar.draw(&Text::new(label(lo), (32, bottom - 6), font(10.0))).map_err(draw_error)?;
+        }
+    }
+    area.present().map_err(draw_error)
+}
