@@ -374,7 +374,7 @@ impl<'s, 'a> Run<'s, 'a> {
 
     fn g_at(&self, guard: &Guard, z: &DVector<f64>, t: f64) -> f64 {
         let v = match guard.sig {
-            Some(s) => self.st.sys.lti(self.st.mode).s.row(s.0).dot(&z.transpose()),
+            Some(s) => super::row_dot(&self.st.sys.lti(self.st.mode).s, s.0, z),
             None => t,
         };
         guard.sign * (v - guard.level)
@@ -384,8 +384,7 @@ impl<'s, 'a> Run<'s, 'a> {
         match guard.sig {
             Some(s) => {
                 let lti = self.st.sys.lti(self.st.mode);
-                let mz = &lti.m * z;
-                guard.sign * lti.s.row(s.0).dot(&mz.transpose())
+                guard.sign * super::row_dot_mz(&lti.s, s.0, &lti.m, z)
             }
             None => guard.sign,
         }

@@ -36,6 +36,30 @@ use crate::scenario::{EstimatorInput, FaultMode};
 use crate::ss::{Diagram, Lti, Sig, Ss};
 use nalgebra::{DMatrix, DVector};
 
+/// Row `i` of `s` times `z`, summed in order: no temporary (a signal's value
+/// is read at every sample of a hybrid run).
+#[inline]
+pub(crate) fn row_dot(s: &DMatrix<f64>, i: usize, z: &DVector<f64>) -> f64 {
+    let mut acc = 0.0;
+    for (j, zj) in z.iter().enumerate() {
+        acc += s[(i, j)] * zj;
+    }
+    acc
+}
+
+/// Row `i` of `s` times `m z`: a signal's rate of change, with no temporary.
+#[inline]
+pub(crate) fn row_dot_mz(s: &DMatrix<f64>, i: usize, m: &DMatrix<f64>, z: &DVector<f64>) -> f64 {
+    let mut acc = 0.0;
+    for j in 0..m.nrows() {
+        let sj = s[(i, j)];
+        if sj != 0.0 {
+            acc += sj * row_dot(m, j, z);
+        }
+    }
+    acc
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Mode {
     pub faulted: bool,

@@ -111,11 +111,7 @@ impl<'a> Stepper<'a> {
 
     /// The value of a signal now.
     pub fn value(&self, sig: Sig) -> f64 {
-        self.sys
-            .lti(self.mode)
-            .s
-            .row(sig.0)
-            .dot(&self.z.transpose())
+        super::row_dot(&self.sys.lti(self.mode).s, sig.0, &self.z)
     }
 
     /// Carries the state to time `t` (not before now), stepping each reference
