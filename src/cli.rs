@@ -288,6 +288,17 @@ fn design(sc: &Scenario) -> Result<Design, ExitCode> {
     })
 }
 
+/// The warnings of a run on stderr, one a line: `warning: FIELD: message`.
+fn warn_all(warnings: &[crate::design::Warning]) {
+    for w in warnings {
+        if w.field.is_empty() {
+            say(&format!("warning: {}", w.message));
+        } else {
+            say(&format!("warning: {}: {}", w.field, w.message));
+        }
+    }
+}
+
 fn run(args: &[String], out: &mut dyn Write) -> Result<(), ExitCode> {
     let Some(cmd) = args.first() else {
         return Err(usage_error("no command given"));
@@ -314,6 +325,7 @@ fn run(args: &[String], out: &mut dyn Write) -> Result<(), ExitCode> {
             }
             let d = design(&o.scenario)?;
             let sim = simulate::simulate(&d).map_err(|e| fail(&e, None))?;
+            warn_all(&sim.warnings);
             if format == "csv" {
                 put(out.write_all(sim.traces.to_csv_with(sim.csv_extra()).as_bytes()))?;
             } else {
@@ -377,6 +389,7 @@ fn run(args: &[String], out: &mut dyn Write) -> Result<(), ExitCode> {
             let sim = simulate::simulate(&d)
                 .map_err(|e| fail(&e, None))?
                 .with_frequency(&d);
+            warn_all(&sim.warnings);
             let path = o
                 .out
                 .clone()
@@ -388,6 +401,7 @@ fn run(args: &[String], out: &mut dyn Write) -> Result<(), ExitCode> {
         "export" => {
             let o = parse_flags(cmd, rest)?;
             let d = design(&o.scenario)?;
+            warn_all(&d.warnings);
             let script = match o.format.as_deref() {
                 Some("python") => crate::export::python(&d),
                 Some("matlab") => crate::export::matlab(&d),

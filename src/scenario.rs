@@ -178,14 +178,7 @@ mod params_json {
 
     pub fn serialize<S: Serializer>(text: &String, s: S) -> Result<S::Ok, S::Error> {
         match Params::parse(text) {
-            Ok(p) => {
-                let map: serde_json::Map<String, serde_json::Value> = p
-                    .values
-                    .into_iter()
-                    .map(|(k, v)| (k, serde_json::Value::from(v)))
-                    .collect();
-                map.serialize(s)
-            }
+            Ok(p) => s.collect_map(p.values),
             Err(_) => text.serialize(s),
         }
     }

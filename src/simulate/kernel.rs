@@ -94,7 +94,7 @@ unsafe fn step_many_avx2(k: &Kernel, z0: &[f64], count: usize, out: &mut [&mut V
 
 /// The kernel of the loop's size; inlined into each of the callers above, so
 /// each is compiled for its own instruction set.
-#[inline(always)]
+#[cfg_attr(not(target_arch = "wasm32"), inline(always))]
 fn dispatch(k: &Kernel, z0: &[f64], count: usize, out: &mut [&mut Vec<f64>]) -> Vec<f64> {
     // Two output widths (2 and 8) keep the number of compiled kernels, and the wasm, small.
     macro_rules! fixed {
@@ -121,7 +121,7 @@ fn dispatch(k: &Kernel, z0: &[f64], count: usize, out: &mut [&mut Vec<f64>]) -> 
 }
 
 /// Copies interleaved samples out to one vector per signal.
-#[inline(always)]
+#[cfg_attr(not(target_arch = "wasm32"), inline(always))]
 fn deinterleave<const P: usize>(buf: &[[f64; P]], out: &mut [&mut Vec<f64>]) {
     for (o, v) in out.iter_mut().enumerate() {
         v.extend(buf.iter().map(|row| row[o]));
@@ -129,7 +129,7 @@ fn deinterleave<const P: usize>(buf: &[[f64; P]], out: &mut [&mut Vec<f64>]) {
 }
 
 /// `a z` for a square matrix stored by columns.
-#[inline(always)]
+#[cfg_attr(not(target_arch = "wasm32"), inline(always))]
 fn times<const N: usize>(cols: &[[f64; N]; N], z: &[f64; N]) -> [f64; N] {
     let mut next = [0.0f64; N];
     for j in 0..N {
@@ -140,7 +140,7 @@ fn times<const N: usize>(cols: &[[f64; N]; N], z: &[f64; N]) -> [f64; N] {
     next
 }
 
-#[inline(always)]
+#[cfg_attr(not(target_arch = "wasm32"), inline(always))]
 fn step_fixed<const N: usize, const P: usize>(
     k: &Kernel,
     z0: &[f64],

@@ -233,3 +233,85 @@ check! {
         assert!(out.contains("\"samples\": 11"), "{out}");
     }
 }
+
+check! {
+    fn simulate_plot_and_export_print_their_warnings_on_stderr() {
+        // A fault after the horizon: the trace has no fault, and the run says so.
+        let (code, out, err) = ftc(&["simulate", "--fault-time", "50", "--t-end", "20", "--dt", "0.1"]);
+        assert_eq!(code, 0, "{err}");
+        assert!(out.starts_with("t,"));
+        assert!(err.lines().any(|l| l.starts_with("warning: fault_time: the fault time 50 s is after the horizon")), "{err}");
+        let dir = std::env::temp_dir().join(format!("ftc-warn-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let svg = dir.join("f.svg");
+        let (code, _, err) = ftc(&["plot", "--figure", "4", "--g1", "1/(s-1)", "--t-end", "5", "--out", svg.to_str().unwrap()]);
+        assert_eq!(code, 0, "{err}");
+        assert!(err.lines().any(|l| l.starts_with("warning: g1: G1 is unstable")), "{err}");
+        let (code, _, err) = ftc(&["export", "--format", "python", "--Q", "0.5/(s+2)"]);
+        assert_eq!(code, 0, "{err}");
+        assert!(err.lines().any(|l| l.starts_with("warning: Q: Q ≠ 0")), "{err}");
+        // The paper's example has nothing to say.
+        let (_, _, err) = ftc(&["simulate", "--dt", "0.1"]);
+        assert!(err.is_empty(), "{err}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+check! {
+    fn sweep_streams_rows_and_refuses_bad_axes_on_the_flag() {
+        let (code, out, err) = ftc(&[
+            "sweep", "--param", "k=1", "--plant-g1", "k*(s+3)/((s+1)(s+2))", "--t-end", "4", "--dt", "0.01", "--fault-time", "2",
+            "--over", "k=0.5:1.5:3", "--over", "fault_time=1,2", "--metrics", "max_error,peak_u2", "--goal", "max_error < 0.2",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let lines: Vec<&str> = out.lines().collect();
+        assert_eq!(lines[0], "k,fault_time,max_error,peak_u2,goal_met,error");
+        assert_eq!(lines.len(), 7);
+        assert!(lines[1].starts_with("0.5,1,") && lines[6].starts_with("1.5,2,"), "{out}");
+        let (code, out, err) = ftc(&["sweep", "--over", "noise_seed=1:3", "--format", "json", "--t-end", "2", "--dt", "0.01", "--fault-time", "1"]);
+        assert_eq!(code, 0, "{err}");
+        for (i, l) in out.lines().enumerate() {
+            let v: serde_json::Value = serde_json::from_str(l).unwrap();
+            assert_eq!(v["noise_seed"], serde_json::json!(i as f64 + 1.0));
+            assert!(v["error"].is_null() && v["max_error"].is_f64(), "{l}");
+        }
+        refused(&["sweep", "--over", "k=1:2:3"], &["error: over:", "neither a parameter nor a numeric field", "^"]);
+        refused(&["sweep", "--param", "k=1", "--over", "k=0:1:4:log"], &["log axis"]);
+        refused(&["sweep", "--param", "k=1", "--over", "k=1:2:0"], &["empty"]);
+        refused(&["sweep", "--over", "noise_seed=1:2000", "--over", "fault_time=1:2:1000"], &["2000000 points", "--yes"]);
+        refused(&["sweep", "--over", "fault_time=1,2", "--metrics", "max_eror"], &["unknown metric 'max_eror'"]);
+        refused(&["sweep", "--over", "fault_time=1,2", "--summarise", "k"], &["not an axis"]);
+        refused(&["sweep"], &["at least one --over"]);
+    }
+}
+
+check! {
+    fn a_sweeps_figure_is_drawn_from_its_csv() {
+        let dir = std::env::temp_dir().join(format!("ftc-sweep-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let csv = dir.join("s.csv");
+        let (code, out, err) = ftc(&[
+            "sweep", "--param", "k=1", "--param", "tau=0.01", "--plant-g1", "k*(s+3)/((s+1)(s+2))", "--q", "1/(tau*s+1)",
+            "--t-end", "4", "--dt", "0.01", "--fault-time", "2", "--over", "k=0.5:1.5:4", "--over", "tau=1e-3:1e-1:3:log",
+            "--goal", "max_error < 0.3", "--out", csv.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{err}");
+        assert!(out.is_empty() && err.contains("wrote"), "{err}");
+        for (kind, name) in [("heatmap", "h.svg"), ("lines", "l.svg")] {
+            let svg = dir.join(name);
+            let (code, _, err) = ftc(&["plot", "--sweep", csv.to_str().unwrap(), "--kind", kind, "--out", svg.to_str().unwrap()]);
+            assert_eq!(code, 0, "{kind}: {err}");
+            let text = std::fs::read_to_string(&svg).unwrap();
+            assert!(text.starts_with("<svg") && text.contains("max_error"), "{kind}");
+        }
+        let (code, _, err) = ftc(&["plot", "--sweep", csv.to_str().unwrap(), "--kind", "roc"]);
+        assert_eq!(code, 2);
+        assert!(err.contains("an ROC needs a summary with a detector"), "{err}");
+        let bad = dir.join("bad.csv");
+        std::fs::write(&bad, "a,b\n1\n").unwrap();
+        let (code, _, err) = ftc(&["plot", "--sweep", bad.to_str().unwrap()]);
+        assert_eq!(code, 2);
+        assert!(err.contains("line 2 has 1 cells"), "{err}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
