@@ -8,7 +8,13 @@
 //! unary   := ('+' | '-') unary | power
 //! power   := primary ('^' unary)?                    also '**'; right associative: s^-2
 //! primary := number | name | name '(' expr ')' | '(' expr ')'
+//!          | tf '(' list ',' list ')' | zpk '(' list ',' list ',' expr ')'
+//! list    := '[' item* ']' | expr        items apart by commas or spaces, as MATLAB and numpy write them
 //! ```
+//!
+//! `tf` and `zpk` (also `ct.tf`, `control.tf`) are read where `s` is a
+//! variable, and become the tree of the polynomials they name, highest power
+//! first as python-control orders coefficients.
 
 use crate::error::{Error, ErrorKind, Result};
 
@@ -48,6 +54,7 @@ enum Tok {
     Caret,
     LParen,
     RParen,
+    Comma,
     End,
 }
 
@@ -55,6 +62,16 @@ enum Tok {
 struct Token {
     tok: Tok,
     span: (usize, usize),
+}
+
+/// The functions that name a transfer function by its coefficients, with the
+/// prefixes python-control's users write before them.
+fn list_function(name: &str) -> Option<&'static str> {
+    match name.strip_prefix("control.").or(name.strip_prefix("ct.")).unwrap_or(name) {
+        "tf" => Some("tf"),
+        "zpk" => Some("zpk"),
+        _ => None,
+    }
 }
 
 /// Strips a `G1(s) =` style label and returns the rest with its byte offset.
@@ -129,10 +146,25 @@ fn lex(text: &str) -> Result<Vec<Token>> {
                     }
                 }
             }
+            // π is pi, as papers and slides write it.
+            '\u{3c0}' => {
+                out.push(Token { tok: Tok::Name("pi".into()), span: (i, i + w) });
+                i += w;
+            }
             'a'..='z' | 'A'..='Z' | '_' => {
                 let start = i;
-                while i < b.len() && (b[i].is_ascii_alphanumeric() || b[i] == b'_') {
-                    i += 1;
+                let mut dotted = false;
+                loop {
+                    while i < b.len() && (b[i].is_ascii_alphanumeric() || b[i] == b'_') {
+                        i += 1;
+                    }
+                    // `ct.tf`, `control.zpk`: one dot between two names, once.
+                    if !dotted && b.get(i) == Some(&b'.') && b.get(i + 1).is_some_and(|c| c.is_ascii_alphabetic()) {
+                        dotted = true;
+                        i += 1;
+                        continue;
+                    }
+                    break;
                 }
                 out.push(Token { tok: Tok::Name(text[start..i].to_string()), span: (start, i) });
             }
@@ -170,12 +202,8 @@ fn lex(text: &str) -> Result<Vec<Token>> {
                 i += w;
             }
             ',' => {
-                return Err(Error::at(
-                    ErrorKind::Syntax,
-                    (i, i + w),
-                    "a comma is not allowed here: write decimals with a point (0.5), and \
-                     coefficient lists as a polynomial (s^2 + 3s + 2)",
-                ))
+                out.push(single(Tok::Comma));
+                i += w;
             }
             _ => {
                 return Err(Error::at(
@@ -218,7 +246,14 @@ struct Parser<'a> {
     variables: &'a [&'a str],
     /// What a term may start with, for messages ("a number, s or '('").
     expected: &'a str,
+    text: &'a str,
+    /// Inside a coefficient list: no product by juxtaposition, and a sign
+    /// after a blank and before a non-blank starts the next item (`[1 -3]`).
+    in_list: bool,
 }
+
+/// Most coefficients in one list, past any degree a field accepts.
+const MAX_LIST: usize = 100;
 
 /// Parses `text` (with an optional `G1(s) =` label already stripped by the caller).
 pub fn parse(text: &str, variables: &[&str], expected: &str) -> Result<Expr> {
@@ -243,6 +278,8 @@ pub fn parse(text: &str, variables: &[&str], expected: &str) -> Result<Expr> {
         depth: 0,
         variables,
         expected,
+        text,
+        in_list: false,
     };
     let e = p.expr()?;
     let t = p.peek().clone();
@@ -253,12 +290,58 @@ pub fn parse(text: &str, variables: &[&str], expected: &str) -> Result<Expr> {
             t.span,
             "this ')' has no matching '(': remove it or add a '(' before it",
         )),
+        Tok::Comma => Err(comma_error(t.span)),
         _ => Err(Error::at(
             ErrorKind::Syntax,
             t.span,
             "unexpected text here: an operator may be missing before it",
         )),
     }
+}
+
+fn comma_error(span: (usize, usize)) -> Error {
+    Error::at(
+        ErrorKind::Syntax,
+        span,
+        "a comma is not allowed here: write decimals with a point (0.5); coefficient \
+         lists go inside tf([1, 3], [1, 3, 2]) or zpk([-3], [-1, -2], 1)",
+    )
+}
+
+fn num(v: f64, span: (usize, usize)) -> Expr {
+    Expr { node: Node::Num(v), span }
+}
+
+fn bin(node: fn(Box<Expr>, Box<Expr>) -> Node, a: Expr, b: Expr, span: (usize, usize)) -> Expr {
+    Expr { node: node(Box::new(a), Box::new(b)), span }
+}
+
+/// c0 s^(n-1) + … + c(n-1), each term spanning its coefficient; 0 when empty.
+fn polynomial(items: Vec<Expr>, span: (usize, usize)) -> Expr {
+    if items.is_empty() {
+        return num(0.0, span);
+    }
+    let n = items.len();
+    let terms = items
+        .into_iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let sp = c.span;
+            let power = bin(Node::Pow, Expr { node: Node::Name("s".into()), span: sp }, num((n - 1 - i) as f64, sp), sp);
+            bin(Node::Mul, c, power, sp)
+        })
+        .collect();
+    balanced_sum(terms)
+}
+
+/// k (s − z0)(s − z1)… over (s − p0)(s − p1)…, as zpk names it.
+fn product_of_roots(roots: Vec<Expr>, span: (usize, usize)) -> Expr {
+    let mut out = num(1.0, span);
+    for r in roots {
+        let sp = r.span;
+        out = bin(Node::Mul, out, bin(Node::Sub, Expr { node: Node::Name("s".into()), span: sp }, r, sp), sp);
+    }
+    out
 }
 
 impl Parser<'_> {
@@ -294,6 +377,9 @@ impl Parser<'_> {
             if op != Tok::Plus && op != Tok::Minus {
                 break;
             }
+            if self.in_list && self.starts_item() {
+                break;
+            }
             let sign = self.next();
             let rhs = self.term()?;
             items.push(if op == Tok::Plus {
@@ -317,7 +403,7 @@ impl Parser<'_> {
             let (is_div, explicit) = match t {
                 Tok::Star => (false, true),
                 Tok::Slash => (true, true),
-                Tok::Num(_) | Tok::Name(_) | Tok::LParen => (false, false),
+                Tok::Num(_) | Tok::Name(_) | Tok::LParen if !self.in_list => (false, false),
                 _ => return Ok(lhs),
             };
             if explicit {
@@ -399,6 +485,11 @@ impl Parser<'_> {
             }),
             Tok::Name(name) => {
                 let is_variable = self.variables.contains(&name.as_str());
+                let rational = self.variables.contains(&"s");
+                if let (Some(f), true, Tok::LParen) = (list_function(&name), rational, &self.peek().tok) {
+                    let open = self.next();
+                    return self.list_call(f, t.span, open.span);
+                }
                 if !is_variable && self.peek().tok == Tok::LParen {
                     let open = self.next();
                     let arg = self.group(open.span)?;
@@ -439,6 +530,7 @@ impl Parser<'_> {
                 t.span,
                 format!("expected {} before this ')'", self.expected),
             )),
+            Tok::Comma if !self.in_list => Err(comma_error(t.span)),
             _ => Err(Error::at(
                 ErrorKind::Syntax,
                 t.span,
@@ -465,10 +557,15 @@ impl Parser<'_> {
                 "empty parentheses: put an expression inside",
             ));
         }
+        let in_list = std::mem::replace(&mut self.in_list, false);
         let inner = self.expr()?;
+        self.in_list = in_list;
         self.depth -= 1;
         let close = self.peek().clone();
         if close.tok != Tok::RParen {
+            if close.tok == Tok::Comma {
+                return Err(comma_error(close.span));
+            }
             if close.tok == Tok::End {
                 return Err(Error::at(
                     ErrorKind::Syntax,
@@ -485,4 +582,95 @@ impl Parser<'_> {
         self.next();
         Ok((inner, close.span.1))
     }
+
+    /// Whether the sign ahead begins a new list item: a blank before it and
+    /// none after, as MATLAB reads `[1 -3]` (two items) and `[1 - 3]` (one).
+    fn starts_item(&self) -> bool {
+        let (a, b) = self.peek().span;
+        let blank = |c: Option<char>| c.is_some_and(char::is_whitespace);
+        blank(self.text[..a].chars().next_back()) && !blank(self.text[b..].chars().next())
+    }
+
+    /// `tf(num, den)` or `zpk(zeros, poles, gain)` after its '(': the tree
+    /// of the rational function they name.
+    fn list_call(&mut self, f: &'static str, name: (usize, usize), open: (usize, usize)) -> Result<Expr> {
+        self.enter(open)?;
+        let (a, _) = self.list()?;
+        self.expect_comma(f, open)?;
+        let (b, b_span) = self.list()?;
+        let node = if f == "tf" {
+            let (n_span, d_span) = (a.first().map_or(open, |e| e.span), b_span);
+            if b.is_empty() {
+                return Err(Error::at(ErrorKind::Syntax, b_span, "tf's denominator is empty: give its coefficients, highest power first"));
+            }
+            let (num_p, den_p) = (polynomial(a, n_span), polynomial(b, d_span));
+            Node::Div(Box::new(num_p), Box::new(den_p))
+        } else {
+            self.expect_comma(f, open)?;
+            let gain = self.expr()?;
+            let zeros = product_of_roots(a, open);
+            let poles = product_of_roots(b, open);
+            let sp = gain.span;
+            Node::Div(Box::new(bin(Node::Mul, gain, zeros, sp)), Box::new(poles))
+        };
+        let close = self.next();
+        match close.tok {
+            Tok::RParen => {}
+            Tok::Comma => {
+                return Err(Error::at(
+                    ErrorKind::Syntax,
+                    close.span,
+                    format!("{f}(...) takes {} arguments here: remove this one", if f == "tf" { "two" } else { "three" }),
+                ))
+            }
+            _ => return Err(Error::at(ErrorKind::Syntax, open, format!("this '(' of {f} is never closed: add a ')'"))),
+        }
+        self.depth -= 1;
+        Ok(Expr { node, span: (name.0, close.span.1) })
+    }
+
+    fn expect_comma(&mut self, f: &str, open: (usize, usize)) -> Result<()> {
+        let t = self.next();
+        if t.tok == Tok::Comma {
+            return Ok(());
+        }
+        let usage = if f == "tf" { "tf([1, 3], [1, 3, 2])" } else { "zpk([-3], [-1, -2], 1)" };
+        Err(Error::at(ErrorKind::Syntax, if t.tok == Tok::End { open } else { t.span }, format!("{f} takes its arguments apart by commas, as in {usage}")))
+    }
+
+    /// A bracketed list of items (commas or blanks between them), or one
+    /// expression standing for a list of one; with the list's span.
+    fn list(&mut self) -> Result<(Vec<Expr>, (usize, usize))> {
+        let open = self.peek().clone();
+        let bracket = open.tok == Tok::LParen && self.text[open.span.0..].starts_with('[');
+        if !bracket {
+            let e = self.expr()?;
+            let sp = e.span;
+            return Ok((vec![e], sp));
+        }
+        self.next();
+        self.enter(open.span)?;
+        let in_list = std::mem::replace(&mut self.in_list, true);
+        let mut items = Vec::new();
+        let close = loop {
+            match self.peek().tok {
+                Tok::RParen if self.text[self.peek().span.0..].starts_with(']') => break self.next(),
+                Tok::RParen => return Err(Error::at(ErrorKind::Syntax, open.span, "this '[' is never closed: add a ']'")),
+                Tok::Comma if !items.is_empty() => {
+                    self.next();
+                }
+                Tok::End => return Err(Error::at(ErrorKind::Syntax, open.span, "this '[' is never closed: add a ']'")),
+                _ => {
+                    if items.len() == MAX_LIST {
+                        return Err(Error::at(ErrorKind::Limit, self.peek().span, format!("more than {MAX_LIST} coefficients in one list")));
+                    }
+                    items.push(self.expr()?);
+                }
+            }
+        };
+        self.in_list = in_list;
+        self.depth -= 1;
+        Ok((items, (open.span.0, close.span.1)))
+    }
+
 }

@@ -112,13 +112,17 @@ impl FaultMode {
 #[serde(default, deny_unknown_fields)]
 pub struct Scenario {
     /// Model of plant 1, G1(s).
+    #[serde(deserialize_with = "tf_json::deserialize")]
     pub g1: String,
     /// Model of plant 2, G2(s).
+    #[serde(deserialize_with = "tf_json::deserialize")]
     pub g2: String,
     /// The low-pass q(s) of the compensator q/G2 (eq. 35).
+    #[serde(deserialize_with = "tf_json::deserialize")]
     pub q: String,
     /// The estimator's free parameter Q(s) of Theorem 3.1; 0 is Theorem 3.2's choice.
     #[serde(rename = "Q")]
+    #[serde(deserialize_with = "tf_json::deserialize")]
     pub q_est: String,
     pub r1: String,
     pub r2: String,
@@ -128,8 +132,10 @@ pub struct Scenario {
     /// 1 is total loss, 0.4 a 40 % loss of effectiveness.
     pub severity: f64,
     /// The real plant 1 when it differs from the model; empty means equal.
+    #[serde(deserialize_with = "tf_json::deserialize")]
     pub plant_g1: String,
     /// The real plant 2 when it differs from the model; empty means equal.
+    #[serde(deserialize_with = "tf_json::deserialize")]
     pub plant_g2: String,
     pub t_end: f64,
     pub dt: f64,
@@ -200,6 +206,49 @@ mod params_json {
                 }
                 p.to_text()
             }
+        })
+    }
+}
+
+/// A transfer function in JSON: its text, or its coefficients as
+/// python-control and MATLAB hold them, `{"num": [1, 3], "den": [1, 3, 2]}`
+/// or `[[1, 3], [1, 3, 2]]`, highest power first; read as the text
+/// `tf([1, 3], [1, 3, 2])`, which the field then shows.
+mod tf_json {
+    use serde::{Deserialize, Deserializer};
+
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Form {
+        Text(String),
+        Fraction { num: Coefficients, den: Coefficients },
+        Pair(Coefficients, Coefficients),
+    }
+
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Coefficients {
+        One(f64),
+        List(Vec<f64>),
+    }
+
+    fn list(c: Coefficients) -> String {
+        let v = match c {
+            Coefficients::One(v) => vec![v],
+            Coefficients::List(v) => v,
+        };
+        // Integers as typed (1, not 1.0); others shortest, with an exponent when tiny or huge.
+        let items: Vec<String> = v
+            .iter()
+            .map(|x| if x.fract() == 0.0 && x.abs() < 1e15 { format!("{x}") } else { format!("{x:?}") })
+            .collect();
+        format!("[{}]", items.join(", "))
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<String, D::Error> {
+        Ok(match Form::deserialize(d)? {
+            Form::Text(t) => t,
+            Form::Fraction { num, den } | Form::Pair(num, den) => format!("tf({}, {})", list(num), list(den)),
         })
     }
 }

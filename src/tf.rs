@@ -89,6 +89,10 @@ pub fn parse_with(text: &str, params: &Params, used: &mut Vec<String>) -> Result
     })
 }
 
+/// For `exp(-T s)` and `e^(-T s)` alike.
+const DELAY_HINT: &str = "a time delay exp(-T s) is not a rational function: replace it by a Padé \
+                          approximation such as (1 - T/2 s)/(1 + T/2 s)";
+
 /// Evaluates the tree to numerator and denominator, not yet normalised.
 fn eval(e: &Expr) -> Result<(Poly, Poly)> {
     let one = Poly::constant(1.0);
@@ -113,12 +117,7 @@ fn eval(e: &Expr) -> Result<(Poly, Poly)> {
             ));
         }
         Node::Call(f, _) if f == "exp" => {
-            return Err(Error::at(
-                ErrorKind::Unsupported,
-                e.span,
-                "a time delay exp(-T s) is not a rational function: replace it by a Padé \
-                 approximation such as (1 - T/2 s)/(1 + T/2 s)",
-            ))
+            return Err(Error::at(ErrorKind::Unsupported, e.span, DELAY_HINT))
         }
         Node::Call(f, _) => {
             return Err(Error::at(
@@ -169,6 +168,13 @@ fn eval(e: &Expr) -> Result<(Poly, Poly)> {
             }
             degree_bound(e, an.degree() + bd.degree(), ad.degree() + bn.degree())?;
             (an.mul(&bd), ad.mul(&bn))
+        }
+        Node::Pow(a, _) if matches!(&a.node, Node::Name(n) if n == "e") => {
+            return Err(Error::at(
+                ErrorKind::Unsupported,
+                e.span,
+                DELAY_HINT,
+            ))
         }
         Node::Pow(a, p) => {
             let n = integer_exponent(p)?;

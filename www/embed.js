@@ -19,10 +19,14 @@ function load() {
   return ready;
 }
 
-// The scenario attributes (scenario::FIELD_TABLE's `attr`): a change to one of
-// them on a mounted widget is an edit of that field.
-const SCENARIO_ATTRIBUTES = ['g1', 'g2', 'q', 'estimator-q', 'r1', 'r2', 'fault-time', 'mode', 'severity',
-  'plant-g1', 'plant-g2', 't-end', 'dt'];
+// The scenario attributes, scenario::FIELD_TABLE's `attr` in its order (a
+// native test holds the two equal): a change to one of them on a mounted
+// widget is an edit of that field.
+const SCENARIO_ATTRIBUTES = [
+  'g1', 'g2', 'q', 'estimator-q', 'r1', 'r2', 'fault-time', 'mode', 'severity', 'plant-g1', 'plant-g2',
+  'params', 't-end', 'dt', 'fault-value', 'repair-time', 'fault-when', 'u2-limit', 'estimator-input',
+  'detect-threshold', 'detect-dwell', 'compensate', 'noise-rms', 'noise-seed', 'noise-dt',
+];
 
 class FtcPlayground extends HTMLElement {
   static get observedAttributes() { return SCENARIO_ATTRIBUTES; }

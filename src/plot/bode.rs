@@ -31,7 +31,7 @@ pub(super) fn draw_bode<DB: DrawingBackend>(
         return area.present().map_err(draw_error);
     };
     let px = |v: f64| (v * scale).round() as u32;
-    let font = |size: f64| ("sans-serif", size * scale).into_font();
+    let font = |size: f64| (FontFamily::SansSerif, size * scale).into_font();
     let h = area.dim_in_pixel().1;
     let (top, bottom) = area.split_vertically((h as f64 * 0.58) as u32);
     let span = |f: &dyn Fn(&crate::freq::BodeCurve) -> &Vec<f64>, clamp: f64| {

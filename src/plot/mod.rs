@@ -378,7 +378,7 @@ pub fn draw_layer<DB: DrawingBackend>(
         area.fill(&WHITE).map_err(draw_error)?;
     }
     let px = |v: f64| (v * scale).round() as u32;
-    let font = |size: f64| ("sans-serif", size * scale).into_font();
+    let font = |size: f64| (FontFamily::SansSerif, size * scale).into_font();
     let (t0, t_end) = time_span(o, sc);
     let t_end = t_end.max(t0 + 1e-9);
     let (y0, y1) = y.unwrap_or_else(|| range(&curves));
@@ -534,7 +534,7 @@ fn draw_legend<
     scale: f64,
 ) -> Result<()> {
     let px = |v: f64| (v * scale).round() as i32;
-    let style = ("sans-serif", 11.0 * scale).into_font().color(&BLACK);
+    let style = (FontFamily::SansSerif, 11.0 * scale).into_font().color(&BLACK);
     let mut w = 0;
     let mut h = 0;
     for (label, _, _) in items {

@@ -83,7 +83,7 @@ fn span(v: &[f64]) -> (f64, f64) {
 /// Draws `kind` of the table's `metric` column on `area`.
 pub fn draw_sweep<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &Table, kind: Kind, metric: Option<&str>) -> Result<()> {
     area.fill(&WHITE).map_err(draw_error)?;
-    let font = |size: f64| ("sans-serif", size).into_font();
+    let font = |size: f64| (FontFamily::SansSerif, size).into_font();
     let axes = t.axes();
     let metric_col = match metric {
         Some(m) => t

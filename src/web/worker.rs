@@ -143,7 +143,9 @@ fn drop_static(slot: &mut Option<Static>) {
 }
 
 /// The fields the design panel's block table shows.
-const DESIGN_FIELDS: [&str; 8] = [
+/// `params` is among them: a parameter's value changes every field that names it.
+const DESIGN_FIELDS: [&str; 9] = [
+    "params",
     "g1",
     "g2",
     "q",
@@ -502,7 +504,7 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
                     }
                     // The frequency view depends on the blocks and r1's frequency only:
                     // computed again when they change, else carried over.
-                    let fkey = field_key(&["g1", "g2", "q", "Q", "r1"]);
+                    let fkey = field_key(&["params", "g1", "g2", "q", "Q", "r1"]);
                     match st.last.take() {
                         Some((prev, _)) if fkey == st.frequency_key => {
                             out.bode = prev.bode;

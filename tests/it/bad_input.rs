@@ -50,6 +50,13 @@ const TABLE: &[(&str, ErrorKind, (usize, usize), &str)] = &[
         "not part of an expression",
     ),
     ("1,5", ErrorKind::Syntax, (1, 2), "comma"),
+    ("tf([1 3] [1 3 2])", ErrorKind::Syntax, (9, 10), "apart by commas"),
+    ("tf([1 3], [])", ErrorKind::Syntax, (10, 12), "denominator is empty"),
+    ("tf([1], [1 1], [2])", ErrorKind::Syntax, (13, 14), "two arguments"),
+    ("zpk([-3], [-1 -2])", ErrorKind::Syntax, (17, 18), "apart by commas"),
+    ("tf([1 3, [1 2])", ErrorKind::Syntax, (3, 4), "never closed"),
+    ("e^(-0.5s)", ErrorKind::Unsupported, (0, 9), "Padé"),
+    ("(s+1)/(s, 2)", ErrorKind::Syntax, (8, 9), "comma"),
     (
         "(s+1)/(s+2))",
         ErrorKind::Syntax,

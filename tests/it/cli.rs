@@ -315,3 +315,21 @@ check! {
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
+
+/// embed.js watches exactly the field table's attributes, in its order: a
+/// field added to the table and not to the list would ignore
+/// `setAttribute` on a mounted widget (as `repair-time` once did).
+#[test]
+fn embed_js_observes_every_field_attribute() {
+    let js = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/www/embed.js")).unwrap();
+    let start = js.find("const SCENARIO_ATTRIBUTES = [").expect("the list in embed.js");
+    let list = &js[start..];
+    let list = &list[list.find('[').unwrap() + 1..list.find("];").unwrap()];
+    let observed: Vec<&str> = list
+        .split(',')
+        .map(|a| a.trim().trim_matches('\''))
+        .filter(|a| !a.is_empty())
+        .collect();
+    let table: Vec<&str> = ftc_playground::scenario::FIELD_TABLE.iter().map(|f| f.attr).collect();
+    assert_eq!(observed, table);
+}

@@ -48,3 +48,26 @@ check! {
         assert_eq!(Scenario::fragment_texts(""), (vec![], vec![]));
     }
 }
+
+check! {
+    fn transfer_functions_as_coefficient_arrays_in_json() {
+        let sc = Scenario::from_json(
+            r#"{"g1": {"num": [1, 3], "den": [1, 3, 2]}, "g2": [[1, 6], [1, 9, 20]], "q": {"num": 100, "den": [1, 1e2]}}"#,
+        )
+        .unwrap();
+        assert_eq!(sc.g1, "tf([1, 3], [1, 3, 2])");
+        assert_eq!(sc.g2, "tf([1, 6], [1, 9, 20])");
+        assert_eq!(sc.q, "tf([100], [1, 100])");
+        // The same blocks as the paper's, typed as products.
+        let ours = ftc_playground::design::Design::build(&sc).unwrap();
+        let papers = ftc_playground::design::Design::build(&Scenario::default()).unwrap();
+        for (a, b) in [(&ours.g1, &papers.g1), (&ours.g2, &papers.g2), (&ours.q, &papers.q)] {
+            for (x, y) in [(a.num(), b.num()), (a.den(), b.den())] {
+                assert_eq!(x.len(), y.len());
+                assert!(x.iter().zip(&y).all(|(u, v)| (u - v).abs() <= 1e-14 * v.abs()), "{x:?} {y:?}");
+            }
+        }
+        // A list that is not numbers is an error, not a silent default.
+        assert!(Scenario::from_json(r#"{"g1": {"num": ["x"], "den": [1]}}"#).is_err());
+    }
+}

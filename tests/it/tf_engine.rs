@@ -162,3 +162,34 @@ check! {
         assert_eq!(parse("-2/(s-1)").unwrap().to_string(), "-2/(s - 1)");
     }
 }
+
+check! {
+    fn coefficient_lists_as_matlab_and_python_control_write_them() {
+        let want = (&[1.0, 3.0][..], &[1.0, 3.0, 2.0][..]);
+        for text in [
+            "tf([1 3],[1 3 2])",
+            "tf([1, 3], [1, 3, 2])",
+            "ct.tf([1, 3], [1, 3, 2])",
+            "control.tf([1,3],[1,3,2])",
+            "G1(s) = tf([2 6], [2 6 4])",
+            "zpk([-3],[-1 -2],1)",
+            "zpk([-3], [-1, -2], 1)",
+        ] {
+            same(text, want.0, want.1);
+        }
+        // MATLAB's rule for a sign in a list: `1 -3` is two items, `1 - 3` and `1-3` one.
+        same("tf([1 -3], [1])", &[1.0, -3.0], &[1.0]);
+        same("tf([1 - 3], [1])", &[-2.0], &[1.0]);
+        same("tf([1-3 4], [1])", &[-2.0, 4.0], &[1.0]);
+        // A scalar numerator, an empty list of zeros, items that are expressions.
+        same("tf(1, [1 1])", &[1.0], &[1.0, 1.0]);
+        same("zpk([], [-1 -2], 2)", &[2.0], &[1.0, 3.0, 2.0]);
+        same("tf([2*pi 0], [1 (1+1)])", &[2.0 * std::f64::consts::PI, 0.0], &[1.0, 2.0]);
+        // Leading zeros, as numpy arrays often carry them.
+        same("tf([0 0 5], [1 5])", &[5.0], &[1.0, 5.0]);
+        // A tf in a larger expression, and parameters inside its lists.
+        same("tf([1], [1 1]) * (s+3)/(s+2)", &[1.0, 3.0], &[1.0, 3.0, 2.0]);
+        // π as papers write it.
+        same("π/(s+1)", &[std::f64::consts::PI], &[1.0, 1.0]);
+    }
+}
