@@ -45,7 +45,7 @@ fn test_points(roots: &[C64]) -> Vec<C64> {
     pts
 }
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct Tf {
     num: Poly,
     den: Poly,
@@ -53,6 +53,60 @@ pub struct Tf {
     cancelled: Vec<C64>,
     /// (zero, pole) pairs close enough to look common but not cancelled.
     near: Vec<(C64, C64)>,
+    /// The zeros and poles as the text's factors give them, where it is a
+    /// product of factors: each factor's roots are as well conditioned as
+    /// that factor, where the expanded polynomial's may be far worse
+    /// ((s+1)(s+2)…(s+20) expanded cannot tell −13…−15 apart). None: the
+    /// polynomial's own roots.
+    known_zeros: Option<Vec<C64>>,
+    known_poles: Option<Vec<C64>>,
+}
+
+/// Equal as functions: the same normal form (the root lists only describe it).
+impl PartialEq for Tf {
+    fn eq(&self, o: &Tf) -> bool {
+        self.num == o.num && self.den == o.den && self.cancelled == o.cancelled && self.near == o.near
+    }
+}
+
+/// A numerator and denominator as an expression builds them, with their
+/// roots where its factors tell them.
+struct Part {
+    num: Poly,
+    den: Poly,
+    zeros: Option<Vec<C64>>,
+    poles: Option<Vec<C64>>,
+}
+
+impl Part {
+    fn poly(num: Poly) -> Part {
+        Part { num, den: Poly::constant(1.0), zeros: None, poles: Some(Vec::new()) }
+    }
+    /// The zeros and poles, found from the polynomials where no factor told them.
+    fn roots(&mut self) -> (Vec<C64>, Vec<C64>) {
+        let zeros = self.zeros.get_or_insert_with(|| if self.num.is_zero() { Vec::new() } else { self.num.roots() });
+        let poles = self.poles.get_or_insert_with(|| self.den.roots());
+        (zeros.clone(), poles.clone())
+    }
+}
+
+fn sorted(r: &[C64]) -> Vec<C64> {
+    let mut r = r.to_vec();
+    crate::poly::sort_roots(&mut r);
+    r
+}
+
+fn joined(a: &[C64], b: &[C64]) -> Vec<C64> {
+    a.iter().chain(b).copied().collect()
+}
+
+/// Removes the member nearest `r` from a known list (a cancelled factor).
+fn remove_nearest(list: &mut Option<Vec<C64>>, r: C64) {
+    if let Some(l) = list {
+        if let Some((i, _)) = l.iter().enumerate().min_by(|a, b| (a.1 - r).norm().total_cmp(&(b.1 - r).norm())) {
+            l.remove(i);
+        }
+    }
 }
 
 /// python-control's constructor name: numerator and denominator highest power first.
@@ -73,7 +127,8 @@ pub fn parse_with(text: &str, params: &Params, used: &mut Vec<String>) -> Result
     vars.extend(params.names());
     let e = expr::parse(body, &vars, "a number, s or '('").map_err(|e| e.shifted(offset))?;
     let e = params.substitute(e, used);
-    let (num, den) = eval(&e).map_err(|e| params.explain(e).shifted(offset))?;
+    let part = eval(&e).map_err(|e| params.explain(e).shifted(offset))?;
+    let (num, den) = (&part.num, &part.den);
     if num.degree().max(den.degree()) > MAX_DEGREE {
         return Err(Error::at(
             ErrorKind::Limit,
@@ -83,7 +138,7 @@ pub fn parse_with(text: &str, params: &Params, used: &mut Vec<String>) -> Result
             ),
         ));
     }
-    Tf::new(num, den).map_err(|e| Error {
+    Tf::with_roots(part.num, part.den, part.zeros, part.poles).map_err(|e| Error {
         span: Some((offset, text.len())),
         ..e
     })
@@ -93,13 +148,14 @@ pub fn parse_with(text: &str, params: &Params, used: &mut Vec<String>) -> Result
 const DELAY_HINT: &str = "a time delay exp(-T s) is not a rational function: replace it by a Padé \
                           approximation such as (1 - T/2 s)/(1 + T/2 s)";
 
-/// Evaluates the tree to numerator and denominator, not yet normalised.
-fn eval(e: &Expr) -> Result<(Poly, Poly)> {
-    let one = Poly::constant(1.0);
+/// Evaluates the tree to numerator and denominator, not yet normalised, with
+/// the roots of products taken from their factors (a sum's from its own
+/// polynomial, once, when a product needs them).
+fn eval(e: &Expr) -> Result<Part> {
     Ok(match &e.node {
-        Node::Num(v) => (Poly::constant(*v), one),
-        Node::Name(n) if n == "s" => (Poly::s(), one),
-        Node::Name(n) if n == "pi" => (Poly::constant(std::f64::consts::PI), one),
+        Node::Num(v) => Part { zeros: Some(Vec::new()), ..Part::poly(Poly::constant(*v)) },
+        Node::Name(n) if n == "s" => Part { zeros: Some(vec![C64::new(0.0, 0.0)]), ..Part::poly(Poly::s()) },
+        Node::Name(n) if n == "pi" => Part { zeros: Some(Vec::new()), ..Part::poly(Poly::constant(std::f64::consts::PI)) },
         Node::Name(n) => {
             let hint = match n.as_str() {
                 "t" => " (a transfer function is written in s, not t)",
@@ -129,12 +185,12 @@ fn eval(e: &Expr) -> Result<(Poly, Poly)> {
             ))
         }
         Node::Neg(a) => {
-            let (n, d) = eval(a)?;
-            (n.scale(-1.0), d)
+            let a = eval(a)?;
+            Part { num: a.num.scale(-1.0), ..a }
         }
         Node::Add(a, b) | Node::Sub(a, b) => {
-            let (an, ad) = eval(a)?;
-            let (bn, bd) = eval(b)?;
+            let (a, b) = (eval(a)?, eval(b)?);
+            let (an, ad, bn, bd) = (a.num, a.den, b.num, b.den);
             if ad != bd {
                 degree_bound(e, an.degree() + bd.degree(), ad.degree() + bd.degree())?;
                 degree_bound(e, bn.degree() + ad.degree(), 0)?;
@@ -144,54 +200,68 @@ fn eval(e: &Expr) -> Result<(Poly, Poly)> {
             } else {
                 bn
             };
+            // A sum's zeros are its numerator's own; its poles are the terms' together.
             if ad == bd {
-                (an.add(&bn), ad)
+                Part { num: an.add(&bn), den: ad, zeros: None, poles: a.poles }
             } else {
-                (an.mul(&bd).add(&bn.mul(&ad)), ad.mul(&bd))
+                let poles = match (a.poles, b.poles) {
+                    (Some(p), Some(q)) => Some(joined(&p, &q)),
+                    _ => None,
+                };
+                Part { num: an.mul(&bd).add(&bn.mul(&ad)), den: ad.mul(&bd), zeros: None, poles }
             }
         }
         Node::Mul(a, b) => {
-            let (an, ad) = eval(a)?;
-            let (bn, bd) = eval(b)?;
-            degree_bound(e, an.degree() + bn.degree(), ad.degree() + bd.degree())?;
-            (an.mul(&bn), ad.mul(&bd))
+            let (mut a, mut b) = (eval(a)?, eval(b)?);
+            degree_bound(e, a.num.degree() + b.num.degree(), a.den.degree() + b.den.degree())?;
+            let ((az, ap), (bz, bp)) = (a.roots(), b.roots());
+            Part {
+                num: a.num.mul(&b.num),
+                den: a.den.mul(&b.den),
+                zeros: Some(joined(&az, &bz)),
+                poles: Some(joined(&ap, &bp)),
+            }
         }
         Node::Div(a, b) => {
-            let (an, ad) = eval(a)?;
-            let (bn, bd) = eval(b)?;
-            if bn.is_zero() {
+            let (mut a, mut d) = (eval(a)?, eval(b)?);
+            if d.num.is_zero() {
                 return Err(Error::at(
                     ErrorKind::Math,
                     b.span,
                     "division by zero: this divisor is zero",
                 ));
             }
-            degree_bound(e, an.degree() + bd.degree(), ad.degree() + bn.degree())?;
-            (an.mul(&bd), ad.mul(&bn))
+            degree_bound(e, a.num.degree() + d.den.degree(), a.den.degree() + d.num.degree())?;
+            let ((az, ap), (dz, dp)) = (a.roots(), d.roots());
+            Part {
+                num: a.num.mul(&d.den),
+                den: a.den.mul(&d.num),
+                zeros: Some(joined(&az, &dp)),
+                poles: Some(joined(&ap, &dz)),
+            }
         }
         Node::Pow(a, _) if matches!(&a.node, Node::Name(n) if n == "e") => {
-            return Err(Error::at(
-                ErrorKind::Unsupported,
-                e.span,
-                DELAY_HINT,
-            ))
+            return Err(Error::at(ErrorKind::Unsupported, e.span, DELAY_HINT))
         }
-        Node::Pow(a, p) => {
+        Node::Pow(base, p) => {
             let n = integer_exponent(p)?;
-            let (an, ad) = eval(a)?;
+            let mut a = eval(base)?;
             let k = n.unsigned_abs() as usize;
-            degree_bound(e, an.degree() * k, ad.degree() * k)?;
+            degree_bound(e, a.num.degree() * k, a.den.degree() * k)?;
+            if n < 0 && a.num.is_zero() {
+                return Err(Error::at(
+                    ErrorKind::Math,
+                    base.span,
+                    "division by zero: a zero base with a negative exponent",
+                ));
+            }
+            let (z, q) = a.roots();
+            let times = |r: &[C64]| r.iter().copied().cycle().take(r.len() * k).collect::<Vec<_>>();
+            let (zk, pk) = (Some(times(&z)), Some(times(&q)));
             if n >= 0 {
-                (an.pow(n as u32), ad.pow(n as u32))
+                Part { num: a.num.pow(n as u32), den: a.den.pow(n as u32), zeros: zk, poles: pk }
             } else {
-                if an.is_zero() {
-                    return Err(Error::at(
-                        ErrorKind::Math,
-                        a.span,
-                        "division by zero: a zero base with a negative exponent",
-                    ));
-                }
-                (ad.pow((-n) as u32), an.pow((-n) as u32))
+                Part { num: a.den.pow((-n) as u32), den: a.num.pow((-n) as u32), zeros: pk, poles: zk }
             }
         }
     })
@@ -218,7 +288,7 @@ fn degree_bound(e: &Expr, num: usize, den: usize) -> Result<()> {
 
 /// The exponent must be a constant integer of modest size.
 pub(crate) fn integer_exponent(p: &Expr) -> Result<i32> {
-    let (n, d) = eval(p).map_err(|_| {
+    let Part { num: n, den: d, .. } = eval(p).map_err(|_| {
         Error::at(
             ErrorKind::Unsupported,
             p.span,
@@ -254,6 +324,12 @@ impl Tf {
     /// Normalises `num/den`: cancels common roots (kept in [`Tf::cancelled`]) and
     /// makes the denominator monic.
     pub fn new(num: Poly, den: Poly) -> Result<Tf> {
+        Tf::with_roots(num, den, None, None)
+    }
+
+    /// [`Tf::new`] with the zeros and poles where they are known from factors
+    /// (they must be the roots of `num` and `den`, with multiplicity).
+    fn with_roots(num: Poly, den: Poly, known_zeros: Option<Vec<C64>>, known_poles: Option<Vec<C64>>) -> Result<Tf> {
         if den.is_zero() {
             return Err(Error::new(ErrorKind::Math, "the denominator is zero"));
         }
@@ -268,9 +344,13 @@ impl Tf {
             den,
             cancelled: Vec::new(),
             near: Vec::new(),
+            known_zeros,
+            known_poles,
         };
         if tf.num.is_zero() {
             tf.den = Poly::constant(1.0);
+            tf.known_zeros = Some(Vec::new());
+            tf.known_poles = Some(Vec::new());
         } else {
             tf.cancel_common_roots();
         }
@@ -306,6 +386,8 @@ impl Tf {
             den: Poly::constant(1.0),
             cancelled: Vec::new(),
             near: Vec::new(),
+            known_zeros: Some(Vec::new()),
+            known_poles: Some(Vec::new()),
         }
     }
 
@@ -316,8 +398,8 @@ impl Tf {
     /// pole here, and a cancellation that would move the value at the test points
     /// (a pole or zero thrown away) is refused.
     fn cancel_common_roots(&mut self) {
-        let zeros = self.num.roots();
-        let mut poles = self.den.roots();
+        let zeros = self.zeros();
+        let mut poles = self.poles();
         let all_roots: Vec<C64> = zeros.iter().chain(&poles).copied().collect();
         let mut common = Vec::new();
         for z in zeros {
@@ -398,6 +480,10 @@ impl Tf {
             self.num = n;
             self.den = d;
             self.cancelled.push(r);
+            for c in if r.im != 0.0 { vec![r, r.conj()] } else { vec![r] } {
+                remove_nearest(&mut self.known_zeros, c);
+                remove_nearest(&mut self.known_poles, c);
+            }
             if r.im != 0.0 {
                 self.cancelled.push(r.conj());
             }
@@ -438,14 +524,22 @@ impl Tf {
     pub fn is_zero(&self) -> bool {
         self.num.is_zero()
     }
+    /// The poles with multiplicity, sorted as [`Poly::roots`] sorts them;
+    /// from the text's factors where it has them.
     pub fn poles(&self) -> Vec<C64> {
-        self.den.roots()
+        match &self.known_poles {
+            Some(p) => sorted(p),
+            None => self.den.roots(),
+        }
     }
     pub fn zeros(&self) -> Vec<C64> {
         if self.num.is_zero() {
             return Vec::new();
         }
-        self.num.roots()
+        match &self.known_zeros {
+            Some(z) => sorted(z),
+            None => self.num.roots(),
+        }
     }
     /// The zpk gain: leading numerator over leading denominator coefficient.
     pub fn gain(&self) -> f64 {
@@ -499,7 +593,13 @@ impl Tf {
         self.add(&o.scale(-1.0))
     }
     pub fn mul(&self, o: &Tf) -> Result<Tf> {
-        Tf::new(self.num.mul(&o.num), self.den.mul(&o.den))
+        let both = |a: &Option<Vec<C64>>, b: &Option<Vec<C64>>| Some(joined(a.as_ref()?, b.as_ref()?));
+        Tf::with_roots(
+            self.num.mul(&o.num),
+            self.den.mul(&o.den),
+            both(&self.known_zeros, &o.known_zeros),
+            both(&self.known_poles, &o.known_poles),
+        )
     }
     pub fn div(&self, o: &Tf) -> Result<Tf> {
         if o.is_zero() {
@@ -516,6 +616,8 @@ impl Tf {
             den: self.den.clone(),
             cancelled: self.cancelled.clone(),
             near: self.near.clone(),
+            known_zeros: if k == 0.0 { Some(Vec::new()) } else { self.known_zeros.clone() },
+            known_poles: self.known_poles.clone(),
         }
     }
 

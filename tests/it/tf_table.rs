@@ -611,7 +611,24 @@ fn rows() -> Vec<Row> {
 /// Rows that once failed, each with what it used to give: stable deflation of
 /// large common roots, a monic denominator, near-cancellations across the axis.
 fn fixed_rows() -> Vec<Row> {
-    vec![
+    // Chains of distinct real poles typed factor by factor: the roots come from
+    // the factors, exact, where the expanded polynomial's rounding merged some
+    // into a false multiple root (issue 22, item 5).
+    let chain = |roots: Vec<f64>| {
+        let text: String = roots.iter().map(|r| format!("(s+{r})")).collect();
+        row(format!("1/({text})"), roots.iter().map(|&r| re(-r)).collect(), vec![], 1e-15)
+    };
+    let mut fixed = vec![
+        // Got a 4-fold pole at −13.708 for −12, −13, −14, −15.
+        chain((1..=20).map(f64::from).collect()),
+        // Got a 3-fold pole at −148.8 for −130, −140, −150.
+        chain((0..15).map(|i| 100.0 + 10.0 * f64::from(i)).collect()),
+        // Got −1.05 and −1.1 merged into one double pole.
+        chain([1.0, 1.05, 1.1, 1.15, 1.2, 1.25, 1.3, 1.35, 1.4, 1.45, 1.5, 1.55].to_vec()),
+        // Factors of a sum keep the sum's own roots; a power repeats its base's.
+        row("(s^2+2s+5)^3/((s+1)(s+2)^2)", reals(&[-1.0, -2.0, -2.0]), cat(&[pair(-1.0, 2.0), pair(-1.0, 2.0), pair(-1.0, 2.0)]), 1e-15),
+    ];
+    fixed.extend(vec![
         // A common factor is divided out from the highest power down (forward
         // deflation), unstable for a root larger than those that stay: rounding
         // grows by 100/0.1 per coefficient. Want 1/(s+0.1)^3; got the constant
@@ -658,7 +675,8 @@ fn fixed_rows() -> Vec<Row> {
             1e-10,
         )
         .near(1),
-    ]
+    ]);
+    fixed
 }
 
 fn rel(got: C, want: C) -> f64 {
