@@ -90,7 +90,7 @@ pub const QUANTITIES: [Quantity; 24] = [
     q("max_d_hat_normal", "max |d̂| with the plant normal (Figure 2)", NOMINAL.with_signals(bits::D_HAT), |o, _| {
         Some(max_abs(&o.traces.d_hat_normal))
     }),
-    q("peak_u2", "max |u2| (commanded) at the samples", FAULT, |o, _| Some(o.metrics.peak_u2.abs())),
+    q("peak_u2", "max |u2| (commanded), the samples and u2(t_f+)", FAULT, |o, _| Some(o.metrics.peak_u2.abs())),
     q("peak_u2_time", "when |u2| is largest", FAULT, |o, _| Some(o.metrics.peak_u2_time)),
     q("u2_after_fault", "u2 just after the fault, u2(t_f+)", FAULT, |o, _| o.metrics.u2_after_fault),
     q("compensator_hf_gain", "|q/G2| at high frequency", FAULT, |_, d| {
@@ -192,6 +192,11 @@ pub struct Goal {
 pub struct GoalStatus {
     pub met: bool,
     pub clauses: Vec<ClauseStatus>,
+    /// Why the design cannot meet any goal, whatever its numbers: an estimator
+    /// that is identically zero sees no fault, and the method's theorems hold
+    /// for stable blocks and a minimum-phase G2 only. Not met while any holds.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub invalid: Vec<String>,
 }
 
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
@@ -312,11 +317,33 @@ impl Goal {
                 }
             })
             .collect();
+        let invalid = invalid_design(d);
         GoalStatus {
-            met: clauses.iter().all(|c| c.met),
+            met: clauses.iter().all(|c| c.met) && invalid.is_empty(),
             clauses,
+            invalid,
         }
     }
+}
+
+/// What makes a design invalid for the paper's method (Theorems 3.1, 3.2 and
+/// eq. 35), so that a goal read off its run proves nothing: `Q = -1` zeroes
+/// the estimator, and an unstable block or a non-minimum-phase G2 (q/G2
+/// unstable) makes the loop's signals grow.
+fn invalid_design(d: &Design) -> Vec<String> {
+    let mut why = Vec::new();
+    if d.f2.is_zero() {
+        why.push("1 + Q is zero, so the estimator d̂ is identically zero and sees no fault".to_string());
+    }
+    for (name, g) in [("G1", &d.g1), ("G2", &d.g2), ("q", &d.q), ("Q", &d.q_est)] {
+        if !g.is_stable() || !g.hidden_unstable().is_empty() {
+            why.push(format!("{name} is unstable"));
+        }
+    }
+    if !d.g2.is_minimum_phase() {
+        why.push("G2 is not minimum phase, so q/G2 is unstable".into());
+    }
+    why
 }
 
 /// The comparisons of a goal with their byte offsets: split at `and` (a word)

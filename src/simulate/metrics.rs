@@ -15,12 +15,21 @@ pub struct Metrics {
     /// A·s·|q(jω)(1+Q(jω)) − 1|·|G1(jω)| for r1 = A sin(ωt+φ) with model = plant
     /// (with Q = 0 and s = 1 the paper's (q − 1)G1r1); `None` otherwise.
     pub predicted_error_amplitude: Option<f64>,
+    /// Why there is no prediction, when there is none: it applies only to a
+    /// sinusoidal steady state that exists and is reached by the horizon.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub prediction_note: Option<String>,
     /// Amplitude at ω of y − y_nominal, fitted over the last period of r1.
     pub measured_error_amplitude: Option<f64>,
     /// max |d̂ − lost output| after the fault.
     pub max_estimate_error: f64,
+    /// max |u2| (the command) over the samples and the right limit u2(t_f+),
+    /// which no sample shows; at `peak_u2_time` (t_f for the right limit).
     pub peak_u2: f64,
     pub peak_u2_time: f64,
+    /// max |u2| over the samples alone, beside [`Metrics::peak_u2`].
+    #[serde(default)]
+    pub peak_u2_sampled: f64,
     /// u2 just after the fault, u2(t_f+): the right limit, where q/G2's direct gain
     /// makes it jump; no sample shows it. `None` when the fault is at the horizon's end.
     pub u2_after_fault: Option<f64>,
@@ -103,45 +112,71 @@ pub(super) fn metrics(
             peak_t = tr.t[k];
         }
     }
-    let sc = &design.scenario;
-    let sinus = design.r1.sinusoid();
-    let predicted = match sinus {
-        // A sinusoidal steady state of the lost output: a loss that lasts, in the linear loop.
-        Some((a, w))
-            if !design.mismatch_g1()
-                && !design.mismatch_g2()
-                && sc.fault_mode.is_loss()
-                && linear =>
-        {
-            let q = design.q.freq_response(w);
-            let qq = design.q_est.freq_response(w);
-            let g1 = design.g1.freq_response(w);
-            Some(a * sc.severity * (q * (C64::new(1.0, 0.0) + qq) - 1.0).norm() * g1.norm())
+    let sampled_peak = peak;
+    // q/G2's direct gain makes u2 jump at the fault: its right limit is a value u2 takes.
+    if let (Some(u), Some(tf)) = (u2_after_fault, fault_time) {
+        if u.abs() > peak {
+            (peak, peak_t) = (u.abs(), tf);
         }
-        _ => None,
+    }
+    let sinus = design.r1.sinusoid();
+    let (predicted, prediction_note) = match prediction(design, fault_time, linear) {
+        Ok(p) => (Some(p), None),
+        Err(why) => (None, Some(why)),
     };
-    let measured = sinus.and_then(|(_, w)| {
+    // The amplitude of y − y_nominal over the period that ends `back` periods before the horizon.
+    let fit_period = |back: f64| {
+        let (_, w) = sinus?;
         let period = 2.0 * std::f64::consts::PI / w;
         let t_end = tr.t[n - 1];
-        let start = t_end - period;
+        let (start, end) = (t_end - (back + 1.0) * period, t_end - back * period);
         if fault_time.is_none_or(|tf| start <= tf) || start < 0.0 || tr.y_nominal.len() < n {
             return None;
         }
-        let ks: Vec<usize> = (0..n).filter(|&k| tr.t[k] >= start).collect();
+        let ks: Vec<usize> = (0..n).filter(|&k| tr.t[k] >= start && tr.t[k] <= end).collect();
         let err: Vec<f64> = ks.iter().map(|&k| tr.y[k] - tr.y_nominal[k]).collect();
         let ts: Vec<f64> = ks.iter().map(|&k| tr.t[k]).collect();
-        fit_amplitude(&ts, &err, w)
-    });
+        fit_sinusoid(&ts, &err, w)
+    };
+    let last = fit_period(0.0);
+    let measured = last.map(|f| f.0);
+    // The steady state is reached when the last period's error is a sinusoid
+    // about zero (r1 has no offset) and the period before agrees, to 1e-3: a
+    // slow mode still dying out (a pole at −0.005) shows as an offset or a drift.
+    let (predicted, prediction_note) = match (predicted, last, fit_period(1.0)) {
+        (Some(_), Some((a, c)), _) if c.abs() > 1e-3 * a => (
+            None,
+            Some(format!(
+                "y − y_nominal has not settled by the horizon: over the last period it is offset by {} beside an \
+                 amplitude of {} (a slow mode still dying out); extend t_end",
+                short(c),
+                short(a)
+            )),
+        ),
+        (Some(_), Some((last, _)), Some((before, _))) if (last - before).abs() > 1e-3 * last.max(before) => (
+            None,
+            Some(format!(
+                "y − y_nominal has not settled by the horizon: its amplitude over the last period ({}) differs \
+                 from the period before ({}) by {} %; extend t_end",
+                short(last),
+                short(before),
+                short(100.0 * (last - before).abs() / last.max(before))
+            )),
+        ),
+        other => (other.0, prediction_note),
+    };
     Metrics {
         max_error_compensated: max_c,
         rms_error_compensated: rms_c,
         max_error_uncompensated: max_u,
         rms_error_uncompensated: rms_u,
         predicted_error_amplitude: predicted,
+        prediction_note,
         measured_error_amplitude: measured,
         max_estimate_error: max_est,
         peak_u2: peak,
         peak_u2_time: peak_t,
+        peak_u2_sampled: sampled_peak,
         u2_after_fault,
         triggered_fault_time: None,
         saturated_time: None,
@@ -151,8 +186,59 @@ pub(super) fn metrics(
     }
 }
 
+use crate::factored::short;
+
+/// −1 or −1 ± 2j, five digits.
+fn root_text(p: C64) -> String {
+    if p.im == 0.0 {
+        short(p.re)
+    } else {
+        format!("{} ± {}j", short(p.re), short(p.im.abs()))
+    }
+}
+
+/// The steady amplitude of y − y_nominal for r1 = A sin(ωt+φ), model = plant:
+/// A·severity·|q(jω)(1+Q(jω)) − 1|·|G1(jω)| (the paper's (q − 1)G1r1 with Q = 0,
+/// severity 1). It applies to a lasting loss in the linear loop whose blocks
+/// are stable; [`metrics`] then checks that the run has reached it.
+fn prediction(design: &Design, fault_time: Option<f64>, linear: bool) -> Result<f64, String> {
+    let sc = &design.scenario;
+    let Some((a, w)) = design.r1.sinusoid() else {
+        return Err("r1 is not a single sinusoid".into());
+    };
+    if design.mismatch_g1() || design.mismatch_g2() {
+        return Err("the real plant differs from the model".into());
+    }
+    if !sc.fault_mode.is_loss() || !linear {
+        return Err("the fault is not a lasting loss in the linear loop".into());
+    }
+    if fault_time.is_none() {
+        return Err("no fault within the horizon".into());
+    }
+    let blocks = [("G1", &design.g1), ("G2", &design.g2), ("q", &design.q), ("Q", &design.q_est)];
+    for (name, g) in blocks {
+        for p in g.poles() {
+            if p.re >= 0.0 {
+                return Err(format!(
+                    "{name} has a pole at {} (not in the left half-plane): y − y_nominal has no steady state",
+                    root_text(p)
+                ));
+            }
+        }
+    }
+    let q = design.q.freq_response(w);
+    let qq = design.q_est.freq_response(w);
+    let g1 = design.g1.freq_response(w);
+    Ok(a * sc.severity * (q * (C64::new(1.0, 0.0) + qq) - 1.0).norm() * g1.norm())
+}
+
 /// Least-squares a sin ωt + b cos ωt + c through the samples; returns √(a²+b²).
 pub fn fit_amplitude(t: &[f64], v: &[f64], w: f64) -> Option<f64> {
+    fit_sinusoid(t, v, w).map(|f| f.0)
+}
+
+/// [`fit_amplitude`]'s amplitude √(a²+b²) and offset c.
+fn fit_sinusoid(t: &[f64], v: &[f64], w: f64) -> Option<(f64, f64)> {
     if t.len() < 4 {
         return None;
     }
@@ -176,5 +262,5 @@ pub fn fit_amplitude(t: &[f64], v: &[f64], w: f64) -> Option<f64> {
         (sn, cs) = (sn * rc + cs * rs, cs * rc - sn * rs);
     }
     let x = ata.lu().solve(&atb)?;
-    Some((x[0] * x[0] + x[1] * x[1]).sqrt())
+    Some(((x[0] * x[0] + x[1] * x[1]).sqrt(), x[2]))
 }

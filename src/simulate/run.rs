@@ -2,6 +2,7 @@
 //! compensated, nominal, fault uncompensated, broken throughout) share work.
 
 use super::metrics::{metrics, Metrics};
+use super::grid::last_sample_at_or_before;
 use super::{Mode, Stepper, System, Traces};
 use crate::design::{Design, Warning};
 use crate::error::{Error, ErrorKind, Result};
@@ -152,25 +153,6 @@ impl Outcome {
     }
 }
 
-/// Index of the last grid point k dt ≤ t; saturates for t far beyond any
-/// grid a run can have, so every caller's loop stays bounded.
-pub fn last_sample_at_or_before(t: f64, dt: f64) -> usize {
-    let q = (t / dt).floor();
-    // Below 2^52 consecutive integers are exact doubles, and a quarter of
-    // usize (32 bits on wasm) leaves room for the k + 1 below.
-    let cap = ((1u64 << 52) as f64).min((usize::MAX / 4) as f64);
-    if !(q < cap) {
-        return if q.is_nan() { 0 } else { usize::MAX };
-    }
-    let mut k = q.max(0.0) as usize;
-    while k > 0 && k as f64 * dt > t {
-        k -= 1;
-    }
-    while ((k + 1) as f64) * dt <= t {
-        k += 1;
-    }
-    k
-}
 
 /// Records a faulted run over samples k0..=k1, repaired at `repair` if that
 /// comes before the last sample: the sample at the repair time still shows the
@@ -694,6 +676,24 @@ pub fn simulate_planned(design: &Design, sys: &System, plan: &Plan) -> Result<Ou
                 crate::tf::fmt_num(stiffness.round()),
                 crate::tf::fmt_num(fastest),
                 crate::tf::fmt_num((1e-15 * stiffness).max(1e-15))
+            ),
+        });
+    }
+    // Samples farther apart than a quarter of the fastest time constant: each
+    // is exact, but a maximum read off them misses the peaks between them
+    // (max |y − y_nominal| of the paper's example: 0.677 at 1 ms, 0.0106 at 0.5 s).
+    if fastest * dt > 0.25 && stiffness <= 1e5 {
+        let suggest = 10f64.powf((0.25 / fastest).log10().floor());
+        warnings.push(Warning {
+            field: "dt".into(),
+            message: format!(
+                "the sample step ({} s) is longer than a quarter of the loop's fastest time constant ({} s, a pole of \
+                 magnitude {}): every sample is exact, but the maxima read off the samples miss the peaks between them; \
+                 try dt = {} s",
+                crate::tf::fmt_num(dt),
+                crate::factored::short(1.0 / fastest),
+                crate::factored::short(fastest),
+                crate::tf::fmt_num(suggest)
             ),
         });
     }

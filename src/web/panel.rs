@@ -198,19 +198,26 @@ pub(super) fn show_design(dom: &Dom, st: &mut State, out: &PanelData, notes: boo
             match (mm.predicted_error_amplitude, mm.measured_error_amplitude) {
                 (Some(p), Some(me)) => format!("predicted {} (A·severity·|q(1+Q) − 1|·|G1| at ω), measured {} over the last period", fmt(p), fmt(me)),
                 (Some(p), None) => format!("predicted {}; the horizon ends less than a period after the fault", fmt(p)),
-                _ => "no prediction: r1 is not a single sinusoid, the plant differs from the model, or the fault is not a lasting loss in the linear loop".into(),
+                (None, Some(me)) => format!("measured {} over the last period; no prediction: {}", fmt(me), mm.prediction_note.as_deref().unwrap_or("")),
+                (None, None) => format!("no prediction: {}", mm.prediction_note.as_deref().unwrap_or("")),
             },
         );
         row(
             "max |d̂ − lost output| after the fault",
             fmt(mm.max_estimate_error),
         );
+        // The command, before any limit: the plant receives the clamped value.
+        let limited = st.texts.get("u2_limit").is_some_and(|u| !u.trim().is_empty());
         row(
-            "peak |u2| over the samples",
-            format!("{} at t = {} s", fmt(mm.peak_u2), fmt(mm.peak_u2_time)),
+            if limited { "peak |u2| (commanded)" } else { "peak |u2|" },
+            if mm.peak_u2 > mm.peak_u2_sampled {
+                format!("{} at t_f+ ({} at the samples, at t = {} s)", fmt(mm.peak_u2), fmt(mm.peak_u2_sampled), fmt(mm.peak_u2_time))
+            } else {
+                format!("{} at t = {} s", fmt(mm.peak_u2), fmt(mm.peak_u2_time))
+            },
         );
         if let Some(u) = mm.u2_after_fault {
-            row("u2 just after the fault, u2(t_f+)", fmt(u));
+            row(if limited { "u2 just after the fault, u2(t_f+) (commanded)" } else { "u2 just after the fault, u2(t_f+)" }, fmt(u));
         }
         if !st
             .texts
@@ -390,9 +397,11 @@ pub(super) fn show_goal(dom: &Dom, line: &Element, g: &crate::goal::GoalStatus) 
         })
         .collect();
     let head = if g.met {
-        "Goal met"
+        "Goal met".to_string()
+    } else if !g.invalid.is_empty() {
+        format!("Goal not met: the design is not valid for the method ({})", g.invalid.join("; "))
     } else {
-        "Goal not met yet"
+        "Goal not met yet".to_string()
     };
     line.set_text_content(Some(&format!("{head}: {}", parts.join("; "))));
     line.class_list()

@@ -250,8 +250,8 @@ check! {
         let (code, _, err) = ftc(&["export", "--format", "python", "--Q", "0.5/(s+2)"]);
         assert_eq!(code, 0, "{err}");
         assert!(err.lines().any(|l| l.starts_with("warning: Q: Q ≠ 0")), "{err}");
-        // The paper's example has nothing to say.
-        let (_, _, err) = ftc(&["simulate", "--dt", "0.1"]);
+        // The paper's example at its own step has nothing to say.
+        let (_, _, err) = ftc(&["simulate"]);
         assert!(err.is_empty(), "{err}");
         let _ = std::fs::remove_dir_all(&dir);
     }

@@ -85,3 +85,20 @@ check! {
         assert!(!n.met && n.clauses[0].value.is_none());
     }
 }
+
+check! {
+    fn an_invalid_design_meets_no_goal() {
+        // Theorem 3.1's goal (d̂ reads zero while the plant is normal) holds trivially
+        // for an estimator that is identically zero, or one with an unstable Q.
+        let goal = "max_d_hat_normal < 1e-9";
+        assert!(run(&[], goal).met);
+        for (q, why) in [("-1", "identically zero"), ("1/(s-1)", "Q is unstable")] {
+            let g = run(&[("Q", q)], goal);
+            assert!(g.clauses.iter().all(|c| c.met), "Q = {q}: the clause itself holds");
+            assert!(!g.met, "Q = {q} met the goal");
+            assert!(g.invalid.iter().any(|w| w.contains(why)), "Q = {q}: {:?}", g.invalid);
+        }
+        let g = run(&[("g2", "(s-6)/((s+4)(s+5))")], goal);
+        assert!(!g.met && g.invalid.iter().any(|w| w.contains("minimum phase")), "{:?}", g.invalid);
+    }
+}

@@ -103,10 +103,13 @@ check! {
         assert!(m.max_estimate_error <= 1e-12);
         // u2 jumps just after the fault (q/G2 has a direct gain of 100):
         // u2(t_f+) = r2(t_f) + 100·d̂(t_f+) = sin(4π) + 100·G1u1(10).
-        assert!(m.peak_u2 > 50.0 && m.peak_u2_time > 10.0 && m.peak_u2_time < 10.01);
+        assert!(m.peak_u2_sampled > 50.0);
         let want = (0.4 * std::f64::consts::PI * 10.0).sin() + 100.0 * Paper::g1u1(10.0);
         let got = m.u2_after_fault.unwrap();
         assert!((got - want).abs() < 1e-9, "{got} vs {want}");
+        // No sample shows the right limit, the largest |u2| there is: the peak is it, at t_f.
+        assert!(m.peak_u2_sampled < got.abs());
+        assert_eq!((m.peak_u2, m.peak_u2_time), (got.abs(), 10.0));
         assert!((got + 74.9).abs() < 0.05, "{got}"); // shared/bench's README: about −74.9
     }
 }
@@ -348,5 +351,38 @@ check! {
                 assert!((tr.d_hat_broken[k] - broken).abs() < 1e-12, "len {len}, t {t}: d̂ broken");
             }
         }
+    }
+}
+
+check! {
+    fn a_prediction_that_does_not_apply_says_why() {
+        // Unstable G1: y and y_nominal grow, the difference has no steady state.
+        let m = run(&Scenario { g1: "1/(s-1)".into(), ..Scenario::default() }).metrics;
+        assert_eq!(m.predicted_error_amplitude, None);
+        let why = m.prediction_note.unwrap();
+        assert!(why.contains("G1 has a pole at 1 "), "{why}");
+        // A pole at −0.005 decays with τ = 200 s: not settled 10 s after the fault.
+        let m = run(&Scenario { g1: "1/(s+0.005)".into(), ..Scenario::default() }).metrics;
+        assert_eq!(m.predicted_error_amplitude, None);
+        let why = m.prediction_note.unwrap();
+        assert!(why.contains("not settled") && why.contains("extend t_end"), "{why}");
+        // The paper's example has settled: the prediction stands.
+        let m = run(&Scenario::default()).metrics;
+        assert!(m.predicted_error_amplitude.is_some() && m.prediction_note.is_none(), "{:?}", m.prediction_note);
+        // Not a sinusoid: the reason names r1.
+        let m = run(&Scenario { r1: "step(t)".into(), ..Scenario::default() }).metrics;
+        assert!(m.prediction_note.unwrap().contains("r1"));
+    }
+}
+
+check! {
+    fn a_sample_step_past_the_fastest_time_constant_is_said() {
+        // The loop's fastest pole is q's, at −100 (τ = 10 ms).
+        let long = run(&Scenario { dt: 0.5, ..Scenario::default() });
+        let w = long.warnings.iter().find(|w| w.message.contains("fastest time constant")).expect("a dt warning");
+        assert_eq!(w.field, "dt");
+        assert!(w.message.contains("0.01 s") && w.message.contains("try dt = 0.001 s"), "{}", w.message);
+        let fine = run(&Scenario::default());
+        assert!(fine.warnings.iter().all(|w| !w.message.contains("fastest time constant")));
     }
 }
