@@ -1,7 +1,7 @@
 //! The JSON facts about one transfer function that `ftc analyze` prints and
 //! the page's design panel shows.
 
-use crate::design::roots_json;
+use crate::poly::roots_json;
 use crate::tf::Tf;
 use serde::Serialize;
 

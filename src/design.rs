@@ -104,9 +104,7 @@ pub struct Design {
     pub condition: Option<crate::condition::Condition>,
 }
 
-pub fn roots_json(r: &[C64]) -> Vec<[f64; 2]> {
-    r.iter().map(|z| [z.re, z.im]).collect()
-}
+pub use crate::poly::roots_json;
 
 fn facts(name: &str, field: &str, g: &Tf) -> BlockFacts {
     BlockFacts {

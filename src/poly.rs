@@ -4,9 +4,9 @@
 //! simpler that way; everything public speaks python-control's order, highest
 //! power first ([`Poly::from_desc`], [`Poly::desc`]).
 
-use nalgebra::{Complex, DMatrix};
 
-pub type C64 = Complex<f64>;
+
+pub use crate::roots::C64;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Poly {
@@ -210,59 +210,12 @@ impl Poly {
     }
 }
 
+/// Roots as `[re, im]` pairs, as JSON and the page carry them.
+pub fn roots_json(r: &[C64]) -> Vec<[f64; 2]> {
+    r.iter().map(|z| [z.re, z.im]).collect()
+}
+
 pub fn sort_roots(r: &mut [C64]) {
     crate::sort::sort_by(r, |a, b| a.re.total_cmp(&b.re).then(b.im.total_cmp(&a.im)));
 }
 
-/// Balancing by powers of two (Parlett and Reinsch) so the eigenvalues of a
-/// badly scaled companion matrix are computed as accurately as its data allow.
-/// Returns the diagonal d of the similarity: the result is D⁻¹ M D, exactly,
-/// since every factor is a power of two.
-pub fn balance(m: &mut DMatrix<f64>) -> Vec<f64> {
-    let n = m.nrows();
-    let mut d = vec![1.0; n];
-    let radix = 2.0f64;
-    for _ in 0..100 {
-        let mut converged = true;
-        for i in 0..n {
-            let mut c = 0.0;
-            let mut r = 0.0;
-            for j in 0..n {
-                if j != i {
-                    c += m[(j, i)].abs();
-                    r += m[(i, j)].abs();
-                }
-            }
-            if c == 0.0 || r == 0.0 {
-                continue;
-            }
-            let s = c + r;
-            let mut f = 1.0;
-            let g0 = r / radix;
-            let mut cc = c;
-            while cc < g0 {
-                f *= radix;
-                cc *= radix * radix;
-            }
-            let g1 = r * radix;
-            while cc > g1 {
-                f /= radix;
-                cc /= radix * radix;
-            }
-            if (cc + r) / f < 0.95 * s {
-                converged = false;
-                d[i] *= f;
-                for j in 0..n {
-                    m[(i, j)] /= f;
-                }
-                for j in 0..n {
-                    m[(j, i)] *= f;
-                }
-            }
-        }
-        if converged {
-            break;
-        }
-    }
-    d
-}

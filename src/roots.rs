@@ -16,7 +16,8 @@
 //! with that m-fold root (its first m Taylor coefficients there vanish to
 //! rounding); otherwise its members stay separate.
 
-use crate::poly::C64;
+/// A complex number in double precision, the type of every root.
+pub type C64 = nalgebra::Complex<f64>;
 
 /// Sweeps of the iteration at most: a simple root needs a handful, an 8-fold
 /// one (linear convergence) about 300.
@@ -475,7 +476,7 @@ pub fn eigenvalues(m: nalgebra::DMatrix<f64>) -> Option<Vec<C64>> {
         return Some(Vec::new());
     }
     let mut a = m;
-    crate::poly::balance(&mut a);
+    balance(&mut a);
     for attempt in 0..3 {
         if let Some(schur) = nalgebra::Schur::try_new(a.clone(), f64::EPSILON, 100 * n.max(10)) {
             let e: Vec<C64> = schur.complex_eigenvalues().iter().copied().collect();
@@ -491,4 +492,57 @@ pub fn eigenvalues(m: nalgebra::DMatrix<f64>) -> Option<Vec<C64>> {
         a = &h * a * &h;
     }
     None
+}
+
+/// Balancing by powers of two (Parlett and Reinsch) so the eigenvalues of a
+/// badly scaled companion matrix are computed as accurately as its data allow.
+/// Returns the diagonal d of the similarity: the result is D⁻¹ M D, exactly,
+/// since every factor is a power of two.
+pub fn balance(m: &mut nalgebra::DMatrix<f64>) -> Vec<f64> {
+    let n = m.nrows();
+    let mut d = vec![1.0; n];
+    let radix = 2.0f64;
+    for _ in 0..100 {
+        let mut converged = true;
+        for i in 0..n {
+            let mut c = 0.0;
+            let mut r = 0.0;
+            for j in 0..n {
+                if j != i {
+                    c += m[(j, i)].abs();
+                    r += m[(i, j)].abs();
+                }
+            }
+            if c == 0.0 || r == 0.0 {
+                continue;
+            }
+            let s = c + r;
+            let mut f = 1.0;
+            let g0 = r / radix;
+            let mut cc = c;
+            while cc < g0 {
+                f *= radix;
+                cc *= radix * radix;
+            }
+            let g1 = r * radix;
+            while cc > g1 {
+                f /= radix;
+                cc /= radix * radix;
+            }
+            if (cc + r) / f < 0.95 * s {
+                converged = false;
+                d[i] *= f;
+                for j in 0..n {
+                    m[(i, j)] /= f;
+                }
+                for j in 0..n {
+                    m[(j, i)] *= f;
+                }
+            }
+        }
+        if converged {
+            break;
+        }
+    }
+    d
 }

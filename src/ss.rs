@@ -31,7 +31,7 @@ impl Ss {
     /// of very different sizes, which the matrix exponential then loses digits to.
     pub fn balanced(&self) -> Ss {
         let mut a = self.a.clone();
-        let d = crate::poly::balance(&mut a);
+        let d = crate::roots::balance(&mut a);
         let b = DVector::from_iterator(d.len(), self.b.iter().zip(&d).map(|(b, di)| b / di));
         let c = DVector::from_iterator(d.len(), self.c.iter().zip(&d).map(|(c, di)| c * di));
         Ss { a, b, c, d: self.d }

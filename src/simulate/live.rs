@@ -5,7 +5,7 @@
 //! the scenario as text and read back, so the batch run of that scenario takes
 //! the same events at the same times (tests/it/live.rs compares the two).
 
-use super::run::last_sample_at_or_before;
+use super::grid::last_sample_at_or_before;
 use super::{Mode, Stepper, System, Traces};
 use crate::design::Design;
 use crate::error::{Error, ErrorKind, Result};

@@ -14,6 +14,7 @@
 //! stepping loops; `run.rs` is the one place where the four runs share work;
 //! `traces.rs` and `metrics.rs` are what comes out.
 
+mod grid;
 mod hybrid;
 mod kernel;
 mod live;
@@ -25,7 +26,8 @@ mod traces;
 
 pub use live::{Live, MAX_LIVE_SAMPLES};
 pub use metrics::{fit_amplitude, Metrics};
-pub use run::{last_sample_at_or_before, simulate, simulate_planned, simulate_with, LoopPoles, Outcome, Plan, signal_bits};
+pub use grid::last_sample_at_or_before;
+pub use run::{simulate, simulate_planned, simulate_with, LoopPoles, Outcome, Plan, signal_bits};
 pub use stepper::Stepper;
 pub use traces::{Traces, ALL_COLUMNS, CSV_COLUMNS};
 

@@ -2,7 +2,7 @@
 //! reference steps at their own times, the mode switched at any instant.
 
 use super::kernel::{step_many, Kernel, MAX_SIGS};
-use super::run::last_sample_at_or_before;
+use super::grid::last_sample_at_or_before;
 use super::{Mode, System};
 use crate::ss::Sig;
 use nalgebra::{DMatrix, DVector};

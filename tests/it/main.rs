@@ -19,6 +19,7 @@
 //! - `sort`: the crate's small stable sort against the standard library's.
 //! - `sweep`: named parameters, sweep points against single runs, the Monte Carlo closed form.
 //! - `cli`: the `ftc` binary (native only: it starts processes).
+//! - `architecture`: the module graph read off the sources has no circles (native only).
 
 macro_rules! check {
     ($(#[$m:meta])* fn $name:ident() $body:block) => {
@@ -29,6 +30,8 @@ macro_rules! check {
     };
 }
 
+#[cfg(not(target_arch = "wasm32"))]
+mod architecture;
 mod bad_input;
 mod beyond;
 mod caret;

@@ -1,0 +1,117 @@
+//! The module graph read off the sources (native only: it reads files).
+//! ARCHITECTURE.md states these as absences; this checks the ones a plain
+//! reading of the paths can: the numeric core has no import circles, among
+//! the crate's modules nor among `simulate`'s.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
+
+/// The modules a file names: each `prefix::name` followed by `::`, `;`, `,`, `}` or `(`.
+fn named(text: &str, prefix: &str) -> BTreeSet<String> {
+    let mut out = BTreeSet::new();
+    for (i, _) in text.match_indices(prefix) {
+        let rest = &text[i + prefix.len()..];
+        let name: String = rest.chars().take_while(|c| c.is_ascii_alphanumeric() || *c == '_').collect();
+        if name.is_empty() {
+            // `use crate::{a, b::c}`: each item of the group.
+            if let Some(group) = rest.strip_prefix('{') {
+                let group = &group[..group.find('}').unwrap_or(group.len())];
+                for item in group.split(',') {
+                    let n: String = item.trim().chars().take_while(|c| c.is_ascii_alphanumeric() || *c == '_').collect();
+                    if !n.is_empty() {
+                        out.insert(n);
+                    }
+                }
+            }
+            continue;
+        }
+        out.insert(name);
+    }
+    out
+}
+
+/// The first circle of the graph, if any, as the path that closes it.
+fn circle(graph: &BTreeMap<String, BTreeSet<String>>) -> Option<Vec<String>> {
+    fn visit(
+        n: &str,
+        graph: &BTreeMap<String, BTreeSet<String>>,
+        state: &mut BTreeMap<String, u8>,
+        path: &mut Vec<String>,
+    ) -> Option<Vec<String>> {
+        state.insert(n.to_string(), 1);
+        path.push(n.to_string());
+        for m in graph.get(n).into_iter().flatten() {
+            match state.get(m.as_str()).copied().unwrap_or(0) {
+                1 => {
+                    let from = path.iter().position(|p| p == m).unwrap();
+                    let mut c = path[from..].to_vec();
+                    c.push(m.clone());
+                    return Some(c);
+                }
+                0 => {
+                    if let Some(c) = visit(m, graph, state, path) {
+                        return Some(c);
+                    }
+                }
+                _ => {}
+            }
+        }
+        path.pop();
+        state.insert(n.to_string(), 2);
+        None
+    }
+    let mut state = BTreeMap::new();
+    for n in graph.keys() {
+        if state.get(n.as_str()).copied().unwrap_or(0) == 0 {
+            if let Some(c) = visit(n, graph, &mut state, &mut Vec::new()) {
+                return Some(c);
+            }
+        }
+    }
+    None
+}
+
+/// Each module of `dir` (a file, or a folder with its files) and the
+/// modules of `dir` it names through `prefix`.
+fn graph(dir: &Path, prefix: &str, skip: &[&str]) -> BTreeMap<String, BTreeSet<String>> {
+    let mut texts: BTreeMap<String, String> = BTreeMap::new();
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_stem().unwrap().to_string_lossy().to_string();
+        if skip.contains(&name.as_str()) {
+            continue;
+        }
+        let text = if path.is_dir() {
+            std::fs::read_dir(&path)
+                .unwrap()
+                .map(|f| std::fs::read_to_string(f.unwrap().path()).unwrap_or_default())
+                .collect::<Vec<_>>()
+                .join("\n")
+        } else if path.extension().is_some_and(|e| e == "rs") {
+            std::fs::read_to_string(&path).unwrap()
+        } else {
+            continue;
+        };
+        texts.insert(name, text);
+    }
+    let names: BTreeSet<String> = texts.keys().cloned().collect();
+    texts
+        .iter()
+        .map(|(n, t)| {
+            let deps = named(t, prefix).into_iter().filter(|d| d != n && names.contains(d)).collect();
+            (n.clone(), deps)
+        })
+        .collect()
+}
+
+#[test]
+fn the_numeric_core_has_no_import_circles() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    // The front ends (page, command line, Python) sit on top of the core: out of the graph.
+    let core = graph(&src, "crate::", &["lib", "web", "cli", "cli_sweep", "python", "bench", "bin", "main", "mod"]);
+    assert!(core.len() > 20, "{:?}", core.keys());
+    assert_eq!(circle(&core), None, "a circle among the crate's modules");
+    let simulate = graph(&src.join("simulate"), "super::", &["mod"]);
+    assert!(simulate.len() > 5);
+    assert_eq!(circle(&simulate), None, "a circle among simulate's modules");
+}
