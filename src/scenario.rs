@@ -324,6 +324,26 @@ impl Default for Scenario {
 pub use crate::field::{find_field, Field, Section, FIELDS, FIELD_COUNT, FIELD_TABLE};
 
 impl Scenario {
+    /// The scenario from field texts by key (the page's), or every field's error.
+    pub fn from_texts(
+        texts: &std::collections::HashMap<String, String>,
+    ) -> std::result::Result<Scenario, Vec<crate::error::Error>> {
+        let mut sc = Scenario::default();
+        let mut errs = Vec::new();
+        for f in FIELDS {
+            if let Some(v) = texts.get(f) {
+                if let Err(e) = sc.set(f, v) {
+                    errs.push(e);
+                }
+            }
+        }
+        if errs.is_empty() {
+            Ok(sc)
+        } else {
+            Err(errs)
+        }
+    }
+
     pub fn from_json(text: &str) -> Result<Scenario> {
         serde_json::from_str(text).map_err(|e| {
             Error::new(ErrorKind::Format, format!("the scenario is not valid: {e}"))

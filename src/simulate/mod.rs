@@ -27,7 +27,7 @@ mod traces;
 pub use live::{Live, MAX_LIVE_SAMPLES};
 pub use metrics::{fit_amplitude, Metrics};
 pub use grid::last_sample_at_or_before;
-pub use run::{simulate, simulate_planned, simulate_with, LoopPoles, Outcome, Plan, signal_bits};
+pub use run::{warns_of_sampled_maxima, simulate, simulate_planned, simulate_with, LoopPoles, Outcome, Plan, signal_bits};
 pub use stepper::Stepper;
 pub use traces::{Traces, ALL_COLUMNS, CSV_COLUMNS};
 

@@ -9,6 +9,15 @@ use crate::error::{Error, ErrorKind, Result};
 use crate::poly::C64;
 use serde::Serialize;
 
+/// How the warning that maxima read off the samples miss the peaks between
+/// them begins: a coarse preview (which shows no metrics) may carry it.
+const SAMPLED_MAXIMA: &str = "the sample step";
+
+/// Whether `w` is only that warning about maxima read off the samples.
+pub fn warns_of_sampled_maxima(w: &Warning) -> bool {
+    w.field == "dt" && w.message.starts_with(SAMPLED_MAXIMA) && w.message.contains("fastest time constant")
+}
+
 #[derive(Clone, Debug, Serialize, serde::Deserialize)]
 pub struct LoopPoles {
     pub healthy: Vec<[f64; 2]>,
@@ -687,7 +696,7 @@ pub fn simulate_planned(design: &Design, sys: &System, plan: &Plan) -> Result<Ou
         warnings.push(Warning {
             field: "dt".into(),
             message: format!(
-                "the sample step ({} s) is longer than a quarter of the loop's fastest time constant ({} s, a pole of \
+                "{SAMPLED_MAXIMA} ({} s) is longer than a quarter of the loop's fastest time constant ({} s, a pole of \
                  magnitude {}): every sample is exact, but the maxima read off the samples miss the peaks between them; \
                  try dt = {} s",
                 crate::tf::fmt_num(dt),

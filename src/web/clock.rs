@@ -6,6 +6,7 @@
 //! with the actions' times, which the page then runs as a batch and links.
 
 use super::*;
+use super::protocol::{Action, LiveKind, LiveOp};
 
 /// The live bar's controls.
 pub(super) struct LiveBar {
@@ -30,7 +31,7 @@ pub(super) struct LiveClock {
     in_flight: bool,
     started: bool,
     stopping: bool,
-    actions: Vec<(&'static str, f64)>,
+    actions: Vec<(Action, f64)>,
     broken: bool,
     repaired: bool,
     /// Which loop of animation frames is current: an older one stops.
@@ -152,40 +153,13 @@ fn show_controls(b: &LiveBar, c: Option<&LiveClock>) {
         }));
 }
 
-fn live_message(id: usize, op: &str) -> js_sys::Object {
-    let o = js_sys::Object::new();
-    put(&o, "kind", &"live".into());
-    put(&o, "op", &op.into());
-    put(&o, "handle", &(id as u32).into());
-    o
-}
-
-/// The actions clicked since the last frame, for the worker.
-fn take_actions(c: &mut LiveClock) -> js_sys::Array {
-    let actions = js_sys::Array::new();
-    for (what, at) in c.actions.drain(..) {
-        actions.push(&js_sys::Array::of2(&what.into(), &at.into()));
-    }
-    actions
+fn post_live(id: usize, op: LiveOp) -> Option<u32> {
+    engine::post(&Request::Live { handle: id as u32, op })
 }
 
 fn post_start(id: usize, st: &State) {
-    let o = live_message(id, "start");
-    put(
-        &o,
-        "texts",
-        &serde_json::to_string(&st.texts).unwrap_or_default().into(),
-    );
-    put(
-        &o,
-        "window",
-        &st.live.as_ref().map_or(10.0, |c| c.window).into(),
-    );
-    engine::post(&o);
-}
-
-fn put(o: &js_sys::Object, k: &str, v: &JsValue) {
-    let _ = js_sys::Reflect::set(o, &k.into(), v);
+    let window = st.live.as_ref().map_or(10.0, |c| c.window);
+    post_live(id, LiveOp::Start { texts: st.texts.clone(), window });
 }
 
 fn toggle_live(id: usize) {
@@ -196,9 +170,7 @@ fn toggle_live(id: usize) {
                 // Stop: the worker answers with the scenario's texts.
                 c.stopping = true;
                 c.running = false;
-                let o = live_message(id, "stop");
-                put(&o, "actions", &take_actions(c));
-                engine::post(&o);
+                post_live(id, LiveOp::Stop { actions: std::mem::take(&mut c.actions) });
             }
             None => {
                 let window = bar
@@ -277,7 +249,7 @@ fn act(id: usize, what: &'static str) {
                 "repair" if c.broken && !c.repaired => c.repaired = true,
                 _ => return,
             }
-            c.actions.push((what, c.t));
+            c.actions.push((if what == "break" { Action::Break } else { Action::Repair }, c.t));
             if let Some(b) = &dom.live {
                 show_controls(b, Some(c));
             }
@@ -288,7 +260,7 @@ fn act(id: usize, what: &'static str) {
 /// An edit while live ends the live run without keeping it.
 pub(super) fn cancel(dom: &Dom, st: &mut State) {
     if st.live.take().is_some() {
-        engine::post(&live_message(dom.id, "cancel"));
+        post_live(dom.id, LiveOp::Cancel);
         GENERATION.with(|g| g.set(g.get() + 1));
         dom.root.class_list().remove_1("ftc-live").ok();
         if let Some(b) = &dom.live {
@@ -336,13 +308,9 @@ fn tick(id: usize, generation: u32, ts: f64) {
                 .ok();
             return;
         }
-        let o = live_message(id, "frame");
-        put(&o, "t", &c.t.into());
         c.sent_t = c.t;
-        put(&o, "actions", &take_actions(c));
-        put(&o, "plots", &plots);
-        put(&o, "dpr", &dpr.into());
-        c.in_flight = frame::post_with_canvases(dom, &o).is_some();
+        let op = LiveOp::Frame { t: c.t, actions: std::mem::take(&mut c.actions), plots, dpr };
+        c.in_flight = frame::post_with_canvases(dom, &Request::Live { handle: id as u32, op }).is_some();
     });
     if again {
         request_frame(id, generation);
@@ -350,14 +318,16 @@ fn tick(id: usize, generation: u32, ts: f64) {
 }
 
 /// The worker's answer to a live message.
-pub(super) fn on_live_reply(id: usize, data: &JsValue) {
+pub(super) fn on_live_reply(id: usize, reply: Reply, bitmaps: Vec<(u32, web_sys::ImageBitmap)>) {
+    let Reply::Live { op, error, fatal, full, drawn, now, fault_time, repair_time, work_ms, texts, .. } = reply else {
+        return;
+    };
+    let mut bitmaps = Some(bitmaps);
     with_instance(id, |dom, st, id| {
-        frame::placed(dom, &get(data, "drawn"));
-        let op = get(data, "op").as_string().unwrap_or_default();
-        let error = get(data, "error").as_string();
+        frame::placed(dom, &drawn);
         let Some(c) = &mut st.live else { return };
-        match op.as_str() {
-            "start" => match error {
+        match op {
+            LiveKind::Start => match error {
                 Some(e) => {
                     dom.status
                         .set_text_content(Some(&format!("Live mode: {e}")));
@@ -366,30 +336,28 @@ pub(super) fn on_live_reply(id: usize, data: &JsValue) {
                 }
                 None => c.started = true,
             },
-            "frame"
-                if get(data, "fatal").is_string() || error.as_deref() == Some("no live run") =>
-            {
-                let why = get(data, "fatal").as_string().or(error).unwrap_or_default();
+            LiveKind::Frame if fatal.is_some() || error.as_deref() == Some("no live run") => {
+                let why = fatal.or(error).unwrap_or_default();
                 dom.status
                     .set_text_content(Some(&format!("Live mode stopped: {why}")));
                 cancel(dom, st);
                 return;
             }
-            "frame" => {
+            LiveKind::Frame => {
                 c.in_flight = false;
                 c.answered += 1;
-                if get(data, "full").is_truthy() {
+                if full {
                     c.running = false;
                 }
-                frame::show_bitmaps(dom, &get(data, "bitmaps"));
-                let now = get(data, "now").as_f64().unwrap_or(0.0);
+                frame::show_bitmaps(dom, bitmaps.take().unwrap_or_default());
+                let now = now.unwrap_or(0.0);
                 c.worker_now = now;
                 let mut line = format!("t = {now:.2} s");
                 let mut said = String::new();
-                if let Some(f) = get(data, "fault_time").as_f64() {
+                if let Some(f) = fault_time {
                     said = format!("Plant 1 broken at {} s", crate::tf::fmt_num(f));
                 }
-                if let Some(r) = get(data, "repair_time").as_f64() {
+                if let Some(r) = repair_time {
                     said.push_str(&format!(", repaired at {} s", crate::tf::fmt_num(r)));
                 }
                 if !said.is_empty() {
@@ -406,7 +374,7 @@ pub(super) fn on_live_reply(id: usize, data: &JsValue) {
                 if let Some(b) = &dom.live {
                     b.readout.set_text_content(Some(&line));
                 }
-                let work = get(data, "work_ms").as_f64().unwrap_or(0.0);
+                let work = work_ms;
                 for (k, v) in [
                     ("data-live-t", format!("{now}")),
                     ("data-live-frames", c.answered.to_string()),
@@ -415,11 +383,8 @@ pub(super) fn on_live_reply(id: usize, data: &JsValue) {
                     dom.host.set_attribute(k, &v).ok();
                 }
             }
-            "stop" if c.stopping => {
-                let texts: HashMap<String, String> = get(data, "texts")
-                    .as_string()
-                    .and_then(|t| serde_json::from_str(&t).ok())
-                    .unwrap_or_default();
+            LiveKind::Stop if c.stopping => {
+                let texts = texts.clone().unwrap_or_default();
                 cancel(dom, st);
                 if let Some(e) = error {
                     dom.status
@@ -445,4 +410,6 @@ pub(super) fn on_live_reply(id: usize, data: &JsValue) {
             _ => {}
         }
     });
+    // Pictures of a frame that was not shown (the run ended meanwhile) are freed.
+    frame::close_bitmaps(bitmaps.take().unwrap_or_default());
 }

@@ -5,6 +5,7 @@
 //! Each handle has at most one request in flight; edits made meanwhile are
 //! coalesced into the next one (the latest texts win).
 
+use super::protocol::{self, Attached, Reply, Request};
 use std::cell::RefCell;
 use wasm_bindgen::prelude::*;
 use wasm_bindgen::JsCast;
@@ -60,8 +61,13 @@ fn start() -> Option<Engine> {
             return;
         }
         let data = e.data();
-        answered(&data);
-        super::on_reply(data)
+        let Some((reply, seq, att)) = protocol::decode::<Reply>(&data) else {
+            return;
+        };
+        if let Some(h) = reply.handle() {
+            answered(h, seq);
+        }
+        super::on_reply(reply, seq, att)
     });
     worker.set_onmessage(Some(on_message.as_ref().unchecked_ref()));
     on_message.forget();
@@ -95,22 +101,22 @@ pub(super) fn generation() -> u32 {
     running(|e| Some(e.generation)).unwrap_or(0)
 }
 
-/// Sends a message to the worker (starting it if needed); returns its sequence number.
-pub(super) fn post(msg: &js_sys::Object) -> Option<u32> {
-    post_with_transfer(msg, &js_sys::Array::new())
+/// Sends a request to the worker (starting it if needed); returns its sequence number.
+pub(super) fn post(req: &Request) -> Option<u32> {
+    post_with(req, Attached::default())
 }
 
-/// Sends a message, moving the objects in `transfer` (canvases) to the worker.
-pub(super) fn post_with_transfer(msg: &js_sys::Object, transfer: &js_sys::Array) -> Option<u32> {
+/// Sends a request, moving what `att` carries (canvases) to the worker.
+pub(super) fn post_with(req: &Request, att: Attached) -> Option<u32> {
     running(|engine| {
         let seq = SEQ.with(|s| {
             s.set(s.get() + 1);
             s.get()
         });
-        let _ = js_sys::Reflect::set(msg, &"seq".into(), &seq.into());
+        let (msg, transfer) = protocol::encode(req, seq, att);
         engine
             .worker
-            .post_message_with_transfer(msg, transfer)
+            .post_message_with_transfer(&msg, &transfer)
             .ok()?;
         Some(seq)
     })
@@ -152,21 +158,13 @@ fn arm(id: usize, seq: u32) {
 }
 
 /// A request was answered: the next one in the queue starts its budget now.
-fn answered(data: &JsValue) {
-    let get = |k: &str| {
-        js_sys::Reflect::get(data, &k.into())
-            .ok()
-            .and_then(|v| v.as_f64())
-    };
-    let (Some(h), Some(seq)) = (get("handle"), get("seq")) else {
-        return;
-    };
+fn answered(h: u32, seq: u32) {
     // Only the answer to the running request starts the next one's budget: any
     // other reply (a live frame) must not restart the running one's.
     let next = QUEUE.with(|q| {
         let mut q = q.borrow_mut();
-        let was_head = q.front() == Some(&(h as usize, seq as u32));
-        q.retain(|&(i, s)| !(i == h as usize && s == seq as u32));
+        let was_head = q.front() == Some(&(h as usize, seq));
+        q.retain(|&(i, s)| !(i == h as usize && s == seq));
         was_head.then(|| q.front().copied()).flatten()
     });
     if let Some((id, seq)) = next {
@@ -188,12 +186,10 @@ pub(super) fn restart() {
 
 /// Tells the worker a handle is gone, so it frees the handle's canvases and outcome.
 pub(super) fn release(id: usize) {
-    let o = js_sys::Object::new();
-    let _ = js_sys::Reflect::set(&o, &"kind".into(), &"release".into());
-    let _ = js_sys::Reflect::set(&o, &"handle".into(), &(id as u32).into());
+    let (msg, _) = protocol::encode(&Request::Release { handle: id as u32 }, 0, Attached::default());
     ENGINE.with(|e| {
         if let Some(engine) = e.borrow().as_ref() {
-            let _ = engine.worker.post_message(&o);
+            let _ = engine.worker.post_message(&msg);
         }
     });
 }

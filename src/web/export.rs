@@ -46,10 +46,7 @@ pub(super) fn export(id: usize, what: &str) {
     with_instance(id, |dom, st, id| match what {
         "csv" => {
             if st.simulated {
-                let msg = js_sys::Object::new();
-                let _ = js_sys::Reflect::set(&msg, &"kind".into(), &"csv".into());
-                let _ = js_sys::Reflect::set(&msg, &"handle".into(), &(id as u32).into());
-                st.csv_wanted = engine::post(&msg);
+                st.csv_wanted = engine::post(&Request::Csv { handle: id as u32 });
                 // Queued with the runs: a run asked for while the worker builds a
                 // long file starts its budget when the file is done, not before.
                 if let Some(seq) = st.csv_wanted {
@@ -59,25 +56,19 @@ pub(super) fn export(id: usize, what: &str) {
         }
         "python" | "matlab" => {
             // Built in the worker, from the inputs as they are now.
-            let msg = js_sys::Object::new();
-            let set = |k: &str, v: &JsValue| {
-                let _ = js_sys::Reflect::set(&msg, &k.into(), v);
-            };
-            set("kind", &"script".into());
-            set("handle", &(id as u32).into());
-            set("format", &what.into());
-            set(
-                "texts",
-                &serde_json::to_string(&st.texts).unwrap_or_default().into(),
-            );
+            let format = if what == "matlab" { ScriptFormat::Matlab } else { ScriptFormat::Python };
+            let msg = Request::Script { handle: id as u32, format, texts: st.texts.clone() };
             if engine::post(&msg).is_none() {
                 dom.status
                     .set_text_content(Some("The simulator could not start: no script."));
             }
         }
         "json" => {
-            if let Ok(sc) = scenario_from(&st.texts) {
-                download_text(&sc.to_json(), "application/json", "ftc-scenario.json");
+            if let Ok(sc) = Scenario::from_texts(&st.texts) {
+                // JSON.stringify writes it: the page carries no JSON writer of its own.
+                if let Some(json) = super::protocol::pretty_json(&sc) {
+                    download_text(&json, "application/json", "ftc-scenario.json");
+                }
             }
         }
         "link" => {

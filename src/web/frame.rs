@@ -93,28 +93,21 @@ pub(super) fn frame(id: usize) {
         }
         let dpr = device_pixel_ratio();
         let plots = plot_request(dom, st, dpr);
-        let texts = serde_json::to_string(&st.texts).unwrap_or_default();
         // The texts the watchdog gave up on are not sent again: an edit must change them.
-        if st.gave_up.as_deref() == Some(texts.as_str()) {
+        if st.gave_up.as_ref() == Some(&st.texts) {
             dom.host.set_attribute("data-busy", "0").ok();
             return;
         }
-        let msg = js_sys::Object::new();
-        let put = |k: &str, v: &JsValue| {
-            let _ = js_sys::Reflect::set(&msg, &k.into(), v);
-        };
-        put("kind", &"run".into());
-        put("handle", &(id as u32).into());
-        put("texts", &texts.as_str().into());
-        st.sent_texts = texts;
         st.sent_map = st.texts.clone();
-        put("plots", &plots);
-        put("dpr", &dpr.into());
-        put("resimulate", &st.resimulate.into());
-        put("preview", &(st.preview_next && st.resimulate).into());
-        if let Some(g) = &dom.opts.goal {
-            put("goal", &g.as_str().into());
-        }
+        let msg = Request::Run {
+            handle: id as u32,
+            texts: st.texts.clone(),
+            plots,
+            dpr,
+            resimulate: st.resimulate,
+            preview: st.preview_next && st.resimulate,
+            goal: dom.opts.goal.clone(),
+        };
         st.resimulate = false;
         st.preview_next = false;
         match post_with_canvases(dom, &msg) {
@@ -168,25 +161,23 @@ pub(super) const PAGE_DRAWS: u32 = u32::MAX;
 
 /// Sends a request of the handle's that may draw, with its canvases where the
 /// worker does not hold them yet ([`attach`]); returns its sequence number.
-pub(super) fn post_with_canvases(dom: &Dom, msg: &js_sys::Object) -> Option<u32> {
-    let transfer = attach(dom, msg);
-    engine::post_with_transfer(msg, &transfer)
+pub(super) fn post_with_canvases(dom: &Dom, msg: &Request) -> Option<u32> {
+    let targets = attach(dom);
+    engine::post_with(msg, Attached { targets, ..Attached::default() })
 }
 
 /// Transfers the handle's canvases to the current worker where they are not
-/// its own yet: puts them in `msg` as `targets: [[index, OffscreenCanvas]]`
-/// and returns the list to transfer. A canvas already transferred to an
+/// its own yet: the request's targets, by plot index. A canvas already transferred to an
 /// earlier (terminated) worker keeps showing its last picture, stale; a new
 /// canvas, hidden until the worker first draws it ([`placed`]), is transferred
 /// instead. Where the browser has no `transferControlToOffscreen`, the canvas
 /// keeps drawing the worker's bitmaps ([`blit`]).
-fn attach(dom: &Dom, msg: &js_sys::Object) -> js_sys::Array {
-    let transfer = js_sys::Array::new();
+fn attach(dom: &Dom) -> Vec<(u32, web_sys::OffscreenCanvas)> {
+    let mut targets = Vec::new();
     let generation = engine::generation();
     if generation == 0 {
-        return transfer;
+        return targets;
     }
-    let targets = js_sys::Array::new();
     for (i, (_, plot)) in dom.canvases.iter().enumerate() {
         let owner = plot.worker.get();
         if owner == generation || owner == PAGE_DRAWS {
@@ -207,8 +198,7 @@ fn attach(dom: &Dom, msg: &js_sys::Object) -> js_sys::Array {
         };
         match canvas.transfer_control_to_offscreen() {
             Ok(off) => {
-                targets.push(&js_sys::Array::of2(&(i as u32).into(), &off));
-                transfer.push(&off);
+                targets.push((i as u32, off));
                 plot.worker.set(generation);
             }
             Err(_) => {
@@ -218,10 +208,7 @@ fn attach(dom: &Dom, msg: &js_sys::Object) -> js_sys::Array {
             }
         }
     }
-    if targets.length() > 0 {
-        let _ = js_sys::Reflect::set(msg, &"targets".into(), &targets);
-    }
-    transfer
+    targets
 }
 
 /// The plot's pending canvas, if any, takes the place of the one on the page.
@@ -239,30 +226,27 @@ fn show_pending(plot: &PlotCanvas) {
 /// takes the place of the old one. Their CSS size is widget.css's (the
 /// container's width, the plots' height), which the worker draws at: nothing
 /// is written per answer.
-pub(super) fn placed(dom: &Dom, drawn: &JsValue) {
-    if drawn.is_undefined() {
-        return;
-    }
-    for i in js_sys::Array::from(drawn).iter() {
-        let i = i.as_f64().unwrap_or(-1.0);
-        if let Some((_, plot)) = (i >= 0.0).then(|| dom.canvases.get(i as usize)).flatten() {
+pub(super) fn placed(dom: &Dom, drawn: &[u32]) {
+    for &i in drawn {
+        if let Some((_, plot)) = dom.canvases.get(i as usize) {
             show_pending(plot);
         }
     }
 }
 
 /// A message from the engine's worker.
-pub(super) fn on_reply(data: JsValue) {
-    let kind = get(&data, "kind").as_string().unwrap_or_default();
-    let id = get(&data, "handle").as_f64().unwrap_or(-1.0);
-    let seq = get(&data, "seq").as_f64().unwrap_or(-1.0) as u32;
-    match kind.as_str() {
-        "result" if id >= 0.0 => on_result(id as usize, seq, &data),
-        "live" if id >= 0.0 => super::clock::on_live_reply(id as usize, &data),
-        "hover" if id >= 0.0 => on_hover_reply(id as usize, &data),
-        "csv" if id >= 0.0 => with_instance(id as usize, |dom, st, _| {
+pub(super) fn on_reply(reply: Reply, seq: u32, att: Attached) {
+    match reply {
+        Reply::Result { handle, payload, drawn, stride, work_ms, simulate_ms } => on_result(
+            handle as usize,
+            seq,
+            Answer { payload, drawn, stride, work_ms, simulate_ms, bitmaps: att.bitmaps },
+        ),
+        Reply::Live { handle, .. } => super::clock::on_live_reply(handle as usize, reply, att.bitmaps),
+        Reply::Hover { handle, text } => on_hover_reply(handle as usize, &text),
+        Reply::Csv { handle } => with_instance(handle as usize, |dom, st, _| {
             if st.csv_wanted.take().is_some() {
-                let Ok(blob) = get(&data, "blob").dyn_into::<web_sys::Blob>() else {
+                let Some(blob) = att.blob else {
                     dom.status.set_text_content(Some(
                         "Nothing to export yet: no run has finished since the simulator restarted.",
                     ));
@@ -276,56 +260,50 @@ pub(super) fn on_reply(data: JsValue) {
                 }
             }
         }),
-        "script" if id >= 0.0 => with_instance(id as usize, |dom, _, _| {
-            let text = get(&data, "text").as_string().unwrap_or_default();
-            let format = get(&data, "format").as_string().unwrap_or_default();
-            match get(&data, "error").as_string() {
-                Some(e) => dom
-                    .status
-                    .set_text_content(Some(&format!("No script: {e}"))),
-                None if format == "matlab" => {
-                    download_text(&text, "text/plain", "ftc_loop_script.m")
-                }
-                None => download_text(&text, "text/x-python", "ftc_loop.py"),
-            }
+        Reply::Script { handle, format, text } => with_instance(handle as usize, |dom, _, _| match text {
+            Err(e) => dom.status.set_text_content(Some(&format!("No script: {e}"))),
+            Ok(text) if format == ScriptFormat::Matlab => download_text(&text, "text/plain", "ftc_loop_script.m"),
+            Ok(text) => download_text(&text, "text/x-python", "ftc_loop.py"),
         }),
-        "panic" => {
-            let msg = get(&data, "message").as_string().unwrap_or_default();
+        Reply::Panic { message } => {
             engine::restart();
             show_status_everywhere(&format!(
-                "Something went wrong inside the simulator ({msg}). Edit any field to try again."
+                "Something went wrong inside the simulator ({message}). Edit any field to try again."
             ));
         }
-        _ => {}
     }
 }
 
-pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
-    with_instance(id, |dom, st, id| {
+/// A run's answer, as `on_result` reads it.
+pub(super) struct Answer {
+    payload: Option<Payload>,
+    drawn: Vec<u32>,
+    stride: u32,
+    work_ms: f64,
+    simulate_ms: f64,
+    bitmaps: Vec<(u32, web_sys::ImageBitmap)>,
+}
+
+pub(super) fn on_result(id: usize, seq: u32, data: Answer) {
+    let Answer { payload, drawn, stride, work_ms, simulate_ms, bitmaps } = data;
+    with_instance(id, move |dom, st, id| {
         // The worker drew these on the page's canvases whether the answer is shown or not.
-        placed(dom, &get(data, "drawn"));
+        placed(dom, &drawn);
         if st.in_flight != Some(seq) {
-            close_bitmaps(&get(data, "bitmaps")); // an answer to an abandoned request
+            close_bitmaps(bitmaps); // an answer to an abandoned request
             return;
         }
         let start = perf_now();
         st.in_flight = None;
         // A preview (every k-th sample) answers for the plots; the panel below
         // them (metrics, block table, pole-zero maps) waits for the full run.
-        let preview = get(data, "stride").as_f64().unwrap_or(1.0) > 1.0;
-        if let Some(p) = get(data, "payload").as_string() {
+        let preview = stride > 1;
+        if let Some(payload) = payload {
             // Messages and warnings are rewritten only when they change: a drag of
             // the fault time changes the plots and metrics, not the notes.
-            let notes = match serde_json::from_str::<Payload>(&p) {
-                Ok(Payload::Ok(panel)) => Some((
-                    serde_json::to_string(&panel.warnings).unwrap_or_default(),
-                    Payload::Ok(panel),
-                )),
-                Ok(errs) => Some((format!("{:?}|{}", st.texts, p), errs)),
-                Err(_) => None,
-            };
-            let Some((notes_key, payload)) = notes else {
-                return;
+            let notes_key = match &payload {
+                Payload::Ok(panel) => format!("{:?}", panel.warnings),
+                Payload::Errors(errs) => format!("{:?}|{errs:?}", st.texts),
             };
             let rewrite = notes_key != st.notes_key;
             if rewrite {
@@ -359,22 +337,20 @@ pub(super) fn on_result(id: usize, seq: u32, data: &JsValue) {
         }
         // While live, the live frames own the plots.
         if st.live.is_none() {
-            show_bitmaps(dom, &get(data, "bitmaps"));
+            show_bitmaps(dom, bitmaps);
         } else {
-            close_bitmaps(&get(data, "bitmaps"));
+            close_bitmaps(bitmaps);
         }
         dom.root
             .class_list()
             .toggle_with_force("ftc-stale", st.stale)
             .ok();
         let end = perf_now();
-        let work = get(data, "work_ms").as_f64().unwrap_or(0.0);
         dom.host
-            .set_attribute("data-worker-ms", &format!("{work:.2}"))
+            .set_attribute("data-worker-ms", &format!("{work_ms:.2}"))
             .ok();
-        let sim = get(data, "simulate_ms").as_f64().unwrap_or(0.0);
         dom.host
-            .set_attribute("data-simulate-ms", &format!("{sim:.2}"))
+            .set_attribute("data-simulate-ms", &format!("{simulate_ms:.2}"))
             .ok();
         dom.host
             .set_attribute("data-frame-ms", &format!("{:.2}", end - start))
@@ -435,8 +411,8 @@ pub(super) const IN_VIEW: f64 = 0.1;
 /// The plots a request asks the worker for: `[[figure key, width, height,
 /// hidden]]`, sizes in device pixels; hidden, for a preview, under a tenth in
 /// the viewport, for a live frame, out of it.
-pub(super) fn plot_request(dom: &Dom, st: &State, dpr: f64) -> js_sys::Array {
-    let plots = js_sys::Array::new();
+pub(super) fn plot_request(dom: &Dom, st: &State, dpr: f64) -> Vec<PlotAsk> {
+    let mut plots = Vec::new();
     for (i, (fig, _)) in dom.canvases.iter().enumerate() {
         let (w, h) = canvas_size(dom, st, i, dpr);
         let share = st.in_view.get(i).copied().unwrap_or(1.0);
@@ -445,39 +421,24 @@ pub(super) fn plot_request(dom: &Dom, st: &State, dpr: f64) -> js_sys::Array {
         } else {
             share < IN_VIEW
         };
-        plots.push(&js_sys::Array::of4(
-            &fig.key().into(),
-            &w.into(),
-            &h.into(),
-            &hidden.into(),
-        ));
+        plots.push(PlotAsk { key: fig.key().to_string(), w, h, hidden });
     }
     plots
 }
 
 /// Frees the bitmaps of an answer that is not shown (a bitmap holds its pixels
 /// until it is closed or collected).
-pub(super) fn close_bitmaps(bitmaps: &JsValue) {
-    for entry in js_sys::Array::from(bitmaps).iter() {
-        if let Ok(b) = js_sys::Array::from(&entry)
-            .get(1)
-            .dyn_into::<web_sys::ImageBitmap>()
-        {
-            b.close();
-        }
+pub(super) fn close_bitmaps(bitmaps: Vec<(u32, web_sys::ImageBitmap)>) {
+    for (_, b) in bitmaps {
+        b.close();
     }
 }
 
-/// Puts an answer's bitmaps (`[[plot index, bitmap]]`) on the plots.
-pub(super) fn show_bitmaps(dom: &Dom, bitmaps: &JsValue) {
+/// Puts an answer's bitmaps (by plot index) on the plots.
+pub(super) fn show_bitmaps(dom: &Dom, bitmaps: Vec<(u32, web_sys::ImageBitmap)>) {
     let dpr = device_pixel_ratio();
-    for entry in js_sys::Array::from(bitmaps).iter() {
-        let entry = js_sys::Array::from(&entry);
-        let i = entry.get(0).as_f64().unwrap_or(-1.0);
-        let Ok(bitmap) = entry.get(1).dyn_into::<web_sys::ImageBitmap>() else {
-            continue;
-        };
-        match (i >= 0.0).then(|| dom.canvases.get(i as usize)).flatten() {
+    for (i, bitmap) in bitmaps {
+        match dom.canvases.get(i as usize) {
             // A transferred canvas is drawn by its worker only.
             Some((_, plot)) if matches!(plot.worker.get(), 0 | PAGE_DRAWS) => {
                 blit(dom, &plot.shown(), &bitmap, dpr)
@@ -503,8 +464,7 @@ pub(super) fn blit(dom: &Dom, canvas: &HtmlCanvasElement, bitmap: &web_sys::Imag
         let css_h = plot_css_height(dom);
         let _ = style.set_property("height", &format!("{css_h}px"));
     }
-    let opts = js_sys::Object::new();
-    let _ = js_sys::Reflect::set(&opts, &"alpha".into(), &false.into());
+    let opts = super::protocol::opaque_context_options();
     let ctx = canvas
         .get_context_with_context_options("2d", &opts)
         .ok()
@@ -562,7 +522,7 @@ pub(super) fn on_timeout(id: usize) {
             super::panel::goal_unchecked(dom, line, "the run took too long");
         }
         st.notes_key.clear();
-        st.gave_up = Some(std::mem::take(&mut st.sent_texts));
+        st.gave_up = Some(st.sent_map.clone());
         dom.host.set_attribute("data-busy", "0").ok();
         // Edits made while it ran are new texts: they are sent to the next worker.
         if std::mem::take(&mut st.dirty) {
@@ -673,22 +633,17 @@ pub(super) fn on_bode_leave(id: usize, tip: &Element) {
 }
 
 fn post_hover(id: usize, frac: f64) {
-    let o = js_sys::Object::new();
-    let _ = js_sys::Reflect::set(&o, &"kind".into(), &"hover".into());
-    let _ = js_sys::Reflect::set(&o, &"handle".into(), &(id as u32).into());
-    let _ = js_sys::Reflect::set(&o, &"frac".into(), &frac.into());
-    engine::post(&o);
+    engine::post(&Request::Hover { handle: id as u32, frac });
 }
 
 /// The worker's lines for the pointer's ω.
-fn on_hover_reply(id: usize, data: &JsValue) {
+fn on_hover_reply(id: usize, text: &str) {
     with_instance(id, |_, st, id| {
         let Some(h) = &mut st.hover else { return };
-        let text = get(data, "text").as_string().unwrap_or_default();
         if text.is_empty() {
             h.tip.set_attribute("hidden", "").ok();
         } else {
-            h.tip.set_text_content(Some(&text));
+            h.tip.set_text_content(Some(text));
             h.tip.remove_attribute("hidden").ok();
         }
         h.in_flight = false;

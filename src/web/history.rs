@@ -50,7 +50,7 @@ pub(super) fn url_soon(st: &mut State, id: usize) {
 /// Returns whether it wrote: the texts of the last answer that simulated are
 /// the link, never a text that did not parse.
 pub(super) fn push_url(st: &State, push: bool) -> bool {
-    let Ok(sc) = scenario_from(&st.good_texts) else {
+    let Ok(sc) = Scenario::from_texts(&st.good_texts) else {
         return false;
     };
     let frag = sc.to_fragment();

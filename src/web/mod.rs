@@ -17,6 +17,7 @@ mod frame;
 mod history;
 mod mount;
 mod panel;
+mod protocol;
 mod pzmap;
 mod worker;
 
@@ -46,7 +47,7 @@ use wasm_bindgen::JsCast;
 use web_sys::{
     Document, Element, HtmlCanvasElement, HtmlElement, HtmlInputElement, HtmlSelectElement,
 };
-use worker::{scenario_from, PanelData, Payload};
+use protocol::{Attached, PanelData, Payload, PlotAsk, Reply, Request, ScriptFormat};
 
 #[wasm_bindgen]
 extern "C" {
@@ -165,13 +166,11 @@ struct State {
     dirty: bool,
     /// The field edited last: a request that takes too long is reported there.
     last_field: Option<&'static str>,
-    /// The texts of the request in flight (as sent, and as a map), and those the
-    /// watchdog gave up on.
-    sent_texts: String,
+    /// The texts of the request in flight, and those the watchdog gave up on.
     sent_map: HashMap<String, String>,
     /// The texts of the last answer that simulated: what the URL and links hold.
     good_texts: HashMap<String, String>,
-    gave_up: Option<String>,
+    gave_up: Option<HashMap<String, String>>,
     /// A committed edit (change event) waits for its answer to close the history entry.
     commit_pending: bool,
     /// A CSV export waits for this request's answer.
@@ -221,10 +220,6 @@ thread_local! {
     static REGISTRY: RefCell<Vec<Option<Entry>>> = const { RefCell::new(Vec::new()) };
 }
 
-/// A property of a message object (undefined when absent).
-fn get(o: &JsValue, k: &str) -> JsValue {
-    js_sys::Reflect::get(o, &JsValue::from_str(k)).unwrap_or(JsValue::UNDEFINED)
-}
 
 fn document() -> Document {
     web_sys::window()
@@ -347,7 +342,7 @@ fn install_panic_hook() {
 #[wasm_bindgen]
 pub fn bench_json(reps: usize) -> String {
     match crate::bench::run_with(&Scenario::default(), reps.max(1), perf_now) {
-        Ok(s) => serde_json::to_string(&s).unwrap_or_default(),
+        Ok(s) => protocol::pretty_json(&s).unwrap_or_default(),
         Err(e) => format!("{{\"error\":{:?}}}", e.to_string()),
     }
 }

@@ -6,50 +6,23 @@
 //! page's main thread never simulates and never rasterises a plot; a frozen
 //! computation freezes only this worker, which the page's watchdog replaces.
 //!
-//! Messages in: `{kind: "run", handle, seq, texts, plots: [[key, w, h, hidden]],
-//! dpr, resimulate, preview}`, `{kind: "live", op, …}` (start, frame, stop,
-//! cancel), `{kind: "csv" | "script" | "hover" | "release", handle, …}`; a run
-//! or live frame may carry `targets: [[index, OffscreenCanvas]]`, the handle's
-//! canvases transferred here. Out: `{kind: "result", handle, seq, payload,
-//! bitmaps: [[index, bitmap]], drawn: [index], work_ms}` (each bitmap a
-//! plot's whole picture; `drawn`, the plots drawn on their canvases; live
-//! frames answer likewise), `{kind: "csv", handle,
-//! seq, blob}` (the file, built in chunks; none before a run) and `{kind: "panic", message}`.
+//! The messages are `protocol`'s: a [`Request`] in, with the handle's canvases
+//! transferred here as its targets; a [`Reply`] out, with the pictures drawn
+//! here as bitmaps (each a plot's whole picture) and a CSV file as a blob.
 
 use super::canvas::OffscreenBackend;
-use super::get;
-use crate::design::{BlockFacts, Design, Warning};
-use crate::error::Error;
+use super::protocol::{self, Action, Attached, LiveOp, PanelData, Payload, Reply, Request, ScriptFormat, Texts};
+use crate::design::Design;
+
 use crate::plot::{self, Figure, Layer};
 use crate::scenario::{Scenario, FIELDS};
-use crate::simulate::{simulate, LoopPoles, Metrics, Outcome};
+use crate::simulate::{simulate, Outcome};
 use plotters::prelude::IntoDrawingArea;
-use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
 use std::collections::HashMap;
 use wasm_bindgen::prelude::*;
 use wasm_bindgen::JsCast;
-use web_sys::{DedicatedWorkerGlobalScope, OffscreenCanvas};
-
-/// What the page shows besides the plots.
-#[derive(Serialize, Deserialize)]
-pub(super) struct PanelData {
-    pub warnings: Vec<Warning>,
-    /// Only when the design changed since the handle's last answer: a drag of
-    /// the fault time does not resend (nor make the page rebuild) the table.
-    pub blocks: Option<Vec<BlockFacts>>,
-    pub loop_poles: LoopPoles,
-    pub states: usize,
-    pub metrics: Metrics,
-    /// The lesson's goal on this run, when the widget has one (full runs only).
-    pub goal: Option<crate::goal::GoalStatus>,
-}
-
-#[derive(Serialize, Deserialize)]
-pub(super) enum Payload {
-    Ok(PanelData),
-    Errors(Vec<Error>),
-}
+use web_sys::{DedicatedWorkerGlobalScope, ImageBitmap, OffscreenCanvas};
 
 #[derive(Default)]
 struct Handle {
@@ -99,14 +72,9 @@ pub(super) struct Layers {
 }
 
 impl Layers {
-    /// Takes over the canvases of a message's `targets` (`[[index, canvas]]`).
-    fn attach(&mut self, msg: &JsValue) {
-        for t in js_sys::Array::from(&get(msg, "targets")).iter() {
-            let t = js_sys::Array::from(&t);
-            let (Some(i), Ok(c)) = (t.get(0).as_f64(), t.get(1).dyn_into::<OffscreenCanvas>())
-            else {
-                continue;
-            };
+    /// Takes over the canvases of a message's targets.
+    fn attach(&mut self, targets: Vec<(u32, OffscreenCanvas)>) {
+        for (i, c) in targets {
             let i = i as usize;
             if self.targets.len() <= i {
                 self.targets.resize(i + 1, None);
@@ -120,11 +88,8 @@ impl Layers {
     }
 
     /// The plots drawn on their targets since the last call, as a reply's `drawn`.
-    fn take_placed(&mut self) -> js_sys::Array {
-        self.placed
-            .drain(..)
-            .map(|i| JsValue::from(i as u32))
-            .collect()
+    fn take_placed(&mut self) -> Vec<u32> {
+        self.placed.drain(..).map(|i| i as u32).collect()
     }
 }
 
@@ -159,7 +124,7 @@ const DESIGN_FIELDS: [&str; 9] = [
 thread_local! {
     static HANDLES: RefCell<HashMap<u32, Handle>> = RefCell::new(HashMap::new());
     /// Replies waiting for their pictures to be shown (with their transfer lists), oldest first.
-    static WAITING: RefCell<Vec<(js_sys::Object, js_sys::Array)>> = const { RefCell::new(Vec::new()) };
+    static WAITING: RefCell<Vec<(JsValue, js_sys::Array)>> = const { RefCell::new(Vec::new()) };
     /// Messages that came while a reply waited, oldest first.
     static INBOX: RefCell<std::collections::VecDeque<JsValue>> = const { RefCell::new(std::collections::VecDeque::new()) };
     static WAIT: std::cell::Cell<Wait> = const { std::cell::Cell::new(Wait { serial: 0, began: 0.0, frames: 0, zero: 0 }) };
@@ -229,17 +194,10 @@ fn scope() -> DedicatedWorkerGlobalScope {
     js_sys::global().unchecked_into()
 }
 
-/// A reply to handle `handle`'s request `seq`, of kind `kind`.
-fn reply(kind: &str, handle: u32, seq: &JsValue) -> js_sys::Object {
-    let o = js_sys::Object::new();
-    set(&o, "kind", &kind.into());
-    set(&o, "handle", &handle.into());
-    set(&o, "seq", seq);
-    o
-}
-
-fn set(o: &js_sys::Object, k: &str, v: &JsValue) {
-    let _ = js_sys::Reflect::set(o, &JsValue::from_str(k), v);
+/// Posts a reply at once, moving what it carries.
+fn post(reply: &Reply, seq: u32, att: Attached) {
+    let (msg, transfer) = protocol::encode(reply, seq, att);
+    let _ = scope().post_message_with_transfer(&msg, &transfer);
 }
 
 fn now() -> f64 {
@@ -251,33 +209,13 @@ fn install_panic_hook() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         std::panic::set_hook(Box::new(|info| {
-            let o = js_sys::Object::new();
-            set(&o, "kind", &"panic".into());
-            set(&o, "message", &info.to_string().into());
-            let _ = scope().post_message(&o);
+            post(&Reply::Panic { message: info.to_string() }, 0, Attached::default());
         }));
     });
 }
 
-/// The scenario from a handle's texts, or every field's error.
-pub(super) fn scenario_from(texts: &HashMap<String, String>) -> Result<Scenario, Vec<Error>> {
-    let mut sc = Scenario::default();
-    let mut errs = Vec::new();
-    for f in FIELDS {
-        if let Some(v) = texts.get(f) {
-            if let Err(e) = sc.set(f, v) {
-                errs.push(e);
-            }
-        }
-    }
-    if errs.is_empty() {
-        Ok(sc)
-    } else {
-        Err(errs)
-    }
-}
 
-/// A plot a request asks for.
+/// A plot a request asks for, its figure known.
 pub(super) struct PlotAsk {
     fig: Figure,
     /// Width and height in device pixels.
@@ -288,17 +226,16 @@ pub(super) struct PlotAsk {
     hidden: bool,
 }
 
-/// The plots a request asks for: `[[key, width, height, hidden]]`.
-fn plot_list(msg: &JsValue) -> Vec<PlotAsk> {
-    js_sys::Array::from(&get(msg, "plots"))
+/// The plots a request asks for whose figures this build knows.
+fn plot_list(plots: &[protocol::PlotAsk]) -> Vec<PlotAsk> {
+    plots
         .iter()
         .filter_map(|p| {
-            let p = js_sys::Array::from(&p);
             Some(PlotAsk {
-                fig: Figure::from_key(&p.get(0).as_string()?)?,
-                w: p.get(1).as_f64()? as u32,
-                h: p.get(2).as_f64()? as u32,
-                hidden: p.get(3).as_bool().unwrap_or(false),
+                fig: Figure::from_key(&p.key)?,
+                w: p.w,
+                h: p.h,
+                hidden: p.hidden,
             })
         })
         .collect()
@@ -362,21 +299,26 @@ pub fn worker_message(msg: JsValue) {
 }
 
 fn handle_message(msg: JsValue) {
-    let kind = get(&msg, "kind").as_string().unwrap_or_default();
-    let handle = get(&msg, "handle").as_f64().unwrap_or(0.0) as u32;
-    let seq = get(&msg, "seq");
-    if !get(&msg, "targets").is_undefined() {
-        HANDLES.with(|h| {
-            h.borrow_mut()
-                .entry(handle)
-                .or_default()
-                .layers
-                .attach(&msg)
-        });
+    let Some((request, seq, att)) = protocol::decode::<Request>(&msg) else {
+        return;
+    };
+    let targets = att.targets;
+    let handle = match &request {
+        Request::Run { handle, .. }
+        | Request::Live { handle, .. }
+        | Request::Csv { handle }
+        | Request::Script { handle, .. }
+        | Request::Hover { handle, .. }
+        | Request::Release { handle } => *handle,
+    };
+    if !targets.is_empty() {
+        HANDLES.with(|h| h.borrow_mut().entry(handle).or_default().layers.attach(targets));
     }
-    match kind.as_str() {
-        "run" => run(handle, seq, &msg),
-        "csv" => {
+    match request {
+        Request::Run { texts, plots, dpr, resimulate, preview, goal, .. } => {
+            run(handle, seq, &texts, &plot_list(&plots), dpr.max(1.0), resimulate, preview, goal)
+        }
+        Request::Csv { .. } => {
             let file = HANDLES.with(|h| {
                 let h = h.borrow();
                 let s = h.get(&handle)?;
@@ -392,79 +334,56 @@ fn handle_message(msg: JsValue) {
                 let full = simulate(&Design::build(sc).ok()?).ok()?;
                 csv_blob(&full.traces, full.csv_extra())
             });
-            let o = reply("csv", handle, &seq);
-            if let Some(blob) = file {
-                set(&o, "blob", &blob);
-            }
-            let _ = scope().post_message(&o);
+            post(&Reply::Csv { handle }, seq, Attached { blob: file, ..Attached::default() });
         }
-        "script" => {
-            let texts: HashMap<String, String> = get(&msg, "texts")
-                .as_string()
-                .and_then(|t| serde_json::from_str(&t).ok())
-                .unwrap_or_default();
-            let format = get(&msg, "format").as_string().unwrap_or_default();
-            let script = scenario_from(&texts)
+        Request::Script { format, texts, .. } => {
+            let text = Scenario::from_texts(&texts)
                 .and_then(|sc| Design::build(&sc))
                 .map_err(|errs| errs.first().map(|e| e.to_string()).unwrap_or_default())
                 .and_then(|d| {
-                    if format == "matlab" {
-                        crate::export::matlab(&d)
-                    } else {
-                        crate::export::python(&d)
+                    match format {
+                        ScriptFormat::Matlab => crate::export::matlab(&d),
+                        ScriptFormat::Python => crate::export::python(&d),
                     }
                     .map_err(|e| e.to_string())
                 });
-            let o = js_sys::Object::new();
-            set(&o, "kind", &"script".into());
-            set(&o, "handle", &handle.into());
-            set(&o, "format", &format.into());
-            match script {
-                Ok(t) => set(&o, "text", &t.into()),
-                Err(e) => set(&o, "error", &e.into()),
-            }
-            let _ = scope().post_message(&o);
+            post(&Reply::Script { handle, format, text }, seq, Attached::default());
         }
-        "live" => live(handle, seq, &msg),
-        "hover" => {
-            let frac = get(&msg, "frac").as_f64().unwrap_or(0.0);
+        Request::Live { op, .. } => live(handle, seq, op),
+        Request::Hover { frac, .. } => {
             let text = HANDLES.with(|h| {
                 let h = h.borrow();
                 h.get(&handle)
                     .and_then(|s| s.last.as_ref())
                     .map(|(o, _)| bode_lines(&o.bode, frac))
             });
-            let o = js_sys::Object::new();
-            set(&o, "kind", &"hover".into());
-            set(&o, "handle", &handle.into());
-            set(&o, "text", &text.unwrap_or_default().into());
-            let _ = scope().post_message(&o);
+            post(&Reply::Hover { handle, text: text.unwrap_or_default() }, seq, Attached::default());
         }
-        "release" => {
+        Request::Release { .. } => {
             HANDLES.with(|h| h.borrow_mut().remove(&handle));
         }
-        _ => {}
     }
 }
 
-fn run(handle: u32, seq: JsValue, msg: &JsValue) {
+#[allow(clippy::too_many_arguments)]
+fn run(
+    handle: u32,
+    seq: u32,
+    texts: &Texts,
+    plots: &[PlotAsk],
+    dpr: f64,
+    resimulate: bool,
+    preview: bool,
+    goal: Option<String>,
+) {
     let start = now();
-    let texts: HashMap<String, String> = get(msg, "texts")
-        .as_string()
-        .and_then(|t| serde_json::from_str(&t).ok())
-        .unwrap_or_default();
-    let resimulate = get(msg, "resimulate").as_bool().unwrap_or(true);
-    let preview = get(msg, "preview").as_bool().unwrap_or(false);
-    let goal = get(msg, "goal").as_string();
-    let dpr = get(msg, "dpr").as_f64().unwrap_or(1.0).max(1.0);
-    let plots = plot_list(msg);
     let payload = HANDLES.with(|h| {
         let mut h = h.borrow_mut();
         let st = h.entry(handle).or_default();
         let mut stale = st.stale;
         let payload = if resimulate || st.last.is_none() {
             stale = false;
-            match scenario_from(&texts).and_then(|sc| {
+            match Scenario::from_texts(texts).and_then(|sc| {
                 let mut errs = sc.check_numbers();
                 // With a valid horizon and step, the page's budget is the tighter
                 // sample limit: its message, and the step it suggests, replace the
@@ -540,7 +459,7 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
         let simulated = now();
         // While live, the live frames own the plots.
         let bitmaps = match (&st.last, &st.live) {
-            (Some((out, sc)), None) => draw(&mut st.layers, &plots, dpr, stale, out, sc, None),
+            (Some((out, sc)), None) => draw(&mut st.layers, plots, dpr, stale, out, sc, None),
             _ => Vec::new(),
         };
         // Stale plots are not refined: only a new edit changes them.
@@ -551,22 +470,17 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
         };
         (payload, bitmaps, simulated, stride, st.layers.take_placed())
     });
-    let (payload, bitmaps, simulated, stride, placed) = payload;
-    let o = reply("result", handle, &seq);
-    if let Some(p) = payload {
-        set(
-            &o,
-            "payload",
-            &serde_json::to_string(&p).unwrap_or_default().into(),
-        );
-    }
-    let transfer = js_sys::Array::new();
-    set(&o, "bitmaps", &bitmap_list(bitmaps, &transfer));
-    let shown = placed.length() > 0;
-    set(&o, "drawn", &placed);
-    set(&o, "stride", &(stride as u32).into());
-    set(&o, "work_ms", &(now() - start).into());
-    set(&o, "simulate_ms", &(simulated - start).into());
+    let (payload, bitmaps, simulated, stride, drawn) = payload;
+    let shown = !drawn.is_empty();
+    let reply = Reply::Result {
+        handle,
+        payload,
+        drawn,
+        stride: stride as u32,
+        work_ms: now() - start,
+        simulate_ms: simulated - start,
+    };
+    let (o, transfer) = protocol::encode(&reply, seq, Attached { bitmaps, ..Attached::default() });
     post_when_shown(o, transfer, shown);
 }
 
@@ -579,7 +493,7 @@ fn run(handle: u32, seq: JsValue, msg: &JsValue) {
 /// meanwhile wait ([`worker_message`]): the next request must not run while an
 /// answer waits (the page's watchdog would count its time against the answered
 /// one), nor reply before it.
-fn post_when_shown(o: js_sys::Object, transfer: js_sys::Array, shown: bool) {
+fn post_when_shown(o: JsValue, transfer: js_sys::Array, shown: bool) {
     if !shown {
         let _ = scope().post_message_with_transfer(&o, &transfer);
         return;
@@ -634,7 +548,9 @@ fn simulate_preview(d: &Design, columns: u32) -> Option<Outcome> {
     let mut coarse = d.clone();
     coarse.scenario.dt = sc.dt * k as f64;
     let mut out = simulate(&coarse).ok()?;
-    if out.warnings.iter().any(|w| w.field == "dt") {
+    // A warning of the coarse step changes what the run means; the one about
+    // maxima between samples does not (a preview shows no metrics).
+    if out.warnings.iter().any(|w| w.field == "dt" && !crate::simulate::warns_of_sampled_maxima(w)) {
         return None;
     }
     out.stride = k;
@@ -652,7 +568,7 @@ pub(super) fn draw(
     out: &Outcome,
     sc: &Scenario,
     live: Option<f64>,
-) -> Vec<(usize, JsValue)> {
+) -> Vec<(u32, ImageBitmap)> {
     st.canvases.resize(plots.len(), None);
     st.drawn.resize(plots.len(), (String::new(), 1));
     st.statics.resize_with(plots.len(), || None);
@@ -769,7 +685,7 @@ pub(super) fn draw(
         }
         match picture.transfer_to_image_bitmap() {
             Ok(b) if drew => {
-                bitmaps.push((i, b.into()));
+                bitmaps.push((i as u32, b));
                 st.drawn[i] = (key, stride);
             }
             // Drawn again next time, both layers.
@@ -782,28 +698,13 @@ pub(super) fn draw(
     bitmaps
 }
 
-/// An answer's `[[plot index, bitmap]]`, each bitmap also put in `transfer`
-/// (moved to the page, not copied).
-fn bitmap_list(bitmaps: Vec<(usize, JsValue)>, transfer: &js_sys::Array) -> js_sys::Array {
-    let list = js_sys::Array::new();
-    for (i, b) in bitmaps {
-        list.push(&js_sys::Array::of2(&(i as u32).into(), &b));
-        transfer.push(&b);
-    }
-    list
-}
-
-/// Applies a live message's actions (`[["break", t], ["repair", t]]`);
-/// returns what could not be done.
-fn apply_actions(l: &mut crate::simulate::Live, msg: &JsValue, t: f64) -> Vec<String> {
+/// Applies a live message's actions, each at its time; returns what could not be done.
+fn apply_actions(l: &mut crate::simulate::Live, actions: &[(Action, f64)]) -> Vec<String> {
     let mut notes = Vec::new();
-    for a in js_sys::Array::from(&get(msg, "actions")).iter() {
-        let a = js_sys::Array::from(&a);
-        let at = a.get(1).as_f64().unwrap_or(t);
-        let done = match a.get(0).as_string().as_deref() {
-            Some("break") => l.break_now(at),
-            Some("repair") => l.repair_now(at),
-            _ => continue,
+    for &(what, at) in actions {
+        let done = match what {
+            Action::Break => l.break_now(at),
+            Action::Repair => l.repair_now(at),
         };
         if let Err(e) = done {
             notes.push(e.message);
@@ -812,26 +713,25 @@ fn apply_actions(l: &mut crate::simulate::Live, msg: &JsValue, t: f64) -> Vec<St
     notes
 }
 
-/// A live run's messages (`op`): `start` (texts, window), `frame` (the clock's
-/// time t and the actions since the last frame: `[["break", t], ["repair", t]]`),
-/// `stop` (answers with the texts of the scenario that replays it).
-fn live(handle: u32, seq: JsValue, msg: &JsValue) {
+/// A live run's messages: start (texts, window), frame (the clock's time and
+/// the actions since the last frame), stop (answers with the texts of the
+/// scenario that replays it), cancel.
+fn live(handle: u32, seq: u32, op: LiveOp) {
     let start = now();
-    let op = get(msg, "op").as_string().unwrap_or_default();
-    let o = reply("live", handle, &seq);
-    set(&o, "op", &op.as_str().into());
-    let transfer = js_sys::Array::new();
+    let mut error: Option<String> = None;
+    let mut fatal = None;
+    let mut full = false;
+    let mut drawn = Vec::new();
+    let (mut at, mut fault_time, mut repair_time) = (None, None, None);
+    let mut texts = None;
+    let mut bitmaps = Vec::new();
+    let kind = op.name();
     HANDLES.with(|h| {
         let mut h = h.borrow_mut();
         let st = h.entry(handle).or_default();
-        match op.as_str() {
-            "start" => {
-                let texts: HashMap<String, String> = get(msg, "texts")
-                    .as_string()
-                    .and_then(|t| serde_json::from_str(&t).ok())
-                    .unwrap_or_default();
-                let window = get(msg, "window").as_f64().unwrap_or(10.0);
-                let made = scenario_from(&texts)
+        match op {
+            LiveOp::Start { texts, window } => {
+                let made = Scenario::from_texts(&texts)
                     .and_then(|sc| Design::build(&sc))
                     .map_err(|e| e.first().map(|e| e.to_string()).unwrap_or_default())
                     .and_then(|d| {
@@ -840,19 +740,18 @@ fn live(handle: u32, seq: JsValue, msg: &JsValue) {
                 st.layers.forget();
                 match made {
                     Ok(l) => st.live = Some((l, window)),
-                    Err(e) => set(&o, "error", &e.into()),
+                    Err(e) => error = Some(e),
                 }
             }
-            "frame" => {
+            LiveOp::Frame { t, actions, plots, dpr } => {
                 let Some((l, window)) = &mut st.live else {
-                    set(&o, "error", &"no live run".into());
+                    error = Some("no live run".into());
                     return;
                 };
-                let t = get(msg, "t").as_f64().unwrap_or(0.0);
-                let mut notes = apply_actions(l, msg, t);
+                let mut notes = apply_actions(l, &actions);
                 if let Err(e) = l.advance(t) {
                     // The loop overflowed: the live run ends with the reason.
-                    set(&o, "fatal", &e.message.into());
+                    fatal = Some(e.message);
                     st.live = None;
                     return;
                 }
@@ -861,67 +760,62 @@ fn live(handle: u32, seq: JsValue, msg: &JsValue) {
                         "the live run holds at most {} samples: Stop to keep it as a scenario",
                         crate::simulate::MAX_LIVE_SAMPLES
                     ));
-                    set(&o, "full", &true.into());
+                    full = true;
                 }
-                let plots = plot_list(msg);
-                let dpr = get(msg, "dpr").as_f64().unwrap_or(1.0).max(1.0);
+                let plots = plot_list(&plots);
                 let out = l.outcome(*window);
                 let marks = l.marks();
-                let bitmaps = draw(
-                    &mut st.layers,
-                    &plots,
-                    dpr,
-                    false,
-                    &out,
-                    &marks,
-                    Some(l.now()),
-                );
-                set(&o, "bitmaps", &bitmap_list(bitmaps, &transfer));
-                set(&o, "drawn", &st.layers.take_placed());
-                set(&o, "now", &l.now().into());
-                if let Some(f) = l.fault_time {
-                    set(&o, "fault_time", &f.into());
-                }
-                if let Some(r) = l.repair_time {
-                    set(&o, "repair_time", &r.into());
-                }
+                bitmaps = draw(&mut st.layers, &plots, dpr.max(1.0), false, &out, &marks, Some(l.now()));
+                drawn = st.layers.take_placed();
+                at = Some(l.now());
+                fault_time = l.fault_time;
+                repair_time = l.repair_time;
                 if !notes.is_empty() {
-                    set(&o, "error", &notes.join("; ").into());
+                    error = Some(notes.join("; "));
                 }
             }
-            "stop" | "cancel" => {
+            LiveOp::Stop { actions } => {
                 // Actions clicked just before Stop are part of the run.
-                let live = st.live.take().filter(|_| op == "stop");
-                if let Some((mut l, _)) = live {
-                    let t = l.now();
-                    let notes = apply_actions(&mut l, msg, t);
+                if let Some((mut l, _)) = st.live.take() {
+                    let notes = apply_actions(&mut l, &actions);
                     if !notes.is_empty() {
-                        set(&o, "error", &notes.join("; ").into());
+                        error = Some(notes.join("; "));
                     }
                     match l.scenario() {
                         Ok(sc) => {
-                            let texts: HashMap<&str, String> =
+                            texts = Some(
                                 ["fault_time", "repair_time", "t_end"]
                                     .iter()
-                                    .map(|f| (*f, sc.get(f)))
-                                    .collect();
-                            set(
-                                &o,
-                                "texts",
-                                &serde_json::to_string(&texts).unwrap_or_default().into(),
+                                    .map(|f| (f.to_string(), sc.get(f)))
+                                    .collect(),
                             );
                         }
-                        Err(e) => set(&o, "error", &e.to_string().into()),
+                        Err(e) => error = Some(e.to_string()),
                     }
                 }
                 // The batch run that follows redraws every plot, both layers.
                 st.layers.forget();
             }
-            _ => {}
+            LiveOp::Cancel => {
+                st.live = None;
+                st.layers.forget();
+            }
         }
     });
-    set(&o, "work_ms", &(now() - start).into());
+    let reply = Reply::Live {
+        handle,
+        op: kind,
+        error,
+        fatal,
+        full,
+        drawn,
+        now: at,
+        fault_time,
+        repair_time,
+        work_ms: now() - start,
+        texts,
+    };
     // At once, not when the pictures are shown: the page's clock asks for the
     // next frame on this answer, and waiting would halve the frame rate.
-    let _ = scope().post_message_with_transfer(&o, &transfer);
+    post(&reply, seq, Attached { bitmaps, ..Attached::default() });
 }

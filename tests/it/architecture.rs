@@ -115,3 +115,24 @@ fn the_numeric_core_has_no_import_circles() {
     assert!(simulate.len() > 5);
     assert_eq!(circle(&simulate), None, "a circle among simulate's modules");
 }
+
+/// The page's code keeps the protocol's keys in one file: no `Reflect` outside
+/// `web/protocol.rs`, and no JSON text (serde_json) anywhere in `web/`, so the
+/// page's wasm carries no JSON parser or writer (JSON.stringify writes the
+/// scenario file).
+#[test]
+fn the_page_speaks_only_through_its_protocol() {
+    let web = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/web");
+    let mut files = 0;
+    for entry in std::fs::read_dir(&web).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        let text = std::fs::read_to_string(&path).unwrap();
+        files += 1;
+        if name != "protocol.rs" {
+            assert!(!text.contains("Reflect"), "{name} touches Reflect: go through protocol.rs");
+        }
+        assert!(!text.contains("serde_json"), "{name} uses serde_json: the page carries no JSON text");
+    }
+    assert!(files > 8);
+}
