@@ -106,9 +106,14 @@ pub(super) fn roots_text(r: &[[f64; 2]]) -> String {
 pub(super) fn show_design(dom: &Dom, st: &mut State, out: &PanelData, notes: bool, preview: bool) {
     let doc = document();
     for w in out.warnings.iter().filter(|_| notes) {
-        // Under its field too, where the field has an input.
+        // Under its field, where the field has an input; the full page also
+        // lists every warning in its panel, a widget (a few inputs, little room)
+        // says each once.
         if let Some(m) = dom.messages.get(w.field.as_str()) {
             append(m, &text(&doc, "div", "ftc-warn-inline", &w.message));
+            if !dom.opts.full {
+                continue;
+            }
         }
         let li = el(&doc, "li", "ftc-warning");
         li.set_attribute("data-field", &w.field).ok();

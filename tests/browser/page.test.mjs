@@ -274,6 +274,11 @@ test('two widgets on one page are independent; a bad attribute shows its message
   for (const i of await page.$$('#ro input')) assert.ok(await i.isDisabled());
   // An unknown plot name is said once and stays.
   assert.match(await page.textContent('#bad .ftc-note'), /unknown plot 'fig9'/);
+  // A widget says each warning once: under its field when it shows the field.
+  await edit(page, 'G1(s)', '1/(s-1)', '#b');
+  const said = (await page.textContent('#b .ftc')).split('G1 is unstable').length - 1;
+  assert.equal(said, 1, 'the warning stands once in the widget');
+  assert.match(await page.textContent('#b .ftc-field[data-field=g1] .ftc-msg'), /G1 is unstable/);
   assert.deepEqual(problems, []);
   await page.close();
 });
