@@ -122,12 +122,19 @@ check! {
         // A small deterministic fuzz: every string over this alphabet up to length 4,
         // plus pseudo-random longer ones.
         let alphabet: Vec<char> = "s1.+-*/^()e πx ".chars().collect();
-        let mut count = 0;
+        // (accepted, refused): the fuzz must reach both, or it tests one path only.
+        let mut count = (0usize, 0usize);
         let mut buf = String::new();
-        fn rec(buf: &mut String, alphabet: &[char], depth: usize, count: &mut usize) {
-            let _ = parse(buf);
+        fn rec(buf: &mut String, alphabet: &[char], depth: usize, count: &mut (usize, usize)) {
+            match parse(buf) {
+                Ok(_) => count.0 += 1,
+                Err(e) => {
+                    count.1 += 1;
+                    // A refusal is an error value that marks its place in the text.
+                    assert!(e.span.is_none_or(|(a, b)| a <= b && b <= buf.len()), "{buf:?}: {e:?}");
+                }
+            }
             let _ = ftc_playground::signal::parse(buf);
-            *count += 1;
             if depth == 0 {
                 return;
             }
@@ -150,7 +157,8 @@ check! {
             let _ = parse(&s);
             let _ = ftc_playground::signal::parse(&s);
         }
-        assert!(count > 3000);
+        // "1", "s+1", "(s)", "πs" parse; "+", "s^", "()" do not.
+        assert!(count.0 > 100 && count.1 > 100, "accepted {}, refused {}", count.0, count.1);
     }
 }
 

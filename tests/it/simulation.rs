@@ -24,11 +24,11 @@ check! {
         assert!(tr.d_hat_normal.iter().all(|v| v.abs() <= 1e-12));
         // Figure 3: plant broken throughout, d̂ = G1u1 (eq. 9), against the closed form at every sample.
         for (k, &t) in tr.t.iter().enumerate() {
-            assert!((tr.d_hat_broken[k] - Paper::g1u1(t)).abs() <= 1e-10, "d̂ broken at {t}");
+            assert!((tr.d_hat_broken[k] - Paper::g1u1(t)).abs() <= 1e-12, "d̂ broken at {t}");
         }
         // And G1u1 itself is the closed form.
         for t in [0.5, 3.0, 10.0, 17.25] {
-            assert!((at(&tr.g1u1, 0.001, t) - Paper::g1u1(t)).abs() < 1e-10, "g1u1 at {t}");
+            assert!((at(&tr.g1u1, 0.001, t) - Paper::g1u1(t)).abs() < 1e-12, "g1u1 at {t}");
         }
     }
 }
@@ -51,21 +51,21 @@ check! {
         for t in [0.25, 5.0, 9.999, 10.0, 10.001, 10.01, 10.5, 12.0, 15.0, 20.0] {
             let want = Paper::y_ftc(t, 10.0);
             let got = at(&tr.y, 0.001, t);
-            assert!((got - want).abs() < 1e-10, "y at {t}: {got} vs {want}");
+            assert!((got - want).abs() < 1e-12, "y at {t}: {got} vs {want}");
             let nom = at(&tr.y_nominal, 0.001, t);
-            assert!((nom - Paper::y_nominal(t)).abs() < 1e-10, "y_nominal at {t}");
+            assert!((nom - Paper::y_nominal(t)).abs() < 1e-12, "y_nominal at {t}");
             let unc = at(&tr.y_uncompensated, 0.001, t);
             let want_unc = if t <= 10.0 { Paper::y_nominal(t) } else { Paper::g2r2(t) };
-            assert!((unc - want_unc).abs() < 1e-10, "y_uncompensated at {t}");
+            assert!((unc - want_unc).abs() < 1e-12, "y_uncompensated at {t}");
         }
         // The sample at t_f is the left limit: d̂ is still 0 there, G1u1 just after.
         let kf = out.fault_index;
         assert_eq!(kf, 10_000);
         assert_eq!(tr.d_hat[kf], 0.0);
-        assert!((tr.d_hat[kf + 1] - Paper::g1u1(10.001)).abs() < 1e-10);
+        assert!((tr.d_hat[kf + 1] - Paper::g1u1(10.001)).abs() < 1e-12);
         // Figure 4: after the fault G2u2 carries the whole output, against the closed form.
         for k in (kf + 1..tr.t.len()).step_by(7) {
-            assert!((tr.g2u2[k] - Paper::y_ftc(tr.t[k], 10.0)).abs() <= 1e-10, "G2u2 at {}", tr.t[k]);
+            assert!((tr.g2u2[k] - Paper::y_ftc(tr.t[k], 10.0)).abs() <= 1e-12, "G2u2 at {}", tr.t[k]);
         }
     }
 }
@@ -79,7 +79,7 @@ check! {
             for k in (0..tr.t.len()).step_by(97).chain([out.fault_index, out.fault_index + 1, tr.t.len() - 1]) {
                 let t = tr.t[k];
                 let want = Paper::y_ftc(t, tf);
-                assert!((tr.y[k] - want).abs() < 1e-10, "dt {dt}, tf {tf}, t {t}: {} vs {want}", tr.y[k]);
+                assert!((tr.y[k] - want).abs() < 1e-12, "dt {dt}, tf {tf}, t {t}: {} vs {want}", tr.y[k]);
             }
             assert!(tr.t[out.fault_index] <= tf && tr.t[out.fault_index + 1] > tf);
         }
@@ -137,7 +137,7 @@ check! {
         assert!(tr.d_hat_normal.iter().all(|v| v.abs() <= 1e-12));
         for t in [0.1, 1.0, 4.0, 11.0, 19.5] {
             let want = closed_form::sine(1.0, &[-10.5, -3.0], &[-10.0, -1.0, -2.0], W, t);
-            assert!((at(&tr.d_hat_broken, 0.001, t) - want).abs() < 1e-10, "at {t}");
+            assert!((at(&tr.d_hat_broken, 0.001, t) - want).abs() < 1e-12, "at {t}");
         }
     }
 }
@@ -152,10 +152,10 @@ check! {
         let s = |k, z: &[f64], p: &[f64], t| closed_form::sine(k, z, p, W, t);
         for t in [0.5, 2.0, 6.0, 9.5] {
             let d = s(1.0, &[-3.0], &[-1.0, -2.0], t) - s(2.0, &[], &[-1.0], t);
-            assert!((at(&tr.d_hat_normal, 0.001, t) - d).abs() < 1e-10, "d̂ at {t}");
+            assert!((at(&tr.d_hat_normal, 0.001, t) - d).abs() < 1e-12, "d̂ at {t}");
             let y = s(2.0, &[], &[-1.0], t) + Paper::g2r2(t) + s(100.0, &[-3.0], &[-100.0, -1.0, -2.0], t)
                 - s(200.0, &[], &[-100.0, -1.0], t);
-            assert!((at(&tr.y_nominal, 0.001, t) - y).abs() < 1e-10, "y_nominal at {t}");
+            assert!((at(&tr.y_nominal, 0.001, t) - y).abs() < 1e-12, "y_nominal at {t}");
         }
     }
 }
@@ -206,10 +206,27 @@ check! {
         assert!(act.metrics.max_estimate_error <= 1e-10);
         let (p, m) = (act.metrics.predicted_error_amplitude.unwrap(), act.metrics.measured_error_amplitude.unwrap());
         assert!((p - m).abs() <= 1e-6 * p, "{p} vs {m}");
-        // Lost output for actuator loss: G1 driven by r1 minus its free decay from t_f.
+        // Lost output for actuator loss: G1 driven by r1 minus its free decay from
+        // t_f, which is G1's zero-state response to r1 = Im e^{jωt} switched on at
+        // t_f: Im(e^{jω t_f} [G1(jω) e^{jωτ} + Σ r_i e^{p_i τ}/(p_i − jω)]), τ = t − t_f,
+        // with G1's residues 2 at −1 and −1 at −2.
+        type C = nalgebra::Complex<f64>;
+        let jw = C::new(0.0, W);
+        let g1 = (jw + 3.0) / ((jw + 1.0) * (jw + 2.0));
+        let lost = |t: f64| {
+            let tau = t - 10.0;
+            let modes: C = [(2.0, -1.0), (-1.0, -2.0)]
+                .iter()
+                .map(|&(r, p): &(f64, f64)| C::new(r * (p * tau).exp(), 0.0) / (C::new(p, 0.0) - jw))
+                .sum();
+            ((C::new(0.0, W * 10.0)).exp() * (g1 * (jw * tau).exp() + modes)).im
+        };
         let tr = &act.traces;
-        let k = 12_000; // t = 12
-        assert!(tr.lost[k] > 0.0 || tr.lost[k] < 0.0);
+        for k in [10_001, 10_500, 12_000, 20_000, 40_000] {
+            let t = tr.t[k];
+            assert!((tr.lost[k] - lost(t)).abs() <= 1e-12, "lost at {t}: {} vs {}", tr.lost[k], lost(t));
+        }
+        assert_eq!(tr.lost[10_000], 0.0, "nothing is lost at t_f itself");
     }
 }
 
@@ -222,7 +239,7 @@ check! {
         st.set_mode(Mode::FAULTED);
         st.advance_to(7.25);
         let y = st.value(sys.wires.y);
-        assert!((y - Paper::y_ftc(7.25, 6.5)).abs() < 1e-10, "{y}");
+        assert!((y - Paper::y_ftc(7.25, 6.5)).abs() < 1e-12, "{y}");
     }
 }
 
@@ -277,11 +294,11 @@ check! {
     fn fault_at_the_ends_of_the_horizon() {
         let at0 = run(&Scenario { fault_time: 0.0, ..Scenario::default() });
         assert_eq!(at0.fault_index, 0);
-        assert!((at0.traces.y[5000] - Paper::y_ftc(5.0, 0.0)).abs() < 1e-10);
+        assert!((at0.traces.y[5000] - Paper::y_ftc(5.0, 0.0)).abs() < 1e-12);
         let at_end = run(&Scenario { fault_time: 20.0, ..Scenario::default() });
         for k in (0..at_end.traces.t.len()).step_by(13) {
             let t = at_end.traces.t[k];
-            assert!((at_end.traces.y[k] - Paper::y_nominal(t)).abs() < 1e-10, "y at {t}");
+            assert!((at_end.traces.y[k] - Paper::y_nominal(t)).abs() < 1e-12, "y at {t}");
         }
     }
 }
@@ -323,7 +340,7 @@ check! {
         assert!(d.warnings.iter().any(|w| w.field == "fault_time" && w.message.contains("after the horizon")));
         let out = simulate(&d).expect("simulates");
         for (k, &t) in out.traces.t.iter().enumerate().step_by(11) {
-            assert!((out.traces.y[k] - Paper::y_nominal(t)).abs() < 1e-10, "y at {t}");
+            assert!((out.traces.y[k] - Paper::y_nominal(t)).abs() < 1e-12, "y at {t}");
         }
         assert!(out.traces.d_hat.iter().all(|v| *v == 0.0));
         assert_eq!(out.metrics.u2_after_fault, None);
@@ -384,5 +401,27 @@ check! {
         assert!(w.message.contains("0.01 s") && w.message.contains("try dt = 0.001 s"), "{}", w.message);
         let fine = run(&Scenario::default());
         assert!(fine.warnings.iter().all(|w| !w.message.contains("fastest time constant")));
+    }
+}
+
+check! {
+    fn every_sample_of_the_papers_example_against_the_closed_form() {
+        // Issue 22, item 16: the README's accuracy (1e-13 to 1e-14) asserted at
+        // every one of the 20,001 samples, not only in the bench.
+        let out = run(&Scenario::default());
+        let tr = &out.traces;
+        let peak = tr.y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let (mut ey, mut en, mut eg, mut ed) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        for (k, &t) in tr.t.iter().enumerate() {
+            ey = ey.max((tr.y[k] - Paper::y_ftc(t, 10.0)).abs());
+            en = en.max((tr.y_nominal[k] - Paper::y_nominal(t)).abs());
+            eg = eg.max((tr.g1u1[k] - Paper::g1u1(t)).abs());
+            let lost = if t > 10.0 { Paper::g1u1(t) } else { 0.0 };
+            ed = ed.max((tr.d_hat[k] - lost).abs());
+        }
+        eprintln!("max errors over the samples: y {ey:e}, y_nominal {en:e}, g1u1 {eg:e}, d_hat {ed:e} (peak |y| {peak})");
+        for (what, e) in [("y", ey), ("y_nominal", en), ("g1u1", eg), ("d_hat", ed)] {
+            assert!(e <= 1e-12 * peak, "{what}: {e:e} > 1e-12 × {peak}");
+        }
     }
 }
