@@ -253,6 +253,36 @@ mod tf_json {
     }
 }
 
+/// A number as a numeric field reads it: a decimal point (a comma is said,
+/// not dropped), the minus sign U+2212 that papers paste as a minus, finite.
+pub fn parse_number(v: &str) -> Result<f64> {
+    let lead = v.len() - v.trim_start().len();
+    let t = v.trim();
+    let span = (lead, lead + t.len());
+    if let Some(c) = t.find(',') {
+        return Err(Error::at(
+            ErrorKind::Syntax,
+            (lead + c, lead + c + 1),
+            format!("a comma is not a decimal point here: write {}", t.replace(',', ".")),
+        ));
+    }
+    let ascii = t.replace('\u{2212}', "-");
+    match ascii.parse::<f64>() {
+        Ok(x) if x.is_finite() => Ok(x),
+        Ok(_) => Err(Error::at(
+            ErrorKind::Syntax,
+            span,
+            format!("'{t}' is too large for double precision (at most about 1.8e308)"),
+        )),
+        Err(_) if t.is_empty() => Err(Error::at(ErrorKind::Syntax, (0, v.len()), "the field is empty: type a number")),
+        Err(_) => Err(Error::at(
+            ErrorKind::Syntax,
+            span,
+            format!("'{t}' is not a number: write numbers as 3, 0.01 or 1e-3"),
+        )),
+    }
+}
+
 fn is_one(v: &u64) -> bool {
     *v == 1
 }
@@ -631,16 +661,7 @@ impl Scenario {
 
     /// Sets a field from text; numbers must read as numbers.
     pub fn set(&mut self, field: &str, value: &str) -> Result<()> {
-        let num = |v: &str| -> Result<f64> {
-            v.trim().parse::<f64>().map_err(|_| {
-                Error::at(
-                    ErrorKind::Syntax,
-                    (0, v.len()),
-                    format!("'{v}' is not a number"),
-                )
-                .in_field(field)
-            })
-        };
+        let num = |v: &str| -> Result<f64> { parse_number(v).map_err(|e| e.in_field(field)) };
         // An optional number: empty is off.
         let opt = |v: &str| -> Result<Option<f64>> {
             if v.trim().is_empty() {

@@ -208,30 +208,21 @@ pub(super) fn mount(
         } else {
             let i = el(&doc, "input", "");
             let numeric = crate::scenario::find_field(field).is_some_and(|f| f.numeric);
-            i.set_attribute("type", if numeric { "number" } else { "text" })
-                .ok();
+            // A number is typed as text (the keyboard a phone shows for decimals):
+            // a number input would sanitise it silently (`1,5` to 15, a pasted
+            // minus sign dropped, `1e400` to an empty field); the field's own
+            // parser says what is wrong instead, at its place.
+            i.set_attribute("type", "text").ok();
+            if numeric {
+                i.set_attribute("inputmode", "decimal").ok();
+            }
             i.set_attribute("spellcheck", "false").ok();
             i.set_attribute("autocomplete", "off").ok();
-            if field == "severity" {
-                i.set_attribute("step", "0.05").ok();
-                i.set_attribute("min", "0").ok();
-                i.set_attribute("max", "1").ok();
-            }
-            if field == "fault_time" || field == "t_end" {
-                i.set_attribute("step", "any").ok();
-            }
-            if field == "dt" {
-                i.set_attribute("step", "any").ok();
-            }
             if field.starts_with("plant_") {
                 i.set_attribute("placeholder", "same as the model").ok();
             }
             if matches!(field, "repair_time" | "u2_limit") {
-                i.set_attribute("step", "any").ok();
                 i.set_attribute("placeholder", "none").ok();
-            }
-            if field == "fault_value" {
-                i.set_attribute("step", "any").ok();
             }
             if field == "fault_when" {
                 i.set_attribute("placeholder", "off (e.g. y > 0.9)").ok();

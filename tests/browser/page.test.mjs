@@ -79,6 +79,28 @@ test('a bad G1 shows its message at the right place, and fixing it recovers', as
   await page.close();
 });
 
+test('a number field says what is wrong with its text instead of sanitising it; a tf() form is read', async () => {
+  const { page, problems } = await open(context, base, '/app/');
+  await framesAtLeast(page, '.ftc', 1);
+  const field = page.getByLabel('Fault time', { exact: true });
+  assert.deepEqual([await field.getAttribute('type'), await field.getAttribute('inputmode')], ['text', 'decimal']);
+  await edit(page, 'Fault time', '7,5');
+  const msg = page.locator('.ftc-field[data-field=fault_time] .ftc-msg');
+  assert.match(await msg.textContent(), /comma is not a decimal point here: write 7\.5/);
+  assert.equal(await msg.locator('mark').textContent(), ',');
+  assert.equal(await field.inputValue(), '7,5', 'the text stays as typed');
+  await edit(page, 'Fault time', '\u22127');
+  assert.match(await msg.textContent(), /fault time/i, 'a negative fault time is refused by name');
+  await edit(page, 'Fault time', '7.5');
+  assert.equal(await msg.textContent(), '');
+  // MATLAB's and python-control's forms of a transfer function are read as typed.
+  await edit(page, 'G1(s)', 'tf([1 3],[1 3 2])');
+  assert.equal(await page.locator('.ftc-field[data-field=g1] .ftc-msg').textContent(), '');
+  assert.ok(!(await page.$eval('.ftc', (e) => e.classList.contains('ftc-stale'))));
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
 test('the page survives a panic and the next edit works', async () => {
   const { page } = await open(context, base, '/app/');
   await framesAtLeast(page, '.ftc', 1);

@@ -171,7 +171,7 @@ check! {
         refused(&["simulate", "--format", "xml"], &["unknown format 'xml'"]);
         refused(&["plot", "--out", ""], &["--out needs a file name"]);
         refused(&["plot", "--out="], &["--out needs a file name"]);
-        refused(&["simulate", "--fault-time", ""], &["fault_time: '' is not a number"]);
+        refused(&["simulate", "--fault-time", ""], &["fault_time: the field is empty: type a number"]);
         refused(&["simulate", "--g1", ""], &["g1: ", "empty"]);
         refused(&["simulate", "--g1", "1/(s−1"], &["g1: ", "^"]);
         refused(&["simulate", "--fault-mode", ""], &["unknown fault mode"]);

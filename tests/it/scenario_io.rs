@@ -71,3 +71,24 @@ check! {
         assert!(Scenario::from_json(r#"{"g1": {"num": ["x"], "den": [1]}}"#).is_err());
     }
 }
+
+check! {
+    fn numeric_fields_say_what_is_wrong_instead_of_sanitising() {
+        // Issue 22, item 9: what a number input did silently, the field's parser says.
+        let mut sc = Scenario::default();
+        let e = sc.set("fault_time", "1,5").unwrap_err();
+        assert_eq!((e.field.as_str(), e.span), ("fault_time", Some((1, 2))));
+        assert!(e.message.contains("write 1.5"), "{}", e.message);
+        sc.set("fault_value", "\u{2212}3").unwrap();
+        assert_eq!(sc.fault_value, -3.0);
+        let e = sc.set("t_end", "1e400").unwrap_err();
+        assert!(e.message.contains("too large"), "{}", e.message);
+        let e = sc.set("dt", " 1e-3x ").unwrap_err();
+        assert_eq!(e.span, Some((1, 6)));
+        sc.set("u2_limit", " 2.5 ").unwrap();
+        assert_eq!(sc.u2_limit, Some(2.5));
+        // An optional number left empty is off.
+        sc.set("u2_limit", "").unwrap();
+        assert_eq!(sc.u2_limit, None);
+    }
+}
