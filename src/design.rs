@@ -347,6 +347,21 @@ impl Design {
                 ),
             );
         }
+        // `1/(2s+1)(s+3)` is (s+3)/(2s+1): said, with the parentheses that make it one denominator.
+        for field in ["g1", "g2", "q", "Q", "plant_g1", "plant_g2"] {
+            let text = sc.get(field);
+            let (_, body) = crate::expr::strip_label(&text, "s");
+            if let Some((div, next)) = crate::expr::product_after_division(body) {
+                let (d, n) = (&body[div.0..div.1], &body[next.0..next.1]);
+                warn(
+                    field,
+                    format!(
+                        "'/{d}{n}' divides by {d} only and then multiplies by {n} (juxtaposition binds like *); \
+                         if both are the denominator, write /({d}{n})"
+                    ),
+                );
+            }
+        }
         if sc.fault_time > sc.t_end && sc.fault_when.trim().is_empty() {
             warn(
                 "fault_time",

@@ -221,6 +221,51 @@ fn lex(text: &str) -> Result<Vec<Token>> {
     Ok(out)
 }
 
+/// Where a divisor is followed by a factor with no operator between, as in
+/// `1/(2s+1)(s+3)`: juxtaposition binds like `*`, so that reads as
+/// (s+3)/(2s+1), which is seldom what was meant. Returns the divisor and the
+/// factor after it, as spans (for a warning that suggests parentheses).
+pub fn product_after_division(text: &str) -> Option<((usize, usize), (usize, usize))> {
+    let toks = lex(text).ok()?;
+    let group_end = |open: usize| -> Option<usize> {
+        let mut depth = 0usize;
+        for (j, t) in toks.iter().enumerate().skip(open) {
+            match t.tok {
+                Tok::LParen => depth += 1,
+                Tok::RParen => {
+                    depth -= 1;
+                    if depth == 0 {
+                        return Some(j);
+                    }
+                }
+                Tok::End => return None,
+                _ => {}
+            }
+        }
+        None
+    };
+    for i in 0..toks.len() {
+        if toks[i].tok != Tok::Slash {
+            continue;
+        }
+        let Some(first) = toks.get(i + 1) else { continue };
+        let last = match first.tok {
+            Tok::LParen => group_end(i + 1)?,
+            Tok::Num(_) => i + 1,
+            Tok::Name(ref n) if n == "s" => i + 1,
+            _ => continue,
+        };
+        let Some(next) = toks.get(last + 1) else { continue };
+        let next_end = match next.tok {
+            Tok::LParen => group_end(last + 1)?,
+            Tok::Name(_) | Tok::Num(_) => last + 1,
+            _ => continue,
+        };
+        return Some(((first.span.0, toks[last].span.1), (next.span.0, toks[next_end].span.1)));
+    }
+    None
+}
+
 /// Most factors in one product: a product is a left-leaning chain, and
 /// evaluation recurses along it.
 const MAX_FACTORS: usize = 100;

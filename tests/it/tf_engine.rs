@@ -193,3 +193,27 @@ check! {
         same("π/(s+1)", &[std::f64::consts::PI], &[1.0, 1.0]);
     }
 }
+
+check! {
+    fn a_product_after_a_division_is_said() {
+        use ftc_playground::design::Design;
+        use ftc_playground::scenario::Scenario;
+        let warned = |g1: &str| {
+            let sc = Scenario { g1: g1.into(), ..Scenario::default() };
+            Design::build(&sc)
+                .unwrap()
+                .warnings
+                .into_iter()
+                .find(|w| w.field == "g1" && w.message.contains("juxtaposition"))
+                .map(|w| w.message)
+        };
+        // 1/(2s+1)(s+3) is (s+3)/(2s+1): parsed as written, and said.
+        same("1/(2s+1)(s+3)", &[0.5, 1.5], &[1.0, 0.5]);
+        let m = warned("1/(2s+1)(s+3)").expect("a warning");
+        assert!(m.contains("write /((2s+1)(s+3))"), "{m}");
+        assert!(warned("G1(s) = 3/s(s+1)").is_some_and(|m| m.contains("/(s(s+1))")));
+        for fine in ["(s+3)/((s+1)(s+2))", "1/(s+1)*(s+2)", "1/(0.01s+1)", "(s+1)/(s+2) + 1/(s+3)"] {
+            assert_eq!(warned(fine), None, "{fine}");
+        }
+    }
+}
