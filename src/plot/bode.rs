@@ -58,6 +58,16 @@ pub(super) fn draw_bode<DB: DrawingBackend>(
         (&top, (m0, m1), "|·| [dB]", true),
         (&bottom, (p0, p1), "phase [°]", false),
     ] {
+        // The phase in units of 45° (90° past a turn): the axis's round steps
+        // (1, 2, 5 units) then fall on multiples of 45° or 90°, as phase is read.
+        let unit = if magnitude {
+            1.0
+        } else if y1 - y0 <= 400.0 {
+            45.0
+        } else {
+            90.0
+        };
+        let (y0, y1) = (y0 / unit, y1 / unit);
         let mut chart = ChartBuilder::on(panel)
             .caption(
                 if magnitude { o_title() } else { "" },
@@ -72,6 +82,17 @@ pub(super) fn draw_bode<DB: DrawingBackend>(
         // default of ten labels would print them over each other.
         let plot_h = chart.plotting_area().dim_in_pixel().1 as f64;
         let mut mesh = chart.configure_mesh();
+        // Round numbers as written by hand: 40, −90, 1000 (not 40.0, 1000.0).
+        let plain = |v: &f64| {
+            let r = v.round();
+            if (v - r).abs() <= 1e-9 * v.abs().max(1.0) {
+                format!("{r}")
+            } else {
+                crate::factored::short(*v)
+            }
+        };
+        let y_label = |v: &f64| plain(&(v * unit));
+        mesh.y_label_formatter(&y_label).x_label_formatter(&plain);
         mesh.y_labels(((plot_h / (22.0 * scale)) as usize).clamp(2, 10))
             .y_desc(ylabel)
             .label_style(font(11.0))
@@ -91,7 +112,7 @@ pub(super) fn draw_bode<DB: DrawingBackend>(
                 b.w.iter()
                     .zip(data)
                     .filter(|(_, v)| v.is_finite())
-                    .map(|(&w, &v)| (w, v.clamp(y0, y1)))
+                    .map(|(&w, &v)| (w, (v / unit).clamp(y0, y1)))
                     .collect();
             chart
                 .draw_series(LineSeries::new(pts, color.stroke_width(px(1.6).max(1))))
