@@ -49,14 +49,23 @@ fn check(design: &Design) -> Result<()> {
         .in_field("plant_g2"));
     }
     match unsupported(&design.scenario) {
-        Some((field, what)) => Err(Error::new(
-            ErrorKind::Design,
-            format!(
-                "the script export rebuilds the paper's loop (output or actuator loss, any severity, mismatch, Q); \
-                 {what} is not exported yet: clear this field to export"
-            ),
-        )
-        .in_field(field)),
+        Some((field, what)) => {
+            // Said with the field's visible label; a menu is set, not cleared.
+            let label = crate::scenario::find_field(field).map_or(field, |f| f.label);
+            let fix = match field {
+                "fault_mode" => format!("set {label} to output loss or actuator loss to export"),
+                "noise_rms" => format!("set {label} to 0 to export"),
+                _ => format!("empty {label} to export"),
+            };
+            Err(Error::new(
+                ErrorKind::Design,
+                format!(
+                    "the script export rebuilds the paper's loop (output or actuator loss, any severity, mismatch, Q); \
+                     {what} is not exported yet: {fix}"
+                ),
+            )
+            .in_field(field))
+        }
         None => Ok(()),
     }
 }
