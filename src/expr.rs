@@ -448,7 +448,8 @@ impl Parser<'_> {
             let (is_div, explicit) = match t {
                 Tok::Star => (false, true),
                 Tok::Slash => (true, true),
-                Tok::Num(_) | Tok::Name(_) | Tok::LParen if !self.in_list => (false, false),
+                // In a list a blank separates items; without one, `2pi` still multiplies.
+                Tok::Num(_) | Tok::Name(_) | Tok::LParen if !self.in_list || !self.blank_before() => (false, false),
                 _ => return Ok(lhs),
             };
             if explicit {
@@ -625,7 +626,24 @@ impl Parser<'_> {
             ));
         }
         self.next();
+        // `(` closes with `)` and `[` with `]`: a mix is a typo that would read silently.
+        let opened = self.text[open.0..].chars().next();
+        let closed = self.text[close.span.0..].chars().next();
+        if matches!((opened, closed), (Some('('), Some(']')) | (Some('['), Some(')'))) {
+            let want = if opened == Some('(') { ')' } else { ']' };
+            return Err(Error::at(
+                ErrorKind::Syntax,
+                close.span,
+                format!("this closes a '{}' opened earlier: close it with '{want}'", opened.unwrap_or('(')),
+            ));
+        }
         Ok((inner, close.span.1))
+    }
+
+    /// Whether a blank stands just before the token ahead.
+    fn blank_before(&self) -> bool {
+        let a = self.peek().span.0;
+        self.text[..a].chars().next_back().is_some_and(char::is_whitespace)
     }
 
     /// Whether the sign ahead begins a new list item: a blank before it and
@@ -702,7 +720,14 @@ impl Parser<'_> {
                 Tok::RParen if self.text[self.peek().span.0..].starts_with(']') => break self.next(),
                 Tok::RParen => return Err(Error::at(ErrorKind::Syntax, open.span, "this '[' is never closed: add a ']'")),
                 Tok::Comma if !items.is_empty() => {
-                    self.next();
+                    let comma = self.next();
+                    if self.peek().tok == Tok::Comma {
+                        return Err(Error::at(
+                            ErrorKind::Syntax,
+                            (comma.span.0, self.peek().span.1),
+                            "two commas in a row: a coefficient is missing between them",
+                        ));
+                    }
                 }
                 Tok::End => return Err(Error::at(ErrorKind::Syntax, open.span, "this '[' is never closed: add a ']'")),
                 _ => {

@@ -317,7 +317,12 @@ impl Goal {
                 }
             })
             .collect();
-        let invalid = invalid_design(d);
+        let mut invalid = invalid_design(d);
+        // The loop as run (real plants included): a pole with Re ≥ 0 before or after the fault.
+        let lp = &o.loop_poles;
+        if lp.healthy.iter().chain(&lp.faulted).any(|p| p[0] >= 0.0) {
+            invalid.push("the loop has a pole in the closed right half-plane, so its signals grow".into());
+        }
         GoalStatus {
             met: clauses.iter().all(|c| c.met) && invalid.is_empty(),
             clauses,
@@ -335,7 +340,14 @@ fn invalid_design(d: &Design) -> Vec<String> {
     if d.f2.is_zero() {
         why.push("1 + Q is zero, so the estimator d̂ is identically zero and sees no fault".to_string());
     }
-    for (name, g) in [("G1", &d.g1), ("G2", &d.g2), ("q", &d.q), ("Q", &d.q_est)] {
+    let mut blocks = vec![("G1", &d.g1), ("G2", &d.g2), ("q", &d.q), ("Q", &d.q_est)];
+    if d.mismatch_g1() {
+        blocks.push(("the real G1", &d.plant_g1));
+    }
+    if d.mismatch_g2() {
+        blocks.push(("the real G2", &d.plant_g2));
+    }
+    for (name, g) in blocks {
         if !g.is_stable() || !g.hidden_unstable().is_empty() {
             why.push(format!("{name} is unstable"));
         }

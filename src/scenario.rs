@@ -222,7 +222,8 @@ mod tf_json {
     enum Form {
         Text(String),
         Fraction { num: Coefficients, den: Coefficients },
-        Pair(Coefficients, Coefficients),
+        /// Two lists: `[1, 2]` (two numbers) is not read as tf(1, 2).
+        Pair(Vec<f64>, Vec<f64>),
     }
 
     #[derive(Deserialize)]
@@ -248,7 +249,10 @@ mod tf_json {
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<String, D::Error> {
         Ok(match Form::deserialize(d)? {
             Form::Text(t) => t,
-            Form::Fraction { num, den } | Form::Pair(num, den) => format!("tf({}, {})", list(num), list(den)),
+            Form::Fraction { num, den } => format!("tf({}, {})", list(num), list(den)),
+            Form::Pair(num, den) => {
+                format!("tf({}, {})", list(Coefficients::List(num)), list(Coefficients::List(den)))
+            }
         })
     }
 }
@@ -269,6 +273,11 @@ pub fn parse_number(v: &str) -> Result<f64> {
     let ascii = t.replace('\u{2212}', "-");
     match ascii.parse::<f64>() {
         Ok(x) if x.is_finite() => Ok(x),
+        Ok(x) if x.is_nan() => Err(Error::at(
+            ErrorKind::Syntax,
+            span,
+            format!("'{t}' is not a number: write numbers as 3, 0.01 or 1e-3"),
+        )),
         Ok(_) => Err(Error::at(
             ErrorKind::Syntax,
             span,

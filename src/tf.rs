@@ -339,6 +339,10 @@ impl Tf {
                 "a coefficient overflowed double precision: use smaller numbers or a lower degree",
             ));
         }
+        // A list that does not match its polynomial's degree (a leading coefficient
+        // that underflowed in a product) says nothing: the polynomial's own roots then.
+        let known_zeros = known_zeros.filter(|z| num.is_zero() || z.len() == num.degree());
+        let known_poles = known_poles.filter(|p| p.len() == den.degree());
         let mut tf = Tf {
             num,
             den,

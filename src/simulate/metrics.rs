@@ -140,11 +140,13 @@ pub(super) fn metrics(
     };
     let last = fit_period(0.0);
     let measured = last.map(|f| f.0);
+    // Rounding's size in these signals: an error at that level is no error (q = 1 recovers exactly).
+    let floor = 1e-9 * tr.y_nominal.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     // The steady state is reached when the last period's error is a sinusoid
     // about zero (r1 has no offset) and the period before agrees, to 1e-3: a
     // slow mode still dying out (a pole at −0.005) shows as an offset or a drift.
     let (predicted, prediction_note) = match (predicted, last, fit_period(1.0)) {
-        (Some(_), Some((a, c)), _) if c.abs() > 1e-3 * a => (
+        (Some(_), Some((a, c)), _) if c.abs() > 1e-3 * a && c.abs() > floor => (
             None,
             Some(format!(
                 "y − y_nominal has not settled by the horizon: over the last period it is offset by {} beside an \
@@ -153,7 +155,10 @@ pub(super) fn metrics(
                 short(a)
             )),
         ),
-        (Some(_), Some((last, _)), Some((before, _))) if (last - before).abs() > 1e-3 * last.max(before) => (
+        (Some(_), Some((last, _)), Some((before, _)))
+            if (last - before).abs() > 1e-3 * last.max(before) && (last - before).abs() > floor =>
+        {
+            (
             None,
             Some(format!(
                 "y − y_nominal has not settled by the horizon: its amplitude over the last period ({}) differs \
@@ -162,7 +167,8 @@ pub(super) fn metrics(
                 short(before),
                 short(100.0 * (last - before).abs() / last.max(before))
             )),
-        ),
+        )
+        }
         other => (other.0, prediction_note),
     };
     Metrics {

@@ -216,7 +216,7 @@ pub(super) fn show_design(dom: &Dom, st: &mut State, out: &PanelData, notes: boo
         row(
             if limited { "peak |u2| (commanded)" } else { "peak |u2|" },
             if mm.peak_u2 > mm.peak_u2_sampled {
-                format!("{} at t_f+ ({} at the samples, at t = {} s)", fmt(mm.peak_u2), fmt(mm.peak_u2_sampled), fmt(mm.peak_u2_time))
+                format!("{} at t_f+ = {} s, where no sample shows it ({} at the samples)", fmt(mm.peak_u2), fmt(mm.peak_u2_time), fmt(mm.peak_u2_sampled))
             } else {
                 format!("{} at t = {} s", fmt(mm.peak_u2), fmt(mm.peak_u2_time))
             },

@@ -553,6 +553,8 @@ fn simulate_preview(d: &Design, columns: u32) -> Option<Outcome> {
     if out.warnings.iter().any(|w| w.field == "dt" && !crate::simulate::warns_of_sampled_maxima(w)) {
         return None;
     }
+    // Said of the coarse step, which the user never typed: the full run says its own.
+    out.warnings.retain(|w| !crate::simulate::warns_of_sampled_maxima(w));
     out.stride = k;
     Some(out)
 }

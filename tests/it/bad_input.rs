@@ -56,6 +56,8 @@ const TABLE: &[(&str, ErrorKind, (usize, usize), &str)] = &[
     ("zpk([-3], [-1 -2])", ErrorKind::Syntax, (17, 18), "apart by commas"),
     ("tf([1 3, [1 2])", ErrorKind::Syntax, (3, 4), "never closed"),
     ("e^(-0.5s)", ErrorKind::Unsupported, (0, 9), "Padé"),
+    ("tf([1,,3],[1 1])", ErrorKind::Syntax, (5, 7), "two commas"),
+    ("(s+1]", ErrorKind::Syntax, (4, 5), "close it with ')'"),
     ("(s+1)/(s, 2)", ErrorKind::Syntax, (8, 9), "comma"),
     (
         "(s+1)/(s+2))",

@@ -98,6 +98,9 @@ check! {
             assert!(!g.met, "Q = {q} met the goal");
             assert!(g.invalid.iter().any(|w| w.contains(why)), "Q = {q}: {:?}", g.invalid);
         }
+        // The real plant counts too: an unstable real G1 makes the loop's signals grow.
+        let g = run(&[("plant_g1", "(s+3)/((s+1)(s-0.01))")], "max_error < 10");
+        assert!(!g.met && g.invalid.iter().any(|w| w.contains("real G1")), "{:?}", g.invalid);
         let g = run(&[("g2", "(s-6)/((s+4)(s+5))")], goal);
         assert!(!g.met && g.invalid.iter().any(|w| w.contains("minimum phase")), "{:?}", g.invalid);
     }

@@ -67,6 +67,8 @@ check! {
                 assert!(x.iter().zip(&y).all(|(u, v)| (u - v).abs() <= 1e-14 * v.abs()), "{x:?} {y:?}");
             }
         }
+        // Two numbers are not two lists (tf(1, 2) would be 0.5).
+        assert!(Scenario::from_json(r#"{"g1": [1, 2]}"#).is_err());
         // A list that is not numbers is an error, not a silent default.
         assert!(Scenario::from_json(r#"{"g1": {"num": ["x"], "den": [1]}}"#).is_err());
     }
@@ -83,6 +85,7 @@ check! {
         assert_eq!(sc.fault_value, -3.0);
         let e = sc.set("t_end", "1e400").unwrap_err();
         assert!(e.message.contains("too large"), "{}", e.message);
+        assert!(sc.set("dt", "nan").unwrap_err().message.contains("is not a number"));
         let e = sc.set("dt", " 1e-3x ").unwrap_err();
         assert_eq!(e.span, Some((1, 6)));
         sc.set("u2_limit", " 2.5 ").unwrap();

@@ -386,6 +386,11 @@ check! {
         // The paper's example has settled: the prediction stands.
         let m = run(&Scenario::default()).metrics;
         assert!(m.predicted_error_amplitude.is_some() && m.prediction_note.is_none(), "{:?}", m.prediction_note);
+        // q = 1 with a G2 of relative degree 1 recovers exactly: an error at rounding
+        // level has settled (it is no error), the prediction of 0 stands.
+        let m = run(&Scenario { q: "1".into(), g2: "(s+6)/(s+4)".into(), ..Scenario::default() }).metrics;
+        assert!(m.prediction_note.is_none(), "{:?}", m.prediction_note);
+        assert!(m.predicted_error_amplitude.unwrap() < 1e-12);
         // Not a sinusoid: the reason names r1.
         let m = run(&Scenario { r1: "step(t)".into(), ..Scenario::default() }).metrics;
         assert!(m.prediction_note.unwrap().contains("r1"));

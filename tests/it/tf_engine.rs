@@ -189,6 +189,13 @@ check! {
         same("tf([0 0 5], [1 5])", &[5.0], &[1.0, 5.0]);
         // A tf in a larger expression, and parameters inside its lists.
         same("tf([1], [1 1]) * (s+3)/(s+2)", &[1.0, 3.0], &[1.0, 3.0, 2.0]);
+        // Without a blank a product stays one item (`2pi`); a blank separates items.
+        same("tf([2pi], [1 1])", &[2.0 * std::f64::consts::PI], &[1.0, 1.0]);
+        same("tf([2 pi], [1])", &[2.0, std::f64::consts::PI], &[1.0]);
+        // A leading coefficient that underflows in a product: the roots follow the
+        // polynomial that remains (one zero, not the factors' two).
+        let g = parse("(1e-200s+1)^2/(s+1)").unwrap();
+        assert_eq!(g.zeros().len(), g.num().len() - 1);
         // π as papers write it.
         same("π/(s+1)", &[std::f64::consts::PI], &[1.0, 1.0]);
     }
