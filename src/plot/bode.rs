@@ -93,7 +93,9 @@ pub(super) fn draw_bode<DB: DrawingBackend>(
         };
         let y_label = |v: &f64| plain(&(v * unit));
         mesh.y_label_formatter(&y_label).x_label_formatter(&plain);
-        mesh.y_labels(((plot_h / (22.0 * scale)) as usize).clamp(2, 10))
+        // The phase keeps three labels on a phone's short panel (−90, 0, 90), not one.
+        let fewest = if magnitude { 2 } else { 3 };
+        mesh.y_labels(((plot_h / (22.0 * scale)) as usize).clamp(fewest, 10))
             .y_desc(ylabel)
             .label_style(font(11.0))
             .axis_desc_style(font(11.0))

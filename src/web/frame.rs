@@ -21,6 +21,12 @@ pub(super) fn on_edit(id: usize, field: &'static str, commit: bool) {
         schedule(st, id, true);
         if commit {
             st.commit_pending = true;
+            // The scenario is the user's own now: the menu no longer names a preset.
+            if let Ok(Some(menu)) = dom.root.query_selector(".ftc-presets") {
+                if let Ok(menu) = menu.dyn_into::<HtmlSelectElement>() {
+                    menu.set_value("");
+                }
+            }
         }
     });
 }

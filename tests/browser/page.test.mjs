@@ -200,9 +200,13 @@ test('a preset loads, with its warning', async () => {
   await page.getByLabel('Preset').selectOption({ label: 'Non-minimum-phase G2 (warning)' });
   await framesAtLeast(page, '.ftc', n + 1);
   assert.equal(await page.getByLabel('G2(s)', { exact: true }).inputValue(), '(-s+6)/((s+4)(s+5))');
+  assert.notEqual(await page.getByLabel('Preset').inputValue(), '', 'the menu names the preset loaded');
   assert.match(await page.textContent('.ftc-warnings'), /not minimum phase/);
   // The warning also stands under the field it is about.
   assert.match(await page.textContent('.ftc-field[data-field=g2] .ftc-msg'), /not minimum phase/);
+  // An edit makes the scenario the user's own: the menu no longer names the preset.
+  await edit(page, 'q(s)', '1/(0.02s+1)');
+  assert.equal(await page.getByLabel('Preset').inputValue(), '');
   // The mismatch preset opens the section with the real plant's fields.
   const m = Number(await page.$eval('.ftc', (e) => e.getAttribute('data-frames')));
   await page.getByLabel('Preset').selectOption({ label: 'Plant–model mismatch' });
