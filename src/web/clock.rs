@@ -141,6 +141,14 @@ fn show_controls(b: &LiveBar, c: Option<&LiveClock>) {
     set(&b.reset, live);
     set(b.window.unchecked_ref(), !live);
     set(&b.brk, c.is_some_and(|c| !c.broken && !c.stopping));
+    // Disabled, it says why: a live run is one scenario, which holds one fault.
+    if c.is_some_and(|c| c.broken) {
+        b.brk
+            .set_attribute("title", "A live run holds one fault (and one repair): Reset starts a new run to break plant 1 again")
+            .ok();
+    } else {
+        b.brk.remove_attribute("title").ok();
+    }
     set(
         &b.repair,
         c.is_some_and(|c| c.broken && !c.repaired && !c.stopping),
