@@ -253,11 +253,14 @@ test('an edit queued behind long CSV files is not blamed for their time', async 
   const worker = page.workers()[0];
   await worker.evaluate(() => {
     const handle = self.onmessage; const post = self.postMessage.bind(self);
-    self.onmessage = (e) => { if (e.data.kind === 'csv') self.__csvStart = performance.now(); handle(e); };
-    self.postMessage = (m, t) => { if (m && m.kind === 'csv') self.__csvMs = performance.now() - self.__csvStart; return post(m, t); };
+    // The protocol's envelope: {body: {Csv: {...}}, seq, blob} (src/web/protocol.rs).
+    const isCsv = (m) => !!(m && m.body && typeof m.body === 'object' && 'Csv' in m.body);
+    self.onmessage = (e) => { if (isCsv(e.data)) self.__csvStart = performance.now(); handle(e); };
+    self.postMessage = (m, t) => { if (isCsv(m)) self.__csvMs = performance.now() - self.__csvStart; return post(m, t); };
   });
   await Promise.all([page.waitForEvent('download', { timeout: 60000 }), csv.click()]);
   const one = await worker.evaluate(() => self.__csvMs);
+  assert.ok(Number.isFinite(one) && one > 0, `the worker's time for one file was read (${one})`);
   // Enough files that the worker is busy past the 2 s budget before it reaches the run.
   const files = Math.min(12, Math.ceil(2500 / Math.max(one, 50)) + 1);
   const before = await page.$eval('.ftc-metrics', (e) => e.textContent);
@@ -274,6 +277,8 @@ test('an edit queued behind long CSV files is not blamed for their time', async 
   await idle();
   const waited = Date.now() - t0;
   const said = (await page.textContent('.ftc-status')) + (await page.locator('.ftc-field[data-field=q] .ftc-msg').textContent());
+  // The edit did wait past the watchdog's 2 s budget behind the files, and was not blamed.
+  assert.ok(waited > 2000, `queued behind ${files} files for ${waited} ms only (one took ${one} ms)`);
   assert.doesNotMatch(said, /too long/, `queued behind ${files} files (${waited} ms; one took ${one} ms)`);
   assert.notEqual(await page.$eval('.ftc-metrics', (e) => e.textContent), before, 'the edit ran');
   assert.deepEqual(problems, []);
@@ -928,7 +933,7 @@ test('a widget waiting behind another in the shared worker is not blamed for its
   // 1.0–1.6 s of the worker's time, so two of them together are well over the 2 s budget.
   let tEnd = 12;
   let alone = Infinity;
-  for (let i = 0; i < 4; i++) {
+  for (let i = 0; i < 6; i++) {
     const t0 = Date.now();
     await heavy('cal' + i, tEnd);
     await page.waitForFunction((s) => Number(document.querySelector(s)?.getAttribute('data-frames')) >= 1, '#cal' + i, { timeout: 30000 });
@@ -937,9 +942,12 @@ test('a widget waiting behind another in the shared worker is not blamed for its
     alone = /took too long/.test(await message('#cal' + i)) ? Infinity : took;
     await page.evaluate((s) => document.querySelector(s).remove(), '#cal' + i);
     if (alone >= 1000 && alone <= 1600) break;
-    tEnd = Math.min(12, tEnd * (Number.isFinite(alone) ? 1300 / alone : 0.3));
+    // Up to the page's sample budget (500,000 samples: t_end 99 at this dt).
+    tEnd = Math.min(99, tEnd * (Number.isFinite(alone) ? 1300 / alone : 0.3));
   }
   assert.ok(alone < 1900, `a heavy widget alone takes ${alone} ms at t_end = ${tEnd}`);
+  // Two together then pass the 2 s budget: the second does wait behind the first.
+  assert.ok(alone >= 1000, `a heavy widget alone takes only ${alone} ms at t_end = ${tEnd}: the test would not reach the watchdog`);
   await heavy('h1', tEnd);
   await heavy('h2', tEnd);
   for (const id of ['#h1', '#h2']) await settled(page, id, 30000);
