@@ -831,11 +831,12 @@ test('a widget neither restyles its host page nor is restyled by it', async () =
     const c = getComputedStyle(e);
     return [c.fontFamily, c.fontSize, c.color, c.textTransform, c.width, c.margin].join('|');
   }).join('\n');
-  const { page: bare } = await open(context, base, '/site/hostile-host.html');
-  await bare.evaluate(() => customElements.whenDefined('ftc-playground'));
+  // The baseline never loaded embed.js nor held the widget: whatever the widget
+  // leaves behind in the host shows on one side only.
+  const { page: bare } = await open(context, base, '/site/hostile-host-bare.html');
   const { page, problems } = await open(context, base, '/site/hostile-host.html');
   await framesAtLeast(page, '#w', 1);
-  const without = await bare.evaluate(() => { document.querySelector('#w').remove(); return 0; }).then(() => bare.evaluate(probe));
+  const without = await bare.evaluate(probe);
   const withWidget = await page.evaluate(probe);
   assert.equal(withWidget, without, 'the host is styled as without the widget');
   // The widget's label keeps its case and font, its inputs their size, its canvas its width.
