@@ -542,9 +542,15 @@ fn key(id: usize, k: usize, pole: bool, i: usize, e: &web_sys::Event) {
     let mut edited = None;
     with_instance(id, |dom, st, _| {
         let map = &dom.maps[k];
-        if sync(dom, st, k) != Sync::Same {
-            draw(dom, k);
-            return;
+        match sync(dom, st, k) {
+            Sync::Same => {}
+            // The text changed since the map was drawn: the markers are redrawn first.
+            Sync::Read => {
+                draw(dom, k);
+                return;
+            }
+            // A redraw would write over the note that says to fix the field first.
+            Sync::Unreadable => return,
         }
         let (half, z) = {
             let r = map.roots.borrow();

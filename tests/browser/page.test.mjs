@@ -579,6 +579,22 @@ test('pole-zero maps: a drag and the keyboard move a pole, the field is rewritte
   await page.keyboard.press('ArrowUp');
   await settle();
   assert.match(await g1.inputValue(), /^1\/\(\(s\+1\)\^2\+[\d.]+\)$/, 'a complex pair');
+  // Brought back to the axis, the pair merges into one double pole again.
+  const upper = page.getByRole('group', { name: 'Pole-zero map of G1' }).getByRole('button', { name: /^pole of G1 at -1 \+ [\d.]+j$/ });
+  assert.equal(await upper.count(), 1, 'the upper member of the pair');
+  await upper.focus();
+  await page.keyboard.press('ArrowDown');
+  await settle();
+  assert.equal(await g1.inputValue(), '1/(s+1)^2', 'merged into a double real pole');
+  assert.equal(await page.getByRole('group', { name: 'Pole-zero map of G1' }).getByRole('button', { name: /^double pole of G1 at -1/ }).count(), 2);
+  // A field that does not parse refuses a drag: the map says to fix the field first.
+  await edit(page, 'G1(s)', '1/(s+1');
+  const stale = page.getByRole('group', { name: 'Pole-zero map of G1' }).getByRole('button').first();
+  await stale.focus();
+  await page.keyboard.press('ArrowLeft');
+  assert.match(await page.textContent('.ftc-pznote'), /G1: fix the field first, then drag/);
+  assert.equal(await g1.inputValue(), '1/(s+1', 'the text stays as typed, not rewritten from the map');
+  await edit(page, 'G1(s)', '(s+3)/((s+1)(s+2))');
   assert.deepEqual(problems, []);
   await page.close();
 });
