@@ -309,6 +309,28 @@ pub fn with_headroom(wanted: (f64, f64)) -> (f64, f64) {
     (wanted.0 - pad, wanted.1 + pad)
 }
 
+/// Every curve's value at the sample nearest the fraction `frac` of a time
+/// plot's axis, as lines: `t = 10.25 s`, then `y: 0.8127`, one per curve (the
+/// page's hover readout; the samples are exact, so is each value).
+pub fn readout(fig: Figure, o: &Outcome, sc: &Scenario, frac: f64) -> String {
+    let tr = &o.traces;
+    let (t0, t_end) = time_span(o, sc);
+    let t = t0 + frac.clamp(0.0, 1.0) * (t_end - t0);
+    let n = tr.t.len();
+    if n == 0 || fig == Figure::Bode {
+        return String::new();
+    }
+    let i = tr.t.partition_point(|&v| v < t).min(n - 1);
+    let k = if i > 0 && (tr.t[i - 1] - t).abs() < (tr.t[i] - t).abs() { i - 1 } else { i };
+    let mut lines = vec![format!("t = {} s", crate::factored::short(tr.t[k]))];
+    for c in curves(fig, o, sc).0 {
+        if let Some(v) = c.data.get(k) {
+            lines.push(format!("{}: {}", c.label, crate::factored::short(*v)));
+        }
+    }
+    lines.join("\n")
+}
+
 /// The time axis: the run's span, or the live window's. A preview's last
 /// sample may fall short of the full run's: its axis is the full run's, so the
 /// picture (and its cached static layer) does not jump when it refines.

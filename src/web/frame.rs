@@ -611,9 +611,13 @@ fn refine_after_rest(id: usize, edits: u32) {
 /// its margin and label area (8 + 56 CSS px), its right edge 8 px from the side,
 /// ω logarithmic between (as draw_bode lays it out). The worker holds the view's
 /// data and answers with the lines to show; one question is in flight at a time.
-pub(super) fn on_bode_hover(id: usize, x: f64, width: f64, tip: &Element) {
+pub(super) fn on_plot_hover(id: usize, fig: Figure, x: f64, width: f64, tip: &Element) {
     with_instance(id, |_, st, id| {
-        let (left, right) = (64.0, width - 8.0);
+        // The plotting area's edges in CSS px: the margin and label area on the
+        // left (8 + 56), the margin on the right (8 for the frequency view, 18 for
+        // a time plot, whose last label is centred on the axis's end).
+        let right_margin = if fig == Figure::Bode { 8.0 } else { 18.0 };
+        let (left, right) = (64.0, width - right_margin);
         if !(right > left) || x < left || x > right {
             st.hover = None;
             tip.set_attribute("hidden", "").ok();
@@ -623,23 +627,24 @@ pub(super) fn on_bode_hover(id: usize, x: f64, width: f64, tip: &Element) {
         let busy = st.hover.as_ref().is_some_and(|h| h.in_flight);
         st.hover = Some(Hover {
             tip: tip.clone(),
+            fig,
             in_flight: true,
             next: busy.then_some(frac),
         });
         if !busy {
-            post_hover(id, frac);
+            post_hover(id, fig, frac);
         }
     });
 }
 
 /// The pointer left the frequency view.
-pub(super) fn on_bode_leave(id: usize, tip: &Element) {
+pub(super) fn on_plot_leave(id: usize, tip: &Element) {
     with_instance(id, |_, st, _| st.hover = None);
     tip.set_attribute("hidden", "").ok();
 }
 
-fn post_hover(id: usize, frac: f64) {
-    engine::post(&Request::Hover { handle: id as u32, frac });
+fn post_hover(id: usize, fig: Figure, frac: f64) {
+    engine::post(&Request::Hover { handle: id as u32, plot: fig.key().to_string(), frac });
 }
 
 /// The worker's lines for the pointer's ω.
@@ -655,7 +660,7 @@ fn on_hover_reply(id: usize, text: &str) {
         h.in_flight = false;
         if let Some(frac) = h.next.take() {
             h.in_flight = true;
-            post_hover(id, frac);
+            post_hover(id, h.fig, frac);
         }
     });
 }

@@ -23,7 +23,7 @@ mod worker;
 
 use export::{download_blob, download_text, download_url, export};
 use frame::{
-    on_bode_hover, on_bode_leave, on_edit, on_reply, on_slider, on_timeout, on_worker_lost,
+    on_edit, on_plot_hover, on_plot_leave, on_reply, on_slider, on_timeout, on_worker_lost,
     parent_width, schedule, still_waiting, sync_slider, IN_VIEW,
 };
 use history::{apply_preset, open_mismatch_if_set, restore_from_url, url_soon, PRESETS};
@@ -206,6 +206,8 @@ struct State {
 
 struct Hover {
     tip: Element,
+    /// The plot under the pointer.
+    fig: Figure,
     in_flight: bool,
     next: Option<f64>,
 }

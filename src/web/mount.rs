@@ -367,8 +367,9 @@ pub(super) fn mount(
             });
             append(&fig_el, &b);
         }
-        if fig == Figure::Bode {
-            // The values under the pointer, from the worker, which holds the view's data.
+        {
+            // The values under the pointer, from the worker, which holds the plot's data:
+            // ω and each block's gain and phase, or t and each curve's value.
             let tip = el(&doc, "div", "ftc-tip");
             tip.set_attribute("hidden", "").ok();
             tip.set_attribute("role", "status").ok();
@@ -378,10 +379,10 @@ pub(super) fn mount(
             listen(&layers, "pointermove", move |e| {
                 if let Some(e) = e.dyn_ref::<web_sys::MouseEvent>() {
                     let r = area.get_bounding_client_rect();
-                    on_bode_hover(id, e.client_x() as f64 - r.left(), r.width(), &t1);
+                    on_plot_hover(id, fig, e.client_x() as f64 - r.left(), r.width(), &t1);
                 }
             });
-            listen(&layers, "pointerleave", move |_| on_bode_leave(id, &t2));
+            listen(&layers, "pointerleave", move |_| on_plot_leave(id, &t2));
         }
         append(&plots, &fig_el);
         canvases.push((fig, plot));

@@ -91,8 +91,8 @@ pub enum Request {
     /// The last run's traces as a CSV file.
     Csv { handle: u32 },
     Script { handle: u32, format: ScriptFormat, texts: Texts },
-    /// The frequency view's values at a fraction of its ω axis.
-    Hover { handle: u32, frac: f64 },
+    /// A plot's values under the pointer, at a fraction of its ω or t axis.
+    Hover { handle: u32, plot: String, frac: f64 },
     /// The handle is gone: its state in the worker goes too.
     Release { handle: u32 },
 }

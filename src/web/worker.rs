@@ -350,12 +350,20 @@ fn handle_message(msg: JsValue) {
             post(&Reply::Script { handle, format, text }, seq, Attached::default());
         }
         Request::Live { op, .. } => live(handle, seq, op),
-        Request::Hover { frac, .. } => {
+        Request::Hover { plot, frac, .. } => {
+            let fig = Figure::from_key(&plot);
             let text = HANDLES.with(|h| {
                 let h = h.borrow();
-                h.get(&handle)
-                    .and_then(|s| s.last.as_ref())
-                    .map(|(o, _)| bode_lines(&o.bode, frac))
+                let s = h.get(&handle)?;
+                // While live, the live frames own the plots: no readout of the last batch run.
+                if s.live.is_some() {
+                    return None;
+                }
+                let (o, sc) = s.last.as_ref()?;
+                match fig? {
+                    Figure::Bode => Some(bode_lines(&o.bode, frac)),
+                    f => Some(plot::readout(f, o, sc, frac)),
+                }
             });
             post(&Reply::Hover { handle, text: text.unwrap_or_default() }, seq, Attached::default());
         }

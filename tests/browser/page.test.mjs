@@ -1042,6 +1042,36 @@ test('the page exports the scenario as a python-control and a MATLAB script', as
   await page.close();
 });
 
+test('hovering a time plot reads every curve at the pointer\'s time, the same trace alike on two plots', async () => {
+  const { page, problems } = await open(context, base, '/app/');
+  await settled(page);
+  const read = async (key, share) => {
+    const layers = page.locator(`.ftc-plot[data-plot=${key}] .ftc-layers`);
+    await layers.scrollIntoViewIfNeeded();
+    const box = await layers.boundingBox();
+    // The plotting area: 64 CSS px from the left, 18 from the right.
+    await page.mouse.move(box.x + 64 + share * (box.width - 82), box.y + box.height / 2);
+    const tip = page.locator(`.ftc-plot[data-plot=${key}] .ftc-tip`);
+    await tip.waitFor({ state: 'visible' });
+    await page.waitForFunction((k) => /^t = /.test(document.querySelector(`.ftc-plot[data-plot=${k}] .ftc-tip`).textContent), key);
+    const text = await tip.textContent();
+    await page.mouse.move(box.x - 20, box.y - 20);
+    await tip.waitFor({ state: 'hidden' });
+    return text;
+  };
+  const fig4 = await read('fig4', 0.75);
+  const t = Number(fig4.match(/^t = ([\d.]+) s/)[1]);
+  assert.ok(Math.abs(t - 15) < 0.1, `three quarters of 0–20 s: ${fig4}`);
+  assert.match(fig4, /\ny: -?[\d.]+/);
+  assert.match(fig4, /\nG2u2: -?[\d.]+/);
+  const recovery = await read('recovery', 0.75);
+  assert.equal(recovery.match(/^t = [\d.]+ s/)[0], fig4.match(/^t = [\d.]+ s/)[0], 'the same sample');
+  assert.equal(recovery.match(/y compensated: (-?[\d.]+)/)[1], fig4.match(/\ny: (-?[\d.]+)/)[1], 'y alike on both plots');
+  assert.match(recovery, /y nominal: -?[\d.]+/);
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
 test('the frequency view finds the peak of a lightly damped G1 to 1 %', async () => {
   const { page, problems } = await open(context, base, '/app/#g1=1/(s%5E2%2B0.01s%2B1)');
   await framesAtLeast(page, '.ftc', 1);
