@@ -137,7 +137,7 @@ pub(super) fn draw_bode<DB: DrawingBackend>(
             }
         }
         if magnitude {
-            draw_legend(chart.plotting_area(), &legend, scale)?;
+            draw_legend(chart.plotting_area(), &legend, scale, &[])?;
         }
     }
     if stale {

@@ -443,11 +443,18 @@ pub fn draw_layer<DB: DrawingBackend>(
     let columns = chart.plotting_area().dim_in_pixel().0 as usize;
     let width = px(1.6).max(1);
     let mut legend: Vec<(&str, RGBColor, bool)> = Vec::new();
+    // Where the curves are, in the plotting area's pixels: the legend goes where they are not.
+    let base = chart.plotting_area().get_base_pixel();
+    let mut ink: Vec<(i32, i32)> = Vec::new();
     for c in &curves {
         let mut pts = decimate(&tr.t, c.data, columns);
         if let Some(e) = c.event {
             pts.insert(pts.partition_point(|p| p.0 <= e.0), e);
         }
+        ink.extend(pts.iter().map(|&(t, v)| {
+            let (x, y) = chart.plotting_area().map_coordinate(&(t, v.clamp(y0, y1)));
+            (x - base.0, y - base.1)
+        }));
         let style = c.color.stroke_width(width);
         let color = c.color;
         if c.dashed {
@@ -518,7 +525,7 @@ pub fn draw_layer<DB: DrawingBackend>(
             .map_err(draw_error)?;
         legend.push((label, color, true));
     }
-    draw_legend(chart.plotting_area(), &legend, scale)?;
+    draw_legend(chart.plotting_area(), &legend, scale, &ink)?;
     if o.stride > 1 {
         // A preview while an input moves: never a coarser result without saying
         // so, stale or not (a preview that an error then froze is not refined).
@@ -544,8 +551,11 @@ pub fn draw_layer<DB: DrawingBackend>(
     Ok(())
 }
 
-/// The legend, upper right, measured through the backend (plotters' own legend
-/// measures text through the page's DOM on wasm, one styled span per label).
+/// The legend, measured through the backend (plotters' own legend measures
+/// text through the page's DOM on wasm, one styled span per label), in the
+/// corner of the plotting area that covers the fewest of the curves' points
+/// (`ink`, in the area's pixels): upper right unless another corner covers
+/// fewer than half as many, so it does not hop between corners as an input moves.
 fn draw_legend<
     DB: DrawingBackend,
     X: plotters::coord::ranged1d::Ranged,
@@ -554,6 +564,7 @@ fn draw_legend<
     area: &DrawingArea<DB, plotters::coord::cartesian::Cartesian2d<X, Y>>,
     items: &[(&str, RGBColor, bool)],
     scale: f64,
+    ink: &[(i32, i32)],
 ) -> Result<()> {
     let px = |v: f64| (v * scale).round() as i32;
     let style = (FontFamily::SansSerif, 11.0 * scale).into_font().color(&BLACK);
@@ -576,7 +587,20 @@ fn draw_legend<
     let column_w = line + pad + w + pad;
     let box_w = pad + column_w * columns as i32;
     let box_h = pad * 2 + row * rows as i32;
-    let (x0, y0) = (aw as i32 - box_w - px(6.0), px(6.0));
+    let (right, bottom) = (aw as i32 - box_w - px(6.0), ah as i32 - box_h - px(6.0));
+    let covered = |(x0, y0): (i32, i32)| {
+        ink.iter()
+            .filter(|&&(x, y)| x >= x0 && x <= x0 + box_w && y >= y0 && y <= y0 + box_h)
+            .count()
+    };
+    let corners = [(right, px(6.0)), (px(6.0), px(6.0)), (right, bottom), (px(6.0), bottom)];
+    let upper_right = covered(corners[0]);
+    let (x0, y0) = corners[1..]
+        .iter()
+        .map(|&c| (covered(c), c))
+        .min_by_key(|&(n, _)| n)
+        .filter(|&(n, _)| 2 * n < upper_right)
+        .map_or(corners[0], |(_, c)| c);
     let canvas = area.strip_coord_spec();
     canvas
         .draw(&Rectangle::new(
