@@ -1,5 +1,6 @@
-//! The conditional trigger `--fault-when "y > 0.9"`: one signal of the loop
-//! compared with a number. The fault happens the first time it holds.
+//! The conditional trigger `--fault-when "y > 0.9"`: one signal of the loop,
+//! or its magnitude (`abs(y) > 0.9`), compared with a number. The fault
+//! happens the first time it holds.
 
 use crate::error::{Error, ErrorKind, Result};
 
@@ -28,6 +29,8 @@ pub const WATCHED: [(&str, Watched); 7] = [
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Condition {
     pub signal: Watched,
+    /// `abs(signal)`: the magnitude is compared (two levels, ±level, for the signal).
+    pub abs: bool,
     /// `>` (true: the signal above the level) or `<`.
     pub above: bool,
     pub level: f64,
@@ -50,8 +53,17 @@ impl Condition {
         let above = rest.starts_with('>');
         let rhs = &rest[1..];
         let rhs = rhs.strip_prefix('=').unwrap_or(rhs);
-        let name = lhs.trim();
-        let start = lhs.len() - lhs.trim_start().len();
+        let mut name = lhs.trim();
+        let mut start = lhs.len() - lhs.trim_start().len();
+        // abs(SIGNAL): the signal's magnitude.
+        let abs = match name.strip_prefix("abs(").and_then(|n| n.strip_suffix(')')) {
+            Some(inner) => {
+                start += 4 + (inner.len() - inner.trim_start().len());
+                name = inner.trim();
+                true
+            }
+            None => false,
+        };
         let signal = WATCHED
             .iter()
             .find(|w| w.0 == name)
@@ -79,8 +91,15 @@ impl Condition {
                 "the level must be a finite number".into(),
             ));
         }
+        if abs && level < 0.0 {
+            return Err(err(
+                (num_at, text.len()),
+                format!("a magnitude is never negative: abs(...) {} {level} {}", if above { ">" } else { "<" }, if above { "always holds" } else { "never holds" }),
+            ));
+        }
         Ok(Condition {
             signal,
+            abs,
             above,
             level,
         })

@@ -362,12 +362,26 @@ impl<'s, 'a> Run<'s, 'a> {
             }
         }
         if let (FaultAt::When(c), true) = (self.policy.fault, self.trigger_armed()) {
-            g.push(Guard {
-                sig: watched_sig(sys, c.signal),
-                sign: if c.above { 1.0 } else { -1.0 },
-                level: c.level,
-                then: Switch::Fault,
-            });
+            let sig = watched_sig(sys, c.signal);
+            let sign = if c.above { 1.0 } else { -1.0 };
+            match (c.abs, c.above) {
+                (false, _) => g.push(Guard { sig, sign, level: c.level, then: Switch::Fault }),
+                // |v| > L: v rises above L or falls below −L, whichever comes first.
+                (true, true) => {
+                    g.push(Guard { sig, sign: 1.0, level: c.level, then: Switch::Fault });
+                    g.push(Guard { sig, sign: -1.0, level: -c.level, then: Switch::Fault });
+                }
+                // |v| < L, from outside: the band's edge on the side v is on (a guard
+                // already positive would fire at once); a jump across is a new piece.
+                (true, false) => {
+                    let v = sig.map_or(self.st.t, |s| self.st.value(s));
+                    if v > 0.0 {
+                        g.push(Guard { sig, sign: -1.0, level: c.level, then: Switch::Fault });
+                    } else {
+                        g.push(Guard { sig, sign: 1.0, level: -c.level, then: Switch::Fault });
+                    }
+                }
+            }
         }
         g
     }
@@ -636,6 +650,7 @@ impl<'s, 'a> Run<'s, 'a> {
                     Some(s) => self.st.value(s),
                     None => self.st.t,
                 };
+                let v = if c.abs { v.abs() } else { v };
                 if (c.above && v > c.level) || (!c.above && v < c.level) {
                     self.fault_now();
                     changed = true;

@@ -354,7 +354,7 @@ fn hybrid_runs(design: &Design, sys: &System, plan: &Plan) -> Result<Runs> {
     };
     let fault = match design.condition {
         // A condition on time is a fixed time, exactly (the first t > level is level+).
-        Some(c) if c.signal == crate::condition::Watched::T && c.above => {
+        Some(c) if c.signal == crate::condition::Watched::T && c.above && !c.abs => {
             if c.level < sc.t_end {
                 FaultAt::Time(c.level.max(0.0))
             } else {

@@ -177,6 +177,35 @@ check! {
 }
 
 check! {
+    fn a_trigger_on_a_magnitude_fires_on_either_side() {
+        // abs(y) > 0.9 with the references negated: y = −y_nominal of the paper's
+        // example, which first reaches −0.9 where y_nominal first reaches 0.9
+        // (y > 0.9 alone waits for the next, positive, swing).
+        let neg = [("r1", "-sin(0.4*pi*t)"), ("r2", "-sin(0.4*pi*t)")];
+        let y = crate::closed_form::Paper::y_nominal;
+        let fires = |cond: &str| {
+            let mut sets = neg.to_vec();
+            sets.push(("fault_when", cond));
+            run(&with(&sets)).metrics.triggered_fault_time
+        };
+        let t = fires("abs(y) > 0.9").expect("|y| reaches 0.9");
+        assert!((y(t) - 0.9).abs() < 1e-11, "y_nominal(t*) − 0.9 = {:e}", y(t) - 0.9);
+        assert!((0..11950).all(|k| y(k as f64 * 1e-4).abs() < 0.9));
+        assert!(fires("y > 0.9").unwrap() > t + 2.0, "the positive swing comes a half period later");
+        // Into a band from outside: |cos(0.4πt)| < 0.1 first at acos(0.1)/(0.4π).
+        let band = run(&with(&[("r1", "cos(0.4*pi*t)"), ("fault_when", "abs(r1) < 0.1")]));
+        let want = 0.1f64.acos() / (0.4 * std::f64::consts::PI);
+        let got = band.metrics.triggered_fault_time.unwrap();
+        assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+        // A magnitude below a negative level never holds: said at the level.
+        let e = ftc_playground::condition::Condition::parse("abs(y) < -1").unwrap_err();
+        assert!(e.message.contains("never negative"), "{}", e.message);
+        let e = ftc_playground::condition::Condition::parse("abs(x) > 1").unwrap_err();
+        assert_eq!(e.span, Some((4, 5)), "{e:?}");
+    }
+}
+
+check! {
     fn a_limit_never_reached_is_the_linear_loop() {
         let a = run(&with(&[("u2_limit", "1000"), ("fault_time", "7.77")]));
         let b = run(&with(&[("fault_time", "7.77")]));
