@@ -491,6 +491,11 @@ test('live mode: start, break, repair, stop, and the link replays the live trace
   await page.getByRole('button', { name: 'Live' }).click();
   assert.equal(await page.getByRole('button', { name: 'Repair' }).isDisabled(), true, 'nothing to repair yet');
   await until(3);
+  // What does not follow the clock says whose it is.
+  for (const key of ['fig2', 'fig3', 'bode']) {
+    assert.match(await page.$eval(`.ftc-plot[data-plot=${key}]`, (e) => getComputedStyle(e, '::after').content), /last batch run/, key);
+  }
+  assert.match(await page.$eval('.ftc-metrics h2', (e) => getComputedStyle(e, '::after').content), /last batch run/);
   const f0 = await page.$eval('.ftc', (e) => Number(e.getAttribute('data-live-frames')));
   await page.getByRole('button', { name: 'Break plant 1 now' }).click();
   await until(6);
