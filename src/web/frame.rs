@@ -266,10 +266,21 @@ pub(super) fn on_reply(reply: Reply, seq: u32, att: Attached) {
                 }
             }
         }),
-        Reply::Script { handle, format, text } => with_instance(handle as usize, |dom, _, _| match text {
-            Err(e) => dom.status.set_text_content(Some(&format!("No script: {e}"))),
-            Ok(text) if format == ScriptFormat::Matlab => download_text(&text, "text/plain", "ftc_loop_script.m"),
-            Ok(text) => download_text(&text, "text/x-python", "ftc_loop.py"),
+        Reply::Script { handle, format, text } => with_instance(handle as usize, |dom, _, _| {
+            // Beside the export buttons (the full page has them), else on the status line.
+            let note = dom.root.query_selector(".ftc-export-note").ok().flatten();
+            let say = |m: &str| note.as_ref().unwrap_or(&dom.status).set_text_content(Some(m));
+            match text {
+                Err(e) => say(&format!("No script: {e}")),
+                Ok(text) => {
+                    say("");
+                    if format == ScriptFormat::Matlab {
+                        download_text(&text, "text/plain", "ftc_loop_script.m")
+                    } else {
+                        download_text(&text, "text/x-python", "ftc_loop.py")
+                    }
+                }
+            }
         }),
         Reply::Panic { message } => {
             engine::restart();

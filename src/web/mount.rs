@@ -323,6 +323,10 @@ pub(super) fn mount(
             listen(&b, "click", move |_| export(id, &what));
             append(&toolbar, &b);
         }
+        // Why an export was refused, beside the buttons that asked.
+        let refusal = el(&doc, "span", "ftc-export-note");
+        refusal.set_attribute("role", "status").ok();
+        append(&toolbar, &refusal);
         let l = el(&doc, "input", "ftc-link");
         l.set_attribute("readonly", "").ok();
         l.set_attribute("aria-label", "Link to this scenario").ok();

@@ -345,7 +345,11 @@ fn handle_message(msg: JsValue) {
                         ScriptFormat::Matlab => crate::export::matlab(&d),
                         ScriptFormat::Python => crate::export::python(&d),
                     }
-                    .map_err(|e| e.to_string())
+                    // Said by the field's visible label, as the page shows it.
+                    .map_err(|e| match crate::scenario::find_field(&e.field) {
+                        Some(f) => format!("{}: {}", f.label, e.message),
+                        None => e.message,
+                    })
                 });
             post(&Reply::Script { handle, format, text }, seq, Attached::default());
         }

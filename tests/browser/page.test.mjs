@@ -1042,7 +1042,8 @@ test('the page exports the scenario as a python-control and a MATLAB script', as
   await page.locator('.ftc-advanced[data-section=beyond] summary').click();
   await edit(page, 'u2 limit', '5');
   await page.getByRole('button', { name: 'Export python-control script' }).click();
-  await page.waitForFunction(() => /No script: u2_limit/.test(document.querySelector('.ftc-status')?.textContent || ''));
+  // Beside the buttons, by the field's label, with what to do.
+  await page.waitForFunction(() => /No script: u2 limit: .*empty u2 limit to export/.test(document.querySelector('.ftc-toolbar .ftc-export-note')?.textContent || ''));
   assert.deepEqual(problems, []);
   await page.close();
 });
