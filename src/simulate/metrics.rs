@@ -120,11 +120,7 @@ pub(super) fn metrics(
         }
     }
     let sinus = design.r1.sinusoid();
-    let (predicted, prediction_note) = match prediction(design, fault_time, linear) {
-        Ok(p) => (Some(p), None),
-        Err(why) => (None, Some(why)),
-    };
-    // The amplitude of y − y_nominal over the period that ends `back` periods before the horizon.
+    // The amplitude and offset of y − y_nominal over the period that ends `back` periods before the horizon.
     let fit_period = |back: f64| {
         let (_, w) = sinus?;
         let period = 2.0 * std::f64::consts::PI / w;
@@ -140,36 +136,11 @@ pub(super) fn metrics(
     };
     let last = fit_period(0.0);
     let measured = last.map(|f| f.0);
-    // Rounding's size in these signals: an error at that level is no error (q = 1 recovers exactly).
-    let floor = 1e-9 * tr.y_nominal.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    // The steady state is reached when the last period's error is a sinusoid
-    // about zero (r1 has no offset) and the period before agrees, to 1e-3: a
-    // slow mode still dying out (a pole at −0.005) shows as an offset or a drift.
-    let (predicted, prediction_note) = match (predicted, last, fit_period(1.0)) {
-        (Some(_), Some((a, c)), _) if c.abs() > 1e-3 * a && c.abs() > floor => (
-            None,
-            Some(format!(
-                "y − y_nominal has not settled by the horizon: over the last period it is offset by {} beside an \
-                 amplitude of {} (a slow mode still dying out); extend t_end",
-                short(c),
-                short(a)
-            )),
-        ),
-        (Some(_), Some((last, _)), Some((before, _)))
-            if (last - before).abs() > 1e-3 * last.max(before) && (last - before).abs() > floor =>
-        {
-            (
-            None,
-            Some(format!(
-                "y − y_nominal has not settled by the horizon: its amplitude over the last period ({}) differs \
-                 from the period before ({}) by {} %; extend t_end",
-                short(last),
-                short(before),
-                short(100.0 * (last - before).abs() / last.max(before))
-            )),
-        )
-        }
-        other => (other.0, prediction_note),
+    let (predicted, prediction_note) = match prediction(design, fault_time, linear)
+        .and_then(|p| last.and_then(|l| unsettled(l, || fit_period(1.0), &tr.y_nominal)).map_or(Ok(p), Err))
+    {
+        Ok(p) => (Some(p), None),
+        Err(why) => (None, Some(why)),
     };
     Metrics {
         max_error_compensated: max_c,
@@ -194,13 +165,37 @@ pub(super) fn metrics(
 
 use crate::factored::short;
 
-/// −1 or −1 ± 2j, five digits.
-fn root_text(p: C64) -> String {
-    if p.im == 0.0 {
-        short(p.re)
-    } else {
-        format!("{} ± {}j", short(p.re), short(p.im.abs()))
+/// Why the run has not reached its sinusoidal steady state, if it has not:
+/// the last period's error (amplitude, offset) is offset from zero (r1 has
+/// none), or its amplitude moves from the period before, by more than 1e-3 of
+/// the amplitude, and by more than 1e-9 of the signals' size (below which the
+/// error is rounding: q = 1 recovers exactly). A slow mode still dying out (a
+/// pole at −0.005) shows as such an offset or drift.
+fn unsettled(
+    (a, c): (f64, f64),
+    before: impl FnOnce() -> Option<(f64, f64)>,
+    y_nominal: &[f64],
+) -> Option<String> {
+    let floor = || 1e-9 * y_nominal.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if c.abs() > 1e-3 * a && c.abs() > floor() {
+        return Some(format!(
+            "y − y_nominal has not settled by the horizon: over the last period it is offset by {} beside an \
+             amplitude of {} (a slow mode still dying out); extend t_end",
+            short(c),
+            short(a)
+        ));
     }
+    let (b, _) = before()?;
+    let drift = (a - b).abs();
+    (drift > 1e-3 * a.max(b) && drift > floor()).then(|| {
+        format!(
+            "y − y_nominal has not settled by the horizon: its amplitude over the last period ({}) differs \
+             from the period before ({}) by {} %; extend t_end",
+            short(a),
+            short(b),
+            short(100.0 * drift / a.max(b))
+        )
+    })
 }
 
 /// The steady amplitude of y − y_nominal for r1 = A sin(ωt+φ), model = plant:
@@ -227,7 +222,7 @@ fn prediction(design: &Design, fault_time: Option<f64>, linear: bool) -> Result<
             if p.re >= 0.0 {
                 return Err(format!(
                     "{name} has a pole at {} (not in the left half-plane): y − y_nominal has no steady state",
-                    root_text(p)
+                    crate::design::list(&[p])
                 ));
             }
         }
