@@ -152,7 +152,22 @@ pub enum Reply {
     Panic { message: String },
 }
 
+impl Request {
+    /// The handle that asks.
+    pub fn handle(&self) -> u32 {
+        match self {
+            Request::Run { handle, .. }
+            | Request::Live { handle, .. }
+            | Request::Csv { handle }
+            | Request::Script { handle, .. }
+            | Request::Hover { handle, .. }
+            | Request::Release { handle } => *handle,
+        }
+    }
+}
+
 impl Reply {
+    /// The handle answered (none for a panic, which concerns the whole worker).
     pub fn handle(&self) -> Option<u32> {
         match self {
             Reply::Result { handle, .. }

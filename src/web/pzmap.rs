@@ -175,6 +175,21 @@ fn sync(dom: &Dom, st: &State, k: usize) -> Sync {
     }
 }
 
+/// Whether map `k` may be moved now (a drag or a key): its roots are its
+/// field's. A text changed since the map was drawn redraws the markers first;
+/// one that does not parse leaves the map and its note that says to fix the
+/// field (a redraw would write over that note).
+fn ready(dom: &Dom, st: &State, k: usize) -> bool {
+    match sync(dom, st, k) {
+        Sync::Same => true,
+        Sync::Read => {
+            draw(dom, k);
+            false
+        }
+        Sync::Unreadable => false,
+    }
+}
+
 /// Writes a map's note only when it changes (it is a live region).
 fn say(map: &PzMap, note: &str) {
     if map.note.text_content().unwrap_or_default() != note {
@@ -200,14 +215,8 @@ fn pointer_down(id: usize, k: usize, e: &web_sys::Event) {
         let Some(pe) = e.dyn_ref::<web_sys::PointerEvent>() else {
             return;
         };
-        match sync(dom, st, k) {
-            Sync::Unreadable => return,
-            // The text changed since the map was drawn: the markers are redrawn first.
-            Sync::Read => {
-                draw(dom, k);
-                return;
-            }
-            Sync::Same => {}
+        if !ready(dom, st, k) {
+            return;
         }
         let z = {
             let r = map.roots.borrow();
@@ -542,15 +551,8 @@ fn key(id: usize, k: usize, pole: bool, i: usize, e: &web_sys::Event) {
     let mut edited = None;
     with_instance(id, |dom, st, _| {
         let map = &dom.maps[k];
-        match sync(dom, st, k) {
-            Sync::Same => {}
-            // The text changed since the map was drawn: the markers are redrawn first.
-            Sync::Read => {
-                draw(dom, k);
-                return;
-            }
-            // A redraw would write over the note that says to fix the field first.
-            Sync::Unreadable => return,
+        if !ready(dom, st, k) {
+            return;
         }
         let (half, z) = {
             let r = map.roots.borrow();

@@ -303,14 +303,7 @@ fn handle_message(msg: JsValue) {
         return;
     };
     let targets = att.targets;
-    let handle = match &request {
-        Request::Run { handle, .. }
-        | Request::Live { handle, .. }
-        | Request::Csv { handle }
-        | Request::Script { handle, .. }
-        | Request::Hover { handle, .. }
-        | Request::Release { handle } => *handle,
-    };
+    let handle = request.handle();
     if !targets.is_empty() {
         HANDLES.with(|h| h.borrow_mut().entry(handle).or_default().layers.attach(targets));
     }
