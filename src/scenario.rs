@@ -233,26 +233,26 @@ mod tf_json {
         List(Vec<f64>),
     }
 
-    fn list(c: Coefficients) -> String {
-        let v = match c {
-            Coefficients::One(v) => vec![v],
-            Coefficients::List(v) => v,
-        };
-        // Integers as typed (1, not 1.0); others shortest, with an exponent when tiny or huge.
-        let items: Vec<String> = v
-            .iter()
-            .map(|x| if x.fract() == 0.0 && x.abs() < 1e15 { format!("{x}") } else { format!("{x:?}") })
-            .collect();
+    impl Coefficients {
+        fn into_vec(self) -> Vec<f64> {
+            match self {
+                Coefficients::One(v) => vec![v],
+                Coefficients::List(v) => v,
+            }
+        }
+    }
+
+    /// `[1, 3, 2]`, each number in the crate's shortest form that reads back to it.
+    fn list(v: &[f64]) -> String {
+        let items: Vec<String> = v.iter().map(|&x| crate::tf::fmt_num(x)).collect();
         format!("[{}]", items.join(", "))
     }
 
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<String, D::Error> {
         Ok(match Form::deserialize(d)? {
             Form::Text(t) => t,
-            Form::Fraction { num, den } => format!("tf({}, {})", list(num), list(den)),
-            Form::Pair(num, den) => {
-                format!("tf({}, {})", list(Coefficients::List(num)), list(Coefficients::List(den)))
-            }
+            Form::Fraction { num, den } => format!("tf({}, {})", list(&num.into_vec()), list(&den.into_vec())),
+            Form::Pair(num, den) => format!("tf({}, {})", list(&num), list(&den)),
         })
     }
 }
