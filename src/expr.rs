@@ -357,6 +357,10 @@ fn num(v: f64, span: (usize, usize)) -> Expr {
     Expr { node: Node::Num(v), span }
 }
 
+fn s_at(span: (usize, usize)) -> Expr {
+    Expr { node: Node::Name("s".into()), span }
+}
+
 fn bin(node: fn(Box<Expr>, Box<Expr>) -> Node, a: Expr, b: Expr, span: (usize, usize)) -> Expr {
     Expr { node: node(Box::new(a), Box::new(b)), span }
 }
@@ -372,7 +376,7 @@ fn polynomial(items: Vec<Expr>, span: (usize, usize)) -> Expr {
         .enumerate()
         .map(|(i, c)| {
             let sp = c.span;
-            let power = bin(Node::Pow, Expr { node: Node::Name("s".into()), span: sp }, num((n - 1 - i) as f64, sp), sp);
+            let power = bin(Node::Pow, s_at(sp), num((n - 1 - i) as f64, sp), sp);
             bin(Node::Mul, c, power, sp)
         })
         .collect();
@@ -384,7 +388,7 @@ fn product_of_roots(roots: Vec<Expr>, span: (usize, usize)) -> Expr {
     let mut out = num(1.0, span);
     for r in roots {
         let sp = r.span;
-        out = bin(Node::Mul, out, bin(Node::Sub, Expr { node: Node::Name("s".into()), span: sp }, r, sp), sp);
+        out = bin(Node::Mul, out, bin(Node::Sub, s_at(sp), r, sp), sp);
     }
     out
 }
@@ -649,24 +653,22 @@ impl Parser<'_> {
     /// Whether the sign ahead begins a new list item: a blank before it and
     /// none after, as MATLAB reads `[1 -3]` (two items) and `[1 - 3]` (one).
     fn starts_item(&self) -> bool {
-        let (a, b) = self.peek().span;
-        let blank = |c: Option<char>| c.is_some_and(char::is_whitespace);
-        blank(self.text[..a].chars().next_back()) && !blank(self.text[b..].chars().next())
+        let b = self.peek().span.1;
+        self.blank_before() && !self.text[b..].chars().next().is_some_and(char::is_whitespace)
     }
 
     /// `tf(num, den)` or `zpk(zeros, poles, gain)` after its '(': the tree
     /// of the rational function they name.
     fn list_call(&mut self, f: &'static str, name: (usize, usize), open: (usize, usize)) -> Result<Expr> {
         self.enter(open)?;
-        let (a, _) = self.list()?;
+        let (a, a_span) = self.list()?;
         self.expect_comma(f, open)?;
         let (b, b_span) = self.list()?;
         let node = if f == "tf" {
-            let (n_span, d_span) = (a.first().map_or(open, |e| e.span), b_span);
             if b.is_empty() {
                 return Err(Error::at(ErrorKind::Syntax, b_span, "tf's denominator is empty: give its coefficients, highest power first"));
             }
-            let (num_p, den_p) = (polynomial(a, n_span), polynomial(b, d_span));
+            let (num_p, den_p) = (polynomial(a, a_span), polynomial(b, b_span));
             Node::Div(Box::new(num_p), Box::new(den_p))
         } else {
             self.expect_comma(f, open)?;
