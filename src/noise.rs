@@ -21,9 +21,49 @@ impl SplitMix {
     }
 }
 
-/// ln x for x in (0, 1], in arithmetic alone: x = m 2^e with m in
-/// [√½, √2), ln m = 2 atanh((m−1)/(m+1)) by its series (|f| ≤ 0.172, 12
-/// terms reach 1e-17), ln 2 in two parts so e ln 2 keeps its digits.
+/// ln c for the centres c = 1 + (2i + 1)/64 of 32 equal pieces of [1, 2)
+/// (correctly rounded decimal literals: the same bits on every platform).
+const LN_CENTRE: [f64; 32] = [
+    0.015504186535965254,
+    0.0458095360312942,
+    0.07522342123758753,
+    0.10379679368164356,
+    0.13157635778871926,
+    0.15860503017663857,
+    0.184922338494012,
+    0.21056476910734964,
+    0.2355660713127669,
+    0.25995752443692605,
+    0.2837681731306446,
+    0.3070250352949119,
+    0.329753286372468,
+    0.3519764231571782,
+    0.37371640979358406,
+    0.394993808240869,
+    0.415827895143711,
+    0.43623676677491807,
+    0.4562374334815876,
+    0.4758459048699639,
+    0.4950772667978515,
+    0.5139457511022343,
+    0.5324647988694718,
+    0.5506471179526623,
+    0.5685047353526688,
+    0.5860490450035782,
+    0.6032908514380843,
+    0.6202404097518576,
+    0.6369074622370692,
+    0.6533012720127457,
+    0.6694306539426292,
+    0.6853040030989194,
+];
+
+/// ln x for x in (0, 1], in arithmetic alone: x = m 2^e with m in [1, 2),
+/// m in the piece of centre c (its top five bits), ln m = ln c + 2
+/// atanh((m − c)/(m + c)) by four terms of its series (|f| ≤ 1/128: the
+/// next term is below 1e-19), ln 2 in two parts so e ln 2 keeps its digits.
+/// Four dependent steps instead of a long series: a noise value is drawn
+/// for every sample of every Monte Carlo run.
 pub fn portable_ln(x: f64) -> f64 {
     const LN2_HI: f64 = 6.931_471_803_691_238_2e-1;
     const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
@@ -38,18 +78,13 @@ pub fn portable_ln(x: f64) -> f64 {
         e -= 54;
     }
     e += ((bits >> 52) & 0x7ff) as i64 - 1023;
-    let mut m = f64::from_bits((bits & ((1u64 << 52) - 1)) | (1023u64 << 52));
-    if m > std::f64::consts::SQRT_2 {
-        m *= 0.5;
-        e += 1;
-    }
-    let f = (m - 1.0) / (m + 1.0);
+    let m = f64::from_bits((bits & ((1u64 << 52) - 1)) | (1023u64 << 52));
+    let i = ((bits >> 47) & 31) as usize;
+    let c = 1.0 + (2 * i + 1) as f64 / 64.0;
+    let f = (m - c) / (m + c);
     let f2 = f * f;
-    let mut series = 0.0;
-    for k in (0..12).rev() {
-        series = series * f2 + 1.0 / (2 * k + 1) as f64;
-    }
-    let ln_m = 2.0 * f * series;
+    let series = 1.0 + f2 * (1.0 / 3.0 + f2 * (1.0 / 5.0 + f2 * (1.0 / 7.0)));
+    let ln_m = LN_CENTRE[i] + 2.0 * f * series;
     let e = e as f64;
     e * LN2_HI + (e * LN2_LO + ln_m)
 }

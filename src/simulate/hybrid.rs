@@ -10,7 +10,8 @@
 //! extremum per interval is resolved, which holds for every signal whose
 //! fastest oscillation is slower than the sample step.
 
-use super::stepper::expm;
+use super::grid::last_sample_at_or_before;
+use super::stepper::{expm, HeldNoise, Watch};
 use super::{Mode, Stepper, System};
 use crate::condition::{Condition, Watched};
 use crate::error::{Error, ErrorKind, Result};
@@ -117,16 +118,19 @@ const MAX_PIECES: usize = 64;
 /// Pieces per sample interval so that no signal of the loop has two extrema
 /// in one: a mode e^{(σ ± iω)t} turns every π/ω, so pieces of at most π/(2ω)
 /// over the fastest ω of any mode (reference generators included).
-fn pieces_for(sys: &System, dt: f64) -> usize {
-    let mut w: f64 = 0.0;
-    for i in 0..sys.mode_count() {
-        let m = &sys.lti(Mode::from_index(i)).m;
-        match crate::roots::eigenvalues(m.clone()) {
-            Some(ev) => w = ev.iter().fold(w, |a, l| a.max(l.im.abs())),
-            // No eigenvalues: the norm bounds every |λ|.
-            None => w = w.max(m.norm()),
+pub(super) fn pieces_for(sys: &System, dt: f64) -> usize {
+    let w = *sys.fastest_turn.get_or_init(|| {
+        let mut w: f64 = 0.0;
+        for i in 0..sys.mode_count() {
+            let m = &sys.lti(Mode::from_index(i)).m;
+            match crate::roots::eigenvalues(m.clone()) {
+                Some(ev) => w = ev.iter().fold(w, |a, l| a.max(l.im.abs())),
+                // No eigenvalues: the norm bounds every |λ|.
+                None => w = w.max(m.norm()),
+            }
         }
-    }
+        w
+    });
     let p = (2.0 * dt * w / std::f64::consts::PI).ceil();
     if p.is_finite() && p >= 1.0 {
         (p as usize).min(MAX_PIECES)
@@ -761,4 +765,240 @@ fn newton(
         x = next;
     }
     b
+}
+
+/// The detector over a linear run, whose loop it does not switch (the
+/// compensation always on): the run's samples of d̂ and its rate say in which
+/// intervals |d̂| may cross H; there, and in the intervals that hold the
+/// fault, the repair or a reference step, the state is rebuilt from the
+/// nearest checkpoint and carried through the interval as [`run`] carries
+/// it. Elsewhere the detector's state stands, and a dwell ends at its time.
+/// Needs one piece per interval (`pieces_for` is 1).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn detect_over(
+    sys: &System,
+    watch: &Watch,
+    noise: Option<HeldNoise>,
+    n: usize,
+    dt: f64,
+    (h, dwell): (f64, f64),
+    fault: Option<f64>,
+    repair: Option<f64>,
+) -> Result<Vec<(f64, bool)>> {
+    let interval_of_act = |t: f64| last_sample_at_or_before(t, dt);
+    // A step at tj shows from the sample at tj on: it lies in the interval that ends there.
+    let interval_of_step = |t: f64| {
+        let b = last_sample_at_or_before(t, dt);
+        if b as f64 * dt >= t {
+            b.checked_sub(1)
+        } else {
+            Some(b)
+        }
+    };
+    let mut events: Vec<usize> = sys.jumps.iter().filter_map(|j| interval_of_step(j.0)).collect();
+    events.extend(fault.map(interval_of_act));
+    events.extend(repair.filter(|&r| fault.is_some_and(|f| r > f)).map(interval_of_act));
+    crate::sort::sort_by(&mut events, |a, b| a.cmp(b));
+    events.dedup();
+    let touch = 1e-10 * h.abs().max(1.0);
+    let nstates = sys.states();
+    let mut steps: Vec<Option<DMatrix<f64>>> = vec![None; sys.mode_count()];
+    let mut feeds: Vec<Option<(f64, f64)>> = vec![None; sys.mode_count()];
+    let mut above: Option<(f64, i8, bool)> = None;
+    let mut declarations = Vec::new();
+    let mut switches = 0;
+    let (mut next_event, mut ck) = (0, 0);
+    let after_fault = |t: f64| fault.is_some_and(|tf| tf <= t);
+    let mut k = 0;
+    while k < n {
+        let tk = k as f64 * dt;
+        while watch.at.get(ck + 1).is_some_and(|c| c.0 <= k) {
+            ck += 1;
+        }
+        while events.get(next_event).is_some_and(|&e| e < k) {
+            next_event += 1;
+        }
+        let mode = watch.at[ck].1;
+        let feed = *feeds[mode.index()].get_or_insert_with(|| {
+            let lti = sys.lti(mode);
+            let row = lti.s.row(watch.sig.0);
+            let state = noise.map_or(0, |hn| hn.state);
+            (row[state], (0..row.len()).map(|j| row[j] * lti.m[(j, state)]).sum())
+        });
+        // A stretch of intervals far from every guard: the detector's state
+        // stands through it, and a pending dwell ends at its time.
+        let stretch = QUIET.min(events.get(next_event).map_or(n, |&e| e) .min(n - 1).saturating_sub(k));
+        if k > 0 && stretch == QUIET && quiet(watch, noise, feed, k, k + stretch, dt, h, touch, above) {
+            if let Some((since, side, false)) = above {
+                let te = since + dwell;
+                if te >= tk && te < tk + stretch as f64 * dt {
+                    declarations.push((te, after_fault(te)));
+                    above = Some((since, side, true));
+                }
+            }
+            k += stretch;
+            continue;
+        }
+        let event = events.get(next_event) == Some(&k);
+        let noise_step = k == 0 || noise.is_some_and(|nz| nz.steps_at(k));
+        if !event {
+            if noise_step {
+                let v = watch.d[k];
+                match above {
+                    None if v.abs() > h => {
+                        above = Some((tk, if v > 0.0 { 1 } else { -1 }, false));
+                        if dwell <= 0.0 {
+                            declarations.push((tk, after_fault(tk)));
+                            above = above.map(|(s, side, _)| (s, side, true));
+                        }
+                    }
+                    Some(_) if v.abs() <= h => above = None,
+                    Some((since, side, declared)) if side as f64 * v < 0.0 => above = Some((since, -side, declared)),
+                    _ => {}
+                }
+            }
+            if k + 1 >= n || !may_cross(watch, noise, feed, k, dt, h, touch, above) {
+                // No crossing in (t_k, t_{k+1}]: a dwell ending at t_k or inside ends there.
+                if let Some((since, side, false)) = above {
+                    let te = since + dwell;
+                    if te == tk || (te > tk && te < tk + dt && k + 1 < n) {
+                        declarations.push((te, after_fault(te)));
+                        above = Some((since, side, true));
+                    }
+                }
+                k += 1;
+                continue;
+            }
+        }
+        // The state at sample k, a few exact steps from its checkpoint.
+        let (kc, _) = watch.at[ck];
+        let mut z = DVector::from_column_slice(&watch.states[ck * nstates..(ck + 1) * nstates]);
+        let e = steps[mode.index()].get_or_insert_with(|| expm(&sys.lti(mode).m, dt));
+        for j in kc..k {
+            z = &*e * z;
+            if let Some(hn) = noise {
+                z[hn.state] = hn.at(j + 1);
+            }
+        }
+        let next_jump = sys.jumps.iter().take_while(|j| j.0 <= tk).count();
+        let mut st = Stepper::at(sys, mode, z, tk, next_jump);
+        let policy = Policy {
+            fault: match fault {
+                Some(tf) if tf >= tk => FaultAt::Time(tf),
+                _ => FaultAt::Never,
+            },
+            repair,
+            limit: None,
+            detect: Some((h, dwell)),
+            on_detection: false,
+        };
+        let faulted_at = fault.filter(|&tf| tf < tk);
+        let mut r = Run {
+            st: &mut st,
+            policy,
+            steps: vec![None; 18],
+            dt,
+            faulted_at,
+            repaired: repair.is_some_and(|rt| rt < tk && faulted_at.is_some_and(|f| rt > f)),
+            switches,
+            found: Found::default(),
+            pieces: 1,
+            armed: true,
+            sat_since: None,
+            above,
+        };
+        if noise_step {
+            r.settle()?;
+        }
+        r.scheduled_at(tk)?;
+        if k + 1 < n {
+            r.advance((k + 1) as f64 * dt, tk)?;
+        }
+        above = r.above;
+        switches = r.switches;
+        declarations.append(&mut r.found.declarations);
+        k += 1;
+    }
+    Ok(declarations)
+}
+
+/// Intervals the detector's pass takes at once when none comes near a guard.
+const QUIET: usize = 64;
+
+/// Whether in every interval k0..k1 (each followed by a sample) |d̂| stays
+/// clear of the threshold on the side `above` says, by more than the
+/// tangents at both ends could make up: then `may_cross` fails in each, and
+/// no noise step there moves the detector's state.
+#[allow(clippy::too_many_arguments)]
+fn quiet(
+    watch: &Watch,
+    noise: Option<HeldNoise>,
+    (to_value, to_rate): (f64, f64),
+    k0: usize,
+    k1: usize,
+    dt: f64,
+    h: f64,
+    touch: f64,
+    above: Option<(f64, i8, bool)>,
+) -> bool {
+    // The signal as the guard sees it: |d̂| below the threshold, or d̂ beyond it on `side`.
+    let side = above.map_or(0.0, |a| a.1 as f64);
+    let mut worst = f64::NEG_INFINITY;
+    let mut size: f64 = 0.0;
+    for k in k0..k1 {
+        let jump = noise.map_or(0.0, |hn| if hn.steps_at(k + 1) { hn.at(k + 1) - hn.at(k) } else { 0.0 });
+        let (v0, r0) = (watch.d[k], watch.rate[k]);
+        let (v1, r1) = (watch.d[k + 1] - to_value * jump, watch.rate[k + 1] - to_rate * jump);
+        let reach0 = 2.0 * r0.abs() * dt;
+        let reach1 = 2.0 * r1.abs() * dt;
+        // How far each end comes towards the level, its tangent included.
+        let near = if side == 0.0 {
+            (v0.abs() + reach0).max(v1.abs() + reach1) - h
+        } else {
+            h - (side * v0 - reach0).min(side * v1 - reach1)
+        };
+        worst = worst.max(near);
+        size = size.max(v0.abs()).max(v1.abs());
+    }
+    worst < -(touch + 1e-9 * (1.0 + size + h))
+}
+
+/// Whether a guard of the detector (as `above` leaves it) may cross in the
+/// interval after sample k: the test `Run::crossing` makes on the same
+/// interval, from the recorded values and rates (the left limits at k + 1
+/// undo the noise's step there, which reaches d̂ and its rate by `feed`),
+/// with a margin for their rounding.
+#[allow(clippy::too_many_arguments)]
+fn may_cross(
+    watch: &Watch,
+    noise: Option<HeldNoise>,
+    feed: (f64, f64),
+    k: usize,
+    dt: f64,
+    h: f64,
+    touch: f64,
+    above: Option<(f64, i8, bool)>,
+) -> bool {
+    let (v0, r0) = (watch.d[k], watch.rate[k]);
+    let (mut v1, mut r1) = (watch.d[k + 1], watch.rate[k + 1]);
+    if let Some(hn) = noise.filter(|hn| hn.steps_at(k + 1)) {
+        let jump = hn.at(k + 1) - hn.at(k);
+        let (to_value, to_rate) = feed;
+        v1 -= to_value * jump;
+        r1 -= to_rate * jump;
+    }
+    let margin = 1e-12 * (1.0 + v0.abs() + v1.abs() + h);
+    let rate_margin = 1e-12 * (r0.abs() + r1.abs()) + f64::MIN_POSITIVE;
+    let guards: &[(f64, f64)] = match above {
+        None => &[(1.0, h), (-1.0, -h)],
+        Some((_, side, _)) => &[(-(side as f64), side as f64 * h)],
+    };
+    guards.iter().any(|&(sign, level)| {
+        let (g0, g1) = (sign * (v0 - level), sign * (v1 - level));
+        let (d0, d1) = (sign * r0, sign * r1);
+        let reach = (g0 + 2.0 * d0 * dt).min(g1 - 2.0 * d1 * dt);
+        g0 > touch - margin
+            || g1 > touch - margin
+            || (d0 > -rate_margin && d1 < rate_margin && reach > -touch - margin)
+    })
 }

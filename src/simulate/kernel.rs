@@ -15,7 +15,7 @@ use nalgebra::{DMatrix, DVector};
 pub(super) const MAX_SIGS: usize = 8;
 
 /// Samples per block.
-const BLOCK: usize = 8;
+pub(super) const BLOCK: usize = 8;
 
 /// What a stretch of uniform samples is stepped with: `E = e^{M dt}` and the
 /// output map `O`, with `E^B` and `O E^b` (b < B) computed once.
@@ -211,4 +211,252 @@ fn step_dyn(k: &Kernel, z0: &[f64], count: usize, out: &mut [&mut Vec<f64>]) -> 
         }
     }
     z.as_slice().to_vec()
+}
+
+/// The stepping of a stretch with a held input (the measurement noise, one
+/// value per sample) and any number of outputs: `z_{k+1} = E z_k + Γ w_k`,
+/// `y_k = O z_k + D w_k`, `E` and `Γ` from one exponential of the loop with
+/// the noise's hold state appended. Sizes are known only at run time: one
+/// compiled copy serves every loop, the native build and the page's wasm.
+pub(super) struct InputKernel {
+    n: usize,
+    p: usize,
+    /// `E`, by columns.
+    step: Vec<f64>,
+    /// `Γ`.
+    gamma: Vec<f64>,
+    /// `E^B`, by columns.
+    block: Vec<f64>,
+    /// For state j, `(O E^b)[i, j]` at `j·B·p + b·p + i`.
+    outs: Vec<f64>,
+    /// The response of output i, `lag` samples after an input: `D` at lag 0,
+    /// `O E^{lag−1} Γ` after; at `lag·p + i`.
+    markov: Vec<f64>,
+    /// `E^m Γ` at `m·n + i`, m < B: how an input in a block reaches its end.
+    gains: Vec<f64>,
+}
+
+impl InputKernel {
+    /// From `E_aug = e^{M_aug dt}` of the carried states with the input's
+    /// state last, and the output rows over the same states.
+    pub(super) fn new(step_aug: &DMatrix<f64>, out_aug: &DMatrix<f64>) -> InputKernel {
+        let n = step_aug.nrows() - 1;
+        let p = out_aug.nrows();
+        let e = step_aug.view((0, 0), (n, n)).into_owned();
+        let gamma: Vec<f64> = (0..n).map(|i| step_aug[(i, n)]).collect();
+        let o = out_aug.view((0, 0), (p, n)).into_owned();
+        let mut outs = vec![0.0; n * BLOCK * p];
+        let mut markov = vec![0.0; BLOCK * p];
+        let mut gains = vec![0.0; BLOCK * n];
+        for i in 0..p {
+            markov[i] = out_aug[(i, n)];
+        }
+        let mut power = DMatrix::identity(n, n);
+        let mut g = DVector::from_column_slice(&gamma);
+        for b in 0..BLOCK {
+            let op = &o * &power;
+            for j in 0..n {
+                for i in 0..p {
+                    outs[j * BLOCK * p + b * p + i] = op[(i, j)];
+                }
+            }
+            gains[b * n..(b + 1) * n].copy_from_slice(g.as_slice());
+            if b + 1 < BLOCK {
+                let og = &o * &g;
+                markov[(b + 1) * p..(b + 2) * p].copy_from_slice(og.as_slice());
+            }
+            power = &e * &power;
+            g = &e * &g;
+        }
+        InputKernel {
+            n,
+            p,
+            step: e.as_slice().to_vec(),
+            gamma,
+            block: power.as_slice().to_vec(),
+            outs,
+            markov,
+            gains,
+        }
+    }
+}
+
+/// `a z` for an n×n matrix stored by columns, into `out`.
+fn times_dyn(a: &[f64], z: &[f64], out: &mut [f64]) {
+    out.fill(0.0);
+    for (j, &zj) in z.iter().enumerate() {
+        for (o, &aij) in out.iter_mut().zip(&a[j * z.len()..(j + 1) * z.len()]) {
+            *o += aij * zj;
+        }
+    }
+}
+
+/// The samples of a stretch with the input `w` (one value per sample), each
+/// output into its vector; the state at every block's first sample into
+/// `checkpoints` (n values each); returns the state at the last sample.
+pub(super) fn step_input(
+    k: &InputKernel,
+    z0: &[f64],
+    w: &[f64],
+    out: &mut [&mut Vec<f64>],
+    checkpoints: Option<&mut Vec<f64>>,
+) -> Vec<f64> {
+    // Natively, the loop's size known to the compiler (the same products in
+    // the same order as the general code below, so the same bits).
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        macro_rules! fixed {
+            ($($n:literal)*) => {
+                match (k.n, k.p) {
+                    $(($n, 1..=4) => return input_fixed::<$n, 4>(k, z0, w, out, checkpoints),
+                      ($n, 5..=8) => return input_fixed::<$n, 8>(k, z0, w, out, checkpoints),)*
+                    _ => {}
+                }
+            };
+        }
+        fixed!(1 2 3 4 5 6 7 8 9 10 11 12);
+    }
+    input_dyn(k, z0, w, out, checkpoints)
+}
+
+/// [`step_input`] for a loop of N states and at most P outputs.
+#[cfg(not(target_arch = "wasm32"))]
+fn input_fixed<const N: usize, const P: usize>(
+    k: &InputKernel,
+    z0: &[f64],
+    w: &[f64],
+    out: &mut [&mut Vec<f64>],
+    mut checkpoints: Option<&mut Vec<f64>>,
+) -> Vec<f64> {
+    let p = k.p;
+    let mut step = [[0.0f64; N]; N];
+    let mut block = [[0.0f64; N]; N];
+    let mut outs = [[[0.0f64; P]; BLOCK]; N];
+    let mut markov = [[0.0f64; P]; BLOCK];
+    let mut gains = [[0.0f64; N]; BLOCK];
+    let mut gamma = [0.0f64; N];
+    for j in 0..N {
+        for i in 0..N {
+            step[j][i] = k.step[j * N + i];
+            block[j][i] = k.block[j * N + i];
+        }
+        for b in 0..BLOCK {
+            outs[j][b][..p].copy_from_slice(&k.outs[j * BLOCK * p + b * p..j * BLOCK * p + (b + 1) * p]);
+        }
+        gamma[j] = k.gamma[j];
+    }
+    for b in 0..BLOCK {
+        markov[b][..p].copy_from_slice(&k.markov[b * p..(b + 1) * p]);
+        gains[b].copy_from_slice(&k.gains[b * N..(b + 1) * N]);
+    }
+    let count = w.len();
+    let mut z = [0.0f64; N];
+    z.copy_from_slice(z0);
+    let mut done = 0;
+    while done < count {
+        let m = (count - done).min(BLOCK);
+        let wb = &w[done..done + m];
+        if let Some(c) = checkpoints.as_deref_mut() {
+            c.extend_from_slice(&z);
+        }
+        let mut y = [[0.0f64; P]; BLOCK];
+        for j in 0..N {
+            let zj = z[j];
+            for b in 0..BLOCK {
+                for i in 0..P {
+                    y[b][i] += outs[j][b][i] * zj;
+                }
+            }
+        }
+        for b in 0..m {
+            for (i, &wi) in wb[..=b].iter().enumerate() {
+                for r in 0..P {
+                    y[b][r] += markov[b - i][r] * wi;
+                }
+            }
+        }
+        for (r, o) in out.iter_mut().enumerate() {
+            o.extend(y[..m].iter().map(|row| row[r]));
+        }
+        done += m;
+        if done < count {
+            let mut next = times(&block, &z);
+            for (i, &wi) in wb.iter().enumerate() {
+                for (v, &gi) in next.iter_mut().zip(&gains[BLOCK - 1 - i]) {
+                    *v += gi * wi;
+                }
+            }
+            z = next;
+        } else {
+            for &wi in &wb[..m - 1] {
+                let mut next = times(&step, &z);
+                for (v, &gi) in next.iter_mut().zip(&gamma) {
+                    *v += gi * wi;
+                }
+                z = next;
+            }
+        }
+    }
+    z.to_vec()
+}
+
+fn input_dyn(
+    k: &InputKernel,
+    z0: &[f64],
+    w: &[f64],
+    out: &mut [&mut Vec<f64>],
+    mut checkpoints: Option<&mut Vec<f64>>,
+) -> Vec<f64> {
+    let (n, p) = (k.n, k.p);
+    let count = w.len();
+    let mut z = z0.to_vec();
+    let mut next = vec![0.0; n];
+    let mut y = vec![0.0; BLOCK * p];
+    let mut done = 0;
+    while done < count {
+        let m = (count - done).min(BLOCK);
+        let wb = &w[done..done + m];
+        if let Some(c) = checkpoints.as_deref_mut() {
+            c.extend_from_slice(&z);
+        }
+        y.fill(0.0);
+        for (j, &zj) in z.iter().enumerate() {
+            let col = &k.outs[j * BLOCK * p..(j + 1) * BLOCK * p];
+            for (v, &a) in y.iter_mut().zip(col) {
+                *v += a * zj;
+            }
+        }
+        for b in 0..m {
+            for (i, &wi) in wb[..=b].iter().enumerate() {
+                let lag = b - i;
+                for r in 0..p {
+                    y[b * p + r] += k.markov[lag * p + r] * wi;
+                }
+            }
+        }
+        for (r, o) in out.iter_mut().enumerate() {
+            o.extend((0..m).map(|b| y[b * p + r]));
+        }
+        done += m;
+        if done < count {
+            times_dyn(&k.block, &z, &mut next);
+            for (i, &wi) in wb.iter().enumerate() {
+                let g = &k.gains[(BLOCK - 1 - i) * n..(BLOCK - i) * n];
+                for (v, &gi) in next.iter_mut().zip(g) {
+                    *v += gi * wi;
+                }
+            }
+            std::mem::swap(&mut z, &mut next);
+        } else {
+            // The state at the last sample, m − 1 steps into the block.
+            for &wi in &wb[..m - 1] {
+                times_dyn(&k.step, &z, &mut next);
+                for (v, &gi) in next.iter_mut().zip(&k.gamma) {
+                    *v += gi * wi;
+                }
+                std::mem::swap(&mut z, &mut next);
+            }
+        }
+    }
+    z
 }

@@ -162,13 +162,7 @@ impl Live {
 
     fn with_stepper(&mut self, i: usize, f: impl FnOnce(&mut Stepper)) {
         let r = &mut self.runs[i];
-        let mut s = Stepper {
-            sys: &self.sys,
-            mode: r.mode,
-            z: std::mem::take(&mut r.z),
-            t: r.t,
-            next_jump: r.next_jump,
-        };
+        let mut s = Stepper::at(&self.sys, r.mode, std::mem::take(&mut r.z), r.t, r.next_jump);
         f(&mut s);
         r.mode = s.mode;
         r.z = s.z;

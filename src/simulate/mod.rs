@@ -178,6 +178,8 @@ pub struct System {
     on_fault: Vec<(usize, FaultAction)>,
     /// Saturated modes whose loop is ill-posed (their slots hold a linear mode).
     ill_posed: Vec<usize>,
+    /// The fastest ω of any mode's eigenvalues, found when a run first needs it.
+    pub(super) fastest_turn: std::sync::OnceLock<f64>,
 }
 
 /// A state set when the fault begins.
@@ -445,6 +447,7 @@ impl System {
             exo,
             on_fault,
             ill_posed,
+            fastest_turn: std::sync::OnceLock::new(),
         })
     }
 

@@ -3,6 +3,7 @@
 
 use super::metrics::{metrics, Metrics};
 use super::grid::last_sample_at_or_before;
+use super::stepper::{HeldNoise, Watch};
 use super::{Mode, Stepper, System, Traces};
 use crate::design::{Design, Warning};
 use crate::error::{Error, ErrorKind, Result};
@@ -176,7 +177,7 @@ fn faulted_until_repair(
     carry: &[crate::ss::Sig],
     sigs: &[crate::ss::Sig],
     out: &mut [&mut Vec<f64>],
-) {
+) -> Option<Box<Watch>> {
     match repair.filter(|&r| r < k1 as f64 * dt) {
         Some(r) => {
             let kr = last_sample_at_or_before(r, dt).clamp(k0.saturating_sub(1), k1);
@@ -185,7 +186,7 @@ fn faulted_until_repair(
             }
             run.advance_to(r.max(run.time()));
             run.repair();
-            run.record_last_carrying(carry, kr + 1, k1, dt, sigs, out);
+            run.record_last_carrying(carry, kr + 1, k1, dt, sigs, out)
         }
         None => run.record_last_carrying(carry, k0, k1, dt, sigs, out),
     }
@@ -227,10 +228,19 @@ struct Runs {
 
 /// The linear runs: the fault at a fixed time, the mode known in advance; the
 /// four runs share the healthy prefix.
-fn linear_runs(design: &Design, sys: &System, plan: &Plan) -> Runs {
+fn linear_runs(design: &Design, sys: &System, plan: &Plan) -> Result<Runs> {
     let sc = &design.scenario;
     let n = sc.samples();
     let dt = sc.dt;
+    // One noise sequence for every run, held in its state: an input of the
+    // linear loop. With a detector, the fault run records what it reads.
+    let values = noise_values(sc, n);
+    let held = sys.noise_state().filter(|_| !values.is_empty()).map(|state| HeldNoise {
+        state,
+        values: &values,
+        every: sc.noise_every(),
+    });
+    let detect = sc.detect_threshold.map(|h| (h, sc.detect_dwell));
     // A fault after the horizon never acts: the runs stop at the horizon.
     let tf = sc.fault_time.min(sc.t_end);
     let kf = last_sample_at_or_before(tf, dt).min(n - 1);
@@ -245,9 +255,12 @@ fn linear_runs(design: &Design, sys: &System, plan: &Plan) -> Runs {
     for v in fault_outs(&mut tr, bits) {
         v.reserve_exact(n);
     }
-    let mut nominal = Stepper::new(sys, Mode::HEALTHY);
+    let mut nominal = Stepper::new(sys, Mode::HEALTHY).with_noise(held);
+    nominal.watch = detect.map(|_| Box::new(Watch::new(w.d_hat)));
     nominal.record(0, kf, dt, &sigs, &mut fault_outs(&mut tr, bits));
     nominal.advance_to(tf.max(nominal.time()));
+    // The detector's recording goes on in the fault run only.
+    let mut watch = nominal.watch.take();
     let at_fault = nominal.clone();
     let u2_after_fault = {
         let mut right = at_fault.clone();
@@ -269,14 +282,15 @@ fn linear_runs(design: &Design, sys: &System, plan: &Plan) -> Runs {
     if d_hat_normal {
         tr.d_hat_normal = with_prefix(&tr.d_hat);
     }
-    let shared = !design.mismatch_g1() && !design.mismatch_g2();
+    // Noise reaches d̂, so then the compensation acts before the fault too.
+    let shared = !design.mismatch_g1() && !design.mismatch_g2() && held.is_none();
     let u_run = if !plan.uncompensated {
         None
     } else if shared {
         tr.y_uncompensated = with_prefix(&tr.y);
         Some(at_fault.clone())
     } else {
-        let mut u = Stepper::new(sys, Mode::HEALTHY_UNCOMPENSATED);
+        let mut u = Stepper::new(sys, Mode::HEALTHY_UNCOMPENSATED).with_noise(held);
         tr.y_uncompensated.reserve_exact(n);
         u.record(0, kf, dt, &[w.y], &mut [&mut tr.y_uncompensated]);
         u.advance_to(tf.max(u.time()));
@@ -290,9 +304,10 @@ fn linear_runs(design: &Design, sys: &System, plan: &Plan) -> Runs {
             nominal.record_last_carrying(&[w.y, w.d_hat], k0, k1, dt, &[w.y], &mut [&mut tr.y_nominal]);
         }
         let mut faulty = at_fault;
+        faulty.watch = watch.take();
         faulty.inject_fault();
         let repair = sc.repair_time.filter(|&r| r > tf);
-        faulted_until_repair(faulty, repair, k0, k1, dt, &all_sigs, &sigs, &mut fault_outs(&mut tr, bits));
+        watch = faulted_until_repair(faulty, repair, k0, k1, dt, &all_sigs, &sigs, &mut fault_outs(&mut tr, bits));
         if let Some(mut u_run) = u_run {
             u_run.set_mode(Mode::HEALTHY_UNCOMPENSATED);
             u_run.inject_fault();
@@ -301,20 +316,79 @@ fn linear_runs(design: &Design, sys: &System, plan: &Plan) -> Runs {
     }
     // Figure 3: the plant broken from t = 0 (and never repaired).
     if plan.broken {
-        let mut broken = Stepper::new(sys, Mode::HEALTHY);
+        let mut broken = Stepper::new(sys, Mode::HEALTHY).with_noise(held);
         broken.inject_fault();
         tr.d_hat_broken.reserve_exact(n);
         broken.record_last(0, n - 1, dt, &[w.d_hat], &mut [&mut tr.d_hat_broken]);
     }
-    Runs {
+    let fault_time = (tf < sc.t_end).then_some(tf);
+    let repair = sc.repair_time.filter(|&r| r > tf && fault_time.is_some());
+    let declarations = match (detect, watch) {
+        (Some(detect), Some(watch)) => {
+            super::hybrid::detect_over(sys, &watch, held, n, dt, detect, fault_time, repair)?
+        }
+        _ => Vec::new(),
+    };
+    // The detector's other policy switches the loop: a hybrid run.
+    let other = match detect.filter(|_| plan.other_policy) {
+        Some(detect) => {
+            use super::hybrid::{run, FaultAt, Noise, Policy};
+            let policy = Policy {
+                fault: fault_time.map_or(FaultAt::Never, FaultAt::Time),
+                repair: sc.repair_time,
+                limit: None,
+                detect: Some(detect),
+                on_detection: true,
+            };
+            let noise = held.map(|h| Noise { values: h.values, every: h.every });
+            let mut y = Vec::with_capacity(n);
+            run(sys, Mode::HEALTHY_STANDBY, policy, noise, n, dt, &[w.y], &mut [&mut y])?;
+            Some(y)
+        }
+        None => None,
+    };
+    // The noise's own share: the fault run again without it.
+    let noise_share = match held.filter(|_| plan.noise_share) {
+        Some(_) => {
+            let (mut y, mut u2) = (Vec::with_capacity(n), Vec::with_capacity(n));
+            let mut plain = Stepper::new(sys, Mode::HEALTHY);
+            plain.record(0, kf, dt, &[w.y, w.u2], &mut [&mut y, &mut u2]);
+            if has_suffix {
+                plain.advance_to(tf.max(plain.time()));
+                plain.inject_fault();
+                let carry = [w.y, w.u2];
+                faulted_until_repair(plain, repair, k0, k1, dt, &carry, &carry, &mut [&mut y, &mut u2]);
+            }
+            let rms = |a: &[f64], b: &[f64]| {
+                let after = (kf + 1).min(n)..n;
+                let cnt = after.len().max(1) as f64;
+                (after.map(|k| (a[k] - b[k]).powi(2)).sum::<f64>() / cnt).sqrt()
+            };
+            Some((rms(&tr.u2, &u2), rms(&tr.y, &y)))
+        }
+        None => None,
+    };
+    if let Some(h) = held {
+        tr.noise = (0..n).map(|k| h.at(k)).collect();
+    }
+    Ok(Runs {
         traces: tr,
         kf,
         u2_after_fault,
-        fault_time: (tf < sc.t_end).then_some(tf),
+        fault_time,
         saturated: Vec::new(),
-        declarations: Vec::new(),
-        other: None,
-        noise_share: None,
+        declarations,
+        other,
+        noise_share,
+    })
+}
+
+/// The scenario's noise sequence, one value per noise step (empty without noise).
+fn noise_values(sc: &crate::scenario::Scenario, n: usize) -> Vec<f64> {
+    if sc.noise_rms > 0.0 {
+        crate::noise::gaussian(sc.noise_seed, (n - 1) / sc.noise_every() + 1, sc.noise_rms)
+    } else {
+        Vec::new()
     }
 }
 
@@ -326,11 +400,7 @@ fn hybrid_runs(design: &Design, sys: &System, plan: &Plan) -> Result<Runs> {
     let n = sc.samples();
     // One noise sequence for every run of the scenario.
     let every = sc.noise_every();
-    let values = if sc.noise_rms > 0.0 {
-        crate::noise::gaussian(sc.noise_seed, (n - 1) / every + 1, sc.noise_rms)
-    } else {
-        Vec::new()
-    };
+    let values = noise_values(sc, n);
     let noise = (sc.noise_rms > 0.0).then_some(Noise {
         values: &values,
         every,
@@ -490,6 +560,20 @@ fn hybrid_runs(design: &Design, sys: &System, plan: &Plan) -> Result<Runs> {
     })
 }
 
+/// Whether the scenario's loop switches on its own state (the actuator
+/// limit, a trigger, compensation switched on by the detector), so that its
+/// runs go through `hybrid::run`. Noise is an input of the linear loop, and a
+/// detector that only watches is a pass over the linear run, when each
+/// sample interval holds at most one extremum of d̂.
+fn is_hybrid(design: &Design, sys: &System) -> bool {
+    let sc = &design.scenario;
+    sc.u2_limit.is_some()
+        || design.condition.is_some()
+        || (sc.detect_threshold.is_some()
+            && (sc.compensate == crate::scenario::Compensate::OnDetection
+                || super::hybrid::pieces_for(sys, sc.dt) > 1))
+}
+
 pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
     simulate_planned(design, sys, &Plan::FULL)
 }
@@ -501,14 +585,10 @@ pub fn simulate_planned(design: &Design, sys: &System, plan: &Plan) -> Result<Ou
     if let Some(e) = sc.check_numbers().into_iter().next() {
         return Err(e);
     }
-    let runs = if sc.u2_limit.is_some()
-        || design.condition.is_some()
-        || sc.detect_threshold.is_some()
-        || sc.noise_rms > 0.0
-    {
+    let runs = if is_hybrid(design, sys) {
         hybrid_runs(design, sys, plan)?
     } else {
-        linear_runs(design, sys, plan)
+        linear_runs(design, sys, plan)?
     };
     let Runs {
         traces: mut tr,

@@ -1,7 +1,7 @@
 //! The state of one run carried through time: exact steps between events,
 //! reference steps at their own times, the mode switched at any instant.
 
-use super::kernel::{step_many, Kernel, MAX_SIGS};
+use super::kernel::{step_input, step_many, InputKernel, Kernel, BLOCK, MAX_SIGS};
 use super::grid::last_sample_at_or_before;
 use super::{Mode, System};
 use crate::ss::Sig;
@@ -16,6 +16,56 @@ pub struct Stepper<'a> {
     pub(super) z: DVector<f64>,
     pub(super) t: f64,
     pub(super) next_jump: usize,
+    /// The measurement noise, held between its steps: set at every sample.
+    pub(super) noise: Option<HeldNoise<'a>>,
+    /// What the detector's pass over this run reads, when it has one.
+    pub(super) watch: Option<Box<Watch>>,
+}
+
+/// Measurement noise held in a state of the loop: `values[k / every]` from sample k on.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct HeldNoise<'a> {
+    pub state: usize,
+    pub values: &'a [f64],
+    pub every: usize,
+}
+
+impl HeldNoise<'_> {
+    /// The value held from sample k on.
+    pub(super) fn at(&self, k: usize) -> f64 {
+        let i = if self.every == 1 { k } else { k / self.every };
+        self.values.get(i).copied().unwrap_or(0.0)
+    }
+
+    /// Whether a new value starts at sample k.
+    pub(super) fn steps_at(&self, k: usize) -> bool {
+        self.every == 1 || k % self.every == 0
+    }
+}
+
+/// A recording for the detector (`hybrid::detect_over`): d̂ and its rate at
+/// every sample (right limits), and the whole state every few samples, from
+/// which any sample's state is a few exact steps away.
+#[derive(Clone, Debug)]
+pub(super) struct Watch {
+    pub sig: Sig,
+    pub d: Vec<f64>,
+    pub rate: Vec<f64>,
+    /// The sample of each checkpoint, its mode, and its state (n values each, by sample).
+    pub at: Vec<(usize, Mode)>,
+    pub states: Vec<f64>,
+}
+
+impl Watch {
+    pub(super) fn new(sig: Sig) -> Watch {
+        Watch {
+            sig,
+            d: Vec::new(),
+            rate: Vec::new(),
+            at: Vec::new(),
+            states: Vec::new(),
+        }
+    }
 }
 
 /// A time step carried exactly: e^{M τ}.
@@ -68,13 +118,27 @@ struct Carried {
 impl<'a> Stepper<'a> {
     pub fn new(sys: &'a System, mode: Mode) -> Stepper<'a> {
         let z = sys.lti(mode).z0.clone();
+        Stepper::at(sys, mode, z, 0.0, 0)
+    }
+
+    /// A stepper in `mode` at state `z` and time `t`, the reference steps
+    /// before `next_jump` taken.
+    pub(super) fn at(sys: &'a System, mode: Mode, z: DVector<f64>, t: f64, next_jump: usize) -> Stepper<'a> {
         Stepper {
             sys,
             mode,
             z,
-            t: 0.0,
-            next_jump: 0,
+            t,
+            next_jump,
+            noise: None,
+            watch: None,
         }
+    }
+
+    /// This stepper with measurement noise (every sample recorded sets it).
+    pub(super) fn with_noise(mut self, noise: Option<HeldNoise<'a>>) -> Stepper<'a> {
+        self.noise = noise;
+        self
     }
     pub fn time(&self) -> f64 {
         self.t
@@ -155,6 +219,9 @@ impl<'a> Stepper<'a> {
         let m = &self.sys.lti(self.mode).m;
         let n = m.nrows();
         let mut live: Vec<bool> = (0..n).map(|i| self.z[i] != 0.0).collect();
+        if let Some(h) = self.noise {
+            live[h.state] = true;
+        }
         for &(_, i, _) in &self.sys.jumps[self.next_jump..] {
             live[i] = true;
         }
@@ -179,21 +246,21 @@ impl<'a> Stepper<'a> {
 
     /// Like [`record`](Self::record), carrying only the states `sigs` need;
     /// it consumes the stepper, since the states it leaves behind are stale.
-    pub(crate) fn record_last(
+    pub(super) fn record_last(
         self,
         k0: usize,
         k1: usize,
         dt: f64,
         sigs: &[Sig],
         out: &mut [&mut Vec<f64>],
-    ) {
+    ) -> Option<Box<Watch>> {
         self.record_last_carrying(sigs, k0, k1, dt, sigs, out)
     }
 
     /// [`record_last`](Self::record_last) carrying the states that `carry`
     /// need (a superset of `sigs`): recording fewer signals of a run then
     /// steps the same states, and gives each signal the same values.
-    pub(crate) fn record_last_carrying(
+    pub(super) fn record_last_carrying(
         mut self,
         carry: &[Sig],
         k0: usize,
@@ -201,10 +268,17 @@ impl<'a> Stepper<'a> {
         dt: f64,
         sigs: &[Sig],
         out: &mut [&mut Vec<f64>],
-    ) {
+    ) -> Option<Box<Watch>> {
         let lti = self.sys.lti(self.mode);
         let live = self.live_states();
         let mut need: Vec<bool> = vec![false; live.len()];
+        if let Some(w) = &self.watch {
+            for j in 0..live.len() {
+                if live[j] && lti.s[(w.sig.0, j)] != 0.0 {
+                    need[j] = true;
+                }
+            }
+        }
         for s in carry {
             for j in 0..live.len() {
                 if live[j] && lti.s[(s.0, j)] != 0.0 {
@@ -215,6 +289,7 @@ impl<'a> Stepper<'a> {
         grow(&mut need, |i, j| lti.m[(i, j)] != 0.0, Some(&live));
         let states: Vec<usize> = (0..need.len()).filter(|&i| need[i]).collect();
         self.record_on(states, k0, k1, dt, sigs, out);
+        self.watch
     }
 
     fn record_on(
@@ -230,6 +305,9 @@ impl<'a> Stepper<'a> {
             sigs.len() <= MAX_SIGS && out.len() == sigs.len(),
             "record takes at most {MAX_SIGS} signals"
         );
+        if self.noise.is_some() || self.watch.is_some() {
+            return self.record_with_input(states, k0, k1, dt, sigs, out);
+        }
         let lti = self.sys.lti(self.mode);
         let na = states.len();
         let m = DMatrix::from_fn(na, na, |i, j| lti.m[(states[i], states[j])]);
@@ -242,6 +320,21 @@ impl<'a> Stepper<'a> {
             m,
             states,
         };
+        self.by_segments(&c.states, &c.m, k0, k1, dt, |st, k, kend| st.run_uniform(&c, k, kend, dt, out));
+    }
+
+    /// Samples k0..=k1 in stretches without a reference step inside, each
+    /// recorded by `segment(self, k, kend)` from the state at sample k; the
+    /// steps between are taken on `states` (whose block of M is `m`).
+    fn by_segments(
+        &mut self,
+        states: &[usize],
+        m: &DMatrix<f64>,
+        k0: usize,
+        k1: usize,
+        dt: f64,
+        mut segment: impl FnMut(&mut Self, usize, usize),
+    ) {
         let mut k = k0;
         while k <= k1 {
             let tk = k as f64 * dt;
@@ -249,7 +342,7 @@ impl<'a> Stepper<'a> {
             let mut kend = k1;
             if let Some(&(tj, _, _)) = self.sys.jumps.get(self.next_jump) {
                 if tj <= tk {
-                    self.advance_on(&c.states, &c.m, tj);
+                    self.advance_on(states, m, tj);
                     continue;
                 }
                 if tj <= k1 as f64 * dt {
@@ -263,10 +356,81 @@ impl<'a> Stepper<'a> {
                     kend = kend.min(b.max(k));
                 }
             }
-            self.advance_on(&c.states, &c.m, tk);
-            self.run_uniform(&c, k, kend, dt, out);
+            self.advance_on(states, m, tk);
+            segment(self, k, kend);
             k = kend + 1;
         }
+    }
+
+    /// [`record_on`](Self::record_on) with the noise as a held input, and
+    /// the detector's recording when it has one (a general kernel: the
+    /// outputs may number more than MAX_SIGS).
+    fn record_with_input(
+        &mut self,
+        states: Vec<usize>,
+        k0: usize,
+        k1: usize,
+        dt: f64,
+        sigs: &[Sig],
+        out: &mut [&mut Vec<f64>],
+    ) {
+        let lti = self.sys.lti(self.mode);
+        let held = self.noise.map(|h| h.state);
+        // The carried states, the input's state last (a zero one without noise).
+        let carried: Vec<usize> = states.iter().copied().filter(|&j| Some(j) != held).collect();
+        let na = carried.len();
+        let col = |j: usize| if j < na { Some(carried[j]) } else { held };
+        let m_aug = DMatrix::from_fn(na + 1, na + 1, |i, j| match (i < na, col(j)) {
+            (true, Some(c)) => lti.m[(carried[i], c)],
+            _ => 0.0,
+        });
+        let mut rows: Vec<DVector<f64>> = sigs.iter().map(|s| lti.s.row(s.0).transpose()).collect();
+        if let Some(w) = &self.watch {
+            let d = lti.s.row(w.sig.0);
+            rows.push(d.transpose());
+            rows.push((d * &lti.m).transpose());
+        }
+        let out_aug = DMatrix::from_fn(rows.len(), na + 1, |i, j| col(j).map_or(0.0, |c| rows[i][c]));
+        let kernel = InputKernel::new(&expm(&m_aug, dt), &out_aug);
+        let m = DMatrix::from_fn(states.len(), states.len(), |i, j| lti.m[(states[i], states[j])]);
+        let mut watch = self.watch.take();
+        self.by_segments(&states, &m, k0, k1, dt, |st, k, kend| {
+            let w: Vec<f64> = (k..=kend).map(|j| st.noise.map_or(0.0, |h| h.at(j))).collect();
+            let z0: Vec<f64> = carried.iter().map(|&j| st.z[j]).collect();
+            let mut cks = Vec::new();
+            let watching = watch.is_some();
+            let z = {
+                let mut outs: Vec<&mut Vec<f64>> = out.iter_mut().map(|v| &mut **v).collect();
+                if let Some(wt) = watch.as_deref_mut() {
+                    outs.push(&mut wt.d);
+                    outs.push(&mut wt.rate);
+                }
+                step_input(&kernel, &z0, &w, &mut outs, watching.then_some(&mut cks))
+            };
+            if let Some(wt) = watch.as_deref_mut() {
+                // Each block's first state as a whole state: the states not carried as they are now.
+                for b in 0..(kend - k + 1).div_ceil(BLOCK) {
+                    let kc = k + b * BLOCK;
+                    let mut full = st.z.clone();
+                    for (i, &j) in carried.iter().enumerate() {
+                        full[j] = cks[b * na + i];
+                    }
+                    if let Some(h) = st.noise {
+                        full[h.state] = h.at(kc);
+                    }
+                    wt.at.push((kc, st.mode));
+                    wt.states.extend_from_slice(full.as_slice());
+                }
+            }
+            for (i, &j) in carried.iter().enumerate() {
+                st.z[j] = z[i];
+            }
+            if let Some(h) = st.noise {
+                st.z[h.state] = h.at(kend);
+            }
+            st.t = kend as f64 * dt;
+        });
+        self.watch = watch;
     }
 
     /// Samples k..=kend with one e^{M dt} on the carried states.

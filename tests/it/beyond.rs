@@ -257,7 +257,7 @@ check! {
         }
     }
 }
-const NOISE_HASH: u64 = 5349199060545575328;
+const NOISE_HASH: u64 = 12320730236528881094;
 
 check! {
     fn noisy_traces_agree_natively_and_in_wasm() {
@@ -356,5 +356,47 @@ check! {
         let worst = linear.traces.y.iter().zip(&hybrid.traces.y).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
         assert!(worst < 1e-9, "{worst:e}");
         assert!(linear.metrics.max_error_uncompensated > 0.5);
+    }
+}
+
+check! {
+    fn a_watching_detector_over_the_linear_run_declares_what_the_hybrid_run_does() {
+        // The same loop through the hybrid runs, forced by a limit u2 never
+        // reaches: every crossing there is a root found on its own path. The
+        // linear run's pass must find the same declarations, and its traces
+        // (the noise an input of the kernel) the same samples.
+        let cases: &[&[(&str, &str)]] = &[
+            // Noise at every sample, the threshold at 1.5σ: episode after episode.
+            &[("t_end", "3"), ("fault_time", "1.5"), ("noise_rms", "0.02"), ("noise_seed", "7"),
+              ("detect_threshold", "0.03"), ("detect_dwell", "0.002")],
+            // Held over 10 samples, no dwell, a reference step, a repair.
+            &[("t_end", "3"), ("r1", "step(t-0.5)"), ("fault_time", "1.2345"), ("repair_time", "2.1"),
+              ("noise_rms", "0.02"), ("noise_dt", "0.01"), ("detect_threshold", "0.03"), ("detect_dwell", "0")],
+            // No noise: a mismatched G1 makes d̂ a sinusoid through the threshold.
+            &[("t_end", "4"), ("r1", "sin(5*t)"), ("plant_g1", "1.3*(s+3)/((s+1)(s+2))"), ("fault_time", "2.5"),
+              ("detect_threshold", "0.1"), ("detect_dwell", "0.05")],
+            // A bias: d̂ jumps at the fault.
+            &[("t_end", "2"), ("fault_mode", "bias"), ("fault_time", "1"), ("noise_rms", "0.01"),
+              ("detect_threshold", "0.05"), ("detect_dwell", "0.02")],
+        ];
+        for case in cases {
+            let linear = run(&with(case));
+            let mut forced = case.to_vec();
+            forced.push(("u2_limit", "1e9"));
+            let hybrid = run(&with(&forced));
+            let (a, b) = (linear.metrics.detection.clone().unwrap(), hybrid.metrics.detection.clone().unwrap());
+            assert!(a.declarations.len() >= 2 || case.iter().any(|f| f.0 == "fault_mode"), "{case:?}: {:?}", a.declarations);
+            assert_eq!(a.declarations.len(), b.declarations.len(), "{case:?}: {:?} vs {:?}", a.declarations, b.declarations);
+            for (x, y) in a.declarations.iter().zip(&b.declarations) {
+                assert!((x - y).abs() <= 1e-9, "{case:?}: declared at {x} vs {y}");
+            }
+            assert_eq!(a.false_alarms, b.false_alarms, "{case:?}");
+            for name in ["y", "d_hat", "u2", "y_nominal"] {
+                let (p, q) = (linear.traces.column(name).unwrap(), hybrid.traces.column(name).unwrap());
+                let peak = q.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+                let worst = p.iter().zip(q).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+                assert!(worst <= 1e-11 * peak, "{case:?}: {name} differs by {worst:e}");
+            }
+        }
     }
 }
