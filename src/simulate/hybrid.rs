@@ -802,7 +802,8 @@ pub(super) fn detect_over(
     events.dedup();
     let touch = 1e-10 * h.abs().max(1.0);
     let nstates = sys.states();
-    let mut steps: Vec<Option<DMatrix<f64>>> = vec![None; sys.mode_count()];
+    // e^{M dt} per mode, for the rebuilt states and the intervals' runs alike.
+    let mut steps: Vec<Option<DMatrix<f64>>> = vec![None; 18.max(sys.mode_count())];
     let mut feeds: Vec<Option<(f64, f64)>> = vec![None; sys.mode_count()];
     let mut above: Option<(f64, i8, bool)> = None;
     let mut declarations = Vec::new();
@@ -896,7 +897,7 @@ pub(super) fn detect_over(
         let mut r = Run {
             st: &mut st,
             policy,
-            steps: vec![None; 18],
+            steps: std::mem::take(&mut steps),
             dt,
             faulted_at,
             repaired: repair.is_some_and(|rt| rt < tk && faulted_at.is_some_and(|f| rt > f)),
@@ -916,6 +917,7 @@ pub(super) fn detect_over(
         }
         above = r.above;
         switches = r.switches;
+        steps = std::mem::take(&mut r.steps);
         declarations.append(&mut r.found.declarations);
         k += 1;
     }

@@ -10,6 +10,7 @@
 //! re-anchors), so the rounding is of the same size.
 
 use nalgebra::{DMatrix, DVector};
+use std::sync::{Arc, Mutex};
 
 /// Most signals one record call may ask for: the output map is a fixed 8-row block.
 pub(super) const MAX_SIGS: usize = 8;
@@ -308,7 +309,8 @@ pub(super) fn step_input(
         macro_rules! fixed {
             ($($n:literal)*) => {
                 match (k.n, k.p) {
-                    $(($n, 1..=4) => return input_fixed::<$n, 4>(k, z0, w, out, checkpoints),
+                    $(($n, 1..=2) => return input_fixed::<$n, 2>(k, z0, w, out, checkpoints),
+                      ($n, 3..=4) => return input_fixed::<$n, 4>(k, z0, w, out, checkpoints),
                       ($n, 5..=8) => return input_fixed::<$n, 8>(k, z0, w, out, checkpoints),)*
                     _ => {}
                 }
@@ -459,4 +461,49 @@ fn input_dyn(
         }
     }
     z
+}
+
+/// What an input kernel is built for: the mode, the carried states, the
+/// output rows (signals, and the detector's), and dt's bits.
+pub(super) type CacheKey = (usize, Vec<usize>, Vec<usize>, Option<usize>, u64);
+
+/// Input kernels by what they are built for: a few per system (a run's
+/// stretches before and after the fault, the nominal's), so a short list.
+#[derive(Default)]
+pub(super) struct Cache(Mutex<Vec<(CacheKey, Arc<InputKernel>)>>);
+
+/// Most kernels kept per system.
+const CACHED: usize = 16;
+
+impl Cache {
+    pub(super) fn get_or_build(&self, key: CacheKey, build: impl FnOnce() -> InputKernel) -> Arc<InputKernel> {
+        // A poisoned lock only means another run panicked mid-insert: start afresh.
+        let mut list = self.0.lock().unwrap_or_else(|p| {
+            let mut g = p.into_inner();
+            g.clear();
+            g
+        });
+        if let Some((_, k)) = list.iter().find(|(k, _)| *k == key) {
+            return k.clone();
+        }
+        let k = Arc::new(build());
+        if list.len() >= CACHED {
+            list.remove(0);
+        }
+        list.push((key, k.clone()));
+        k
+    }
+}
+
+/// A copy of a system starts with no kernels (they are rebuilt on demand).
+impl Clone for Cache {
+    fn clone(&self) -> Cache {
+        Cache::default()
+    }
+}
+
+impl std::fmt::Debug for Cache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("kernel::Cache")
+    }
 }

@@ -179,7 +179,10 @@ pub struct System {
     /// Saturated modes whose loop is ill-posed (their slots hold a linear mode).
     ill_posed: Vec<usize>,
     /// The fastest ω of any mode's eigenvalues, found when a run first needs it.
-    pub(super) fastest_turn: std::sync::OnceLock<f64>,
+    fastest_turn: std::sync::OnceLock<f64>,
+    /// The kernels of the runs with an input, kept for the next run of the
+    /// same system (a Monte Carlo point changes only the noise).
+    kernels: kernel::Cache,
 }
 
 /// A state set when the fault begins.
@@ -448,6 +451,7 @@ impl System {
             on_fault,
             ill_posed,
             fastest_turn: std::sync::OnceLock::new(),
+            kernels: kernel::Cache::default(),
         })
     }
 

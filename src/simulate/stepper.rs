@@ -379,19 +379,23 @@ impl<'a> Stepper<'a> {
         // The carried states, the input's state last (a zero one without noise).
         let carried: Vec<usize> = states.iter().copied().filter(|&j| Some(j) != held).collect();
         let na = carried.len();
-        let col = |j: usize| if j < na { Some(carried[j]) } else { held };
-        let m_aug = DMatrix::from_fn(na + 1, na + 1, |i, j| match (i < na, col(j)) {
-            (true, Some(c)) => lti.m[(carried[i], c)],
-            _ => 0.0,
+        let watched = self.watch.as_ref().map(|w| w.sig.0);
+        let key = (self.mode.index(), states.clone(), sigs.iter().map(|s| s.0).collect(), watched, dt.to_bits());
+        let kernel = self.sys.kernels.get_or_build(key, || {
+            let col = |j: usize| if j < na { Some(carried[j]) } else { held };
+            let m_aug = DMatrix::from_fn(na + 1, na + 1, |i, j| match (i < na, col(j)) {
+                (true, Some(c)) => lti.m[(carried[i], c)],
+                _ => 0.0,
+            });
+            let mut rows: Vec<DVector<f64>> = sigs.iter().map(|s| lti.s.row(s.0).transpose()).collect();
+            if let Some(d) = watched {
+                let d = lti.s.row(d);
+                rows.push(d.transpose());
+                rows.push((d * &lti.m).transpose());
+            }
+            let out_aug = DMatrix::from_fn(rows.len(), na + 1, |i, j| col(j).map_or(0.0, |c| rows[i][c]));
+            InputKernel::new(&expm(&m_aug, dt), &out_aug)
         });
-        let mut rows: Vec<DVector<f64>> = sigs.iter().map(|s| lti.s.row(s.0).transpose()).collect();
-        if let Some(w) = &self.watch {
-            let d = lti.s.row(w.sig.0);
-            rows.push(d.transpose());
-            rows.push((d * &lti.m).transpose());
-        }
-        let out_aug = DMatrix::from_fn(rows.len(), na + 1, |i, j| col(j).map_or(0.0, |c| rows[i][c]));
-        let kernel = InputKernel::new(&expm(&m_aug, dt), &out_aug);
         let m = DMatrix::from_fn(states.len(), states.len(), |i, j| lti.m[(states[i], states[j])]);
         let mut watch = self.watch.take();
         self.by_segments(&states, &m, k0, k1, dt, |st, k, kend| {
