@@ -48,51 +48,9 @@ impl Params {
     /// Reads `k=1.2, tau=0.01` (commas, semicolons or new lines between
     /// definitions); every error has its span in the text.
     pub fn parse(text: &str) -> Result<Params> {
-        let mut out = Params::default();
-        let mut start = 0;
-        for part in text.split([',', ';', '\n']) {
-            let span = (start, start + part.len());
-            start += part.len() + 1;
-            if part.trim().is_empty() {
-                continue;
-            }
-            let at = |msg: String| Error::at(ErrorKind::Syntax, span, msg);
-            let Some((name, value)) = part.split_once('=') else {
-                return Err(at(format!(
-                    "'{}' is not a definition: write NAME=VALUE, e.g. k=1.2",
-                    part.trim()
-                )));
-            };
-            let name = name.trim();
-            if !is_identifier(name) {
-                return Err(at(format!(
-                    "'{name}' is not a name: a parameter starts with a letter and holds letters, digits and _"
-                )));
-            }
-            if RESERVED.contains(&name) {
-                return Err(at(format!(
-                    "'{name}' is reserved in expressions: the reserved names are {}; pick another name",
-                    RESERVED.join(", ")
-                )));
-            }
-            if out.get(name).is_some() {
-                return Err(at(format!("'{name}' is defined twice: keep one definition")));
-            }
-            let v: f64 = value.trim().parse().map_err(|_| {
-                at(format!(
-                    "the value of '{name}' must be a number such as 1.2 or 1e-3, not '{}'",
-                    value.trim()
-                ))
-            })?;
-            if !v.is_finite() {
-                return Err(at(format!("the value of '{name}' must be finite, not {v}")));
-            }
-            if out.values.len() == MAX_PARAMS {
-                return Err(at(format!("at most {MAX_PARAMS} parameters may be defined")));
-            }
-            out.values.push((name.to_string(), v));
-        }
-        Ok(out)
+        Ok(Params {
+            values: definitions(text)?.into_iter().map(|d| (d.name, d.value)).collect(),
+        })
     }
 
     /// The text [`Params::parse`] reads back to the same values (shortest
@@ -163,4 +121,91 @@ fn note(used: &mut Vec<String>, name: &str) {
     if !used.iter().any(|u| u == name) {
         used.push(name.to_string());
     }
+}
+
+/// One definition of the `params` text, `name=value`, with an optional
+/// range for the page's slider, `k=1.2 in 0.5..2`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Definition {
+    pub name: String,
+    pub value: f64,
+    /// Where the value is written (bytes): what a slider rewrites.
+    pub value_span: (usize, usize),
+    pub range: Option<(f64, f64)>,
+}
+
+/// The definitions of a `params` text in order; every error has its span.
+pub fn definitions(text: &str) -> Result<Vec<Definition>> {
+    let mut out: Vec<Definition> = Vec::new();
+    let mut start = 0;
+    for part in text.split([',', ';', '\n']) {
+        let span = (start, start + part.len());
+        start += part.len() + 1;
+        if part.trim().is_empty() {
+            continue;
+        }
+        let at = |msg: String| Error::at(ErrorKind::Syntax, span, msg);
+        let Some((name, value)) = part.split_once('=') else {
+            return Err(at(format!(
+                "'{}' is not a definition: write NAME=VALUE, e.g. k=1.2",
+                part.trim()
+            )));
+        };
+        let name = name.trim();
+        if !is_identifier(name) {
+            return Err(at(format!(
+                "'{name}' is not a name: a parameter starts with a letter and holds letters, digits and _"
+            )));
+        }
+        if RESERVED.contains(&name) {
+            return Err(at(format!(
+                "'{name}' is reserved in expressions: the reserved names are {}; pick another name",
+                RESERVED.join(", ")
+            )));
+        }
+        if out.iter().any(|d| d.name == name) {
+            return Err(at(format!("'{name}' is defined twice: keep one definition")));
+        }
+        let (value, range) = match value.split_once(" in ") {
+            Some((v, r)) => (v, Some(r)),
+            None => (value, None),
+        };
+        let v: f64 = value.trim().parse().map_err(|_| {
+            at(format!(
+                "the value of '{name}' must be a number such as 1.2 or 1e-3, not '{}'",
+                value.trim()
+            ))
+        })?;
+        if !v.is_finite() {
+            return Err(at(format!("the value of '{name}' must be finite, not {v}")));
+        }
+        let range = match range {
+            None => None,
+            Some(r) => {
+                let bounds = r.split_once("..").and_then(|(lo, hi)| {
+                    let (lo, hi) = (lo.trim().parse::<f64>().ok()?, hi.trim().parse::<f64>().ok()?);
+                    (lo.is_finite() && hi.is_finite() && lo < hi).then_some((lo, hi))
+                });
+                Some(bounds.ok_or_else(|| {
+                    at(format!(
+                        "the range of '{name}' must be two numbers LOW..HIGH with LOW below HIGH, e.g. {name}=1.2 in 0.5..2, not '{}'",
+                        r.trim()
+                    ))
+                })?)
+            }
+        };
+        if out.len() == MAX_PARAMS {
+            return Err(at(format!("at most {MAX_PARAMS} parameters may be defined")));
+        }
+        let value_start = span.0 + part.find('=').map_or(0, |i| i + 1);
+        let lead = value.len() - value.trim_start().len();
+        let value_span = (value_start + lead, value_start + lead + value.trim().len());
+        out.push(Definition {
+            name: name.to_string(),
+            value: v,
+            value_span,
+            range,
+        });
+    }
+    Ok(out)
 }

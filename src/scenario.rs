@@ -176,16 +176,19 @@ pub struct Scenario {
     pub params: String,
 }
 
-/// `params` in JSON: an object of numbers when the text reads as parameters,
-/// the text itself otherwise (so a scenario with a typo still round-trips).
+/// `params` in JSON: an object of numbers when the text reads as parameters
+/// without slider ranges, the text itself otherwise (so a scenario with a
+/// typo, or with `k=1.2 in 0.5..2`, still round-trips).
 mod params_json {
-    use crate::param::Params;
+    use crate::param::{definitions, Params};
     use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
     pub fn serialize<S: Serializer>(text: &String, s: S) -> Result<S::Ok, S::Error> {
-        match Params::parse(text) {
-            Ok(p) => s.collect_map(p.values),
-            Err(_) => text.serialize(s),
+        match definitions(text) {
+            Ok(defs) if defs.iter().all(|d| d.range.is_none()) => {
+                s.collect_map(defs.into_iter().map(|d| (d.name, d.value)))
+            }
+            _ => text.serialize(s),
         }
     }
 

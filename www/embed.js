@@ -5,14 +5,17 @@
 // The wasm is loaded once per page, and one worker simulates for every widget.
 const base = new URL('.', import.meta.url);
 let ready = null;
+let sliders = null;
 function load() {
   if (!ready) {
     ready = Promise.all([
       import(new URL('ftc-playground.js', base).href),
       import(new URL('worker-factory.js', base).href),
-    ]).then(async ([m, f]) => {
+      import(new URL('sliders.js', base).href),
+    ]).then(async ([m, f, s]) => {
       await m.default({ module_or_path: new URL('ftc-playground_bg.wasm', base) });
       m.set_worker_factory(f.workerFactory(base));
+      sliders = s;
       return m;
     });
   }
@@ -49,7 +52,10 @@ class FtcPlayground extends HTMLElement {
     load().then((m) => {
       this.starting = false;
       // Removed again before the wasm was ready: nothing to mount.
-      if (this.isConnected) this.handle = m.mount_widget(this, box);
+      if (this.isConnected) {
+        this.handle = m.mount_widget(this, box);
+        sliders.attachSliders(box, this);
+      }
     }).catch((e) => {
       this.starting = false;
       box.textContent = 'The FTC widget could not start: ' + e;

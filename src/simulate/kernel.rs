@@ -214,6 +214,13 @@ fn step_dyn(k: &Kernel, z0: &[f64], count: usize, out: &mut [&mut Vec<f64>]) -> 
     z.as_slice().to_vec()
 }
 
+/// Noise as an input of the linear runs, and the detector as a pass over
+/// them: natively. The page's wasm keeps one path for both (its size
+/// budget, 300 KiB): the hybrid run, which sets the noise in its state at
+/// each sample and locates the detector's crossings as it steps. The two
+/// agree to about 1e-12 (tests/it/beyond.rs).
+pub(super) const LINEAR_NOISE: bool = cfg!(not(target_arch = "wasm32"));
+
 /// The stepping of a stretch with a held input (the measurement noise, one
 /// value per sample) and any number of outputs: `z_{k+1} = E z_k + Γ w_k`,
 /// `y_k = O z_k + D w_k`, `E` and `Γ` from one exponential of the loop with

@@ -3,6 +3,7 @@
 
 use super::metrics::{metrics, Metrics};
 use super::grid::last_sample_at_or_before;
+use super::kernel::LINEAR_NOISE;
 use super::stepper::{HeldNoise, Watch};
 use super::{Mode, Stepper, System, Traces};
 use crate::design::{Design, Warning};
@@ -235,12 +236,12 @@ fn linear_runs(design: &Design, sys: &System, plan: &Plan) -> Result<Runs> {
     // One noise sequence for every run, held in its state: an input of the
     // linear loop. With a detector, the fault run records what it reads.
     let values = noise_values(sc, n);
-    let held = sys.noise_state().filter(|_| !values.is_empty()).map(|state| HeldNoise {
+    let held = sys.noise_state().filter(|_| LINEAR_NOISE && !values.is_empty()).map(|state| HeldNoise {
         state,
         values: &values,
         every: sc.noise_every(),
     });
-    let detect = sc.detect_threshold.map(|h| (h, sc.detect_dwell));
+    let detect = sc.detect_threshold.filter(|_| LINEAR_NOISE).map(|h| (h, sc.detect_dwell));
     // A fault after the horizon never acts: the runs stop at the horizon.
     let tf = sc.fault_time.min(sc.t_end);
     let kf = last_sample_at_or_before(tf, dt).min(n - 1);
@@ -560,6 +561,7 @@ fn hybrid_runs(design: &Design, sys: &System, plan: &Plan) -> Result<Runs> {
     })
 }
 
+
 /// Whether the scenario's loop switches on its own state (the actuator
 /// limit, a trigger, compensation switched on by the detector), so that its
 /// runs go through `hybrid::run`. Noise is an input of the linear loop, and a
@@ -567,6 +569,9 @@ fn hybrid_runs(design: &Design, sys: &System, plan: &Plan) -> Result<Runs> {
 /// sample interval holds at most one extremum of d̂.
 fn is_hybrid(design: &Design, sys: &System) -> bool {
     let sc = &design.scenario;
+    if !LINEAR_NOISE && (sc.noise_rms > 0.0 || sc.detect_threshold.is_some()) {
+        return true;
+    }
     sc.u2_limit.is_some()
         || design.condition.is_some()
         || (sc.detect_threshold.is_some()

@@ -305,7 +305,7 @@ impl<'a> Stepper<'a> {
             sigs.len() <= MAX_SIGS && out.len() == sigs.len(),
             "record takes at most {MAX_SIGS} signals"
         );
-        if self.noise.is_some() || self.watch.is_some() {
+        if super::kernel::LINEAR_NOISE && (self.noise.is_some() || self.watch.is_some()) {
             return self.record_with_input(states, k0, k1, dt, sigs, out);
         }
         let lti = self.sys.lti(self.mode);

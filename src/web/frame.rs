@@ -32,20 +32,24 @@ pub(super) fn on_edit(id: usize, field: &'static str, commit: bool) {
 }
 
 pub(super) fn on_slider(id: usize, value: &str, commit: bool) {
-    with_instance(id, |dom, st, id| {
-        super::clock::cancel(dom, st);
-        st.last_field = Some("fault_time");
-        if let Some(e) = dom.inputs.get("fault_time") {
-            set_input_value(e, value);
-        }
-        st.texts.insert("fault_time".into(), value.to_string());
-        st.edits = st.edits.wrapping_add(1);
-        st.preview_next = !commit;
-        schedule(st, id, true);
-        if commit {
-            st.commit_pending = true;
-        }
-    });
+    with_instance(id, |dom, st, id| edit_text(dom, st, id, "fault_time", value, commit));
+}
+
+/// A control other than the field's input (a slider) sets its text: an edit
+/// of the field, a preview while it moves and the full run once committed.
+pub(super) fn edit_text(dom: &Dom, st: &mut State, id: usize, field: &'static str, value: &str, commit: bool) {
+    super::clock::cancel(dom, st);
+    st.last_field = Some(field);
+    if let Some(e) = dom.inputs.get(field) {
+        set_input_value(e, value);
+    }
+    st.texts.insert(field.into(), value.to_string());
+    st.edits = st.edits.wrapping_add(1);
+    st.preview_next = !commit;
+    schedule(st, id, true);
+    if commit {
+        st.commit_pending = true;
+    }
 }
 
 /// Puts the fault-time slider at the texts' fault time, within their horizon,

@@ -163,6 +163,40 @@ test('the slider moves the fault time and redraws', async () => {
   await page.close();
 });
 
+test('a parameter gets a slider; dragging it is an edit of every field that names it', async () => {
+  const { page, problems } = await open(context, base, '/app/');
+  await framesAtLeast(page, '.ftc', 1);
+  await edit(page, 'Parameters', 'k=1.2 in 0.5..2, tau=0.01');
+  await edit(page, 'G1(s)', 'k*(s+3)/((s+1)(s+2))');
+  await edit(page, 'q(s)', '1/(tau s+1)');
+  assert.equal(await page.locator('.ftc-param-slider').count(), 2);
+  const row = (i) => page.locator('.ftc-param').nth(i).evaluate((r) => r.textContent);
+  assert.match(await row(0), /^k1\.2in G1\(s\)$/);
+  assert.match(await row(1), /^tau0\.01in q\(s\)$/);
+  // k's own range, 0.5..2, by steps; its end is k = 2.
+  const n = Number(await page.$eval('.ftc', (e) => e.getAttribute('data-frames')));
+  await page.getByLabel('parameter k (slider)').fill('1000');
+  await framesAtLeast(page, '.ftc', n + 1);
+  await settled(page);
+  assert.equal(await page.getByLabel('Parameters', { exact: true }).inputValue(), 'k=2 in 0.5..2, tau=0.01');
+  assert.match(await row(0), /^k2in G1\(s\)$/);
+  const dragged = await fingerprint(page, '.ftc');
+  // The same pictures as the expression with 2 typed in.
+  await edit(page, 'G1(s)', '2*(s+3)/((s+1)(s+2))');
+  assert.equal(await fingerprint(page, '.ftc'), dragged);
+  assert.match(await row(0), /^k2unused$/);
+  // tau's default range: a decade either side, by ratio: its start is 0.001.
+  await page.getByLabel('parameter tau (slider)').fill('0');
+  await settled(page);
+  assert.equal(await page.getByLabel('Parameters', { exact: true }).inputValue(), 'k=2 in 0.5..2, tau=0.001');
+  // A text that does not parse leaves the sliders as they are; its error shows at the field.
+  await edit(page, 'Parameters', 'k=2 in 3..1, tau=0.001');
+  assert.equal(await page.locator('.ftc-param-slider').count(), 2);
+  assert.match(await page.textContent('.ftc-field[data-field="params"] .ftc-msg'), /LOW\.\.HIGH/);
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
 test('a link with a bad field keeps the rest, says what it left out, and recovers', async () => {
   const { page, problems } = await open(context, base, '/app/#g1=1%2F(s%2B1)&foo=bar&fault_time=abc');
   await settled(page);

@@ -364,7 +364,9 @@ check! {
         // The same loop through the hybrid runs, forced by a limit u2 never
         // reaches: every crossing there is a root found on its own path. The
         // linear run's pass must find the same declarations, and its traces
-        // (the noise an input of the kernel) the same samples.
+        // (the noise an input of the kernel) the same samples. (The page's
+        // wasm takes the hybrid path for both: there the check is of the
+        // scenarios' own calibration only.)
         let cases: &[&[(&str, &str)]] = &[
             // Noise at every sample, the threshold at 1.5σ: episode after episode.
             &[("t_end", "3"), ("fault_time", "1.5"), ("noise_rms", "0.02"), ("noise_seed", "7"),

@@ -280,3 +280,25 @@ fn the_rows_do_not_depend_on_the_thread_count() {
     });
     assert_eq!(serial, one);
 }
+
+check! {
+    fn a_parameter_may_carry_its_slider_range() {
+        let text = "k = 1.2 in 0.5..2, tau=0.01";
+        let d = ftc_playground::param::definitions(text).unwrap();
+        assert_eq!(d[0].range, Some((0.5, 2.0)));
+        assert_eq!(&text[d[0].value_span.0..d[0].value_span.1], "1.2");
+        assert_eq!((d[1].range, &text[d[1].value_span.0..d[1].value_span.1]), (None, "0.01"));
+        // The range is the slider's: the value is the same as without it.
+        assert_eq!(Params::parse(text).unwrap(), Params::parse("k=1.2, tau=0.01").unwrap());
+        for (bad, at) in [("k=1 in 2..1", (0, 11)), ("k=1 in 0.5", (0, 10)), ("k=1 in a..2", (0, 11)), ("k=1 in 0..inf", (0, 13))] {
+            let e = Params::parse(bad).unwrap_err();
+            assert_eq!(e.span, Some(at), "{bad}: {}", e.message);
+            assert!(e.message.contains("LOW..HIGH"), "{bad}: {}", e.message);
+        }
+        // A scenario file keeps the range: the text, not the object of numbers.
+        let sc = scenario(&[("params", text), ("q", "1/(tau s+1)")]);
+        let json = sc.to_json();
+        assert!(json.contains("\"params\": \"k = 1.2 in 0.5..2, tau=0.01\""), "{json}");
+        assert_eq!(Scenario::from_json(&json).unwrap().params, text);
+    }
+}
