@@ -134,7 +134,7 @@ pub const FIELD_TABLE: [Field; FIELD_COUNT] = [
     field(
         "params",
         "Parameters",
-        "e.g. k=1.2, tau=0.01; use them by name",
+        "e.g. k=1.2, tau=0.01 in 0.001..0.1 (a slider each); use them by name",
         "params",
         "--params",
         false,

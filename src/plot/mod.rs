@@ -52,7 +52,8 @@ impl Figure {
     /// blocks and r1's frequency.
     pub fn depends_on(self, field: &str, sc: &Scenario) -> bool {
         match self {
-            Figure::Bode => matches!(field, "g1" | "g2" | "q" | "Q" | "r1"),
+            // The parameters too: a block or r1 may name one.
+            Figure::Bode => matches!(field, "g1" | "g2" | "q" | "Q" | "r1" | "params"),
             Figure::EstimatorNormal | Figure::EstimatorBroken => {
                 let g2_exact = sc.plant_g2.trim().is_empty() || sc.plant_g2 == sc.g2;
                 let sees_applied = sc.u2_limit.is_none()
