@@ -177,6 +177,11 @@ pub(super) fn run(
     if let FaultAt::FromStart = policy.fault {
         r.fault_now();
     }
+    // The first noise value holds from t = 0: the first settle sees it (a
+    // detector must not judge a d̂(0) without noise that never exists).
+    if let (Some(nz), Some(noise)) = (noise_state, noise) {
+        r.st.z[nz] = noise.values.first().copied().unwrap_or(0.0);
+    }
     r.settle()?;
     for k in 0..n {
         let tk = k as f64 * dt;
@@ -832,7 +837,8 @@ pub(super) fn detect_over(
         if k > 0 && stretch == QUIET && quiet(watch, noise, feed, k, k + stretch, dt, h, touch, above) {
             if let Some((since, side, false)) = above {
                 let te = since + dwell;
-                if te >= tk && te < tk + stretch as f64 * dt {
+                // The samples' own times (k dt), as the runs take them: tk + dt may round apart.
+                if te >= tk && te < (k + stretch) as f64 * dt {
                     declarations.push((te, after_fault(te)));
                     above = Some((since, side, true));
                 }
@@ -862,7 +868,7 @@ pub(super) fn detect_over(
                 // No crossing in (t_k, t_{k+1}]: a dwell ending at t_k or inside ends there.
                 if let Some((since, side, false)) = above {
                     let te = since + dwell;
-                    if te == tk || (te > tk && te < tk + dt && k + 1 < n) {
+                    if te == tk || (te > tk && te < (k + 1) as f64 * dt && k + 1 < n) {
                         declarations.push((te, after_fault(te)));
                         above = Some((since, side, true));
                     }

@@ -261,17 +261,22 @@ impl InputKernel {
         }
         let mut power = DMatrix::identity(n, n);
         let mut g = DVector::from_column_slice(&gamma);
+        // Row by row, each entry summed in one order (as `Kernel::new`): a
+        // signal's map does not depend on which others are recorded with it
+        // (nalgebra's product takes another path, with fused multiply-adds,
+        // for larger matrices), so a sweep point has the single run's bits.
+        let row_times = |i: usize, col: &dyn Fn(usize) -> f64| (0..n).fold(0.0, |acc, k| acc + o[(i, k)] * col(k));
         for b in 0..BLOCK {
-            let op = &o * &power;
             for j in 0..n {
                 for i in 0..p {
-                    outs[j * BLOCK * p + b * p + i] = op[(i, j)];
+                    outs[j * BLOCK * p + b * p + i] = row_times(i, &|k| power[(k, j)]);
                 }
             }
             gains[b * n..(b + 1) * n].copy_from_slice(g.as_slice());
             if b + 1 < BLOCK {
-                let og = &o * &g;
-                markov[(b + 1) * p..(b + 2) * p].copy_from_slice(og.as_slice());
+                for i in 0..p {
+                    markov[(b + 1) * p + i] = row_times(i, &|k| g[k]);
+                }
             }
             power = &e * &power;
             g = &e * &g;

@@ -380,6 +380,15 @@ check! {
             // A bias: d̂ jumps at the fault.
             &[("t_end", "2"), ("fault_mode", "bias"), ("fault_time", "1"), ("noise_rms", "0.01"),
               ("detect_threshold", "0.05"), ("detect_dwell", "0.02")],
+            // A dwell that ends at a sample, where 1002·0.001 + 0.001 rounds below 1003·0.001.
+            &[("t_end", "1.05"), ("fault_mode", "bias"), ("fault_value", "1"), ("fault_time", "1"),
+              ("detect_threshold", "0.5"), ("detect_dwell", "0.003")],
+            // Dwell and noise step alike, 5 samples: dwells end at noise steps, where the step acts first.
+            &[("t_end", "10"), ("noise_rms", "0.02"), ("noise_seed", "11"), ("noise_dt", "0.005"), ("fault_time", "5"),
+              ("detect_threshold", "0.04"), ("detect_dwell", "0.005")],
+            // d̂(0) is not zero without noise (a biproper mismatch): the first noise value counts from t = 0.
+            &[("t_end", "0.5"), ("plant_g1", "(s+3)/(s+2)"), ("r1", "1"), ("noise_rms", "1"), ("noise_seed", "3"),
+              ("detect_threshold", "0.9"), ("detect_dwell", "0")],
         ];
         for case in cases {
             let linear = run(&with(case));

@@ -196,6 +196,20 @@ fn erfc(x: f64) -> f64 {
 }
 
 check! {
+    fn a_sweep_point_is_the_single_run_with_noise_and_a_watching_detector() {
+        // Compensation always: the linear runs, the noise an input of the kernel
+        // and the detector a pass over them. A point records fewer signals than
+        // the single run: each must have the same bits all the same.
+        let noisy = scenario(&[("t_end", "3"), ("dt", "0.01"), ("fault_time", "1.5"), ("noise_rms", "0.05")]);
+        each_metric_equals_the_single_run(noisy.clone(), &["noise_seed=1:2"]);
+        let mut watching = noisy;
+        watching.set("detect_threshold", "0.1").unwrap();
+        watching.set("detect_dwell", "0.02").unwrap();
+        each_metric_equals_the_single_run(watching, &["noise_seed=1:2", "fault_time=1.5,1.55"]);
+    }
+}
+
+check! {
     fn monte_carlo_false_alarms_follow_the_closed_form() {
         // 11 held values (from t = 0, 0.1, …, 1.0) before the fault at 1.05.
         let (sigma, n_held) = (0.1, 11);
