@@ -667,21 +667,13 @@ impl<'s, 'a> Run<'s, 'a> {
             }
             if let Some((h, _)) = self.policy.detect {
                 let v = self.st.value(self.st.sys.wires.d_hat);
-                match self.above {
-                    None if v.abs() > h => {
-                        self.rise(if v > 0.0 { 1 } else { -1 });
-                        changed = true;
+                if let Some(jump) = detector_jump(self.above, v, h) {
+                    match jump {
+                        Jump::Starts(side) => self.rise(side),
+                        Jump::Ends => self.above = None,
+                        Jump::Flips => self.above = jump.flipped(self.above),
                     }
-                    Some(_) if v.abs() <= h => {
-                        self.above = None;
-                        changed = true;
-                    }
-                    // A jump across zero, still beyond the threshold: the same episode.
-                    Some((since, side, declared)) if side as f64 * v < 0.0 => {
-                        self.above = Some((since, -side, declared));
-                        changed = true;
-                    }
-                    _ => {}
+                    changed = true;
                 }
             }
             if let Some(u) = self.policy.limit {
@@ -719,6 +711,33 @@ impl<'s, 'a> Run<'s, 'a> {
             self.found.u2_after_fault = Some(self.st.value(self.st.sys.wires.u2));
         }
         Ok(())
+    }
+}
+
+/// What a jump of d̂ to `v` (a step, the fault, a noise value) does to the
+/// detector's episode: `Run::settle` and the linear runs' pass take the same rule.
+#[derive(Clone, Copy)]
+enum Jump {
+    /// |d̂| > H now, on that side: an episode starts.
+    Starts(i8),
+    /// |d̂| ≤ H now: the episode ends.
+    Ends,
+    /// Across zero, still beyond the threshold: the same episode, on the other side.
+    Flips,
+}
+
+impl Jump {
+    fn flipped(self, above: Option<(f64, i8, bool)>) -> Option<(f64, i8, bool)> {
+        above.map(|(since, side, declared)| (since, -side, declared))
+    }
+}
+
+fn detector_jump(above: Option<(f64, i8, bool)>, v: f64, h: f64) -> Option<Jump> {
+    match above {
+        None if v.abs() > h => Some(Jump::Starts(if v > 0.0 { 1 } else { -1 })),
+        Some(_) if v.abs() <= h => Some(Jump::Ends),
+        Some((_, side, _)) if side as f64 * v < 0.0 => Some(Jump::Flips),
+        _ => None,
     }
 }
 
@@ -850,18 +869,17 @@ pub(super) fn detect_over(
         let noise_step = k == 0 || noise.is_some_and(|nz| nz.steps_at(k));
         if !event {
             if noise_step {
-                let v = watch.d[k];
-                match above {
-                    None if v.abs() > h => {
-                        above = Some((tk, if v > 0.0 { 1 } else { -1 }, false));
+                match detector_jump(above, watch.d[k], h) {
+                    // A new episode, declared at once without a dwell (as `Run::rise`).
+                    Some(Jump::Starts(side)) => {
                         if dwell <= 0.0 {
                             declarations.push((tk, after_fault(tk)));
-                            above = above.map(|(s, side, _)| (s, side, true));
                         }
+                        above = Some((tk, side, dwell <= 0.0));
                     }
-                    Some(_) if v.abs() <= h => above = None,
-                    Some((since, side, declared)) if side as f64 * v < 0.0 => above = Some((since, -side, declared)),
-                    _ => {}
+                    Some(Jump::Ends) => above = None,
+                    Some(jump @ Jump::Flips) => above = jump.flipped(above),
+                    None => {}
                 }
             }
             if k + 1 >= n || !may_cross(watch, noise, feed, k, dt, h, touch, above) {
@@ -930,6 +948,14 @@ pub(super) fn detect_over(
     Ok(declarations)
 }
 
+/// d̂ and its rate at both ends of the interval after sample k: the right
+/// limits at k, the left limits at k + 1 (the noise's step there undone,
+/// which reaches d̂ and its rate by `feed`).
+fn ends(watch: &Watch, noise: Option<HeldNoise>, (to_value, to_rate): (f64, f64), k: usize) -> (f64, f64, f64, f64) {
+    let jump = noise.filter(|hn| hn.steps_at(k + 1)).map_or(0.0, |hn| hn.at(k + 1) - hn.at(k));
+    (watch.d[k], watch.rate[k], watch.d[k + 1] - to_value * jump, watch.rate[k + 1] - to_rate * jump)
+}
+
 /// Intervals the detector's pass takes at once when none comes near a guard.
 const QUIET: usize = 64;
 
@@ -941,7 +967,7 @@ const QUIET: usize = 64;
 fn quiet(
     watch: &Watch,
     noise: Option<HeldNoise>,
-    (to_value, to_rate): (f64, f64),
+    feed: (f64, f64),
     k0: usize,
     k1: usize,
     dt: f64,
@@ -954,9 +980,7 @@ fn quiet(
     let mut worst = f64::NEG_INFINITY;
     let mut size: f64 = 0.0;
     for k in k0..k1 {
-        let jump = noise.map_or(0.0, |hn| if hn.steps_at(k + 1) { hn.at(k + 1) - hn.at(k) } else { 0.0 });
-        let (v0, r0) = (watch.d[k], watch.rate[k]);
-        let (v1, r1) = (watch.d[k + 1] - to_value * jump, watch.rate[k + 1] - to_rate * jump);
+        let (v0, r0, v1, r1) = ends(watch, noise, feed, k);
         let reach0 = 2.0 * r0.abs() * dt;
         let reach1 = 2.0 * r1.abs() * dt;
         // How far each end comes towards the level, its tangent included.
@@ -973,9 +997,8 @@ fn quiet(
 
 /// Whether a guard of the detector (as `above` leaves it) may cross in the
 /// interval after sample k: the test `Run::crossing` makes on the same
-/// interval, from the recorded values and rates (the left limits at k + 1
-/// undo the noise's step there, which reaches d̂ and its rate by `feed`),
-/// with a margin for their rounding.
+/// interval, from the recorded values and rates at its ends (`ends`), with a
+/// margin for their rounding.
 #[allow(clippy::too_many_arguments)]
 fn may_cross(
     watch: &Watch,
@@ -987,14 +1010,7 @@ fn may_cross(
     touch: f64,
     above: Option<(f64, i8, bool)>,
 ) -> bool {
-    let (v0, r0) = (watch.d[k], watch.rate[k]);
-    let (mut v1, mut r1) = (watch.d[k + 1], watch.rate[k + 1]);
-    if let Some(hn) = noise.filter(|hn| hn.steps_at(k + 1)) {
-        let jump = hn.at(k + 1) - hn.at(k);
-        let (to_value, to_rate) = feed;
-        v1 -= to_value * jump;
-        r1 -= to_rate * jump;
-    }
+    let (v0, r0, v1, r1) = ends(watch, noise, feed, k);
     let margin = 1e-12 * (1.0 + v0.abs() + v1.abs() + h);
     let rate_margin = 1e-12 * (r0.abs() + r1.abs()) + f64::MIN_POSITIVE;
     let guards: &[(f64, f64)] = match above {

@@ -360,12 +360,7 @@ fn linear_runs(design: &Design, sys: &System, plan: &Plan) -> Result<Runs> {
                 let carry = [w.y, w.u2];
                 faulted_until_repair(plain, repair, k0, k1, dt, &carry, &carry, &mut [&mut y, &mut u2]);
             }
-            let rms = |a: &[f64], b: &[f64]| {
-                let after = (kf + 1).min(n)..n;
-                let cnt = after.len().max(1) as f64;
-                (after.map(|k| (a[k] - b[k]).powi(2)).sum::<f64>() / cnt).sqrt()
-            };
-            Some((rms(&tr.u2, &u2), rms(&tr.y, &y)))
+            Some((rms_after(&tr.u2, &u2, kf), rms_after(&tr.y, &y, kf)))
         }
         None => None,
     };
@@ -382,6 +377,14 @@ fn linear_runs(design: &Design, sys: &System, plan: &Plan) -> Result<Runs> {
         other,
         noise_share,
     })
+}
+
+/// RMS of a − b over the samples after kf: the noise's share of a trace.
+fn rms_after(a: &[f64], b: &[f64], kf: usize) -> f64 {
+    let n = a.len().min(b.len());
+    let after = (kf + 1).min(n)..n;
+    let cnt = after.len().max(1) as f64;
+    (after.map(|k| (a[k] - b[k]).powi(2)).sum::<f64>() / cnt).sqrt()
 }
 
 /// The scenario's noise sequence, one value per noise step (empty without noise).
@@ -537,12 +540,7 @@ fn hybrid_runs(design: &Design, sys: &System, plan: &Plan) -> Result<Runs> {
                 &[w.y, w.u2],
                 &mut [&mut y, &mut u2],
             )?;
-            let rms = |a: &[f64], b: &[f64]| {
-                let after = (kf + 1).min(n)..n;
-                let cnt = after.len().max(1) as f64;
-                (after.map(|k| (a[k] - b[k]).powi(2)).sum::<f64>() / cnt).sqrt()
-            };
-            Some((rms(&tr.u2, &u2), rms(&tr.y, &y)))
+            Some((rms_after(&tr.u2, &u2, kf), rms_after(&tr.y, &y, kf)))
         }
         None => None,
     };
