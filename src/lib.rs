@@ -20,6 +20,7 @@ pub mod factored;
 pub mod field;
 pub mod freq;
 pub mod goal;
+pub mod message;
 pub mod noise;
 pub mod param;
 pub mod plot;
@@ -32,6 +33,7 @@ pub mod signal;
 pub mod simulate;
 pub mod sort;
 pub mod ss;
+pub mod summary;
 pub mod sweep;
 pub mod tf;
 #[cfg(target_arch = "wasm32")]

@@ -47,7 +47,7 @@ use wasm_bindgen::JsCast;
 use web_sys::{
     Document, Element, HtmlCanvasElement, HtmlElement, HtmlInputElement, HtmlSelectElement,
 };
-use protocol::{Attached, PanelData, Payload, PlotAsk, Reply, Request, ScriptFormat};
+use protocol::{Attached, PanelView, Payload, PlotAsk, Reply, Request, ScriptFormat};
 
 #[wasm_bindgen]
 extern "C" {

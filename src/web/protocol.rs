@@ -1,184 +1,18 @@
-//! The messages between the page's thread and the engine's worker, typed.
-//!
-//! A message is an envelope `{body, seq, targets, bitmaps, blob}`: `body` is a
-//! [`Request`] or a [`Reply`] encoded by serde-wasm-bindgen (a structured
-//! clone, no JSON text on either side); `seq` numbers a request and its
-//! answer; the transferable objects travel beside the body, listed in the
-//! transfer list where they move. This is the only file that knows the
-//! envelope's keys or touches `Reflect`, and it imports neither side: the page
-//! (`frame`, `clock`, `export`, `engine`) and the worker (`worker`) both
-//! import it.
+//! The envelope of a message between the page's thread and the engine's
+//! worker: `{kind, body, seq, targets, bitmaps, blob}`. `body` is the typed
+//! message ([`crate::message`]) as postcard bytes in a `Uint8Array`, whose
+//! buffer moves; `kind` names its variant for a reader; `seq` numbers a
+//! request and its answer; the transferable objects travel beside the body,
+//! listed in the transfer list where they move. This is the only file that
+//! knows the envelope's keys or touches `Reflect`, and it imports neither
+//! side: the page (`frame`, `clock`, `export`, `engine`) and the worker
+//! (`worker`) both import it.
 
-use crate::design::{BlockFacts, Warning};
-use crate::error::Error;
-use crate::simulate::{LoopPoles, Metrics};
+pub use crate::message::*;
 use serde::de::DeserializeOwned;
-use serde::{Deserialize, Serialize};
-use std::collections::HashMap;
+use serde::Serialize;
 use wasm_bindgen::{JsCast, JsValue};
 use web_sys::{Blob, ImageBitmap, OffscreenCanvas};
-
-/// A handle's field texts by key (`scenario::FIELD_TABLE`'s keys).
-pub type Texts = HashMap<String, String>;
-
-/// A plot a request asks for: the figure's key, its size in device pixels,
-/// and whether it is out of the viewport (a preview or live frame leaves it).
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct PlotAsk {
-    pub key: String,
-    pub w: u32,
-    pub h: u32,
-    pub hidden: bool,
-}
-
-/// A live-mode button press, at the clock's time.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub enum Action {
-    Break,
-    Repair,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub enum ScriptFormat {
-    Python,
-    Matlab,
-}
-
-#[derive(Debug, Serialize, Deserialize)]
-pub enum LiveOp {
-    Start { texts: Texts, window: f64 },
-    /// The clock's time, the actions since the last frame, the plots.
-    Frame { t: f64, actions: Vec<(Action, f64)>, plots: Vec<PlotAsk>, dpr: f64 },
-    /// Ends the run; the reply carries the texts of the scenario that replays it.
-    Stop { actions: Vec<(Action, f64)> },
-    Cancel,
-}
-
-impl LiveOp {
-    pub fn name(&self) -> LiveKind {
-        match self {
-            LiveOp::Start { .. } => LiveKind::Start,
-            LiveOp::Frame { .. } => LiveKind::Frame,
-            LiveOp::Stop { .. } => LiveKind::Stop,
-            LiveOp::Cancel => LiveKind::Cancel,
-        }
-    }
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub enum LiveKind {
-    Start,
-    Frame,
-    Stop,
-    Cancel,
-}
-
-/// What the page asks of the worker.
-#[derive(Debug, Serialize, Deserialize)]
-pub enum Request {
-    /// Design and simulate the texts (or only redraw, `resimulate: false`), draw `plots`.
-    Run {
-        handle: u32,
-        texts: Texts,
-        plots: Vec<PlotAsk>,
-        dpr: f64,
-        resimulate: bool,
-        /// The edit comes from an input that moves: a preview may answer.
-        preview: bool,
-        goal: Option<String>,
-    },
-    Live { handle: u32, op: LiveOp },
-    /// The last run's traces as a CSV file.
-    Csv { handle: u32 },
-    Script { handle: u32, format: ScriptFormat, texts: Texts },
-    /// A plot's values under the pointer, at a fraction of its ω or t axis.
-    Hover { handle: u32, plot: String, frac: f64 },
-    /// The handle is gone: its state in the worker goes too.
-    Release { handle: u32 },
-}
-
-/// What the page shows besides the plots.
-#[derive(Debug, Serialize, Deserialize)]
-pub struct PanelData {
-    pub warnings: Vec<Warning>,
-    /// Only when the design changed since the handle's last answer: a drag of
-    /// the fault time does not resend (nor make the page rebuild) the table.
-    pub blocks: Option<Vec<BlockFacts>>,
-    pub loop_poles: LoopPoles,
-    pub states: usize,
-    pub metrics: Metrics,
-    /// The lesson's goal on this run, when the widget has one (full runs only).
-    pub goal: Option<crate::goal::GoalStatus>,
-}
-
-#[derive(Debug, Serialize, Deserialize)]
-pub enum Payload {
-    Ok(PanelData),
-    Errors(Vec<Error>),
-}
-
-/// What the worker answers.
-#[derive(Debug, Serialize, Deserialize)]
-pub enum Reply {
-    /// A run's answer: the panel (none for a redraw), the plots drawn on the
-    /// page's canvases (`drawn`), the stride of the samples shown (1: full).
-    Result {
-        handle: u32,
-        payload: Option<Payload>,
-        drawn: Vec<u32>,
-        stride: u32,
-        work_ms: f64,
-        simulate_ms: f64,
-    },
-    Live {
-        handle: u32,
-        op: LiveKind,
-        error: Option<String>,
-        /// The live run ended (an overflow): why.
-        fatal: Option<String>,
-        full: bool,
-        drawn: Vec<u32>,
-        now: Option<f64>,
-        fault_time: Option<f64>,
-        repair_time: Option<f64>,
-        work_ms: f64,
-        /// After Stop: the texts of the scenario that replays the run.
-        texts: Option<Texts>,
-    },
-    /// The file travels as the envelope's blob (none before a run).
-    Csv { handle: u32 },
-    Script { handle: u32, format: ScriptFormat, text: Result<String, String> },
-    Hover { handle: u32, text: String },
-    Panic { message: String },
-}
-
-impl Request {
-    /// The handle that asks.
-    pub fn handle(&self) -> u32 {
-        match self {
-            Request::Run { handle, .. }
-            | Request::Live { handle, .. }
-            | Request::Csv { handle }
-            | Request::Script { handle, .. }
-            | Request::Hover { handle, .. }
-            | Request::Release { handle } => *handle,
-        }
-    }
-}
-
-impl Reply {
-    /// The handle answered (none for a panic, which concerns the whole worker).
-    pub fn handle(&self) -> Option<u32> {
-        match self {
-            Reply::Result { handle, .. }
-            | Reply::Live { handle, .. }
-            | Reply::Csv { handle }
-            | Reply::Script { handle, .. }
-            | Reply::Hover { handle, .. } => Some(*handle),
-            Reply::Panic { .. } => None,
-        }
-    }
-}
 
 /// The transferable objects beside a body: the page's canvases handed to the
 /// worker (`targets`), the pictures it sends back (`bitmaps`), a file.
@@ -221,13 +55,13 @@ fn unpairs<T: JsCast>(v: JsValue) -> Vec<(u32, T)> {
 }
 
 /// The envelope of `body`, and the objects it moves (for `postMessage`'s transfer list).
-pub fn encode<T: Serialize>(body: &T, seq: u32, att: Attached) -> (JsValue, js_sys::Array) {
+pub fn encode<T: Serialize + Kind>(body: &T, seq: u32, att: Attached) -> (JsValue, js_sys::Array) {
     let o = js_sys::Object::new();
     let transfer = js_sys::Array::new();
-    // Maps as plain objects: a flattened struct (BlockFacts) serialises as a
-    // map and must read back as the struct it is.
-    let ser = serde_wasm_bindgen::Serializer::new().serialize_maps_as_objects(true);
-    set(&o, "body", &body.serialize(&ser).unwrap_or(JsValue::NULL));
+    let bytes = js_sys::Uint8Array::from(&to_bytes(body)[..]);
+    transfer.push(&bytes.buffer());
+    set(&o, "kind", &JsValue::from_str(body.kind()));
+    set(&o, "body", &bytes);
     set(&o, "seq", &seq.into());
     if !att.targets.is_empty() {
         set(&o, "targets", &pairs(&att.targets, &transfer));
@@ -250,7 +84,8 @@ fn seq_of(envelope: &JsValue) -> u32 {
 /// An envelope's body, sequence number and objects; `None` when the body does
 /// not decode (a message from another version of the page, say).
 pub fn decode<T: DeserializeOwned>(envelope: &JsValue) -> Option<(T, u32, Attached)> {
-    let body = serde_wasm_bindgen::from_value(get(envelope, "body")).ok()?;
+    let bytes = get(envelope, "body").dyn_into::<js_sys::Uint8Array>().ok()?;
+    let body = from_bytes(&bytes.to_vec())?;
     let att = Attached {
         targets: unpairs(get(envelope, "targets")),
         bitmaps: unpairs(get(envelope, "bitmaps")),

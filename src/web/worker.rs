@@ -11,7 +11,7 @@
 //! here as bitmaps (each a plot's whole picture) and a CSV file as a blob.
 
 use super::canvas::OffscreenBackend;
-use super::protocol::{self, Action, Attached, LiveOp, PanelData, Payload, Reply, Request, ScriptFormat, Texts};
+use super::protocol::{self, Action, Attached, LiveOp, PanelView, Payload, Reply, Request, ScriptFormat, Texts};
 use crate::design::Design;
 
 use crate::plot::{self, Figure, Layer};
@@ -254,7 +254,7 @@ fn bode_lines(b: &crate::freq::Bode, frac: f64) -> String {
     } else {
         i
     };
-    let fmt = super::panel::fmt;
+    let fmt = crate::summary::fmt;
     let mut lines = vec![format!("ω = {} rad/s", fmt(b.w[i]))];
     for c in &b.curves {
         lines.push(format!(
@@ -441,13 +441,14 @@ fn run(
                         (Some(g), 1) => crate::goal::Goal::parse(g).ok().map(|g| g.check(&out, &d)),
                         _ => None,
                     };
-                    let panel = PanelData {
+                    let full = out.stride == 1;
+                    let filled = |k: &str| !sc.get(k).trim().is_empty();
+                    let cx = crate::summary::MetricsContext { limited: filled("u2_limit"), triggered: filled("fault_when") };
+                    let panel = PanelView {
                         warnings: out.warnings.clone(),
-                        blocks: changed.then(|| d.blocks()),
-                        loop_poles: out.loop_poles.clone(),
-                        states: out.states,
-                        metrics: out.metrics.clone(),
-                        goal,
+                        design: changed.then(|| crate::summary::design_table(&d.blocks(), &out.loop_poles, out.states)),
+                        metrics: if full { crate::summary::metric_rows(&out.metrics, cx) } else { Vec::new() },
+                        goal: goal.as_ref().map(crate::summary::goal_line),
                     };
                     st.last = Some((out, sc));
                     Some(Payload::Ok(panel))

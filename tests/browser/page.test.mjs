@@ -287,8 +287,8 @@ test('an edit queued behind long CSV files is not blamed for their time', async 
   const worker = page.workers()[0];
   await worker.evaluate(() => {
     const handle = self.onmessage; const post = self.postMessage.bind(self);
-    // The protocol's envelope: {body: {Csv: {...}}, seq, blob} (src/web/protocol.rs).
-    const isCsv = (m) => !!(m && m.body && typeof m.body === 'object' && 'Csv' in m.body);
+    // The protocol's envelope: {kind: 'Csv', body: bytes, seq, blob} (src/web/protocol.rs).
+    const isCsv = (m) => !!(m && m.kind === 'Csv');
     self.onmessage = (e) => { if (isCsv(e.data)) self.__csvStart = performance.now(); handle(e); };
     self.postMessage = (m, t) => { if (isCsv(m)) self.__csvMs = performance.now() - self.__csvStart; return post(m, t); };
   });
