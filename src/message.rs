@@ -9,7 +9,9 @@
 
 use crate::design::Warning;
 use crate::error::Error;
+use crate::plot::sweep::Frame;
 use crate::summary::{DesignTable, GoalLine};
+use crate::sweep::view::Shape;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -91,6 +93,24 @@ pub enum Request {
     Hover { handle: u32, plot: String, frac: f64 },
     /// The handle is gone: its state in the worker goes too.
     Release { handle: u32 },
+    /// The sweep view: check its fields; the answer is the sweep's shape.
+    SweepPlan { handle: u32, ask: SweepAsk },
+    /// Points `start..end` of the sweep, to one of the page's pool of workers.
+    SweepPoints { ask: SweepAsk, start: u64, end: u64 },
+    /// The sweep's figure at `w` × `h` pixels, with the values that have arrived.
+    SweepDraw { handle: u32, ask: SweepAsk, values: Vec<Option<f64>>, w: u32, h: u32 },
+    /// The texts of point `index`'s scenario, to open it.
+    SweepOpen { handle: u32, ask: SweepAsk, index: u64 },
+}
+
+/// A sweep as the view's fields give it: the scenario's texts, the axes in
+/// the command line's `--over` syntax (`y` may be blank), the metric's name.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepAsk {
+    pub texts: Texts,
+    pub x: String,
+    pub y: String,
+    pub metric: String,
 }
 
 /// What the page shows besides the plots, as text ([`crate::summary`]).
@@ -146,6 +166,13 @@ pub enum Reply {
     Script { handle: u32, format: ScriptFormat, text: Result<String, String> },
     Hover { handle: u32, text: String },
     Panic { message: String },
+    SweepPlan { handle: u32, shape: Result<Shape, Vec<Error>> },
+    /// Points `start..` in order: each value, or the point's error.
+    SweepPoints { start: u64, values: Vec<Result<Option<f64>, String>> },
+    /// The figure travels as the envelope's bitmap; `frame` says where its
+    /// data went, for clicks (none when it could not be drawn, with `error`).
+    SweepDraw { handle: u32, frame: Option<Frame>, error: Option<String> },
+    SweepOpen { handle: u32, texts: Option<Texts> },
 }
 
 impl Request {
@@ -157,7 +184,12 @@ impl Request {
             | Request::Csv { handle }
             | Request::Script { handle, .. }
             | Request::Hover { handle, .. }
-            | Request::Release { handle } => *handle,
+            | Request::Release { handle }
+            | Request::SweepPlan { handle, .. }
+            | Request::SweepDraw { handle, .. }
+            | Request::SweepOpen { handle, .. } => *handle,
+            // A pool worker keeps no handle's state.
+            Request::SweepPoints { .. } => u32::MAX,
         }
     }
 }
@@ -170,8 +202,11 @@ impl Reply {
             | Reply::Live { handle, .. }
             | Reply::Csv { handle }
             | Reply::Script { handle, .. }
-            | Reply::Hover { handle, .. } => Some(*handle),
-            Reply::Panic { .. } => None,
+            | Reply::Hover { handle, .. }
+            | Reply::SweepPlan { handle, .. }
+            | Reply::SweepDraw { handle, .. }
+            | Reply::SweepOpen { handle, .. } => Some(*handle),
+            Reply::Panic { .. } | Reply::SweepPoints { .. } => None,
         }
     }
 }
@@ -204,6 +239,10 @@ impl Kind for Request {
             Request::Script { .. } => "Script",
             Request::Hover { .. } => "Hover",
             Request::Release { .. } => "Release",
+            Request::SweepPlan { .. } => "SweepPlan",
+            Request::SweepPoints { .. } => "SweepPoints",
+            Request::SweepDraw { .. } => "SweepDraw",
+            Request::SweepOpen { .. } => "SweepOpen",
         }
     }
 }
@@ -217,6 +256,10 @@ impl Kind for Reply {
             Reply::Script { .. } => "Script",
             Reply::Hover { .. } => "Hover",
             Reply::Panic { .. } => "Panic",
+            Reply::SweepPlan { .. } => "SweepPlan",
+            Reply::SweepPoints { .. } => "SweepPoints",
+            Reply::SweepDraw { .. } => "SweepDraw",
+            Reply::SweepOpen { .. } => "SweepOpen",
         }
     }
 }

@@ -762,7 +762,7 @@ impl Scenario {
     }
 }
 
-fn encode(s: &str) -> String {
+pub(crate) fn encode(s: &str) -> String {
     let mut out = String::new();
     for b in s.bytes() {
         match b {
@@ -786,7 +786,7 @@ fn encode(s: &str) -> String {
 
 /// A fragment's `key=value` parts (a leading `#` dropped), each value decoded,
 /// or `None` where it is not valid percent-encoding.
-fn fragment_parts(frag: &str) -> impl Iterator<Item = (&str, Option<String>)> {
+pub(crate) fn fragment_parts(frag: &str) -> impl Iterator<Item = (&str, Option<String>)> {
     frag.trim_start_matches('#')
         .split('&')
         .filter(|p| !p.is_empty())

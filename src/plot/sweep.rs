@@ -69,6 +69,16 @@ fn edges(v: &[f64], log: bool) -> Vec<f64> {
     e
 }
 
+/// How many ticks an axis asks for: on a log axis drawn in decades, one per
+/// decade (plotters then takes whole decades, labelled 0.001, 0.01, …).
+fn labels(lo: f64, hi: f64, log: bool) -> usize {
+    if log && hi - lo >= 1.0 {
+        (hi - lo).floor() as usize + 1
+    } else {
+        10
+    }
+}
+
 fn span(v: &[f64]) -> (f64, f64) {
     let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
     if !(hi > lo) {
@@ -80,8 +90,41 @@ fn span(v: &[f64]) -> (f64, f64) {
     }
 }
 
+/// Where a figure put its data: the plotting area in the backend's pixels
+/// `[left, top, right, bottom]`, and each axis's range and scale (`lo`, `hi`,
+/// log), so a click finds the point under it. `y` is the metric's range for
+/// lines, the second axis's for a heatmap.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Frame {
+    pub px: [i32; 4],
+    pub x: (f64, f64, bool),
+    pub y: (f64, f64, bool),
+}
+
+fn frame_of<DB: DrawingBackend, X: Ranged, Y: Ranged>(chart: &ChartContext<DB, Cartesian2d<X, Y>>, x: (f64, f64, bool), y: (f64, f64, bool)) -> Frame {
+    let (xr, yr) = chart.plotting_area().get_pixel_range();
+    Frame { px: [xr.start, yr.start, xr.end, yr.end], x, y }
+}
+
 /// Draws `kind` of the table's `metric` column on `area`.
 pub fn draw_sweep<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &Table, kind: Kind, metric: Option<&str>) -> Result<()> {
+    draw_sweep_framed(area, t, kind, metric).map(|_| ())
+}
+
+/// [`draw_sweep`], saying where the data went.
+pub fn draw_sweep_framed<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &Table, kind: Kind, metric: Option<&str>) -> Result<Frame> {
+    match kind {
+        Kind::Roc => {
+            area.fill(&WHITE).map_err(draw_error)?;
+            draw_roc(area, t)
+        }
+        _ => draw_map(area, t, kind == Kind::Heatmap, metric),
+    }
+}
+
+/// A metric over one axis (lines) or two (a heatmap, `heatmap`).
+pub fn draw_map<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &Table, heatmap: bool, metric: Option<&str>) -> Result<Frame> {
+    let frame;
     area.fill(&WHITE).map_err(draw_error)?;
     let font = |size: f64| (FontFamily::SansSerif, size).into_font();
     let axes = t.axes();
@@ -90,48 +133,11 @@ pub fn draw_sweep<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &Table, 
             .column(m)
             .or_else(|| t.column(&format!("{m}_mean")))
             .ok_or_else(|| fail(format!("the file has no column '{m}': its columns are {}", t.columns.join(", "))))?,
-        None => match kind {
-            Kind::Roc => 0,
-            _ => *t.metrics().first().ok_or_else(|| fail("the file has no metric column to draw".into()))?,
-        },
+        None => *t.metrics().first().ok_or_else(|| fail("the file has no metric column to draw".into()))?,
     };
     let name = t.columns.get(metric_col).cloned().unwrap_or_default();
-    match kind {
-        Kind::Roc => {
-            let (fa, pd) = match (t.column("false_alarm_probability"), t.column("detection_probability")) {
-                (Some(a), Some(b)) => (a, b),
-                _ => return Err(fail("an ROC needs a summary with a detector: ftc sweep --over detect_threshold=… --over noise_seed=1:1000 --summarise noise_seed".into())),
-            };
-            let mut pts: Vec<(f64, f64)> = t.rows.iter().filter_map(|r| Some((r[fa]?, r[pd]?))).collect();
-            crate::sort::sort_by(&mut pts, |a, b| a.0.total_cmp(&b.0));
-            let mut chart = ChartBuilder::on(area)
-                .caption("ROC: detection against false alarms over the threshold", font(13.0))
-                .margin(8)
-                .margin_right(18)
-                .x_label_area_size(34)
-                .y_label_area_size(56)
-                .build_cartesian_2d(0.0..1.0, 0.0..1.0)
-                .map_err(draw_error)?;
-            chart
-                .configure_mesh()
-                .x_desc("P(false alarm before the fault)")
-                .y_desc("P(fault detected)")
-                .max_light_lines(1)
-                .light_line_style(RGBColor(238, 238, 238))
-                .bold_line_style(RGBColor(215, 215, 215))
-                .label_style(font(11.0))
-                .axis_desc_style(font(11.0))
-                .draw()
-                .map_err(draw_error)?;
-            chart
-                .draw_series(LineSeries::new(vec![(0.0, 0.0), (1.0, 1.0)], GRAY_.stroke_width(1)))
-                .map_err(draw_error)?;
-            chart.draw_series(LineSeries::new(pts.clone(), BLUE_.stroke_width(2))).map_err(draw_error)?;
-            chart
-                .draw_series(pts.iter().map(|&p| Circle::new(p, 3, BLUE_.filled())))
-                .map_err(draw_error)?;
-        }
-        Kind::Lines => {
+    {
+        if !heatmap {
             let x = *axes.first().ok_or_else(|| fail("the file has no axis column".into()))?;
             let mut pts: Vec<(f64, f64)> = t.rows.iter().filter_map(|r| Some((r[x]?, r[metric_col]?))).collect();
             if pts.is_empty() {
@@ -148,12 +154,16 @@ pub fn draw_sweep<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &Table, 
             if is_geometric(&t.distinct(x)) {
                 let (a, b) = (xs[0], xs[xs.len() - 1]);
                 let mut chart = builder.build_cartesian_2d((a..b).log_scale(), y0..y1).map_err(draw_error)?;
+                frame = frame_of(&chart, (a, b, true), (y0, y1, false));
                 chart.configure_mesh().x_desc(xl).y_desc(name.clone()).y_label_formatter(&tick_label).label_style(font(11.0)).max_light_lines(1).light_line_style(RGBColor(238, 238, 238)).bold_line_style(RGBColor(215, 215, 215)).draw().map_err(draw_error)?;
                 chart.draw_series(LineSeries::new(pts.clone(), BLUE_.stroke_width(2))).map_err(draw_error)?;
-                chart.draw_series(pts.iter().map(|&p| Circle::new(p, 2, BLUE_.filled()))).map_err(draw_error)?;
+                for &p in &pts {
+                    area.draw(&Circle::new(chart.backend_coord(&p), 2, BLUE_.filled())).map_err(draw_error)?;
+                }
             } else {
                 let (a, b) = span(&xs);
                 let mut chart = builder.build_cartesian_2d(a..b, y0..y1).map_err(draw_error)?;
+                frame = frame_of(&chart, (a, b, false), (y0, y1, false));
                 chart
                     .configure_mesh()
                     .x_desc(xl)
@@ -167,17 +177,28 @@ pub fn draw_sweep<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &Table, 
                     .draw()
                     .map_err(draw_error)?;
                 chart.draw_series(LineSeries::new(pts.clone(), BLUE_.stroke_width(2))).map_err(draw_error)?;
-                chart.draw_series(pts.iter().map(|&p| Circle::new(p, 2, BLUE_.filled()))).map_err(draw_error)?;
+                for &p in &pts {
+                    area.draw(&Circle::new(chart.backend_coord(&p), 2, BLUE_.filled())).map_err(draw_error)?;
+                }
             }
-        }
-        Kind::Heatmap => {
+        } else {
             if axes.len() < 2 {
                 return Err(fail("a heatmap needs two axes: the file has fewer".into()));
             }
             let (xc, yc) = (axes[0], axes[1]);
             let (xv, yv) = (t.distinct(xc), t.distinct(yc));
             let (xlog, ylog) = (is_geometric(&xv), is_geometric(&yv));
-            let (xe, ye) = (edges(&xv, xlog), edges(&yv, ylog));
+            // A log axis is drawn in decades (log10 of the value) on a linear
+            // chart, its ticks labelled with the values: one chart type for
+            // every pair of scales (each pair of plotters' coordinate types
+            // costs the page's wasm its own copy of the chart's code).
+            let scaled = |v: f64, log: bool| if log { v.log10() } else { v };
+            let (xe, ye): (Vec<f64>, Vec<f64>) = (
+                edges(&xv, xlog).into_iter().map(|v| scaled(v, xlog)).collect(),
+                edges(&yv, ylog).into_iter().map(|v| scaled(v, ylog)).collect(),
+            );
+            let (xr, yr) = ((xe[0], xe[xe.len() - 1]), (ye[0], ye[ye.len() - 1]));
+            let unscaled = |v: f64, log: bool| if log { 10f64.powf(v) } else { v };
             let vals: Vec<f64> = t.rows.iter().filter_map(|r| r[metric_col]).collect();
             if vals.is_empty() {
                 return Err(fail(format!("'{name}' has no value in the file")));
@@ -197,51 +218,52 @@ pub fn draw_sweep<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &Table, 
                     met[x][y] = goal.and_then(|g| r[g]).map(|m| m == 1.0);
                 }
             }
-            macro_rules! heat {
-                ($chart:expr) => {{
-                    let mut chart = $chart;
-                    chart
-                        .configure_mesh()
-                        .disable_mesh()
-                        .x_desc(t.columns[xc].clone())
-                        .y_desc(t.columns[yc].clone())
-                        .label_style(font(11.0))
-                        .draw()
-                        .map_err(draw_error)?;
-                    for i in 0..xv.len() {
-                        for j in 0..yv.len() {
-                            let c = match color[i][j] {
-                                Some(v) => ramp(if hi > lo { (v - lo) / (hi - lo) } else { 0.5 }).filled(),
-                                // A failed point: grey, hatched by its absence of colour.
-                                None => RGBColor(200, 200, 200).filled(),
-                            };
-                            chart.draw_series(std::iter::once(Rectangle::new(cell(i, j), c))).map_err(draw_error)?;
-                        }
-                    }
-                    // The goal's boundary: the cell edges between a met and an unmet point.
-                    let line = BLACK.stroke_width(2);
-                    for i in 0..xv.len() {
-                        for j in 0..yv.len() {
-                            if let Some(m) = met[i][j] {
-                                if i + 1 < xv.len() && met[i + 1][j].is_some_and(|n| n != m) {
-                                    chart.draw_series(std::iter::once(PathElement::new(vec![(xe[i + 1], ye[j]), (xe[i + 1], ye[j + 1])], line))).map_err(draw_error)?;
-                                }
-                                if j + 1 < yv.len() && met[i][j + 1].is_some_and(|n| n != m) {
-                                    chart.draw_series(std::iter::once(PathElement::new(vec![(xe[i], ye[j + 1]), (xe[i + 1], ye[j + 1])], line))).map_err(draw_error)?;
-                                }
-                            }
-                        }
-                    }
-                }};
-            }
             let mut builder = ChartBuilder::on(&plot);
             builder.caption(title, font(13.0)).margin(8).x_label_area_size(34).y_label_area_size(56);
-            let (xr, yr) = ((xe[0], xe[xe.len() - 1]), (ye[0], ye[ye.len() - 1]));
-            match (xlog, ylog) {
-                (true, true) => heat!(builder.build_cartesian_2d((xr.0..xr.1).log_scale(), (yr.0..yr.1).log_scale()).map_err(draw_error)?),
-                (true, false) => heat!(builder.build_cartesian_2d((xr.0..xr.1).log_scale(), yr.0..yr.1).map_err(draw_error)?),
-                (false, true) => heat!(builder.build_cartesian_2d(xr.0..xr.1, (yr.0..yr.1).log_scale()).map_err(draw_error)?),
-                (false, false) => heat!(builder.build_cartesian_2d(xr.0..xr.1, yr.0..yr.1).map_err(draw_error)?),
+            let mut chart = builder.build_cartesian_2d(xr.0..xr.1, yr.0..yr.1).map_err(draw_error)?;
+            frame = frame_of(&chart, (unscaled(xr.0, xlog), unscaled(xr.1, xlog), xlog), (unscaled(yr.0, ylog), unscaled(yr.1, ylog), ylog));
+            let xlabel = |v: &f64| tick_label(&unscaled(*v, xlog));
+            let ylabel = |v: &f64| tick_label(&unscaled(*v, ylog));
+            chart
+                .configure_mesh()
+                .disable_mesh()
+                .x_labels(labels(xr.0, xr.1, xlog))
+                .y_labels(labels(yr.0, yr.1, ylog))
+                .x_label_formatter(&xlabel)
+                .y_label_formatter(&ylabel)
+                .x_desc(t.columns[xc].clone())
+                .y_desc(t.columns[yc].clone())
+                .label_style(font(11.0))
+                .draw()
+                .map_err(draw_error)?;
+            // Cells and the boundary in the backend's pixels, drawn as the colour
+            // bar is: the chart's own series types would each cost the page's
+            // wasm a copy of plotters' series code.
+            let px = |x: f64, y: f64| chart.backend_coord(&(x, y));
+            for i in 0..xv.len() {
+                for j in 0..yv.len() {
+                    let c = match color[i][j] {
+                        Some(v) => ramp(if hi > lo { (v - lo) / (hi - lo) } else { 0.5 }).filled(),
+                        // A failed point (or one still running): grey.
+                        None => RGBColor(200, 200, 200).filled(),
+                    };
+                    let [(x0, y0), (x1, y1)] = cell(i, j);
+                    area.draw(&Rectangle::new([px(x0, y1), px(x1, y0)], c)).map_err(draw_error)?;
+                }
+            }
+            // The goal's boundary: the cell edges between a met and an unmet point.
+            let line = BLACK.stroke_width(2);
+            for i in 0..xv.len() {
+                for j in 0..yv.len() {
+                    if let Some(m) = met[i][j] {
+                        if i + 1 < xv.len() && met[i + 1][j].is_some_and(|n| n != m) {
+                            area.draw(&PathElement::new(vec![px(xe[i + 1], ye[j]), px(xe[i + 1], ye[j + 1])], line)).map_err(draw_error)?;
+                        }
+                        if j + 1 < yv.len() && met[i][j + 1].is_some_and(|n| n != m) {
+                            area.draw(&PathElement::new(vec![px(xe[i], ye[j + 1]), px(xe[i + 1], ye[j + 1])], line)).map_err(draw_error)?;
+                        }
+                    }
+                }
             }
             // The colour bar, from the smallest value at the bottom to the largest.
             let (_, bh) = bar.dim_in_pixel();
@@ -255,5 +277,46 @@ pub fn draw_sweep<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &Table, 
             bar.draw(&Text::new(label(lo), (32, bottom - 6), font(10.0))).map_err(draw_error)?;
         }
     }
-    area.present().map_err(draw_error)
+    area.present().map_err(draw_error)?;
+    Ok(frame)
+}
+
+/// The ROC curve of a summary with a detector: its own function, so a caller
+/// that draws only maps (the page) carries none of it.
+fn draw_roc<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &Table) -> Result<Frame> {
+    let font = |size: f64| (FontFamily::SansSerif, size).into_font();
+    let (fa, pd) = match (t.column("false_alarm_probability"), t.column("detection_probability")) {
+        (Some(a), Some(b)) => (a, b),
+        _ => return Err(fail("an ROC needs a summary with a detector: ftc sweep --over detect_threshold=… --over noise_seed=1:1000 --summarise noise_seed".into())),
+    };
+    let mut pts: Vec<(f64, f64)> = t.rows.iter().filter_map(|r| Some((r[fa]?, r[pd]?))).collect();
+    crate::sort::sort_by(&mut pts, |a, b| a.0.total_cmp(&b.0));
+    let mut chart = ChartBuilder::on(area)
+        .caption("ROC: detection against false alarms over the threshold", font(13.0))
+        .margin(8)
+        .margin_right(18)
+        .x_label_area_size(34)
+        .y_label_area_size(56)
+        .build_cartesian_2d(0.0..1.0, 0.0..1.0)
+        .map_err(draw_error)?;
+    chart
+        .configure_mesh()
+        .x_desc("P(false alarm before the fault)")
+        .y_desc("P(fault detected)")
+        .max_light_lines(1)
+        .light_line_style(RGBColor(238, 238, 238))
+        .bold_line_style(RGBColor(215, 215, 215))
+        .label_style(font(11.0))
+        .axis_desc_style(font(11.0))
+        .draw()
+        .map_err(draw_error)?;
+    chart
+        .draw_series(LineSeries::new(vec![(0.0, 0.0), (1.0, 1.0)], GRAY_.stroke_width(1)))
+        .map_err(draw_error)?;
+    chart.draw_series(LineSeries::new(pts.clone(), BLUE_.stroke_width(2))).map_err(draw_error)?;
+    chart
+        .draw_series(pts.iter().map(|&p| Circle::new(p, 3, BLUE_.filled())))
+        .map_err(draw_error)?;
+    area.present().map_err(draw_error)?;
+    Ok(Frame::default())
 }

@@ -6,13 +6,15 @@
 //! noise level moves) is built once per thread.
 //!
 //! Code map: `axis.rs` reads an axis; `summary.rs` the Monte Carlo summary and
-//! the ROC; `pool.rs` (native) the threads that run points in order.
+//! the ROC; `pool.rs` (native) the threads that run points in order;
+//! `view.rs` the page's sweep view (its fields, bound, table).
 
 mod axis;
 #[cfg(not(target_arch = "wasm32"))]
 mod pool;
 pub mod summary;
 pub mod table;
+pub mod view;
 
 pub use axis::{sweepable_fields, Axis, Target, MAX_AXIS_VALUES};
 #[cfg(not(target_arch = "wasm32"))]
@@ -86,7 +88,8 @@ fn design_key(sc: &Scenario) -> String {
         let _ = k.set(f, &d.get(f));
     }
     k.noise_rms = if sc.noise_rms > 0.0 { 1.0 } else { 0.0 };
-    k.to_json()
+    // Every field's text, not the JSON: the page's workers carry no JSON writer.
+    crate::scenario::FIELDS.iter().map(|f| k.get(f)).collect::<Vec<_>>().join("\u{1f}")
 }
 
 impl Sweep {

@@ -43,7 +43,7 @@ pub fn set_worker_factory(make: js_sys::Function) {
     FACTORY.with(|f| *f.borrow_mut() = Some(make));
 }
 
-fn new_worker() -> Option<Worker> {
+pub(super) fn new_worker() -> Option<Worker> {
     let make = FACTORY.with(|f| f.borrow().clone())?;
     make.call0(&JsValue::NULL).ok()?.dyn_into().ok()
 }

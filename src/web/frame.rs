@@ -286,6 +286,8 @@ pub(super) fn on_reply(reply: Reply, seq: u32, att: Attached) {
                 }
             }
         }),
+        Reply::SweepPlan { .. } | Reply::SweepDraw { .. } | Reply::SweepOpen { .. } => super::sweep::on_reply(reply, att),
+        Reply::SweepPoints { .. } => {}
         Reply::Panic { message } => {
             engine::restart();
             show_status_everywhere(&format!(

@@ -53,7 +53,12 @@ pub(super) fn push_url(st: &State, push: bool) -> bool {
     let Ok(sc) = Scenario::from_texts(&st.good_texts) else {
         return false;
     };
-    let frag = sc.to_fragment();
+    // The sweep view's fields ride along: the link reopens the map too.
+    let frag = [sc.to_fragment(), super::sweep::link_part()]
+        .into_iter()
+        .filter(|p| !p.is_empty())
+        .collect::<Vec<_>>()
+        .join("&");
     let Some(win) = web_sys::window() else {
         return false;
     };
@@ -89,6 +94,7 @@ pub(super) fn texts_from_url() -> (HashMap<String, String>, Option<String>) {
         .and_then(|w| w.location().hash().ok())
         .unwrap_or_default();
     let mut texts = scenario_texts(&Scenario::default());
+    let (hash, _) = crate::sweep::view::split_fragment(&hash);
     let (set, odd) = Scenario::fragment_texts(&hash);
     texts.extend(set.into_iter().map(|(k, v)| (k.to_string(), v)));
     let note = (!odd.is_empty()).then(|| format!("The link has what the page cannot read ({}): left out.", odd.join("; ")));
@@ -101,13 +107,29 @@ pub(super) fn restore_from_url(id: usize) {
     if let Some(n) = odd {
         note(id, &n);
     }
+    sweep_from_url();
+}
+
+/// The link's sweep, if it has one: the view's fields filled and the sweep run.
+pub(super) fn sweep_from_url() {
+    let hash = web_sys::window()
+        .and_then(|w| w.location().hash().ok())
+        .unwrap_or_default();
+    super::sweep::restore(&crate::sweep::view::split_fragment(&hash).1);
+}
+
+/// Writes the URL now, over the current entry (a sweep started: the link has it).
+pub(super) fn url_now(id: usize) {
+    with_instance(id, |_, st, _| {
+        push_url(st, false);
+    });
 }
 
 pub(super) fn load_scenario(id: usize, sc: &Scenario) {
     load_texts(id, scenario_texts(sc));
 }
 
-fn load_texts(id: usize, texts: HashMap<String, String>) {
+pub(super) fn load_texts(id: usize, texts: HashMap<String, String>) {
     with_instance(id, |dom, st, id| {
         // A loaded scenario is a committed edit: its answer closes the history entry.
         st.commit_pending = true;

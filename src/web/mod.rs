@@ -19,6 +19,8 @@ mod mount;
 mod panel;
 mod protocol;
 mod pzmap;
+mod sweep;
+mod sweep_worker;
 mod worker;
 
 use export::{download_blob, download_text, download_url, export};
@@ -82,6 +84,37 @@ fn unit(field: &str) -> &'static str {
         .unwrap_or("")
 }
 
+/// Elements by field key. A few dozen, found by a linear search: a hash map
+/// per value type costs the page's wasm its own copy of the table's code.
+struct FieldMap<T>(Vec<(&'static str, T)>);
+
+impl<T> FieldMap<T> {
+    fn new() -> FieldMap<T> {
+        FieldMap(Vec::new())
+    }
+    fn insert(&mut self, key: &'static str, value: T) {
+        self.0.retain(|(k, _)| *k != key);
+        self.0.push((key, value));
+    }
+    fn get(&self, key: &str) -> Option<&T> {
+        self.0.iter().find(|(k, _)| *k == key).map(|(_, v)| v)
+    }
+    fn contains_key(&self, key: &str) -> bool {
+        self.get(key).is_some()
+    }
+    fn values(&self) -> impl Iterator<Item = &T> {
+        self.0.iter().map(|(_, v)| v)
+    }
+}
+
+impl<'a, T> IntoIterator for &'a FieldMap<T> {
+    type Item = (&'a &'static str, &'a T);
+    type IntoIter = std::iter::Map<std::slice::Iter<'a, (&'static str, T)>, fn(&'a (&'static str, T)) -> (&'a &'static str, &'a T)>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.0.iter().map(|(k, v)| (k, v))
+    }
+}
+
 /// Element handles; fixed once mounted.
 struct Dom {
     /// The handle's id in the registry.
@@ -94,8 +127,8 @@ struct Dom {
     resize: RefCell<Option<web_sys::ResizeObserver>>,
     /// Tells which plots are in the viewport (a moving picture draws only those).
     sight: RefCell<Option<web_sys::IntersectionObserver>>,
-    inputs: HashMap<&'static str, Element>,
-    messages: HashMap<&'static str, Element>,
+    inputs: FieldMap<Element>,
+    messages: FieldMap<Element>,
     slider: Option<HtmlInputElement>,
     canvases: Vec<(Figure, PlotCanvas)>,
     status: Element,

@@ -20,6 +20,7 @@ pub fn mount_playground(root: Element) -> Result<(), JsValue> {
     if let Some(n) = odd {
         note(id, &n);
     }
+    super::history::sweep_from_url();
     let win = web_sys::window().ok_or("no window")?;
     let on_pop = Closure::<dyn FnMut(web_sys::Event)>::new(move |_| restore_from_url(id));
     win.add_event_listener_with_callback("popstate", on_pop.as_ref().unchecked_ref())?;
@@ -157,8 +158,8 @@ pub(super) fn mount(
     let status = text(&doc, "p", "ftc-status", "");
     status.set_attribute("role", "status").ok();
     let form = el(&doc, "div", "ftc-inputs");
-    let mut inputs = HashMap::new();
-    let mut messages = HashMap::new();
+    let mut inputs = FieldMap::new();
+    let mut messages = FieldMap::new();
     let mut slider = None;
     // Fields outside the main section go into closed <details>, one per section.
     let mut sections: Vec<(Section, Element)> = Vec::new();
@@ -436,6 +437,9 @@ pub(super) fn mount(
     if let (Some(p), Some(m)) = (&panel, &metrics) {
         append(&root, m);
         append(&root, p);
+    }
+    if opts.full {
+        append(&root, &super::sweep::build(&doc, id));
     }
 
     let dom = Rc::new(Dom {

@@ -11,6 +11,7 @@
 //! here as bitmaps (each a plot's whole picture) and a CSV file as a blob.
 
 use super::canvas::OffscreenBackend;
+use super::sweep_worker;
 use super::protocol::{self, Action, Attached, LiveOp, PanelView, Payload, Reply, Request, ScriptFormat, Texts};
 use crate::design::Design;
 
@@ -19,7 +20,6 @@ use crate::scenario::{Scenario, FIELDS};
 use crate::simulate::{simulate, Outcome};
 use plotters::prelude::IntoDrawingArea;
 use std::cell::RefCell;
-use std::collections::HashMap;
 use wasm_bindgen::prelude::*;
 use wasm_bindgen::JsCast;
 use web_sys::{DedicatedWorkerGlobalScope, ImageBitmap, OffscreenCanvas};
@@ -121,8 +121,29 @@ const DESIGN_FIELDS: [&str; 9] = [
     "severity",
 ];
 
+/// The handles' states by id: a few, found by a linear search (a hash map
+/// costs the page's wasm its own copy of the table's code).
+struct Handles(Vec<(u32, Handle)>);
+
+impl Handles {
+    fn get(&self, id: &u32) -> Option<&Handle> {
+        self.0.iter().find(|(k, _)| k == id).map(|(_, h)| h)
+    }
+    /// The handle's state, made when it is new.
+    fn slot(&mut self, id: u32) -> &mut Handle {
+        let i = match self.0.iter().position(|(k, _)| *k == id) {
+            Some(i) => i,
+            None => {
+                self.0.push((id, Handle::default()));
+                self.0.len() - 1
+            }
+        };
+        &mut self.0[i].1
+    }
+}
+
 thread_local! {
-    static HANDLES: RefCell<HashMap<u32, Handle>> = RefCell::new(HashMap::new());
+    static HANDLES: RefCell<Handles> = const { RefCell::new(Handles(Vec::new())) };
     /// Replies waiting for their pictures to be shown (with their transfer lists), oldest first.
     static WAITING: RefCell<Vec<(JsValue, js_sys::Array)>> = const { RefCell::new(Vec::new()) };
     /// Messages that came while a reply waited, oldest first.
@@ -305,7 +326,7 @@ fn handle_message(msg: JsValue) {
     let targets = att.targets;
     let handle = request.handle();
     if !targets.is_empty() {
-        HANDLES.with(|h| h.borrow_mut().entry(handle).or_default().layers.attach(targets));
+        HANDLES.with(|h| h.borrow_mut().slot(handle).layers.attach(targets));
     }
     match request {
         Request::Run { texts, plots, dpr, resimulate, preview, goal, .. } => {
@@ -365,8 +386,15 @@ fn handle_message(msg: JsValue) {
             post(&Reply::Hover { handle, text: text.unwrap_or_default() }, seq, Attached::default());
         }
         Request::Release { .. } => {
-            HANDLES.with(|h| h.borrow_mut().remove(&handle));
+            HANDLES.with(|h| h.borrow_mut().0.retain(|(k, _)| *k != handle));
         }
+        Request::SweepPlan { ask, .. } => post(&sweep_worker::plan(handle, &ask), seq, Attached::default()),
+        Request::SweepPoints { ask, start, end } => sweep_worker::points(&ask, start, end, |r| post(&r, seq, Attached::default())),
+        Request::SweepDraw { ask, values, w, h, .. } => {
+            let (reply, att) = sweep_worker::draw(handle, &ask, &values, w, h);
+            post(&reply, seq, att)
+        }
+        Request::SweepOpen { ask, index, .. } => post(&sweep_worker::open(handle, &ask, index), seq, Attached::default()),
     }
 }
 
@@ -384,7 +412,7 @@ fn run(
     let start = now();
     let payload = HANDLES.with(|h| {
         let mut h = h.borrow_mut();
-        let st = h.entry(handle).or_default();
+        let st = h.slot(handle);
         let mut stale = st.stale;
         let payload = if resimulate || st.last.is_none() {
             stale = false;
@@ -736,7 +764,7 @@ fn live(handle: u32, seq: u32, op: LiveOp) {
     let kind = op.name();
     HANDLES.with(|h| {
         let mut h = h.borrow_mut();
-        let st = h.entry(handle).or_default();
+        let st = h.slot(handle);
         match op {
             LiveOp::Start { texts, window } => {
                 let made = Scenario::from_texts(&texts)

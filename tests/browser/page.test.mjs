@@ -1142,3 +1142,72 @@ test('the frequency view finds the peak of a lightly damped G1 to 1 %', async ()
   assert.deepEqual(problems, []);
   await page.close();
 });
+
+test('the sweep view maps a metric over two axes in a pool of workers; a click opens the point, whose run reads the same value; the link carries the sweep', { timeout: 120000 }, async () => {
+  // The issue's sweep: the real plant 1's gain k against q's time constant tau.
+  const link = '/app/#params=' + encodeURIComponent('k=1, tau=0.01') + '&plant_g1=' + encodeURIComponent('k*(s+3)/((s+1)(s+2))') + '&q=' + encodeURIComponent('1/(tau s+1)');
+  const { page, problems } = await open(context, base, link);
+  await framesAtLeast(page, '.ftc', 1);
+  await page.locator('.ftc-sweep > summary').click();
+  // A bad axis is an error on its field, naming what may be swept.
+  await page.getByLabel('First axis').fill('kk=1:2:3');
+  await page.getByRole('button', { name: 'Run sweep' }).click();
+  const xmsg = page.locator('.ftc-sweep .ftc-field[data-field=sweep_x] .ftc-msg');
+  await page.waitForFunction(() => document.querySelector('.ftc-sweep .ftc-field[data-field=sweep_x] .ftc-msg')?.textContent !== '');
+  assert.match(await xmsg.textContent(), /'kk' is neither a parameter nor a numeric field: the parameters are k, tau/);
+  await page.getByLabel('First axis').fill('k=0.5:1.5:41');
+  await page.getByLabel('Second axis (optional)').fill('tau=1e-3:1e-1:25:log');
+  await page.locator('.ftc-sweep select').selectOption('max_error');
+  await page.getByRole('button', { name: 'Run sweep' }).click();
+  await page.waitForFunction(() => document.querySelector('.ftc-sweep')?.getAttribute('data-sweep-done') === '1', null, { timeout: 90000 });
+  assert.equal(await xmsg.textContent(), '');
+  const status = await page.textContent('.ftc-sweep-status');
+  console.log(`# sweep view: ${status}`);
+  assert.match(status, /^1025 points in [\d.]+ s on \d workers\.$/);
+  await page.waitForFunction(() => {
+    const c = document.querySelector('.ftc-sweep canvas');
+    return c && c.getAttribute('data-frame') && document.querySelector('.ftc-sweep')?.getAttribute('data-sweep-drawn') === '1025';
+  });
+  // Every cell coloured: sample the canvas's pixels inside the plotting area.
+  const grey = await page.evaluate(() => {
+    const c = document.querySelector('.ftc-sweep canvas');
+    const [l, t, r, b] = c.getAttribute('data-frame').split(' ').map(Number);
+    const d = c.getContext('2d').getImageData(l + 2, t + 2, r - l - 4, b - t - 4).data;
+    let n = 0;
+    for (let i = 0; i < d.length; i += 4) if (d[i] === 200 && d[i + 1] === 200 && d[i + 2] === 200) n++;
+    return n;
+  });
+  assert.equal(grey, 0, 'no grey (missing) cell');
+  // Click the cell of k = 1.2, tau = 0.01: on the heatmap's axes, which reach half a
+  // cell past the first and last values (in decades for tau).
+  const fx = (1.2 - (0.5 - 0.0125)) / (1.0 + 0.025);
+  const fy = (-2 - (-3 - 1 / 24)) / (2 + 2 / 24);
+  const n = Number(await page.$eval('.ftc', (e) => e.getAttribute('data-frames')));
+  await page.evaluate(([fx, fy]) => {
+    const c = document.querySelector('.ftc-sweep canvas');
+    const [l, t, r, b] = c.getAttribute('data-frame').split(' ').map(Number);
+    const rect = c.getBoundingClientRect();
+    const s = rect.width / c.width;
+    const x = rect.left + (l + fx * (r - l)) * s, y = rect.top + (b - fy * (b - t)) * s;
+    c.dispatchEvent(new MouseEvent('click', { clientX: x, clientY: y, bubbles: true }));
+  }, [fx, fy]);
+  await framesAtLeast(page, '.ftc', n + 1);
+  await settled(page);
+  const readout = await page.textContent('.ftc-sweep-readout');
+  const m = readout.match(/^Opened k = 1\.2000, tau = 0\.0100: max_error = ([\d.e-]+)$/);
+  assert.ok(m, readout);
+  assert.equal(await page.getByLabel('Parameters', { exact: true }).inputValue(), 'k=1.2, tau=0.01');
+  // The point's value is the single run's, as the metrics panel shows it.
+  assert.match(await page.textContent('.ftc-metrics'), new RegExp(`after the fault${m[1].replace('.', '\\.')} compensated`));
+  // The link carries the sweep, and a fresh page with it runs the sweep again.
+  const hash = await page.evaluate(() => location.hash);
+  assert.match(hash, /sweep_x=k%3D0\.5%3A1\.5%3A41&sweep_y=tau%3D1e-3%3A1e-1%3A25%3Alog&sweep_metric=max_error/);
+  const { page: p2, problems: q2 } = await open(context, base, '/app/' + hash);
+  await p2.waitForFunction(() => document.querySelector('.ftc-sweep')?.getAttribute('data-sweep-done') === '1', null, { timeout: 90000 });
+  assert.equal(await p2.getByLabel('Second axis (optional)').inputValue(), 'tau=1e-3:1e-1:25:log');
+  assert.ok(await p2.$eval('.ftc-sweep', (e) => e.open));
+  assert.deepEqual(q2, []);
+  await p2.close();
+  assert.deepEqual(problems, []);
+  await page.close();
+});

@@ -1,0 +1,647 @@
+//! The sweep view of the full page: a map of one metric over one or two axes
+//! of the scenario, typed as `ftc sweep --over` takes them. The engine's
+//! worker checks the fields and draws the figure; the points run in a pool
+//! of workers of their own (`navigator.hardwareConcurrency`, at most 8), a
+//! chunk of points at a time, and the figure fills in as they arrive. Each
+//! point has the engine's budget: one that runs past it fails with that
+//! reason, its worker is replaced and the sweep goes on. Clicking a point
+//! opens its scenario; the link carries the view's fields.
+
+use super::protocol::{self, Attached, Reply, Request, SweepAsk};
+use super::*;
+use crate::plot::sweep::Frame;
+use crate::sweep::view::{self, Shape};
+use web_sys::{MessageEvent, Worker};
+
+/// Points a pool worker is given at once: few enough that a cancelled sweep
+/// or a slow point holds little work, many enough that messages cost little.
+const CHUNK: u64 = 8;
+const MAX_WORKERS: usize = 8;
+
+struct View {
+    id: usize,
+    section: Element,
+    x: HtmlInputElement,
+    y: HtmlInputElement,
+    metric: HtmlSelectElement,
+    messages: FieldMap<Element>,
+    run: Element,
+    cancel: Element,
+    progress: Element,
+    status: Element,
+    readout: Element,
+    canvas: HtmlCanvasElement,
+}
+
+/// One pool worker and the points it holds: `next` is the one it runs now.
+struct Slot {
+    worker: Worker,
+    held: Option<(u64, u64)>,
+    /// Which arming of its watchdog is current.
+    armed: u32,
+    /// Its message handler, dropped with it.
+    _on_message: Closure<dyn FnMut(MessageEvent)>,
+}
+
+/// Pool worker `k` of run `run_id`, with its handler.
+fn new_slot(k: usize, run_id: u32) -> Option<Slot> {
+    let worker = engine::new_worker()?;
+    let on_message = Closure::<dyn FnMut(MessageEvent)>::new(move |e: MessageEvent| on_points(run_id, k, e.data()));
+    worker.set_onmessage(Some(on_message.as_ref().unchecked_ref()));
+    Some(Slot { worker, held: None, armed: 0, _on_message: on_message })
+}
+
+/// A sweep that runs, or the last one that did.
+struct Run {
+    ask: SweepAsk,
+    shape: Shape,
+    values: Vec<Option<f64>>,
+    failed: Vec<(u64, String)>,
+    done: u64,
+    /// Points not handed out yet, as ranges.
+    todo: Vec<(u64, u64)>,
+    slots: Vec<Slot>,
+    started: f64,
+    running: bool,
+    draw_in_flight: bool,
+    /// Points arrived since the figure in flight was asked for.
+    draw_owed: bool,
+    /// A redraw waits for its turn (`DRAW_EVERY_MS` after the last).
+    draw_waiting: bool,
+    last_draw: f64,
+    /// The points done when the figure in flight was asked for.
+    drawn_done: u64,
+    frame: Option<Frame>,
+}
+
+/// The figure is redrawn at most this often while points arrive: the engine's
+/// worker draws it on a core that the pool's workers would use.
+const DRAW_EVERY_MS: f64 = 300.0;
+
+thread_local! {
+    static VIEW: RefCell<Option<Rc<View>>> = const { RefCell::new(None) };
+    static RUN: RefCell<Option<Run>> = const { RefCell::new(None) };
+    /// Numbers runs: a reply of a cancelled run's worker is dropped.
+    static RUN_ID: std::cell::Cell<u32> = const { std::cell::Cell::new(0) };
+}
+
+fn view() -> Option<Rc<View>> {
+    VIEW.with(|v| v.borrow().clone())
+}
+
+fn input(doc: &Document, wrap: &Element, id: &str, label_text: &str, placeholder: &str) -> HtmlInputElement {
+    let lab = text(doc, "label", "", label_text);
+    lab.set_attribute("for", id).ok();
+    append(wrap, &lab);
+    let i = el(doc, "input", "");
+    i.set_id(id);
+    for (k, v) in [("type", "text"), ("spellcheck", "false"), ("autocomplete", "off"), ("placeholder", placeholder)] {
+        i.set_attribute(k, v).ok();
+    }
+    append(wrap, &i);
+    i.unchecked_into()
+}
+
+/// The view's section, closed until opened (or a link carries a sweep).
+pub(super) fn build(doc: &Document, id: usize) -> Element {
+    let section = el(doc, "details", "ftc-sweep");
+    append(&section, &text(doc, "summary", "", "Sweep: a metric over one or two axes"));
+    append(
+        &section,
+        &text(
+            doc,
+            "p",
+            "ftc-hint",
+            "A parameter or a numeric field, as ftc sweep --over takes it: k=0.5:1.5:41, tau=1e-3:1e-1:25:log, k=0.8,1,1.2. \
+             Each point is the exact run of its scenario; click one to open it.",
+        ),
+    );
+    let form = el(doc, "div", "ftc-inputs");
+    let mut messages = FieldMap::new();
+    let mut field = |key: &'static str, label_text: &str, placeholder: &str| {
+        let wrap = el(doc, "div", "ftc-field");
+        wrap.set_attribute("data-field", key).ok();
+        let i = input(doc, &wrap, &format!("ftc{id}-{key}"), label_text, placeholder);
+        let msg = el(doc, "div", "ftc-msg");
+        msg.set_attribute("aria-live", "polite").ok();
+        append(&wrap, &msg);
+        append(&form, &wrap);
+        messages.insert(key, msg);
+        i
+    };
+    let x = field("sweep_x", "First axis", "e.g. fault_time=1:19:37");
+    let y = field("sweep_y", "Second axis (optional)", "e.g. severity=0:1:11");
+    let wrap = el(doc, "div", "ftc-field");
+    wrap.set_attribute("data-field", "sweep_metric").ok();
+    let lab = text(doc, "label", "", "Metric");
+    lab.set_attribute("for", &format!("ftc{id}-sweep_metric")).ok();
+    append(&wrap, &lab);
+    let metric: HtmlSelectElement = el(doc, "select", "").unchecked_into();
+    metric.set_id(&format!("ftc{id}-sweep_metric"));
+    for (name, meaning) in view::metric_names() {
+        let o = text(doc, "option", "", &format!("{name}: {meaning}"));
+        o.set_attribute("value", name).ok();
+        append(&metric, &o);
+    }
+    append(&wrap, &metric);
+    let msg = el(doc, "div", "ftc-msg");
+    append(&wrap, &msg);
+    messages.insert("sweep_metric", msg);
+    append(&form, &wrap);
+    append(&section, &form);
+
+    let bar = el(doc, "div", "ftc-toolbar");
+    let run = text(doc, "button", "", "Run sweep");
+    let cancel = text(doc, "button", "", "Cancel");
+    for b in [&run, &cancel] {
+        b.set_attribute("type", "button").ok();
+        append(&bar, b);
+    }
+    cancel.set_attribute("disabled", "").ok();
+    let progress = el(doc, "progress", "");
+    progress.set_attribute("max", "1").ok();
+    progress.set_attribute("value", "0").ok();
+    progress.set_attribute("aria-label", "Sweep progress").ok();
+    append(&bar, &progress);
+    let status = el(doc, "span", "ftc-sweep-status");
+    status.set_attribute("role", "status").ok();
+    append(&bar, &status);
+    append(&section, &bar);
+    let figure = el(doc, "figure", "ftc-plot ftc-sweep-plot");
+    let canvas: HtmlCanvasElement = el(doc, "canvas", "").unchecked_into();
+    canvas.set_attribute("role", "img").ok();
+    canvas.set_attribute("aria-label", "The sweep's figure").ok();
+    append(&figure, &canvas);
+    let readout = el(doc, "p", "ftc-sweep-readout");
+    readout.set_attribute("role", "status").ok();
+    append(&figure, &readout);
+    append(&section, &figure);
+
+    let v = Rc::new(View {
+        id,
+        section: section.clone(),
+        x,
+        y,
+        metric,
+        messages,
+        run: run.clone(),
+        cancel: cancel.clone(),
+        progress,
+        status,
+        readout,
+        canvas: canvas.clone(),
+    });
+    VIEW.with(|slot| *slot.borrow_mut() = Some(v));
+    listen(&run, "click", move |_| start(id));
+    listen(&cancel, "click", |_| stop("Cancelled."));
+    listen(&canvas, "pointermove", |e| {
+        if let Some(i) = e.dyn_ref::<web_sys::MouseEvent>().and_then(point_under) {
+            say_point(i, "");
+        }
+    });
+    listen(&canvas, "click", |e| {
+        if let Some(i) = e.dyn_ref::<web_sys::MouseEvent>().and_then(point_under) {
+            open_point(i);
+        }
+    });
+    section
+}
+
+/// The view's fields, for the link.
+pub(super) fn link_part() -> String {
+    let Some(v) = view() else { return String::new() };
+    if v.x.value().trim().is_empty() {
+        return String::new();
+    }
+    view::to_fragment(&v.x.value(), &v.y.value(), &v.metric.value())
+}
+
+/// Fills the view from a link's fields and runs the sweep they describe.
+pub(super) fn restore(fields: &[(&'static str, String)]) {
+    let Some(v) = view() else { return };
+    if fields.is_empty() {
+        return;
+    }
+    let get = |k: &str| fields.iter().find(|(f, _)| *f == k).map(|(_, v)| v.clone()).unwrap_or_default();
+    // Back and Forward restore the link too: a sweep already shown is not run again.
+    let same = v.x.value() == get("sweep_x") && v.y.value() == get("sweep_y") && v.metric.value() == get("sweep_metric");
+    if same && RUN.with(|r| r.borrow().is_some()) {
+        return;
+    }
+    v.x.set_value(&get("sweep_x"));
+    v.y.set_value(&get("sweep_y"));
+    if fields.iter().any(|(f, _)| *f == "sweep_metric") {
+        v.metric.set_value(&get("sweep_metric"));
+    }
+    v.section.set_attribute("open", "").ok();
+    // After the scenario's own texts are in (the link set them first).
+    let id = v.id;
+    let cb = Closure::once_into_js(move || start(id));
+    if let Some(w) = web_sys::window() {
+        let _ = w.set_timeout_with_callback_and_timeout_and_arguments_0(cb.unchecked_ref(), 0);
+    }
+}
+
+fn clear_messages(v: &View) {
+    for m in v.messages.values() {
+        m.set_text_content(None);
+    }
+}
+
+/// Run: the engine's worker checks the fields first (`on_plan`).
+fn start(id: usize) {
+    let Some(v) = view() else { return };
+    stop("");
+    clear_messages(&v);
+    let mut texts = None;
+    with_instance(id, |_, st, _| texts = Some(st.texts.clone()));
+    let Some(texts) = texts else { return };
+    let ask = SweepAsk { texts, x: v.x.value(), y: v.y.value(), metric: v.metric.value() };
+    v.status.set_text_content(Some("Checking the sweep…"));
+    RUN.with(|r| {
+        *r.borrow_mut() = Some(Run {
+            ask: ask.clone(),
+            shape: Shape::default(),
+            values: vec![],
+            failed: vec![],
+            done: 0,
+            todo: vec![],
+            slots: vec![],
+            started: perf_now(),
+            running: false,
+            draw_in_flight: false,
+            draw_owed: false,
+            draw_waiting: false,
+            last_draw: 0.0,
+            drawn_done: 0,
+            frame: None,
+        })
+    });
+    super::history::url_now(id);
+    if engine::post(&Request::SweepPlan { handle: id as u32, ask }).is_none() {
+        v.status.set_text_content(Some("The simulator could not start: this browser may not run module workers."));
+    }
+}
+
+/// Stops the pool (its workers are terminated: a point in progress stops too).
+fn stop(why: &str) {
+    RUN.with(|r| {
+        if let Some(run) = r.borrow_mut().as_mut() {
+            for s in run.slots.drain(..) {
+                s.worker.terminate();
+            }
+            run.todo.clear();
+            run.running = false;
+        }
+    });
+    RUN_ID.with(|n| n.set(n.get() + 1));
+    if let Some(v) = view() {
+        v.cancel.set_attribute("disabled", "").ok();
+        v.run.remove_attribute("disabled").ok();
+        if !why.is_empty() {
+            v.status.set_text_content(Some(why));
+        }
+    }
+}
+
+/// The engine's worker answered a sweep's request.
+pub(super) fn on_reply(reply: Reply, att: Attached) {
+    match reply {
+        Reply::SweepPlan { shape, .. } => on_plan(shape),
+        Reply::SweepDraw { frame, error, .. } => on_drawn(frame, error, att),
+        Reply::SweepOpen { handle, texts: Some(texts), .. } => super::history::load_texts(handle as usize, texts),
+        _ => {}
+    }
+}
+
+fn on_plan(shape: Result<Shape, Vec<Error>>) {
+    let Some(v) = view() else { return };
+    let shape = match shape {
+        Ok(s) => s,
+        Err(errs) => {
+            let mut elsewhere = Vec::new();
+            for e in &errs {
+                match v.messages.get(e.field.as_str()) {
+                    Some(m) => {
+                        let d = text(&document(), "div", "ftc-error", &e.message);
+                        append(m, &d);
+                    }
+                    None => elsewhere.push(format!("{}: {}", label(&e.field), e.message)),
+                }
+            }
+            let say = if elsewhere.is_empty() {
+                "The sweep has an error: see its fields.".to_string()
+            } else {
+                format!("The scenario has an error; fix it first ({}).", elsewhere.join("; "))
+            };
+            v.status.set_text_content(Some(&say));
+            RUN.with(|r| *r.borrow_mut() = None);
+            return;
+        }
+    };
+    let workers = web_sys::window()
+        .map(|w| w.navigator().hardware_concurrency() as usize)
+        .unwrap_or(1)
+        .clamp(1, MAX_WORKERS)
+        .min(shape.points().div_ceil(CHUNK) as usize);
+    let run_id = RUN_ID.with(|n| n.get());
+    let mut slots = Vec::new();
+    for _ in 0..workers {
+        slots.extend(new_slot(slots.len(), run_id));
+    }
+    if slots.is_empty() {
+        v.status.set_text_content(Some("The simulator could not start: this browser may not run module workers."));
+        return;
+    }
+    let n = shape.points();
+    v.progress.set_attribute("max", &n.to_string()).ok();
+    v.progress.set_attribute("value", "0").ok();
+    v.run.set_attribute("disabled", "").ok();
+    v.cancel.remove_attribute("disabled").ok();
+    v.section.remove_attribute("data-sweep-done").ok();
+    let say = format!("0 of {n} points, {} workers…", slots.len());
+    RUN.with(|r| {
+        if let Some(run) = r.borrow_mut().as_mut() {
+            run.values = vec![None; n as usize];
+            run.todo = vec![(0, n)];
+            run.shape = shape;
+            run.slots = slots;
+            run.running = true;
+            run.started = perf_now();
+            for k in 0..run.slots.len() {
+                hand_out(run, k, run_id);
+            }
+        }
+    });
+    v.status.set_text_content(Some(&say));
+}
+
+/// Gives worker `k` its next chunk, if any is left.
+fn hand_out(run: &mut Run, k: usize, run_id: u32) {
+    let Some(&(a, b)) = run.todo.first() else {
+        run.slots[k].held = None;
+        return;
+    };
+    let end = (a + CHUNK).min(b);
+    if end == b {
+        run.todo.remove(0);
+    } else {
+        run.todo[0].0 = end;
+    }
+    let (msg, transfer) = protocol::encode(&Request::SweepPoints { ask: run.ask.clone(), start: a, end }, run_id, Attached::default());
+    let slot = &mut run.slots[k];
+    slot.held = Some((a, end));
+    let _ = slot.worker.post_message_with_transfer(&msg, &transfer);
+    arm(slot, k, run_id);
+}
+
+/// The point a worker runs has the engine's budget from its start.
+fn arm(slot: &mut Slot, k: usize, run_id: u32) {
+    slot.armed += 1;
+    let armed = slot.armed;
+    let cb = Closure::once_into_js(move || on_timeout(run_id, k, armed));
+    if let Some(w) = web_sys::window() {
+        let _ = w.set_timeout_with_callback_and_timeout_and_arguments_0(cb.unchecked_ref(), engine::BUDGET_MS);
+    }
+}
+
+fn on_timeout(run_id: u32, k: usize, armed: u32) {
+    if RUN_ID.with(|n| n.get()) != run_id {
+        return;
+    }
+    RUN.with(|r| {
+        let mut r = r.borrow_mut();
+        let Some(run) = r.as_mut() else { return };
+        let Some(slot) = run.slots.get_mut(k) else { return };
+        let Some((a, b)) = slot.held.filter(|_| slot.armed == armed) else { return };
+        // The point at `a` ran past its budget: it fails, the rest of the chunk
+        // goes back to the queue, and a fresh worker takes the slot.
+        slot.worker.terminate();
+        let secs = engine::BUDGET_MS as f64 / 1000.0;
+        record(run, a, Err(format!("the point took longer than {secs} s: the page gave up on it")));
+        if a + 1 < b {
+            run.todo.insert(0, (a + 1, b));
+        }
+        match new_slot(k, run_id) {
+            Some(s) => {
+                run.slots[k] = s;
+                hand_out(run, k, run_id);
+            }
+            None => run.slots[k].held = None,
+        }
+    });
+    after_progress();
+}
+
+fn record(run: &mut Run, i: u64, v: Result<Option<f64>, String>) {
+    let Some(slot) = run.values.get_mut(i as usize) else { return };
+    match v {
+        Ok(x) => *slot = x,
+        Err(e) => run.failed.push((i, e)),
+    }
+    run.done += 1;
+}
+
+/// A pool worker's points.
+fn on_points(run_id: u32, k: usize, data: JsValue) {
+    if RUN_ID.with(|n| n.get()) != run_id {
+        return;
+    }
+    let Some((Reply::SweepPoints { start, values }, _, _)) = protocol::decode::<Reply>(&data) else { return };
+    RUN.with(|r| {
+        let mut r = r.borrow_mut();
+        let Some(run) = r.as_mut() else { return };
+        let count = values.len() as u64;
+        for (j, v) in values.into_iter().enumerate() {
+            record(run, start + j as u64, v);
+        }
+        let Some(slot) = run.slots.get_mut(k) else { return };
+        match slot.held {
+            Some((a, b)) if a == start => {
+                let next = start + count;
+                if next >= b {
+                    hand_out(run, k, run_id);
+                } else {
+                    slot.held = Some((next, b));
+                    arm(slot, k, run_id);
+                }
+            }
+            _ => {}
+        }
+    });
+    after_progress();
+}
+
+/// After points arrive: the progress, the figure, and the end.
+fn after_progress() {
+    let Some(v) = view() else { return };
+    let mut finished = None;
+    RUN.with(|r| {
+        let mut r = r.borrow_mut();
+        let Some(run) = r.as_mut() else { return };
+        v.progress.set_attribute("value", &run.done.to_string()).ok();
+        let n = run.shape.points();
+        if run.done >= n && run.running {
+            run.running = false;
+            finished = Some((n, run.failed.len(), perf_now() - run.started, run.slots.len()));
+        }
+        if finished.is_none() {
+            v.status.set_text_content(Some(&format!("{} of {n} points, {} workers…", run.done, run.slots.len())));
+        }
+    });
+    request_draw();
+    if let Some((n, failed, ms, workers)) = finished {
+        let first_error = RUN.with(|r| r.borrow().as_ref().and_then(|run| run.failed.first().cloned()));
+        stop("");
+        let mut say = format!("{n} points in {:.1} s on {workers} workers", ms / 1000.0);
+        if let Some((i, e)) = first_error {
+            say.push_str(&format!("; {failed} failed (the first, point {}: {e})", i + 1));
+        }
+        say.push('.');
+        v.status.set_text_content(Some(&say));
+        v.section.set_attribute("data-sweep-done", "1").ok();
+        v.section.set_attribute("data-sweep-ms", &format!("{ms:.0}")).ok();
+    }
+}
+
+/// Asks for the figure with the values so far: at once when none is in
+/// flight and the last is `DRAW_EVERY_MS` old (or the sweep is done), else
+/// once that holds.
+fn request_draw() {
+    let Some(v) = view() else { return };
+    let now = perf_now();
+    let ask = RUN.with(|r| {
+        let mut r = r.borrow_mut();
+        let run = r.as_mut()?;
+        if run.draw_in_flight || run.draw_waiting {
+            run.draw_owed = true;
+            return None;
+        }
+        let wait = DRAW_EVERY_MS - (now - run.last_draw);
+        if wait > 0.0 && run.done < run.shape.points() {
+            run.draw_waiting = true;
+            let cb = Closure::once_into_js(|| {
+                RUN.with(|r| r.borrow_mut().as_mut().map(|run| run.draw_waiting = false));
+                request_draw();
+            });
+            if let Some(w) = web_sys::window() {
+                let _ = w.set_timeout_with_callback_and_timeout_and_arguments_0(cb.unchecked_ref(), wait.ceil() as i32);
+            }
+            return None;
+        }
+        run.draw_in_flight = true;
+        run.draw_owed = false;
+        run.last_draw = now;
+        run.drawn_done = run.done;
+        Some((run.ask.clone(), run.values.clone()))
+    });
+    let Some((ask, values)) = ask else { return };
+    let w = v.canvas.parent_element().map_or(640, |p| p.client_width()).max(300) as u32;
+    let req = Request::SweepDraw { handle: v.id as u32, ask, values, w, h: 360 };
+    if engine::post(&req).is_none() {
+        RUN.with(|r| r.borrow_mut().as_mut().map(|run| run.draw_in_flight = false));
+    }
+}
+
+fn on_drawn(frame: Option<Frame>, error: Option<String>, att: Attached) {
+    let Some(v) = view() else { return };
+    if let Some((_, bitmap)) = att.bitmaps.into_iter().next() {
+        v.canvas.set_width(bitmap.width());
+        v.canvas.set_height(bitmap.height());
+        if let Some(ctx) = v
+            .canvas
+            .get_context("2d")
+            .ok()
+            .flatten()
+            .and_then(|c| c.dyn_into::<web_sys::CanvasRenderingContext2d>().ok())
+        {
+            let _ = ctx.draw_image_with_image_bitmap(&bitmap, 0.0, 0.0);
+        }
+        bitmap.close();
+    }
+    if let Some(f) = &frame {
+        // Where the data went, in the canvas's pixels (for tests and pages that click).
+        let [l, t, r, b] = f.px;
+        v.canvas.set_attribute("data-frame", &format!("{l} {t} {r} {b}")).ok();
+    }
+    if let Some(e) = error.filter(|_| frame.is_none()) {
+        v.readout.set_text_content(Some(&format!("Nothing to draw yet: {e}")));
+    }
+    let owed = RUN.with(|r| {
+        let mut r = r.borrow_mut();
+        let Some(run) = r.as_mut() else { return false };
+        if frame.is_some() {
+            run.frame = frame;
+            // How many points the figure shows (tests wait for all of them).
+            v.section.set_attribute("data-sweep-drawn", &run.drawn_done.to_string()).ok();
+        }
+        run.draw_in_flight = false;
+        run.draw_owed
+    });
+    if owed {
+        request_draw();
+    }
+}
+
+/// The point under the pointer, from where the figure put its data.
+fn point_under(e: &web_sys::MouseEvent) -> Option<u64> {
+    let v = view()?;
+    let r = v.canvas.get_bounding_client_rect();
+    let scale = v.canvas.width() as f64 / r.width().max(1.0);
+    let (px, py) = ((e.client_x() as f64 - r.left()) * scale, (e.client_y() as f64 - r.top()) * scale);
+    RUN.with(|run| {
+        let run = run.borrow();
+        let run = run.as_ref()?;
+        let f = run.frame?;
+        let [l, t, rt, b] = f.px.map(f64::from);
+        if px < l || px > rt || py < t || py > b {
+            return None;
+        }
+        let at = |(lo, hi, log): (f64, f64, bool), frac: f64| {
+            if log && lo > 0.0 && hi > 0.0 {
+                (lo.ln() + (hi.ln() - lo.ln()) * frac).exp()
+            } else {
+                lo + (hi - lo) * frac
+            }
+        };
+        let x = at(f.x, (px - l) / (rt - l).max(1.0));
+        let y = at(f.y, (b - py) / (b - t).max(1.0));
+        view::point_at(&run.shape, x, y, (f.x.2, f.y.2))
+    })
+}
+
+/// Says the point's coordinates and value under the figure.
+fn say_point(i: u64, prefix: &str) {
+    let Some(v) = view() else { return };
+    let line = RUN.with(|r| {
+        let r = r.borrow();
+        let run = r.as_ref()?;
+        let mut rest = i;
+        let mut coords = Vec::new();
+        for (name, vals) in run.shape.axes.iter().rev() {
+            let n = vals.len() as u64;
+            coords.push(format!("{name} = {}", crate::summary::fmt(vals[(rest % n) as usize])));
+            rest /= n;
+        }
+        coords.reverse();
+        let value = match run.values.get(i as usize).copied().flatten() {
+            Some(x) => crate::summary::fmt(x),
+            None => match run.failed.iter().find(|(j, _)| *j == i) {
+                Some((_, e)) => format!("failed: {e}"),
+                None => "not run".into(),
+            },
+        };
+        Some(format!("{prefix}{}: {} = {value}", coords.join(", "), run.ask.metric))
+    });
+    if let Some(line) = line {
+        v.readout.set_text_content(Some(&line));
+    }
+}
+
+fn open_point(i: u64) {
+    let Some(v) = view() else { return };
+    let ask = RUN.with(|r| r.borrow().as_ref().map(|run| run.ask.clone()));
+    let Some(ask) = ask else { return };
+    say_point(i, "Opened ");
+    engine::post(&Request::SweepOpen { handle: v.id as u32, ask, index: i });
+}
