@@ -646,8 +646,9 @@ fn draw_legend<
     Ok(())
 }
 
+/// Gives plotters the font of the native figures (the files, Jupyter's SVG).
 #[cfg(not(target_arch = "wasm32"))]
-fn register_font() {
+pub fn register_font() {
     use std::sync::Once;
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {

@@ -43,6 +43,8 @@ pub fn metric_names() -> Vec<(&'static str, &'static str)> {
 /// `sweep_metric`, or the scenario's own (which the page already shows).
 pub fn plan(texts: &HashMap<String, String>, x: &str, y: &str, metric: &str) -> Result<Sweep, Vec<Error>> {
     let base = Scenario::from_texts(texts)?;
+    // A base that does not design would fail every point with the same error.
+    crate::design::Design::build(&base)?;
     let mut axes = Vec::new();
     let mut errors = Vec::new();
     for (field, text) in AXIS_FIELDS.iter().zip([x, y]) {

@@ -19,6 +19,7 @@
 //! - `message`: the page's messages through their bytes, and the panel's text.
 //! - `sort`: the crate's small stable sort against the standard library's.
 //! - `sweep`: named parameters, sweep points against single runs, the Monte Carlo closed form.
+//! - `sweep_view`: the page's sweep view: its fields' errors, points, clicks, link and figure.
 //! - `cli`: the `ftc` binary (native only: it starts processes).
 //! - `architecture`: the module graph read off the sources has no circles (native only).
 
@@ -55,5 +56,6 @@ mod signals;
 mod simulation;
 mod sort;
 mod sweep;
+mod sweep_view;
 mod tf_engine;
 mod tf_table;
