@@ -29,6 +29,7 @@ pub mod poly;
 mod python;
 pub mod roots;
 pub mod scenario;
+pub mod scenario_json;
 pub mod signal;
 pub mod simulate;
 pub mod sort;

@@ -56,7 +56,7 @@ fn edges(v: &[f64], log: bool) -> Vec<f64> {
     let mid = |a: f64, b: f64| if log { (a * b).sqrt() } else { (a + b) / 2.0 };
     let mut e = Vec::with_capacity(v.len() + 1);
     if v.len() == 1 {
-        let w = if log { v[0] * 0.1 } else { v[0].abs().max(1.0) * 0.1 };
+        let w = if v[0] == 0.0 { 0.5 } else { v[0].abs() * 0.1 };
         return if log { vec![v[0] / 1.25, v[0] * 1.25] } else { vec![v[0] - w, v[0] + w] };
     }
     let first = if log { v[0] * v[0] / mid(v[0], v[1]) } else { 2.0 * v[0] - mid(v[0], v[1]) };
@@ -118,23 +118,33 @@ pub fn draw_sweep_framed<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &
             area.fill(&WHITE).map_err(draw_error)?;
             draw_roc(area, t)
         }
-        _ => draw_map(area, t, kind == Kind::Heatmap, metric),
+        _ => draw_file(area, t, kind == Kind::Heatmap, metric),
     }
 }
 
-/// A metric over one axis (lines) or two (a heatmap, `heatmap`).
-pub fn draw_map<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &Table, heatmap: bool, metric: Option<&str>) -> Result<Frame> {
-    let frame;
-    area.fill(&WHITE).map_err(draw_error)?;
-    let font = |size: f64| (FontFamily::SansSerif, size).into_font();
-    let axes = t.axes();
-    let metric_col = match metric {
+/// The metric column `metric` names (or the first metric), read off a file.
+fn metric_column(t: &Table, metric: Option<&str>) -> Result<usize> {
+    match metric {
         Some(m) => t
             .column(m)
             .or_else(|| t.column(&format!("{m}_mean")))
-            .ok_or_else(|| fail(format!("the file has no column '{m}': its columns are {}", t.columns.join(", "))))?,
-        None => *t.metrics().first().ok_or_else(|| fail("the file has no metric column to draw".into()))?,
-    };
+            .ok_or_else(|| fail(format!("the file has no column '{m}': its columns are {}", t.columns.join(", ")))),
+        None => t.metrics().first().copied().ok_or_else(|| fail("the file has no metric column to draw".into())),
+    }
+}
+
+/// The figure of a file: its axes and metric found by their names.
+fn draw_file<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &Table, heatmap: bool, metric: Option<&str>) -> Result<Frame> {
+    let col = metric_column(t, metric)?;
+    draw_map(area, t, &t.axes(), col, heatmap)
+}
+
+/// Column `metric_col` of the table over its axis columns `axes`: lines over
+/// the first, or a heatmap over the first two (`heatmap`).
+pub fn draw_map<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &Table, axes: &[usize], metric_col: usize, heatmap: bool) -> Result<Frame> {
+    let frame;
+    area.fill(&WHITE).map_err(draw_error)?;
+    let font = |size: f64| (FontFamily::SansSerif, size).into_font();
     let name = t.columns.get(metric_col).cloned().unwrap_or_default();
     {
         if !heatmap {
@@ -186,7 +196,10 @@ pub fn draw_map<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &Table, he
                 return Err(fail("a heatmap needs two axes: the file has fewer".into()));
             }
             let (xc, yc) = (axes[0], axes[1]);
-            let (xv, yv) = (t.distinct(xc), t.distinct(yc));
+            // In increasing order, whatever the order of a list axis.
+            let (mut xv, mut yv) = (t.distinct(xc), t.distinct(yc));
+            crate::sort::sort_by(&mut xv, f64::total_cmp);
+            crate::sort::sort_by(&mut yv, f64::total_cmp);
             let (xlog, ylog) = (is_geometric(&xv), is_geometric(&yv));
             // A log axis is drawn in decades (log10 of the value) on a linear
             // chart, its ticks labelled with the values: one chart type for

@@ -79,7 +79,10 @@ impl Table {
         let is_metric = |c: &str| {
             c == "runs" || c == "error" || c == "goal_met" || QUANTITIES.iter().any(|q| q.name == c || c.starts_with(&format!("{}_", q.name)))
         };
-        (0..self.columns.len()).take_while(|&i| !is_metric(&self.columns[i])).collect()
+        // A sweep has an axis: the first column is one even when its name is
+        // a metric's too (`--over fault_time=…`).
+        let n = (0..self.columns.len()).take_while(|&i| !is_metric(&self.columns[i])).count();
+        (0..n.max(1).min(self.columns.len())).collect()
     }
 
     /// The metric columns (for a summary, the `_mean` ones).

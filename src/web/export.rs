@@ -65,10 +65,8 @@ pub(super) fn export(id: usize, what: &str) {
         }
         "json" => {
             if let Ok(sc) = Scenario::from_texts(&st.texts) {
-                // JSON.stringify writes it: the page carries no JSON writer of its own.
-                if let Some(json) = super::protocol::pretty_json(&sc) {
-                    download_text(&json, "application/json", "ftc-scenario.json");
-                }
+                // Written from the field table: the page carries no serde JSON writer.
+                download_text(&crate::scenario_json::to_json_text(&sc), "application/json", "ftc-scenario.json");
             }
         }
         "link" => {

@@ -286,7 +286,7 @@ pub(super) fn on_reply(reply: Reply, seq: u32, att: Attached) {
                 }
             }
         }),
-        Reply::SweepPlan { .. } | Reply::SweepDraw { .. } | Reply::SweepOpen { .. } => super::sweep::on_reply(reply, att),
+        Reply::SweepPlan { .. } | Reply::SweepDraw { .. } | Reply::SweepOpen { .. } => super::sweep::on_reply(reply, seq, att),
         Reply::SweepPoints { .. } => {}
         Reply::Panic { message } => {
             engine::restart();
@@ -509,6 +509,7 @@ pub(super) fn still_waiting(id: usize, seq: u32) -> bool {
 /// The worker is gone, and with it every request it held: each handle that
 /// was waiting, or had edits pending, asks the next worker again.
 pub(super) fn on_worker_lost(why: &str) {
+    super::sweep::on_engine_lost();
     let n = REGISTRY.with(|r| r.borrow().len());
     for id in 0..n {
         with_instance(id, |dom, st, id| {

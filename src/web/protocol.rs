@@ -94,8 +94,9 @@ pub fn decode<T: DeserializeOwned>(envelope: &JsValue) -> Option<(T, u32, Attach
     Some((body, seq_of(envelope), att))
 }
 
-/// Text as JSON with two-space indents, by the browser's `JSON.stringify`
-/// (the page carries no JSON writer of its own).
+/// Text as JSON with two-space indents, by `JSON.stringify`: for the node
+/// benchmark's figures only (the page's scenario file is `scenario_json`'s).
+#[cfg(feature = "node-bench")]
 pub fn pretty_json<T: Serialize>(value: &T) -> Option<String> {
     let v = value.serialize(&serde_wasm_bindgen::Serializer::json_compatible()).ok()?;
     js_sys::JSON::stringify_with_replacer_and_space(&v, &JsValue::NULL, &JsValue::from(2))

@@ -39,6 +39,8 @@ struct Slot {
     held: Option<(u64, u64)>,
     /// Which arming of its watchdog is current.
     armed: u32,
+    /// It has answered: its module is loaded and its sweep built.
+    warm: bool,
     /// Its message handler, dropped with it.
     _on_message: Closure<dyn FnMut(MessageEvent)>,
 }
@@ -48,7 +50,15 @@ fn new_slot(k: usize, run_id: u32) -> Option<Slot> {
     let worker = engine::new_worker()?;
     let on_message = Closure::<dyn FnMut(MessageEvent)>::new(move |e: MessageEvent| on_points(run_id, k, e.data()));
     worker.set_onmessage(Some(on_message.as_ref().unchecked_ref()));
-    Some(Slot { worker, held: None, armed: 0, _on_message: on_message })
+    // A worker that cannot load (or traps) would fail each point after its
+    // budget: the sweep stops at once instead.
+    let on_error = Closure::once_into_js(move || {
+        if RUN_ID.with(|n| n.get()) == run_id {
+            stop("The sweep stopped: one of its workers failed to start or stopped unexpectedly.");
+        }
+    });
+    worker.set_onerror(Some(on_error.unchecked_ref()));
+    Some(Slot { worker, held: None, armed: 0, warm: false, _on_message: on_message })
 }
 
 /// A sweep that runs, or the last one that did.
@@ -71,6 +81,14 @@ struct Run {
     last_draw: f64,
     /// The points done when the figure in flight was asked for.
     drawn_done: u64,
+    /// How long the last figure took to come back.
+    draw_ms: f64,
+    /// The engine's sequence numbers of the check and of the figure in
+    /// flight: an answer to another (an earlier Run's) is dropped.
+    plan_seq: u32,
+    draw_seq: u32,
+    /// Started by a link (or Back): the URL already holds it.
+    from_link: bool,
     frame: Option<Frame>,
 }
 
@@ -192,7 +210,7 @@ pub(super) fn build(doc: &Document, id: usize) -> Element {
         canvas: canvas.clone(),
     });
     VIEW.with(|slot| *slot.borrow_mut() = Some(v));
-    listen(&run, "click", move |_| start(id));
+    listen(&run, "click", move |_| start(id, false));
     listen(&cancel, "click", |_| stop("Cancelled."));
     listen(&canvas, "pointermove", |e| {
         if let Some(i) = e.dyn_ref::<web_sys::MouseEvent>().and_then(point_under) {
@@ -209,17 +227,15 @@ pub(super) fn build(doc: &Document, id: usize) -> Element {
 
 /// The view's fields, for the link.
 pub(super) fn link_part() -> String {
-    let Some(v) = view() else { return String::new() };
-    if v.x.value().trim().is_empty() {
-        return String::new();
-    }
-    view::to_fragment(&v.x.value(), &v.y.value(), &v.metric.value())
+    // The sweep that ran (or runs), not the fields as they are being typed.
+    RUN.with(|r| r.borrow().as_ref().map(|run| view::to_fragment(&run.ask.x, &run.ask.y, &run.ask.metric)))
+        .unwrap_or_default()
 }
 
 /// Fills the view from a link's fields and runs the sweep they describe.
 pub(super) fn restore(fields: &[(&'static str, String)]) {
     let Some(v) = view() else { return };
-    if fields.is_empty() {
+    if !fields.iter().any(|(f, _)| *f == "sweep_x") {
         return;
     }
     let get = |k: &str| fields.iter().find(|(f, _)| *f == k).map(|(_, v)| v.clone()).unwrap_or_default();
@@ -230,13 +246,15 @@ pub(super) fn restore(fields: &[(&'static str, String)]) {
     }
     v.x.set_value(&get("sweep_x"));
     v.y.set_value(&get("sweep_y"));
-    if fields.iter().any(|(f, _)| *f == "sweep_metric") {
-        v.metric.set_value(&get("sweep_metric"));
+    let metric = get("sweep_metric");
+    v.metric.set_value(&metric);
+    if v.metric.value() != metric {
+        v.metric.set_selected_index(0);
     }
     v.section.set_attribute("open", "").ok();
     // After the scenario's own texts are in (the link set them first).
     let id = v.id;
-    let cb = Closure::once_into_js(move || start(id));
+    let cb = Closure::once_into_js(move || start(id, true));
     if let Some(w) = web_sys::window() {
         let _ = w.set_timeout_with_callback_and_timeout_and_arguments_0(cb.unchecked_ref(), 0);
     }
@@ -249,10 +267,14 @@ fn clear_messages(v: &View) {
 }
 
 /// Run: the engine's worker checks the fields first (`on_plan`).
-fn start(id: usize) {
+fn start(id: usize, from_link: bool) {
     let Some(v) = view() else { return };
     stop("");
     clear_messages(&v);
+    v.readout.set_text_content(None);
+    v.section.remove_attribute("data-sweep-done").ok();
+    // No second Run until this one is checked.
+    v.run.set_attribute("disabled", "").ok();
     let mut texts = None;
     with_instance(id, |_, st, _| texts = Some(st.texts.clone()));
     let Some(texts) = texts else { return };
@@ -274,12 +296,31 @@ fn start(id: usize) {
             draw_waiting: false,
             last_draw: 0.0,
             drawn_done: 0,
+            draw_ms: 0.0,
+            plan_seq: 0,
+            draw_seq: 0,
+            from_link,
             frame: None,
         })
     });
-    super::history::url_now(id);
-    if engine::post(&Request::SweepPlan { handle: id as u32, ask }).is_none() {
-        v.status.set_text_content(Some("The simulator could not start: this browser may not run module workers."));
+    match engine::post(&Request::SweepPlan { handle: id as u32, ask }) {
+        Some(seq) => RUN.with(|r| r.borrow_mut().as_mut().map(|run| run.plan_seq = seq)).unwrap_or(()),
+        None => stop("The simulator could not start: this browser may not run module workers."),
+    }
+}
+
+/// The engine's worker was replaced: what it held for the sweep is lost.
+pub(super) fn on_engine_lost() {
+    let checking = RUN.with(|r| {
+        let mut r = r.borrow_mut();
+        let run = r.as_mut()?;
+        run.draw_in_flight = false;
+        Some(run.shape.axes.is_empty())
+    });
+    match checking {
+        Some(true) => stop("The simulator restarted before the sweep was checked: press Run sweep again."),
+        Some(false) => request_draw(),
+        None => {}
     }
 }
 
@@ -305,10 +346,11 @@ fn stop(why: &str) {
 }
 
 /// The engine's worker answered a sweep's request.
-pub(super) fn on_reply(reply: Reply, att: Attached) {
+pub(super) fn on_reply(reply: Reply, seq: u32, att: Attached) {
+    let current = |pick: fn(&Run) -> u32| RUN.with(|r| r.borrow().as_ref().map(pick)) == Some(seq);
     match reply {
-        Reply::SweepPlan { shape, .. } => on_plan(shape),
-        Reply::SweepDraw { frame, error, .. } => on_drawn(frame, error, att),
+        Reply::SweepPlan { shape, .. } if current(|r| r.plan_seq) => on_plan(shape),
+        Reply::SweepDraw { frame, error, .. } if current(|r| r.draw_seq) => on_drawn(frame, error, att),
         Reply::SweepOpen { handle, texts: Some(texts), .. } => super::history::load_texts(handle as usize, texts),
         _ => {}
     }
@@ -334,8 +376,8 @@ fn on_plan(shape: Result<Shape, Vec<Error>>) {
             } else {
                 format!("The scenario has an error; fix it first ({}).", elsewhere.join("; "))
             };
-            v.status.set_text_content(Some(&say));
             RUN.with(|r| *r.borrow_mut() = None);
+            stop(&say);
             return;
         }
     };
@@ -350,7 +392,7 @@ fn on_plan(shape: Result<Shape, Vec<Error>>) {
         slots.extend(new_slot(slots.len(), run_id));
     }
     if slots.is_empty() {
-        v.status.set_text_content(Some("The simulator could not start: this browser may not run module workers."));
+        stop("The simulator could not start: this browser may not run module workers.");
         return;
     }
     let n = shape.points();
@@ -360,8 +402,13 @@ fn on_plan(shape: Result<Shape, Vec<Error>>) {
     v.cancel.remove_attribute("disabled").ok();
     v.section.remove_attribute("data-sweep-done").ok();
     let say = format!("0 of {n} points, {} workers…", slots.len());
+    let mut from_link = false;
     RUN.with(|r| {
         if let Some(run) = r.borrow_mut().as_mut() {
+            for s in run.slots.drain(..) {
+                s.worker.terminate();
+            }
+            from_link = run.from_link;
             run.values = vec![None; n as usize];
             run.todo = vec![(0, n)];
             run.shape = shape;
@@ -374,6 +421,10 @@ fn on_plan(shape: Result<Shape, Vec<Error>>) {
         }
     });
     v.status.set_text_content(Some(&say));
+    // The link now carries the sweep (a link or Back that started it holds it already).
+    if !from_link {
+        super::history::url_now(v.id);
+    }
 }
 
 /// Gives worker `k` its next chunk, if any is left.
@@ -399,9 +450,11 @@ fn hand_out(run: &mut Run, k: usize, run_id: u32) {
 fn arm(slot: &mut Slot, k: usize, run_id: u32) {
     slot.armed += 1;
     let armed = slot.armed;
+    // A fresh worker's first point also loads and compiles the module.
+    let budget = engine::BUDGET_MS * if slot.warm { 1 } else { 5 };
     let cb = Closure::once_into_js(move || on_timeout(run_id, k, armed));
     if let Some(w) = web_sys::window() {
-        let _ = w.set_timeout_with_callback_and_timeout_and_arguments_0(cb.unchecked_ref(), engine::BUDGET_MS);
+        let _ = w.set_timeout_with_callback_and_timeout_and_arguments_0(cb.unchecked_ref(), budget);
     }
 }
 
@@ -447,7 +500,11 @@ fn on_points(run_id: u32, k: usize, data: JsValue) {
     if RUN_ID.with(|n| n.get()) != run_id {
         return;
     }
-    let Some((Reply::SweepPoints { start, values }, _, _)) = protocol::decode::<Reply>(&data) else { return };
+    let (start, values) = match protocol::decode::<Reply>(&data) {
+        Some((Reply::SweepPoints { start, values }, _, _)) => (start, values),
+        Some((Reply::Panic { message }, _, _)) => return stop(&format!("The sweep stopped: a worker failed ({message}).")),
+        _ => return,
+    };
     RUN.with(|r| {
         let mut r = r.borrow_mut();
         let Some(run) = r.as_mut() else { return };
@@ -456,6 +513,7 @@ fn on_points(run_id: u32, k: usize, data: JsValue) {
             record(run, start + j as u64, v);
         }
         let Some(slot) = run.slots.get_mut(k) else { return };
+        slot.warm = true;
         match slot.held {
             Some((a, b)) if a == start => {
                 let next = start + count;
@@ -517,7 +575,9 @@ fn request_draw() {
             run.draw_owed = true;
             return None;
         }
-        let wait = DRAW_EVERY_MS - (now - run.last_draw);
+        // At least twice the last figure's own time apart: a large map must not
+        // keep the engine's worker drawing while edits wait behind it.
+        let wait = DRAW_EVERY_MS.max(2.0 * run.draw_ms) - (now - run.last_draw);
         if wait > 0.0 && run.done < run.shape.points() {
             run.draw_waiting = true;
             let cb = Closure::once_into_js(|| {
@@ -538,9 +598,13 @@ fn request_draw() {
     let Some((ask, values)) = ask else { return };
     let w = v.canvas.parent_element().map_or(640, |p| p.client_width()).max(300) as u32;
     let req = Request::SweepDraw { handle: v.id as u32, ask, values, w, h: 360 };
-    if engine::post(&req).is_none() {
-        RUN.with(|r| r.borrow_mut().as_mut().map(|run| run.draw_in_flight = false));
-    }
+    let seq = engine::post(&req);
+    RUN.with(|r| {
+        if let Some(run) = r.borrow_mut().as_mut() {
+            run.draw_in_flight = seq.is_some();
+            run.draw_seq = seq.unwrap_or(0);
+        }
+    });
 }
 
 fn on_drawn(frame: Option<Frame>, error: Option<String>, att: Attached) {
@@ -576,6 +640,7 @@ fn on_drawn(frame: Option<Frame>, error: Option<String>, att: Attached) {
             v.section.set_attribute("data-sweep-drawn", &run.drawn_done.to_string()).ok();
         }
         run.draw_in_flight = false;
+        run.draw_ms = perf_now() - run.last_draw;
         run.draw_owed
     });
     if owed {

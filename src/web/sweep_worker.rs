@@ -60,7 +60,8 @@ pub(super) fn draw(handle: u32, ask: &SweepAsk, values: &[Option<f64>], w: u32, 
         let table = view::table(s, values);
         let canvas = OffscreenCanvas::new(w.clamp(200, 4096), h.clamp(150, 4096)).map_err(|_| "no canvas".to_string())?;
         let backend = OffscreenBackend::opaque(&canvas).ok_or("no 2d context")?;
-        let frame = draw_map(&backend.into_drawing_area(), &table, s.axes.len() >= 2, None).map_err(|e| e.message)?;
+        let n = s.axes.len();
+        let frame = draw_map(&backend.into_drawing_area(), &table, &[0, 1][..n.min(2)], n, n >= 2).map_err(|e| e.message)?;
         let bitmap = canvas.transfer_to_image_bitmap().map_err(|_| "no picture".to_string())?;
         Ok((frame, bitmap))
     })

@@ -271,6 +271,12 @@ test('downloads: CSV, scenario JSON and a PNG', async () => {
   for (const k of [9999, 10000, 19999]) assert.ok(Math.abs(rows[k + 1][6] - rows[k][6]) < 0.01, `y_nominal continuous at ${k}`);
   const [json] = await Promise.all([page.waitForEvent('download'), page.getByRole('button', { name: 'Download scenario JSON' }).click()]);
   assert.equal(json.suggestedFilename(), 'ftc-scenario.json');
+  // The file `ftc --scenario` reads: every main field, numbers as numbers.
+  const file = JSON.parse(fs.readFileSync(await json.path(), 'utf8'));
+  assert.equal(file.g1, '(s+3)/((s+1)(s+2))');
+  assert.equal(file.Q, '0');
+  assert.equal(file.dt, 0.001);
+  assert.equal(file.fault_mode, 'output-loss');
   const [png] = await Promise.all([page.waitForEvent('download'), page.getByRole('button', { name: /Download Fig\. 4.*PNG/ }).click()]);
   assert.equal(png.suggestedFilename(), 'ftc-fig4.png');
   await page.close();
@@ -1155,6 +1161,11 @@ test('the sweep view maps a metric over two axes in a pool of workers; a click o
   const xmsg = page.locator('.ftc-sweep .ftc-field[data-field=sweep_x] .ftc-msg');
   await page.waitForFunction(() => document.querySelector('.ftc-sweep .ftc-field[data-field=sweep_x] .ftc-msg')?.textContent !== '');
   assert.match(await xmsg.textContent(), /'kk' is neither a parameter nor a numeric field: the parameters are k, tau/);
+  // One axis that is also a metric's name draws as lines.
+  await page.getByLabel('First axis').fill('fault_time=2:18:5');
+  await page.getByRole('button', { name: 'Run sweep' }).click();
+  await page.waitForFunction(() => document.querySelector('.ftc-sweep')?.getAttribute('data-sweep-drawn') === '5', null, { timeout: 60000 });
+  assert.equal(await page.textContent('.ftc-sweep-readout'), '');
   await page.getByLabel('First axis').fill('k=0.5:1.5:41');
   await page.getByLabel('Second axis (optional)').fill('tau=1e-3:1e-1:25:log');
   await page.locator('.ftc-sweep select').selectOption('max_error');

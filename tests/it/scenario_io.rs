@@ -95,3 +95,42 @@ check! {
         assert_eq!(sc.u2_limit, None);
     }
 }
+
+check! {
+    fn the_scenario_file_written_without_serde_reads_back_the_same() {
+        use ftc_playground::scenario_json::to_json_text;
+        let cases: Vec<Vec<(&str, &str)>> = vec![
+            vec![],
+            vec![("g1", "k*(s+3)/((s+1)(s+2))"), ("params", "k=1.2, tau=0.01"), ("q", "1/(tau s+1)")],
+            vec![("params", "k=1.2 in 0.5..2, w=3")],
+            vec![("r1", "step(t-1) + \"quoted\" \\ back\tslash"), ("plant_g2", "2/(s+1)")],
+            vec![("fault_mode", "stuck"), ("fault_value", "0.25"), ("repair_time", "12.5"), ("u2_limit", "40")],
+            vec![("fault_when", "y > 0.9"), ("estimator_input", "commanded"), ("detect_threshold", "0.05"), ("detect_dwell", "0.01")],
+            vec![("compensate", "on-detection"), ("noise_rms", "1e-7"), ("noise_seed", "18446744073709551615"), ("noise_dt", "0.05")],
+            vec![("t_end", "1e3"), ("dt", "0.0001"), ("severity", "0.3"), ("fault_time", "123456789.125")],
+        ];
+        for sets in cases {
+            let mut sc = Scenario::default();
+            for (k, v) in &sets {
+                sc.set(k, v).unwrap_or_else(|e| panic!("{k}={v}: {e}"));
+            }
+            let text = to_json_text(&sc);
+            let back = Scenario::from_json(&text).unwrap_or_else(|e| panic!("{text}\n{e}"));
+            assert_eq!(back, sc, "{text}");
+            // The same object as serde's file, key by key.
+            let ours: serde_json::Value = serde_json::from_str(&text).unwrap();
+            let theirs: serde_json::Value = serde_json::from_str(&sc.to_json()).unwrap();
+            let num = |v: &serde_json::Value| v.as_f64().map(|x| serde_json::json!(x)).unwrap_or(v.clone());
+            let norm = |v: serde_json::Value| -> Vec<(String, serde_json::Value)> {
+                v.as_object().unwrap().iter().map(|(k, v)| (k.clone(), match v {
+                    serde_json::Value::Object(m) => serde_json::Value::Object(m.iter().map(|(a, b)| (a.clone(), num(b))).collect()),
+                    v => num(v),
+                })).collect()
+            };
+            let (mut a, mut b) = (norm(ours), norm(theirs));
+            a.sort_by(|x, y| x.0.cmp(&y.0));
+            b.sort_by(|x, y| x.0.cmp(&y.0));
+            assert_eq!(a, b, "{text}");
+        }
+    }
+}

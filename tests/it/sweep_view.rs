@@ -110,7 +110,7 @@ fn the_figure_says_where_its_data_went_on_the_cells_edges() {
     let mut svg = String::new();
     let frame = {
         let root = SVGBackend::with_string(&mut svg, (640, 360)).into_drawing_area();
-        draw_map(&root, &table(&s, &values), true, None).unwrap()
+        draw_map(&root, &table(&s, &values), &[0, 1], 2, true).unwrap()
     };
     let [l, t, r, b] = frame.px;
     assert!(0 < l && l < r && r < 640 && 0 < t && t < b && b < 360, "{frame:?}");
