@@ -240,15 +240,16 @@ pub(super) fn restore(fields: &[(&'static str, String)]) {
     }
     let get = |k: &str| fields.iter().find(|(f, _)| *f == k).map(|(_, v)| v.clone()).unwrap_or_default();
     // Back and Forward restore the link too: a sweep already shown is not run again.
-    let same = v.x.value() == get("sweep_x") && v.y.value() == get("sweep_y") && v.metric.value() == get("sweep_metric");
+    let metric = get("sweep_metric");
+    let same = v.x.value() == get("sweep_x") && v.y.value() == get("sweep_y") && (metric.is_empty() || v.metric.value() == metric);
     if same && RUN.with(|r| r.borrow().is_some()) {
         return;
     }
     v.x.set_value(&get("sweep_x"));
     v.y.set_value(&get("sweep_y"));
-    let metric = get("sweep_metric");
+    // A link without a metric (or with one this page does not know) maps the first.
     v.metric.set_value(&metric);
-    if v.metric.value() != metric {
+    if metric.is_empty() || v.metric.value() != metric {
         v.metric.set_selected_index(0);
     }
     v.section.set_attribute("open", "").ok();
@@ -401,7 +402,7 @@ fn on_plan(shape: Result<Shape, Vec<Error>>) {
     v.run.set_attribute("disabled", "").ok();
     v.cancel.remove_attribute("disabled").ok();
     v.section.remove_attribute("data-sweep-done").ok();
-    let say = format!("0 of {n} points, {} workers…", slots.len());
+    let say = format!("0 of {n} points, {}…", workers_text(slots.len()));
     let mut from_link = false;
     RUN.with(|r| {
         if let Some(run) = r.borrow_mut().as_mut() {
@@ -425,6 +426,10 @@ fn on_plan(shape: Result<Shape, Vec<Error>>) {
     if !from_link {
         super::history::url_now(v.id);
     }
+}
+
+fn workers_text(n: usize) -> String {
+    format!("{n} worker{}", if n == 1 { "" } else { "s" })
 }
 
 /// Gives worker `k` its next chunk, if any is left.
@@ -544,14 +549,14 @@ fn after_progress() {
             finished = Some((n, run.failed.len(), perf_now() - run.started, run.slots.len()));
         }
         if finished.is_none() {
-            v.status.set_text_content(Some(&format!("{} of {n} points, {} workers…", run.done, run.slots.len())));
+            v.status.set_text_content(Some(&format!("{} of {n} points, {}…", run.done, workers_text(run.slots.len()))));
         }
     });
     request_draw();
     if let Some((n, failed, ms, workers)) = finished {
         let first_error = RUN.with(|r| r.borrow().as_ref().and_then(|run| run.failed.first().cloned()));
         stop("");
-        let mut say = format!("{n} points in {:.1} s on {workers} workers", ms / 1000.0);
+        let mut say = format!("{n} points in {:.1} s on {}", ms / 1000.0, workers_text(workers));
         if let Some((i, e)) = first_error {
             say.push_str(&format!("; {failed} failed (the first, point {}: {e})", i + 1));
         }

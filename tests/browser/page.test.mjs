@@ -1174,7 +1174,7 @@ test('the sweep view maps a metric over two axes in a pool of workers; a click o
   assert.equal(await xmsg.textContent(), '');
   const status = await page.textContent('.ftc-sweep-status');
   console.log(`# sweep view: ${status}`);
-  assert.match(status, /^1025 points in [\d.]+ s on \d workers\.$/);
+  assert.match(status, /^1025 points in [\d.]+ s on \d workers?\.$/);
   await page.waitForFunction(() => {
     const c = document.querySelector('.ftc-sweep canvas');
     return c && c.getAttribute('data-frame') && document.querySelector('.ftc-sweep')?.getAttribute('data-sweep-drawn') === '1025';
