@@ -185,7 +185,7 @@ pub(super) fn build(doc: &Document, id: usize) -> Element {
     status.set_attribute("role", "status").ok();
     append(&bar, &status);
     append(&section, &bar);
-    let figure = el(doc, "figure", "ftc-plot ftc-sweep-plot");
+    let figure = el(doc, "figure", "ftc-sweep-plot");
     let canvas: HtmlCanvasElement = el(doc, "canvas", "").unchecked_into();
     canvas.set_attribute("role", "img").ok();
     canvas.set_attribute("aria-label", "The sweep's figure").ok();
