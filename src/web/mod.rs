@@ -71,6 +71,9 @@ struct Options {
     goal: Option<String>,
 }
 
+/// The fields that hold a transfer function, each echoed under its input.
+const TF_FIELDS: [&str; 6] = ["g1", "g2", "q", "Q", "plant_g1", "plant_g2"];
+
 /// Labels that are also the inputs' accessible names.
 fn label(field: &str) -> &'static str {
     crate::scenario::find_field(field)
@@ -129,6 +132,8 @@ struct Dom {
     sight: RefCell<Option<web_sys::IntersectionObserver>>,
     inputs: FieldMap<Element>,
     messages: FieldMap<Element>,
+    /// Under each transfer-function field, the function as it was read.
+    echoes: FieldMap<Element>,
     slider: Option<HtmlInputElement>,
     canvases: Vec<(Figure, PlotCanvas)>,
     status: Element,

@@ -160,6 +160,7 @@ pub(super) fn mount(
     let form = el(&doc, "div", "ftc-inputs");
     let mut inputs = FieldMap::new();
     let mut messages = FieldMap::new();
+    let mut echoes = FieldMap::new();
     let mut slider = None;
     // Fields outside the main section go into closed <details>, one per section.
     let mut sections: Vec<(Section, Element)> = Vec::new();
@@ -257,6 +258,13 @@ pub(super) fn mount(
             s.set_value(&value);
             append(&wrap, &s);
             slider = Some(s);
+        }
+        // The transfer function as the parser read it, under the field
+        // (`1/(2s+1)(s+3)` reads as (s + 3)/(2 s + 1), which this shows).
+        if TF_FIELDS.contains(&field) {
+            let echo = el(&doc, "div", "ftc-echo");
+            append(&wrap, &echo);
+            echoes.insert(field, echo);
         }
         let msg = el(&doc, "div", "ftc-msg");
         msg.set_id(&format!("{input_id}-msg"));
@@ -450,6 +458,7 @@ pub(super) fn mount(
         sight: RefCell::new(None),
         inputs,
         messages,
+        echoes,
         slider,
         canvases,
         status,

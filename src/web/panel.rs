@@ -46,6 +46,9 @@ pub(super) fn show_errors(dom: &Dom, st: &State, errs: &[Error]) {
             append(&code, &text(&doc, "span", "", &value[b..]));
             append(&block, &code);
         }
+        if let Some(echo) = dom.echoes.get(field) {
+            echo.class_list().add_1("ftc-stale-echo").ok();
+        }
         match dom.messages.get(field) {
             Some(m) => {
                 append(m, &block);
@@ -92,6 +95,16 @@ pub(super) fn show_design(dom: &Dom, st: &mut State, out: &PanelView, notes: boo
         );
         append(&li, &text(&doc, "span", "", &w.message));
         append(&dom.warnings, &li);
+    }
+    if let Some(table) = &out.design {
+        for (f, echo) in &dom.echoes {
+            // A field's own block is its first row (the compensator's row is q's too).
+            let read = table.rows.iter().find(|(field, _)| field == f).map(|(_, c)| format!("= {}", c[1]));
+            echo.set_text_content(read.as_deref());
+        }
+    }
+    for echo in dom.echoes.values() {
+        echo.class_list().remove_1("ftc-stale-echo").ok();
     }
     if let (Some(p), Some(table)) = (&dom.panel, &out.design) {
         let (rows, loop_text) = (&table.rows, table.loop_line.as_str());

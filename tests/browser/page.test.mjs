@@ -50,6 +50,18 @@ test('typing a new G1 changes the plots', async () => {
   await edit(page, 'G1(s)', '2/(s+0.5)');
   assert.notEqual(await fingerprint(page, '.ftc'), before);
   assert.match(await page.textContent('.ftc-panel'), /2\/\(s \+ 0\.5\)/);
+  // Under the field, the function as it was read: a product after a division
+  // is the numerator's, as the echo shows (issue 22, item 8).
+  const echo = page.locator('.ftc-field[data-field=g1] .ftc-echo');
+  assert.equal(await echo.textContent(), '= 2/(s + 0.5)');
+  await edit(page, 'G1(s)', '1/(2s+1)(s+3)');
+  // (s+3)/(2s+1) with a monic denominator.
+  assert.equal(await echo.textContent(), '= (0.5 s + 1.5)/(s + 0.5)');
+  await edit(page, 'G1(s)', '1/(s+');
+  assert.ok(await echo.evaluate((e) => e.classList.contains('ftc-stale-echo')), 'the last reading dimmed while the field has an error');
+  await edit(page, 'G1(s)', '2/(s+0.5)');
+  assert.ok(!(await echo.evaluate((e) => e.classList.contains('ftc-stale-echo'))));
+  assert.equal(await echo.textContent(), '= 2/(s + 0.5)');
   assert.deepEqual(problems, []);
   await page.close();
 });
