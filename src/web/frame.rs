@@ -357,6 +357,7 @@ pub(super) fn on_result(id: usize, seq: u32, data: Answer) {
                     }
                 }
             }
+            super::panel::mark_echoes(dom, st);
         }
         // While live, the live frames own the plots.
         if st.live.is_none() {

@@ -46,9 +46,6 @@ pub(super) fn show_errors(dom: &Dom, st: &State, errs: &[Error]) {
             append(&code, &text(&doc, "span", "", &value[b..]));
             append(&block, &code);
         }
-        if let Some(echo) = dom.echoes.get(field) {
-            echo.class_list().add_1("ftc-stale-echo").ok();
-        }
         match dom.messages.get(field) {
             Some(m) => {
                 append(m, &block);
@@ -70,6 +67,17 @@ pub(super) fn floor_char(s: &str, mut i: usize) -> usize {
         i -= 1;
     }
     i
+}
+
+/// Dims each echo whose field no longer reads as the text it was written
+/// from: an edit whose full run has not answered, or failed (here or in
+/// another field).
+pub(super) fn mark_echoes(dom: &Dom, st: &State) {
+    for (f, echo) in &dom.echoes {
+        let now = st.texts.get(*f).map(String::as_str).unwrap_or("");
+        let stale = echo.get_attribute("data-of").as_deref() != Some(now);
+        echo.class_list().toggle_with_force("ftc-stale-echo", stale).ok();
+    }
 }
 
 /// Writes the panel of an answer. A preview's metrics are not written: read
@@ -97,14 +105,22 @@ pub(super) fn show_design(dom: &Dom, st: &mut State, out: &PanelView, notes: boo
         append(&dom.warnings, &li);
     }
     if let Some(table) = &out.design {
+        let row = |f: &str| table.rows.iter().find(|(field, _)| field == f).map(|(_, c)| c[1].clone());
         for (f, echo) in &dom.echoes {
             // A field's own block is its first row (the compensator's row is q's too).
-            let read = table.rows.iter().find(|(field, _)| field == f).map(|(_, c)| format!("= {}", c[1]));
+            let sent = st.sent_map.get(*f).map(String::as_str).unwrap_or("");
+            let read = match row(f) {
+                Some(text) => Some(format!("= {text}")),
+                // A real plant equal to its model has no row of its own.
+                None => f
+                    .strip_prefix("plant_")
+                    .filter(|_| !sent.trim().is_empty())
+                    .and_then(row)
+                    .map(|m| format!("= {m}, the model itself")),
+            };
             echo.set_text_content(read.as_deref());
+            echo.set_attribute("data-of", sent).ok();
         }
-    }
-    for echo in dom.echoes.values() {
-        echo.class_list().remove_1("ftc-stale-echo").ok();
     }
     if let (Some(p), Some(table)) = (&dom.panel, &out.design) {
         let (rows, loop_text) = (&table.rows, table.loop_line.as_str());

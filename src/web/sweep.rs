@@ -96,6 +96,8 @@ struct Run {
 /// worker draws it on a core that the pool's workers would use.
 const DRAW_EVERY_MS: f64 = 300.0;
 
+const NOTHING_YET: &str = "Nothing to draw yet: ";
+
 thread_local! {
     static VIEW: RefCell<Option<Rc<View>>> = const { RefCell::new(None) };
     static RUN: RefCell<Option<Run>> = const { RefCell::new(None) };
@@ -633,8 +635,11 @@ fn on_drawn(frame: Option<Frame>, error: Option<String>, att: Attached) {
         let [l, t, r, b] = f.px;
         v.canvas.set_attribute("data-frame", &format!("{l} {t} {r} {b}")).ok();
     }
-    if let Some(e) = error.filter(|_| frame.is_none()) {
-        v.readout.set_text_content(Some(&format!("Nothing to draw yet: {e}")));
+    match error.filter(|_| frame.is_none()) {
+        Some(e) => v.readout.set_text_content(Some(&format!("{NOTHING_YET}{e}"))),
+        // A figure replaces what an earlier, empty one said.
+        None if v.readout.text_content().is_some_and(|t| t.starts_with(NOTHING_YET)) => v.readout.set_text_content(None),
+        None => {}
     }
     let owed = RUN.with(|r| {
         let mut r = r.borrow_mut();

@@ -62,6 +62,13 @@ test('typing a new G1 changes the plots', async () => {
   await edit(page, 'G1(s)', '2/(s+0.5)');
   assert.ok(!(await echo.evaluate((e) => e.classList.contains('ftc-stale-echo'))));
   assert.equal(await echo.textContent(), '= 2/(s + 0.5)');
+  // An error in another field: G1's new text has not been read by a run, so its echo is dimmed.
+  await edit(page, 'Horizon', 'abc');
+  await edit(page, 'G1(s)', '3/(s+1)');
+  assert.ok(await echo.evaluate((e) => e.classList.contains('ftc-stale-echo')), 'not read yet: dimmed');
+  await edit(page, 'Horizon', '20');
+  assert.equal(await echo.textContent(), '= 3/(s + 1)');
+  assert.ok(!(await echo.evaluate((e) => e.classList.contains('ftc-stale-echo'))));
   assert.deepEqual(problems, []);
   await page.close();
 });
