@@ -33,7 +33,8 @@ fn number(out: &mut String, text: &str) {
     let t = text.trim();
     // A whole number as it is written (a seed may exceed 2^53).
     if !t.is_empty() && t.len() <= 20 && t.bytes().all(|b| b.is_ascii_digit()) {
-        out.push_str(t.trim_start_matches('0').get(..).filter(|s| !s.is_empty()).unwrap_or("0"));
+        let digits = t.trim_start_matches('0');
+        out.push_str(if digits.is_empty() { "0" } else { digits });
         return;
     }
     match t.parse::<f64>() {

@@ -89,6 +89,13 @@ pub struct MetricsContext {
     pub triggered: bool,
 }
 
+impl MetricsContext {
+    pub fn of(sc: &crate::scenario::Scenario) -> MetricsContext {
+        let filled = |k: &str| !sc.get(k).trim().is_empty();
+        MetricsContext { limited: filled("u2_limit"), triggered: filled("fault_when") }
+    }
+}
+
 /// The metrics panel's rows, (label, value), in the order the page shows them.
 pub fn metric_rows(mm: &Metrics, cx: MetricsContext) -> Vec<(String, String)> {
     let mut rows: Vec<(String, String)> = Vec::new();

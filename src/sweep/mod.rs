@@ -145,21 +145,13 @@ impl Sweep {
 
     /// Number of points: the product of the axes' lengths.
     pub fn points(&self) -> u64 {
-        self.axes
-            .iter()
-            .fold(1u64, |n, a| n.saturating_mul(a.values.len() as u64))
+        grid_points(self.axes.iter().map(|a| &a.values[..]))
     }
 
     /// The coordinates of point `i`: the first axis varies slowest, as nested
     /// loops in the order the axes are given.
-    pub fn coords(&self, mut i: u64) -> Vec<f64> {
-        let mut c = vec![0.0; self.axes.len()];
-        for (k, a) in self.axes.iter().enumerate().rev() {
-            let n = a.values.len() as u64;
-            c[k] = a.values[(i % n) as usize];
-            i /= n;
-        }
-        c
+    pub fn coords(&self, i: u64) -> Vec<f64> {
+        grid_coords(self.axes.iter().map(|a| &a.values[..]), i)
     }
 
     /// The scenario of point `i`: the base with each axis at its value.
@@ -232,6 +224,27 @@ impl Sweep {
             }
         }
     }
+}
+
+/// The number of points of a grid of axes with these values: their product.
+pub(crate) fn grid_points<'a>(axes: impl Iterator<Item = &'a [f64]>) -> u64 {
+    axes.fold(1u64, |n, v| n.saturating_mul(v.len() as u64))
+}
+
+/// Point `i`'s coordinates on a grid of axes with these values, the first
+/// varying slowest (a sweep's order, and the page's view of it).
+pub(crate) fn grid_coords<'a>(axes: impl DoubleEndedIterator<Item = &'a [f64]>, mut i: u64) -> Vec<f64> {
+    let mut c: Vec<f64> = axes
+        .rev()
+        .map(|v| {
+            let n = v.len() as u64;
+            let x = v[(i % n) as usize];
+            i /= n;
+            x
+        })
+        .collect();
+    c.reverse();
+    c
 }
 
 /// The CSV header of a sweep's rows.

@@ -29,7 +29,12 @@ pub struct Shape {
 
 impl Shape {
     pub fn points(&self) -> u64 {
-        self.axes.iter().fold(1u64, |n, a| n.saturating_mul(a.1.len() as u64))
+        super::grid_points(self.axes.iter().map(|a| &a.1[..]))
+    }
+
+    /// Point `i`'s coordinates, as [`Sweep::coords`] gives them.
+    pub fn coords(&self, i: u64) -> Vec<f64> {
+        super::grid_coords(self.axes.iter().map(|a| &a.1[..]), i)
     }
 }
 

@@ -401,16 +401,11 @@ fn on_plan(shape: Result<Shape, Vec<Error>>) {
     let n = shape.points();
     v.progress.set_attribute("max", &n.to_string()).ok();
     v.progress.set_attribute("value", "0").ok();
-    v.run.set_attribute("disabled", "").ok();
     v.cancel.remove_attribute("disabled").ok();
-    v.section.remove_attribute("data-sweep-done").ok();
     let say = format!("0 of {n} points, {}…", workers_text(slots.len()));
     let mut from_link = false;
     RUN.with(|r| {
         if let Some(run) = r.borrow_mut().as_mut() {
-            for s in run.slots.drain(..) {
-                s.worker.terminate();
-            }
             from_link = run.from_link;
             run.values = vec![None; n as usize];
             run.todo = vec![(0, n)];
@@ -453,12 +448,17 @@ fn hand_out(run: &mut Run, k: usize, run_id: u32) {
     arm(slot, k, run_id);
 }
 
-/// The point a worker runs has the engine's budget from its start.
+/// The budget of the point a worker runs: the engine's, five times that for
+/// a fresh worker's first point, which also loads and compiles the module.
+fn budget_ms(slot: &Slot) -> i32 {
+    engine::BUDGET_MS * if slot.warm { 1 } else { 5 }
+}
+
+/// The point a worker runs has its budget from its start.
 fn arm(slot: &mut Slot, k: usize, run_id: u32) {
     slot.armed += 1;
     let armed = slot.armed;
-    // A fresh worker's first point also loads and compiles the module.
-    let budget = engine::BUDGET_MS * if slot.warm { 1 } else { 5 };
+    let budget = budget_ms(slot);
     let cb = Closure::once_into_js(move || on_timeout(run_id, k, armed));
     if let Some(w) = web_sys::window() {
         let _ = w.set_timeout_with_callback_and_timeout_and_arguments_0(cb.unchecked_ref(), budget);
@@ -477,7 +477,7 @@ fn on_timeout(run_id: u32, k: usize, armed: u32) {
         // The point at `a` ran past its budget: it fails, the rest of the chunk
         // goes back to the queue, and a fresh worker takes the slot.
         slot.worker.terminate();
-        let secs = engine::BUDGET_MS as f64 / 1000.0;
+        let secs = budget_ms(slot) as f64 / 1000.0;
         record(run, a, Err(format!("the point took longer than {secs} s: the page gave up on it")));
         if a + 1 < b {
             run.todo.insert(0, (a + 1, b));
@@ -691,14 +691,13 @@ fn say_point(i: u64, prefix: &str) {
     let line = RUN.with(|r| {
         let r = r.borrow();
         let run = r.as_ref()?;
-        let mut rest = i;
-        let mut coords = Vec::new();
-        for (name, vals) in run.shape.axes.iter().rev() {
-            let n = vals.len() as u64;
-            coords.push(format!("{name} = {}", crate::summary::fmt(vals[(rest % n) as usize])));
-            rest /= n;
-        }
-        coords.reverse();
+        let coords: Vec<String> = run
+            .shape
+            .axes
+            .iter()
+            .zip(run.shape.coords(i))
+            .map(|((name, _), x)| format!("{name} = {}", crate::summary::fmt(x)))
+            .collect();
         let value = match run.values.get(i as usize).copied().flatten() {
             Some(x) => crate::summary::fmt(x),
             None => match run.failed.iter().find(|(j, _)| *j == i) {

@@ -31,8 +31,14 @@ fn with_sweep<R>(ask: &SweepAsk, f: impl FnOnce(&Sweep, &mut Cache) -> R) -> Res
     })
 }
 
+/// Checks the view's fields; the sweep built is kept, so the figures and
+/// clicks that follow do not design its base again.
 pub(super) fn plan(handle: u32, ask: &SweepAsk) -> Reply {
-    let shape = view::plan(&ask.texts, &ask.x, &ask.y, &ask.metric).map(|s| view::shape(&s));
+    let shape = view::plan(&ask.texts, &ask.x, &ask.y, &ask.metric).map(|s| {
+        let shape = view::shape(&s);
+        CURRENT.with(|c| *c.borrow_mut() = Some((ask.clone(), s, Cache::default())));
+        shape
+    });
     Reply::SweepPlan { handle, shape }
 }
 

@@ -470,8 +470,7 @@ fn run(
                         _ => None,
                     };
                     let full = out.stride == 1;
-                    let filled = |k: &str| !sc.get(k).trim().is_empty();
-                    let cx = crate::summary::MetricsContext { limited: filled("u2_limit"), triggered: filled("fault_when") };
+                    let cx = crate::summary::MetricsContext::of(&sc);
                     let panel = PanelView {
                         warnings: out.warnings.clone(),
                         design: changed.then(|| crate::summary::design_table(&d.blocks(), &out.loop_poles, out.states)),

@@ -24,8 +24,7 @@ fn panel(sets: &[(&str, &str)], goal: Option<&str>) -> PanelView {
     let sc = scenario(sets);
     let d = Design::build(&sc).unwrap();
     let out = simulate(&d).unwrap().with_frequency(&d);
-    let filled = |k: &str| !sc.get(k).trim().is_empty();
-    let cx = MetricsContext { limited: filled("u2_limit"), triggered: filled("fault_when") };
+    let cx = MetricsContext::of(&sc);
     PanelView {
         warnings: out.warnings.clone(),
         design: Some(design_table(&d.blocks(), &out.loop_poles, out.states)),
