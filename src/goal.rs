@@ -65,9 +65,12 @@ fn high_frequency_gain(g: &crate::tf::Tf) -> f64 {
     }
 }
 
-pub const QUANTITIES: [Quantity; 24] = [
-    q("max_error", "max |y − y_nominal| after the fault", NOMINAL, |o, _| {
+pub const QUANTITIES: [Quantity; 26] = [
+    q("max_error", "max |y − y_nominal| after the fault, over continuous time", NOMINAL, |o, _| {
         after_fault(o, o.metrics.max_error_compensated)
+    }),
+    q("max_error_sampled", "max |y − y_nominal| after the fault, at the samples only", NOMINAL, |o, _| {
+        after_fault(o, o.metrics.max_error_compensated_sampled)
     }),
     q("rms_error", "RMS of y − y_nominal after the fault", NOMINAL, |o, _| {
         after_fault(o, o.metrics.rms_error_compensated)
@@ -90,7 +93,8 @@ pub const QUANTITIES: [Quantity; 24] = [
     q("max_d_hat_normal", "max |d̂| with the plant normal (Figure 2)", NOMINAL.with_signals(bits::D_HAT), |o, _| {
         Some(max_abs(&o.traces.d_hat_normal))
     }),
-    q("peak_u2", "max |u2| (commanded), the samples and u2(t_f+)", FAULT, |o, _| Some(o.metrics.peak_u2.abs())),
+    q("peak_u2", "max |u2| (commanded) over continuous time, u2(t_f+) included", FAULT, |o, _| Some(o.metrics.peak_u2.abs())),
+    q("peak_u2_sampled", "max |u2| (commanded) at the samples only", FAULT, |o, _| Some(o.metrics.peak_u2_sampled)),
     q("peak_u2_time", "when |u2| is largest", FAULT, |o, _| Some(o.metrics.peak_u2_time)),
     q("u2_after_fault", "u2 just after the fault, u2(t_f+)", FAULT, |o, _| o.metrics.u2_after_fault),
     q("compensator_hf_gain", "|q/G2| at high frequency", FAULT, |_, d| {

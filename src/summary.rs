@@ -101,9 +101,23 @@ pub fn metric_rows(mm: &Metrics, cx: MetricsContext) -> Vec<(String, String)> {
     let mut rows: Vec<(String, String)> = Vec::new();
     let mut row = |k: &str, v: String| rows.push((k.to_string(), v));
     let both = |a: f64, b: f64| format!("{} compensated, {} uncompensated", fmt(a), fmt(b));
+    // A supremum over continuous time, with what the samples alone show beside it when less.
+    let beside = |sup: f64, sampled: f64| {
+        if mm.maxima_note.is_none() && sup > sampled && fmt(sup) != fmt(sampled) {
+            format!(" ({} at the samples)", fmt(sampled))
+        } else {
+            String::new()
+        }
+    };
     row(
         "max |y − y_nominal| after the fault",
-        both(mm.max_error_compensated, mm.max_error_uncompensated),
+        format!(
+            "{}{} compensated, {}{} uncompensated",
+            fmt(mm.max_error_compensated),
+            beside(mm.max_error_compensated, mm.max_error_compensated_sampled),
+            fmt(mm.max_error_uncompensated),
+            beside(mm.max_error_uncompensated, mm.max_error_uncompensated_sampled)
+        ),
     );
     row(
         "RMS of y − y_nominal after the fault",
@@ -123,15 +137,20 @@ pub fn metric_rows(mm: &Metrics, cx: MetricsContext) -> Vec<(String, String)> {
             (None, None) => format!("no prediction: {note}"),
         },
     );
-    row("max |d̂ − lost output| after the fault", fmt(mm.max_estimate_error));
+    row(
+        "max |d̂ − lost output| after the fault",
+        format!("{}{}", fmt(mm.max_estimate_error), beside(mm.max_estimate_error, mm.max_estimate_error_sampled)),
+    );
     // The command, before any limit: the plant receives the clamped value.
     let commanded = if cx.limited { " (commanded)" } else { "" };
     row(
         &format!("peak |u2|{commanded}"),
         if mm.peak_u2 > mm.peak_u2_sampled {
+            let right_limit = mm.u2_after_fault.is_some_and(|u| u.abs() == mm.peak_u2);
             format!(
-                "{} at t_f+ = {} s, where no sample shows it ({} at the samples)",
+                "{} at {} = {} s, where no sample shows it ({} at the samples)",
                 fmt(mm.peak_u2),
+                if right_limit { "t_f+" } else { "t" },
                 fmt(mm.peak_u2_time),
                 fmt(mm.peak_u2_sampled)
             )
@@ -139,6 +158,9 @@ pub fn metric_rows(mm: &Metrics, cx: MetricsContext) -> Vec<(String, String)> {
             format!("{} at t = {} s", fmt(mm.peak_u2), fmt(mm.peak_u2_time))
         },
     );
+    if let Some(note) = &mm.maxima_note {
+        row("maxima", note.clone());
+    }
     if let Some(u) = mm.u2_after_fault {
         row(&format!("u2 just after the fault, u2(t_f+){commanded}"), fmt(u));
     }

@@ -23,8 +23,21 @@ pub struct Metrics {
     pub measured_error_amplitude: Option<f64>,
     /// max |d̂ − lost output| after the fault.
     pub max_estimate_error: f64,
-    /// max |u2| (the command) over the samples and the right limit u2(t_f+),
-    /// which no sample shows; at `peak_u2_time` (t_f for the right limit).
+    /// The three maxima above read off the samples alone: the maxima above are
+    /// over continuous time (the right limit at the fault, the peaks between
+    /// samples) where `maxima_note` is `None`, and equal to these otherwise.
+    #[serde(default)]
+    pub max_error_compensated_sampled: f64,
+    #[serde(default)]
+    pub max_error_uncompensated_sampled: f64,
+    #[serde(default)]
+    pub max_estimate_error_sampled: f64,
+    /// Why the maxima are read off the samples only, when they are.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub maxima_note: Option<String>,
+    /// sup |u2| (the command) over continuous time, the right limit u2(t_f+)
+    /// included, which no sample shows; over the samples and that right limit
+    /// where `maxima_note` says so. At `peak_u2_time` (t_f for the right limit).
     pub peak_u2: f64,
     pub peak_u2_time: f64,
     /// max |u2| over the samples alone, beside [`Metrics::peak_u2`].
@@ -151,6 +164,10 @@ pub(super) fn metrics(
         prediction_note,
         measured_error_amplitude: measured,
         max_estimate_error: max_est,
+        max_error_compensated_sampled: max_c,
+        max_error_uncompensated_sampled: max_u,
+        max_estimate_error_sampled: max_est,
+        maxima_note: None,
         peak_u2: peak,
         peak_u2_time: peak_t,
         peak_u2_sampled: sampled_peak,

@@ -22,6 +22,7 @@ pub mod metrics;
 mod noise_response;
 mod run;
 mod stepper;
+mod supremum;
 mod traces;
 
 pub use live::{Live, MAX_LIVE_SAMPLES};

@@ -5,6 +5,7 @@ use super::metrics::{metrics, Metrics};
 use super::grid::last_sample_at_or_before;
 use super::kernel::LINEAR_NOISE;
 use super::stepper::{HeldNoise, Watch};
+use super::supremum::{sup_abs, Trajectory};
 use super::{Mode, Stepper, System, Traces};
 use crate::design::{Design, Warning};
 use crate::error::{Error, ErrorKind, Result};
@@ -211,7 +212,7 @@ pub fn simulate(design: &Design) -> Result<Outcome> {
 }
 
 /// What the runs of a scenario produce, before the checks and metrics.
-struct Runs {
+struct Runs<'s> {
     traces: Traces,
     kf: usize,
     u2_after_fault: Option<f64>,
@@ -225,11 +226,23 @@ struct Runs {
     other: Option<Vec<f64>>,
     /// RMS after the fault of the noise's share of u2 and of y, measured.
     noise_share: Option<(f64, f64)>,
+    /// The runs as trajectories in continuous time, for the maxima between
+    /// samples; `None` when a run's mode depends on its state or noise drives it.
+    continuum: Option<Continuum<'s>>,
+}
+
+/// The linear runs from their starts: the healthy loop (from t = 0 and from
+/// the fault on: y_nominal), the fault run and the uncompensated run from the
+/// fault's right limit, each repaired where the scenario repairs it.
+struct Continuum<'s> {
+    healthy: Trajectory<'s>,
+    fault: Option<Trajectory<'s>>,
+    uncompensated: Option<Trajectory<'s>>,
 }
 
 /// The linear runs: the fault at a fixed time, the mode known in advance; the
 /// four runs share the healthy prefix.
-fn linear_runs(design: &Design, sys: &System, plan: &Plan) -> Result<Runs> {
+fn linear_runs<'s>(design: &Design, sys: &'s System, plan: &Plan) -> Result<Runs<'s>> {
     let sc = &design.scenario;
     let n = sc.samples();
     let dt = sc.dt;
@@ -263,6 +276,21 @@ fn linear_runs(design: &Design, sys: &System, plan: &Plan) -> Result<Runs> {
     // The detector's recording goes on in the fault run only.
     let mut watch = nominal.watch.take();
     let at_fault = nominal.clone();
+    // Noise changes the held input at its steps, which a trajectory does not take.
+    let repair_at = sc.repair_time.filter(|&r| r > tf && r < sc.t_end);
+    let continuous = held.is_none();
+    let mut continuum = continuous.then(|| Continuum {
+        healthy: Trajectory::from(sys, &Stepper::new(sys, Mode::HEALTHY)).with(&at_fault),
+        fault: None,
+        uncompensated: None,
+    });
+    let from_fault = |st: &Stepper| {
+        let mut f = st.clone();
+        f.watch = None;
+        f.inject_fault();
+        let t = Trajectory::from(sys, &f);
+        repair_at.map_or(t.clone(), |r| t.repaired_at(r))
+    };
     let u2_after_fault = {
         let mut right = at_fault.clone();
         right.inject_fault();
@@ -304,6 +332,9 @@ fn linear_runs(design: &Design, sys: &System, plan: &Plan) -> Result<Runs> {
         } else if plan.nominal {
             nominal.record_last_carrying(&[w.y, w.d_hat], k0, k1, dt, &[w.y], &mut [&mut tr.y_nominal]);
         }
+        if let Some(c) = continuum.as_mut() {
+            c.fault = Some(from_fault(&at_fault));
+        }
         let mut faulty = at_fault;
         faulty.watch = watch.take();
         faulty.inject_fault();
@@ -311,6 +342,9 @@ fn linear_runs(design: &Design, sys: &System, plan: &Plan) -> Result<Runs> {
         watch = faulted_until_repair(faulty, repair, k0, k1, dt, &all_sigs, &sigs, &mut fault_outs(&mut tr, bits));
         if let Some(mut u_run) = u_run {
             u_run.set_mode(Mode::HEALTHY_UNCOMPENSATED);
+            if let Some(c) = continuum.as_mut() {
+                c.uncompensated = Some(from_fault(&u_run));
+            }
             u_run.inject_fault();
             faulted_until_repair(u_run, repair, k0, k1, dt, &[w.y], &[w.y], &mut [&mut tr.y_uncompensated]);
         }
@@ -376,7 +410,55 @@ fn linear_runs(design: &Design, sys: &System, plan: &Plan) -> Result<Runs> {
         declarations,
         other,
         noise_share,
+        continuum,
     })
+}
+
+/// Why the maxima are read off the samples, when they are.
+const NOISE_SAMPLED: &str = "maxima over the samples: the noise steps at every noise sample, between which the run is not searched";
+const SWITCHED_SAMPLED: &str =
+    "maxima over the samples: the loop switches on its own state (a limit, a trigger or a detector), between samples it is not searched";
+
+/// The maxima over continuous time (`supremum`): after the fault for the
+/// errors, over the whole run for u2; each sampled maximum kept beside it.
+fn between_samples(m: &mut Metrics, tr: &Traces, c: &Continuum, sys: &System, kf: usize, tf: Option<f64>, dt: f64) {
+    let n = tr.y.len();
+    let w = sys.wires;
+    let t_last = (n.max(1) - 1) as f64 * dt;
+    let full = |v: &Vec<f64>| v.len() == n;
+    m.max_error_compensated_sampled = m.max_error_compensated;
+    m.max_error_uncompensated_sampled = m.max_error_uncompensated;
+    m.max_estimate_error_sampled = m.max_estimate_error;
+    if let (Some(tf), Some(fault)) = (tf, &c.fault) {
+        let after = kf + 1..n;
+        if full(&tr.y_nominal) {
+            let e = |k: usize| tr.y[k] - tr.y_nominal[k];
+            let terms = [(fault, w.y, 1.0), (&c.healthy, w.y, -1.0)];
+            m.max_error_compensated = sup_abs(&terms, (tf, t_last), after.clone(), e, dt, 0.0).0;
+            if let (Some(unc), true) = (&c.uncompensated, full(&tr.y_uncompensated)) {
+                let e = |k: usize| tr.y_uncompensated[k] - tr.y_nominal[k];
+                let terms = [(unc, w.y, 1.0), (&c.healthy, w.y, -1.0)];
+                m.max_error_uncompensated = sup_abs(&terms, (tf, t_last), after.clone(), e, dt, 0.0).0;
+            }
+        }
+        if full(&tr.d_hat) && full(&tr.lost) {
+            let e = |k: usize| tr.d_hat[k] - tr.lost[k];
+            let terms = [(fault, w.d_hat, 1.0), (fault, w.lost, -1.0)];
+            m.max_estimate_error = sup_abs(&terms, (tf, t_last), after.clone(), e, dt, 0.0).0;
+        }
+        let (peak, at) = sup_abs(&[(fault, w.u2, 1.0)], (tf, t_last), after, |k| tr.u2[k], dt, 0.0);
+        if peak > m.peak_u2 {
+            (m.peak_u2, m.peak_u2_time) = (peak, at);
+        }
+    }
+    // Before the fault, after what the fault run reached (a peak within half of it is searched).
+    let before_end = tf.unwrap_or(t_last);
+    let samples = 0..(kf + 1).min(n);
+    let elsewhere = if tf.is_some() { m.peak_u2 } else { 0.0 };
+    let (peak, at) = sup_abs(&[(&c.healthy, w.u2, 1.0)], (0.0, before_end), samples, |k| tr.u2[k], dt, elsewhere);
+    if peak > m.peak_u2 {
+        (m.peak_u2, m.peak_u2_time) = (peak, at);
+    }
 }
 
 /// RMS of a − b over the samples after kf: the noise's share of a trace.
@@ -398,7 +480,7 @@ fn noise_values(sc: &crate::scenario::Scenario, n: usize) -> Vec<f64> {
 
 /// The runs with state-dependent switches (actuator limit, conditional
 /// trigger), each from t = 0 through hybrid::run.
-fn hybrid_runs(design: &Design, sys: &System, plan: &Plan) -> Result<Runs> {
+fn hybrid_runs<'s>(design: &Design, sys: &'s System, plan: &Plan) -> Result<Runs<'s>> {
     use super::hybrid::{run, FaultAt, Noise, Policy};
     let sc = &design.scenario;
     let n = sc.samples();
@@ -556,6 +638,7 @@ fn hybrid_runs(design: &Design, sys: &System, plan: &Plan) -> Result<Runs> {
         declarations: found.declarations,
         other,
         noise_share,
+        continuum: None,
     })
 }
 
@@ -602,6 +685,7 @@ pub fn simulate_planned(design: &Design, sys: &System, plan: &Plan) -> Result<Ou
         declarations,
         other,
         noise_share,
+        continuum,
     } = runs;
     tr.t = (0..tr.y.len()).map(|k| k as f64 * sc.dt).collect();
     if plan.copies {
@@ -649,6 +733,10 @@ pub fn simulate_planned(design: &Design, sys: &System, plan: &Plan) -> Result<Ou
         && sc.repair_time.is_none()
         && sc.compensate == crate::scenario::Compensate::Always;
     let mut metrics = metrics(design, &traces, kf, fault_time, u2_after_fault, linear);
+    match &continuum {
+        Some(c) => between_samples(&mut metrics, &traces, c, sys, kf, fault_time, dt),
+        None => metrics.maxima_note = Some(if sc.noise_rms > 0.0 { NOISE_SAMPLED } else { SWITCHED_SAMPLED }.into()),
+    }
     // A fixed fault within the horizon's last step: no sample shows it (a hybrid
     // run does not even reach it), and the metrics after it hold no sample.
     let last = traces.t.last().copied().unwrap_or(0.0);

@@ -16,6 +16,7 @@
 //! - `fuzz`: generated text through the whole path, text → design → simulation.
 //! - `identities`: Theorem 3.2 over random scenarios against closed forms; linearity,
 //!   time shift, severity, sample step.
+//! - `maxima`: maxima over continuous time against closed forms.
 //! - `message`: the page's messages through their bytes, and the panel's text.
 //! - `sort`: the crate's small stable sort against the standard library's.
 //! - `sweep`: named parameters, sweep points against single runs, the Monte Carlo closed form.
@@ -47,6 +48,7 @@ mod fuzz;
 mod goal;
 mod identities;
 mod live;
+mod maxima;
 mod message;
 mod poly_roots;
 #[cfg(not(target_arch = "wasm32"))]

@@ -61,7 +61,7 @@ def peer_point(k, tau):
 def ftc_sweep(ftc, threads=None):
     cmd = [ftc, "sweep", "--param", "k=1", "--param", "tau=0.01", "--plant-g1", "k*(s+3)/((s+1)(s+2))",
            "--q", "1/(tau*s+1)", "--over", "k=0.5:1.5:41", "--over", "tau=1e-3:1e-1:25:log",
-           "--metrics", "max_error,peak_u2,steady_error"]
+           "--metrics", "max_error,peak_u2,steady_error,max_error_sampled"]
     if threads:
         cmd += ["--threads", str(threads)]
     t0 = time.perf_counter()
@@ -89,7 +89,7 @@ def main():
         for i in pick:
             k, tau = points[i]
             me, pu = peer_point(k, tau)
-            worst = max(worst, abs(me - float(rows[i][2])) / max(me, 1e-12))
+            worst = max(worst, abs(me - float(rows[i][5])) / max(me, 1e-12))  # the peer reads its samples
         peer.append((time.perf_counter() - t0) / len(pick))
     o, p = statistics.median(ours), statistics.median(peer)
     print(f"sweep 41 x 25 (k x tau), paper's example 0-20 s dt 1 ms, {len(points)} points, 2 cores:")
