@@ -181,6 +181,8 @@ pub struct System {
     ill_posed: Vec<usize>,
     /// The fastest ω of any mode's eigenvalues, found when a run first needs it.
     fastest_turn: std::sync::OnceLock<f64>,
+    /// Each mode's M balanced (`supremum`), when a search first needs it.
+    balanced: Vec<std::sync::OnceLock<supremum::Balanced>>,
     /// The kernels of the runs with an input, kept for the next run of the
     /// same system (a Monte Carlo point changes only the noise).
     kernels: kernel::Cache,
@@ -444,6 +446,7 @@ impl System {
             on_fault = f;
         }
         let wires = wires.expect("the linear modes were built");
+        let modes_len = modes.len();
         Ok(System {
             modes,
             wires,
@@ -452,6 +455,7 @@ impl System {
             on_fault,
             ill_posed,
             fastest_turn: std::sync::OnceLock::new(),
+            balanced: (0..modes_len).map(|_| std::sync::OnceLock::new()).collect(),
             kernels: kernel::Cache::default(),
         })
     }

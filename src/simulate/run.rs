@@ -416,6 +416,8 @@ fn linear_runs<'s>(design: &Design, sys: &'s System, plan: &Plan) -> Result<Runs
 
 /// Why the maxima are read off the samples, when they are.
 const NOISE_SAMPLED: &str = "maxima over the samples: the noise steps at every noise sample, between which the run is not searched";
+const TOO_FAST: &str = "maxima partly over the samples: the loop has too many fast states for a search between samples at this \
+                        sample step; a shorter dt reads them closer";
 const SWITCHED_SAMPLED: &str =
     "maxima over the samples: the loop switches on its own state (a limit, a trigger or a detector), between samples it is not searched";
 
@@ -426,38 +428,46 @@ fn between_samples(m: &mut Metrics, tr: &Traces, c: &Continuum, sys: &System, kf
     let w = sys.wires;
     let t_last = (n.max(1) - 1) as f64 * dt;
     let full = |v: &Vec<f64>| v.len() == n;
-    m.max_error_compensated_sampled = m.max_error_compensated;
-    m.max_error_uncompensated_sampled = m.max_error_uncompensated;
-    m.max_estimate_error_sampled = m.max_estimate_error;
+    // A search past its budget leaves that maximum as the samples show it.
+    let mut searched = true;
+    let mut keep = |found: Option<(f64, f64)>, into: &mut f64| match found {
+        Some((v, _)) => *into = into.max(v),
+        None => searched = false,
+    };
     if let (Some(tf), Some(fault)) = (tf, &c.fault) {
         let after = kf + 1..n;
         if full(&tr.y_nominal) {
             let e = |k: usize| tr.y[k] - tr.y_nominal[k];
             let terms = [(fault, w.y, 1.0), (&c.healthy, w.y, -1.0)];
-            m.max_error_compensated = sup_abs(&terms, (tf, t_last), after.clone(), e, dt, 0.0).0;
+            keep(sup_abs(&terms, (tf, t_last), after.clone(), e, dt, 0.0), &mut m.max_error_compensated);
             if let (Some(unc), true) = (&c.uncompensated, full(&tr.y_uncompensated)) {
                 let e = |k: usize| tr.y_uncompensated[k] - tr.y_nominal[k];
                 let terms = [(unc, w.y, 1.0), (&c.healthy, w.y, -1.0)];
-                m.max_error_uncompensated = sup_abs(&terms, (tf, t_last), after.clone(), e, dt, 0.0).0;
+                keep(sup_abs(&terms, (tf, t_last), after.clone(), e, dt, 0.0), &mut m.max_error_uncompensated);
             }
         }
         if full(&tr.d_hat) && full(&tr.lost) {
             let e = |k: usize| tr.d_hat[k] - tr.lost[k];
             let terms = [(fault, w.d_hat, 1.0), (fault, w.lost, -1.0)];
-            m.max_estimate_error = sup_abs(&terms, (tf, t_last), after.clone(), e, dt, 0.0).0;
+            keep(sup_abs(&terms, (tf, t_last), after.clone(), e, dt, 0.0), &mut m.max_estimate_error);
         }
-        let (peak, at) = sup_abs(&[(fault, w.u2, 1.0)], (tf, t_last), after, |k| tr.u2[k], dt, 0.0);
-        if peak > m.peak_u2 {
-            (m.peak_u2, m.peak_u2_time) = (peak, at);
+        match sup_abs(&[(fault, w.u2, 1.0)], (tf, t_last), after, |k| tr.u2[k], dt, 0.0) {
+            Some((peak, at)) if peak > m.peak_u2 => (m.peak_u2, m.peak_u2_time) = (peak, at),
+            Some(_) => {}
+            None => searched = false,
         }
     }
     // Before the fault, after what the fault run reached (a peak within half of it is searched).
     let before_end = tf.unwrap_or(t_last);
     let samples = 0..(kf + 1).min(n);
     let elsewhere = if tf.is_some() { m.peak_u2 } else { 0.0 };
-    let (peak, at) = sup_abs(&[(&c.healthy, w.u2, 1.0)], (0.0, before_end), samples, |k| tr.u2[k], dt, elsewhere);
-    if peak > m.peak_u2 {
-        (m.peak_u2, m.peak_u2_time) = (peak, at);
+    match sup_abs(&[(&c.healthy, w.u2, 1.0)], (0.0, before_end), samples, |k| tr.u2[k], dt, elsewhere) {
+        Some((peak, at)) if peak > m.peak_u2 => (m.peak_u2, m.peak_u2_time) = (peak, at),
+        Some(_) => {}
+        None => searched = false,
+    }
+    if !searched {
+        m.maxima_note = Some(TOO_FAST.into());
     }
 }
 

@@ -11,7 +11,7 @@
 
 use super::Stepper;
 use crate::ss::Sig;
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 
 /// Taylor terms per piece: with ‖M‖τ ≤ 1 the remainder is below 1/25!.
 const TERMS: usize = 24;
@@ -21,6 +21,29 @@ const PEAKS: usize = 3;
 const MAX_PIECES: usize = 256;
 /// Critical points are bracketed on this many sub-intervals of a piece.
 const BRACKETS: usize = 8;
+/// Most multiply-adds one window's series may take (pieces × terms × n²):
+/// beyond, a loop with many states is too fast for its sample step, and the
+/// maxima stay those of the samples (a note says so).
+const WINDOW_BUDGET: usize = 1 << 22;
+
+/// A mode's M balanced by powers of two (`roots::balance`): B = D⁻¹ M D, whose
+/// norm is near the spectral radius where M's (a companion block's large
+/// coefficients) is not, so the series needs pieces by the loop's speed.
+#[derive(Clone, Debug)]
+pub(crate) struct Balanced {
+    b: DMatrix<f64>,
+    d: Vec<f64>,
+    norm: f64,
+}
+
+fn balanced(sys: &super::System, mode: super::Mode) -> &Balanced {
+    sys.balanced[mode.index()].get_or_init(|| {
+        let mut b = sys.lti(mode).m.clone();
+        let d = crate::roots::balance(&mut b);
+        let norm = b.column_iter().map(|c| c.iter().map(|v| v.abs()).sum::<f64>()).fold(0.0, f64::max);
+        Balanced { b, d, norm }
+    })
+}
 
 /// A run from its start on: each piece a stepper at the time it begins
 /// (a repair starts one), in time order.
@@ -78,6 +101,7 @@ pub(super) type Term<'r, 'a> = (&'r Trajectory<'a>, Sig, f64);
 /// over `terms`, given its samples `e(k)` at k·dt for k in `ks` (all within
 /// [t0, t1]). Peaks are searched within half of the larger of the sampled
 /// maximum and `elsewhere` (what the same quantity reaches outside [t0, t1]).
+/// `None` when a window's series would pass its budget.
 pub(super) fn sup_abs(
     terms: &[Term],
     (t0, t1): (f64, f64),
@@ -85,7 +109,7 @@ pub(super) fn sup_abs(
     e: impl Fn(usize) -> f64,
     dt: f64,
     elsewhere: f64,
-) -> (f64, f64) {
+) -> Option<(f64, f64)> {
     let mut best = (0.0f64, t0);
     for k in ks.clone() {
         if e(k).abs() > best.0 {
@@ -93,7 +117,7 @@ pub(super) fn sup_abs(
         }
     }
     if t1 <= t0 {
-        return best;
+        return Some(best);
     }
     let floor = 0.5 * best.0.max(elsewhere);
     let first = if ks.is_empty() { t1 } else { (ks.start as f64 * dt).min(t1) };
@@ -114,17 +138,26 @@ pub(super) fn sup_abs(
         let tk = k as f64 * dt;
         windows.push(((tk - dt).max(t0), (tk + dt).min(t1)));
     }
+    // Overlapping windows searched once.
+    crate::sort::sort_by(&mut windows, |x, y| x.0.total_cmp(&y.0));
+    let mut merged: Vec<(f64, f64)> = Vec::new();
     for (a, b) in windows {
-        let w = window_sup(terms, a, b);
+        match merged.last_mut() {
+            Some(last) if a <= last.1 => last.1 = last.1.max(b),
+            _ => merged.push((a, b)),
+        }
+    }
+    for (a, b) in merged {
+        let w = window_sup(terms, a, b)?;
         if w.0 > best.0 {
             best = w;
         }
     }
-    best
+    Some(best)
 }
 
 /// The supremum of |e| over [a, b], cut at every jump of a term's run.
-fn window_sup(terms: &[Term], a: f64, b: f64) -> (f64, f64) {
+fn window_sup(terms: &[Term], a: f64, b: f64) -> Option<(f64, f64)> {
     let mut cuts = vec![a, b];
     for (traj, _, _) in terms {
         traj.breaks(a, b, &mut cuts);
@@ -133,56 +166,64 @@ fn window_sup(terms: &[Term], a: f64, b: f64) -> (f64, f64) {
     let mut best = (0.0f64, a);
     for span in cuts.windows(2) {
         if span[1] > span[0] {
-            let w = smooth_sup(terms, span[0], span[1]);
+            let w = smooth_sup(terms, span[0], span[1])?;
             if w.0 > best.0 {
                 best = w;
             }
         }
     }
-    best
+    Some(best)
 }
 
 /// The supremum of |e| over [a, b], where no term's run jumps inside.
-fn smooth_sup(terms: &[Term], a: f64, b: f64) -> (f64, f64) {
-    let mut runs: Vec<(Stepper, usize, f64)> = terms.iter().map(|(t, sig, sign)| (t.at(a), sig.0, *sign)).collect();
-    let h = b - a;
-    let norm = runs
+fn smooth_sup(terms: &[Term], a: f64, b: f64) -> Option<(f64, f64)> {
+    // Each term in its mode's balanced coordinates: state D⁻¹z, signal row c D.
+    let mut runs: Vec<(&Balanced, Vec<f64>, DVector<f64>, f64)> = terms
         .iter()
-        .map(|(st, _, _)| {
-            let m = &st.sys.lti(st.mode).m;
-            m.column_iter().map(|c| c.iter().map(|v| v.abs()).sum::<f64>()).fold(0.0, f64::max)
+        .map(|(traj, sig, sign)| {
+            let st = traj.at(a);
+            let bal = balanced(st.sys, st.mode);
+            let s = &st.sys.lti(st.mode).s;
+            let row: Vec<f64> = (0..bal.d.len()).map(|j| s[(sig.0, j)] * bal.d[j]).collect();
+            let z = DVector::from_iterator(bal.d.len(), st.z.iter().zip(&bal.d).map(|(z, d)| z / d));
+            (bal, row, z, *sign)
         })
-        .fold(0.0, f64::max);
+        .collect();
+    let h = b - a;
+    let norm = runs.iter().map(|r| r.0.norm).fold(0.0, f64::max);
     let pieces = (norm * h).ceil();
     let pieces = if pieces.is_finite() && pieces >= 1.0 { (pieces as usize).min(MAX_PIECES) } else { 1 };
+    let states = runs.first().map_or(0, |r| r.2.len());
+    if pieces * TERMS * states * states * runs.len() > WINDOW_BUDGET {
+        return None;
+    }
     let hp = h / pieces as f64;
     let mut best = (0.0f64, a);
     let mut v = vec![DVector::zeros(0); TERMS];
     for piece in 0..pieces {
-        // b[j] = e^{(j)}(start) hp^j / j!: e on the piece is Σ b[j] x^j, x ∈ [0, 1].
+        // coef[j] = e^{(j)}(start) hp^j / j!: e on the piece is Σ coef[j] x^j, x ∈ [0, 1].
         let mut coef = [0.0; TERMS];
-        for (st, row, sign) in runs.iter_mut() {
-            let lti = st.sys.lti(st.mode);
-            v[0] = st.z.clone();
+        for (bal, row, z, sign) in runs.iter_mut() {
+            v[0] = z.clone();
             for j in 0..TERMS {
                 if j > 0 {
-                    v[j] = &lti.m * &v[j - 1] * (hp / j as f64);
+                    v[j] = &bal.b * &v[j - 1] * (hp / j as f64);
                 }
-                coef[j] += *sign * super::row_dot(&lti.s, *row, &v[j]);
+                coef[j] += *sign * row.iter().zip(v[j].iter()).map(|(c, x)| c * x).sum::<f64>();
             }
-            // The state at the piece's end: Σ v[j] (the same series).
-            let mut z = v[TERMS - 1].clone();
+            // The state at the piece's end: Σ v[j], the same series.
+            let mut end = v[TERMS - 1].clone();
             for j in (0..TERMS - 1).rev() {
-                z += &v[j];
+                end += &v[j];
             }
-            st.z = z;
+            *z = end;
         }
         let (value, x) = poly_sup(&coef);
         if value > best.0 {
             best = (value, a + (piece as f64 + x) * hp);
         }
     }
-    best
+    Some(best)
 }
 
 /// max |p(x)| over x ∈ [0, 1] and where, p = Σ c[j] x^j: the ends, and each
