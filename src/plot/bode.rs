@@ -76,7 +76,9 @@ pub(super) fn draw_bode<DB: DrawingBackend>(
             .margin(px(8.0))
             .x_label_area_size(px(if magnitude { 8.0 } else { 34.0 }))
             .y_label_area_size(px(56.0))
-            .build_cartesian_2d((w0..w1).log_scale(), y0..y1)
+            // ω in decades (log10) on a linear chart, its ticks labelled with ω: the
+            // time plots' chart type, so the page's wasm holds one copy of the chart's code.
+            .build_cartesian_2d(w0.log10()..w1.log10(), y0..y1)
             .map_err(draw_error)?;
         // A label every 22 px or more: the phase panel is short, and plotters'
         // default of ten labels would print them over each other.
@@ -92,7 +94,10 @@ pub(super) fn draw_bode<DB: DrawingBackend>(
             }
         };
         let y_label = |v: &f64| plain(&(v * unit));
-        mesh.y_label_formatter(&y_label).x_label_formatter(&plain);
+        let x_label = |v: &f64| plain(&10f64.powf(*v));
+        mesh.y_label_formatter(&y_label)
+            .x_label_formatter(&x_label)
+            .x_labels(super::sweep::labels(w0.log10(), w1.log10(), true));
         // The phase keeps three labels on a phone's short panel (−90, 0, 90), not one.
         let fewest = if magnitude { 2 } else { 3 };
         mesh.y_labels(((plot_h / (22.0 * scale)) as usize).clamp(fewest, 10))
@@ -114,7 +119,7 @@ pub(super) fn draw_bode<DB: DrawingBackend>(
                 b.w.iter()
                     .zip(data)
                     .filter(|(_, v)| v.is_finite())
-                    .map(|(&w, &v)| (w, (v / unit).clamp(y0, y1)))
+                    .map(|(&w, &v)| (w.log10(), (v / unit).clamp(y0, y1)))
                     .collect();
             chart
                 .draw_series(LineSeries::new(pts, color.stroke_width(px(1.6).max(1))))
@@ -126,7 +131,7 @@ pub(super) fn draw_bode<DB: DrawingBackend>(
         if let Some(wr) = b.r1_w.filter(|w| *w >= w0 && *w <= w1) {
             chart
                 .draw_series(DashedLineSeries::new(
-                    vec![(wr, y0), (wr, y1)],
+                    vec![(wr.log10(), y0), (wr.log10(), y1)],
                     px(3.0) as i32,
                     px(3.0) as i32,
                     FAULT_.stroke_width(px(1.0).max(1)),

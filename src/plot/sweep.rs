@@ -71,7 +71,7 @@ fn edges(v: &[f64], log: bool) -> Vec<f64> {
 
 /// How many ticks an axis asks for: on a log axis drawn in decades, one per
 /// decade (plotters then takes whole decades, labelled 0.001, 0.01, …).
-fn labels(lo: f64, hi: f64, log: bool) -> usize {
+pub(super) fn labels(lo: f64, hi: f64, log: bool) -> usize {
     if log && hi - lo >= 1.0 {
         (hi - lo).floor() as usize + 1
     } else {
@@ -161,35 +161,31 @@ pub fn draw_map<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &Table, ax
             let mut builder = ChartBuilder::on(area);
             builder.caption(title, font(13.0)).margin(8).margin_right(18).x_label_area_size(34).y_label_area_size(56);
             let xl = t.columns[x].clone();
-            if is_geometric(&t.distinct(x)) {
-                let (a, b) = (xs[0], xs[xs.len() - 1]);
-                let mut chart = builder.build_cartesian_2d((a..b).log_scale(), y0..y1).map_err(draw_error)?;
-                frame = frame_of(&chart, (a, b, true), (y0, y1, false));
-                chart.configure_mesh().x_desc(xl).y_desc(name.clone()).y_label_formatter(&tick_label).label_style(font(11.0)).max_light_lines(1).light_line_style(RGBColor(238, 238, 238)).bold_line_style(RGBColor(215, 215, 215)).draw().map_err(draw_error)?;
-                chart.draw_series(LineSeries::new(pts.clone(), BLUE_.stroke_width(2))).map_err(draw_error)?;
-                for &p in &pts {
-                    area.draw(&Circle::new(chart.backend_coord(&p), 2, BLUE_.filled())).map_err(draw_error)?;
-                }
-            } else {
-                let (a, b) = span(&xs);
-                let mut chart = builder.build_cartesian_2d(a..b, y0..y1).map_err(draw_error)?;
-                frame = frame_of(&chart, (a, b, false), (y0, y1, false));
-                chart
-                    .configure_mesh()
-                    .x_desc(xl)
-                    .y_desc(name.clone())
-                    .x_label_formatter(&tick_label)
-                    .y_label_formatter(&tick_label)
-                    .label_style(font(11.0))
-                    .max_light_lines(1)
-                    .light_line_style(RGBColor(238, 238, 238))
-                    .bold_line_style(RGBColor(215, 215, 215))
-                    .draw()
-                    .map_err(draw_error)?;
-                chart.draw_series(LineSeries::new(pts.clone(), BLUE_.stroke_width(2))).map_err(draw_error)?;
-                for &p in &pts {
-                    area.draw(&Circle::new(chart.backend_coord(&p), 2, BLUE_.filled())).map_err(draw_error)?;
-                }
+            // A geometric axis in decades on the linear chart, as the heatmap's.
+            let log = is_geometric(&t.distinct(x));
+            let scaled = |v: f64| if log { v.log10() } else { v };
+            let (a, b) = if log { (xs[0].log10(), xs[xs.len() - 1].log10()) } else { span(&xs) };
+            let pts: Vec<(f64, f64)> = pts.iter().map(|&(x, y)| (scaled(x), y)).collect();
+            let mut chart = builder.build_cartesian_2d(a..b, y0..y1).map_err(draw_error)?;
+            let unscaled = |v: f64| if log { 10f64.powf(v) } else { v };
+            frame = frame_of(&chart, (unscaled(a), unscaled(b), log), (y0, y1, false));
+            let xlabel = |v: &f64| tick_label(&unscaled(*v));
+            chart
+                .configure_mesh()
+                .x_desc(xl)
+                .y_desc(name.clone())
+                .x_labels(labels(a, b, log))
+                .x_label_formatter(&xlabel)
+                .y_label_formatter(&tick_label)
+                .label_style(font(11.0))
+                .max_light_lines(1)
+                .light_line_style(RGBColor(238, 238, 238))
+                .bold_line_style(RGBColor(215, 215, 215))
+                .draw()
+                .map_err(draw_error)?;
+            chart.draw_series(LineSeries::new(pts.clone(), BLUE_.stroke_width(2))).map_err(draw_error)?;
+            for &p in &pts {
+                area.draw(&Circle::new(chart.backend_coord(&p), 2, BLUE_.filled())).map_err(draw_error)?;
             }
         } else {
             if axes.len() < 2 {

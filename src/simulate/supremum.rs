@@ -122,29 +122,39 @@ pub(super) fn sup_abs(
     let floor = 0.5 * best.0.max(elsewhere);
     let first = if ks.is_empty() { t1 } else { (ks.start as f64 * dt).min(t1) };
     let mut windows = vec![(t0, if first > t0 { first } else { (t0 + dt).min(t1) })];
-    // Sampled local maxima of |e| within half of the highest, highest first.
+    // The highest sampled local maxima of |e| within half of the highest.
     let at = |k: usize| e(k).abs();
-    let mut peaks: Vec<usize> = ks
-        .clone()
-        .filter(|&k| {
-            let v = at(k);
-            v >= floor
-                && (k == ks.start || at(k - 1) <= v)
-                && (k + 1 == ks.end || at(k + 1) <= v)
-        })
-        .collect();
-    crate::sort::sort_by(&mut peaks, |a, b| at(*b).total_cmp(&at(*a)));
-    for &k in peaks.iter().take(PEAKS) {
+    let is_peak = |k: usize| {
+        let v = at(k);
+        v >= floor && (k == ks.start || at(k - 1) <= v) && (k + 1 == ks.end || at(k + 1) <= v)
+    };
+    // One pass, keeping the PEAKS highest (highest first).
+    let mut top: Vec<(f64, usize)> = Vec::with_capacity(PEAKS + 1);
+    for k in ks.clone().filter(|&k| is_peak(k)) {
+        let v = at(k);
+        let i = top.iter().position(|p| p.0 < v).unwrap_or(top.len());
+        if i < PEAKS {
+            top.insert(i, (v, k));
+            top.truncate(PEAKS);
+        }
+    }
+    for &(_, k) in &top {
         let tk = k as f64 * dt;
         windows.push(((tk - dt).max(t0), (tk + dt).min(t1)));
     }
-    // Overlapping windows searched once.
-    crate::sort::sort_by(&mut windows, |x, y| x.0.total_cmp(&y.0));
+    // Overlapping windows searched once (by start: a few, inserted in order).
     let mut merged: Vec<(f64, f64)> = Vec::new();
-    for (a, b) in windows {
-        match merged.last_mut() {
-            Some(last) if a <= last.1 => last.1 = last.1.max(b),
-            _ => merged.push((a, b)),
+    for w in windows {
+        let i = merged.iter().position(|m| m.0 > w.0).unwrap_or(merged.len());
+        merged.insert(i, w);
+    }
+    let mut i = 1;
+    while i < merged.len() {
+        if merged[i].0 <= merged[i - 1].1 {
+            merged[i - 1].1 = merged[i - 1].1.max(merged[i].1);
+            merged.remove(i);
+        } else {
+            i += 1;
         }
     }
     for (a, b) in merged {
@@ -158,11 +168,16 @@ pub(super) fn sup_abs(
 
 /// The supremum of |e| over [a, b], cut at every jump of a term's run.
 fn window_sup(terms: &[Term], a: f64, b: f64) -> Option<(f64, f64)> {
-    let mut cuts = vec![a, b];
+    let mut inside = Vec::new();
     for (traj, _, _) in terms {
-        traj.breaks(a, b, &mut cuts);
+        traj.breaks(a, b, &mut inside);
     }
-    crate::sort::sort_by(&mut cuts, |x, y| x.total_cmp(y));
+    // A few times, in order.
+    let mut cuts = vec![a, b];
+    for t in inside {
+        let i = cuts.iter().position(|&c| c > t).unwrap_or(cuts.len());
+        cuts.insert(i, t);
+    }
     let mut best = (0.0f64, a);
     for span in cuts.windows(2) {
         if span[1] > span[0] {
