@@ -349,6 +349,14 @@ fn read_texts(dom: &Dom) -> HashMap<String, String> {
     t
 }
 
+/// A callback the browser calls once. Every one-shot closure goes through this
+/// wrapper, so the wasm holds one copy of wasm-bindgen's glue for them all
+/// (one per closure type otherwise, about 500 B each).
+pub(crate) fn once(f: impl FnOnce() + 'static) -> wasm_bindgen::JsValue {
+    let f: Box<dyn FnOnce()> = Box::new(f);
+    Closure::once_into_js(move || f())
+}
+
 fn listen(target: &Element, event: &str, f: impl FnMut(web_sys::Event) + 'static) {
     let c = Closure::<dyn FnMut(web_sys::Event)>::new(f);
     let _ = target.add_event_listener_with_callback(event, c.as_ref().unchecked_ref());
