@@ -1228,7 +1228,8 @@ test('the sweep view maps a metric over two axes in a pool of workers; a click o
   assert.ok(m, readout);
   assert.equal(await page.getByLabel('Parameters', { exact: true }).inputValue(), 'k=1.2, tau=0.01');
   // The point's value is the single run's, as the metrics panel shows it.
-  assert.match(await page.textContent('.ftc-metrics'), new RegExp(`after the fault${m[1].replace('.', '\\.')} compensated`));
+  // (the samples' own maximum follows in parentheses where it is lower: issue 22, item 2)
+  assert.match(await page.textContent('.ftc-metrics'), new RegExp(`after the fault${m[1].replace('.', '\\.')}( \\([^)]*at the samples\\))? compensated`));
   // The link carries the sweep, and a fresh page with it runs the sweep again.
   const hash = await page.evaluate(() => location.hash);
   assert.match(hash, /sweep_x=k%3D0\.5%3A1\.5%3A41&sweep_y=tau%3D1e-3%3A1e-1%3A25%3Alog&sweep_metric=max_error/);
