@@ -54,6 +54,8 @@ pub(super) fn draw_bode<DB: DrawingBackend>(
     let (m0, m1) = span(&|c| &c.mag_db, 400.0);
     let (p0, p1) = span(&|c| &c.phase_deg, 1e5);
     let mut legend: Vec<(&str, RGBColor, bool)> = Vec::new();
+    // Where the magnitude curves are, in its plotting area's pixels: the legend goes where they are not.
+    let mut ink: Vec<(i32, i32)> = Vec::new();
     for (panel, (y0, y1), ylabel, magnitude) in [
         (&top, (m0, m1), "|·| [dB]", true),
         (&bottom, (p0, p1), "phase [°]", false),
@@ -74,6 +76,8 @@ pub(super) fn draw_bode<DB: DrawingBackend>(
                 font(13.0).color(&BLACK),
             )
             .margin(px(8.0))
+            // Room for the last decade's label, centred on the right edge.
+            .margin_right(px(16.0))
             .x_label_area_size(px(if magnitude { 8.0 } else { 34.0 }))
             .y_label_area_size(px(56.0))
             // ω in decades (log10) on a linear chart, its ticks labelled with ω: the
@@ -122,10 +126,15 @@ pub(super) fn draw_bode<DB: DrawingBackend>(
                     .map(|(&w, &v)| (w.log10(), (v / unit).clamp(y0, y1)))
                     .collect();
             chart
-                .draw_series(LineSeries::new(pts, color.stroke_width(px(1.6).max(1))))
+                .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(px(1.6).max(1))))
                 .map_err(draw_error)?;
             if magnitude {
                 legend.push((c.label.as_str(), *color, false));
+                let base = chart.plotting_area().get_base_pixel();
+                ink.extend(pts.iter().map(|p| {
+                    let (x, y) = chart.plotting_area().map_coordinate(p);
+                    (x - base.0, y - base.1)
+                }));
             }
         }
         if let Some(wr) = b.r1_w.filter(|w| *w >= w0 && *w <= w1) {
@@ -142,7 +151,7 @@ pub(super) fn draw_bode<DB: DrawingBackend>(
             }
         }
         if magnitude {
-            draw_legend(chart.plotting_area(), &legend, scale, &[])?;
+            draw_legend(chart.plotting_area(), &legend, scale, &ink)?;
         }
     }
     if stale {
