@@ -6,6 +6,7 @@ use super::*;
 pub(super) fn on_edit(id: usize, field: &'static str, commit: bool) {
     with_instance(id, |dom, st, id| {
         super::clock::cancel(dom, st);
+        super::history::begin_edit(st);
         st.last_field = Some(field);
         if let Some(e) = dom.inputs.get(field) {
             st.texts.insert(field.to_string(), input_value(e));
@@ -20,7 +21,7 @@ pub(super) fn on_edit(id: usize, field: &'static str, commit: bool) {
         st.preview_next = !commit;
         schedule(st, id, true);
         if commit {
-            st.commit_pending = true;
+            super::history::mark_commit(st);
             // The scenario is the user's own now: the menu no longer names a preset.
             if let Ok(Some(menu)) = dom.root.query_selector(".ftc-presets") {
                 if let Ok(menu) = menu.dyn_into::<HtmlSelectElement>() {
@@ -39,6 +40,7 @@ pub(super) fn on_slider(id: usize, value: &str, commit: bool) {
 /// of the field, a preview while it moves and the full run once committed.
 pub(super) fn edit_text(dom: &Dom, st: &mut State, id: usize, field: &'static str, value: &str, commit: bool) {
     super::clock::cancel(dom, st);
+    super::history::begin_edit(st);
     st.last_field = Some(field);
     if let Some(e) = dom.inputs.get(field) {
         set_input_value(e, value);
@@ -46,10 +48,10 @@ pub(super) fn edit_text(dom: &Dom, st: &mut State, id: usize, field: &'static st
     st.texts.insert(field.into(), value.to_string());
     st.edits = st.edits.wrapping_add(1);
     st.preview_next = !commit;
-    schedule(st, id, true);
     if commit {
-        st.commit_pending = true;
+        super::history::mark_commit(st);
     }
+    schedule(st, id, true);
 }
 
 /// Puts the fault-time slider at the texts' fault time, within their horizon,
@@ -324,10 +326,32 @@ pub(super) fn on_result(id: usize, seq: u32, data: Answer) {
         if let Some(payload) = payload {
             // Messages and warnings are rewritten only when they change: a drag of
             // the fault time changes the plots and metrics, not the notes.
-            let notes_key = match &payload {
-                Payload::Ok(panel) => format!("{:?}", panel.warnings),
-                Payload::Errors(errs) => format!("{:?}|{errs:?}", st.texts),
+            // A key written by hand: Debug formatting would cost the wasm its
+            // machinery (escapes, maps' and structs' builders).
+            let mut notes_key = String::new();
+            let mut put = |s: &str| {
+                notes_key.push_str(s);
+                notes_key.push('\u{1}');
             };
+            match &payload {
+                Payload::Ok(panel) => panel.warnings.iter().for_each(|w| {
+                    put(&w.field);
+                    put(&w.message);
+                }),
+                Payload::Errors(errs) => {
+                    // The marks depend on the texts too.
+                    for f in FIELDS.iter() {
+                        put(st.texts.get(*f).map_or("", String::as_str));
+                    }
+                    for e in errs {
+                        put(&e.field);
+                        put(&e.message);
+                        let (a, b) = e.span.unwrap_or((usize::MAX, 0));
+                        put(&a.to_string());
+                        put(&b.to_string());
+                    }
+                }
+            }
             let rewrite = notes_key != st.notes_key;
             if rewrite {
                 clear_messages(dom);

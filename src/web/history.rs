@@ -50,11 +50,37 @@ pub(super) fn url_soon(st: &mut State, id: usize) {
 /// Returns whether it wrote: the texts of the last answer that simulated are
 /// the link, never a text that did not parse.
 pub(super) fn push_url(st: &State, push: bool) -> bool {
-    let Ok(sc) = Scenario::from_texts(&st.good_texts) else {
-        return false;
-    };
+    fragment(&st.good_texts).is_some_and(|f| push_fragment(f, push))
+}
+
+/// The scenario's part of the link, for texts that read (one copy of the parse).
+#[inline(never)]
+fn fragment(texts: &HashMap<String, String>) -> Option<String> {
+    Scenario::from_texts(texts).ok().map(|sc| sc.to_fragment())
+}
+
+/// An edit begins. A committed edit whose answer has not come yet (typing went
+/// on at once) gets its entry now, closed, so each committed edit stays one
+/// Back step (issue 22, item 15).
+pub(super) fn begin_edit(st: &mut State) {
+    if st.commit_pending {
+        if let Some(f) = st.committed_link.take() {
+            push_fragment(f, !st.entry_open);
+        }
+        st.entry_open = false;
+        st.commit_pending = false;
+    }
+}
+
+/// An edit is committed: its answer writes its link and closes its entry.
+pub(super) fn mark_commit(st: &mut State) {
+    st.commit_pending = true;
+    st.committed_link = fragment(&st.texts);
+}
+
+fn push_fragment(scenario: String, push: bool) -> bool {
     // The sweep view's fields ride along: the link reopens the map too.
-    let frag = [sc.to_fragment(), super::sweep::link_part()]
+    let frag = [scenario, super::sweep::link_part()]
         .into_iter()
         .filter(|p| !p.is_empty())
         .collect::<Vec<_>>()
@@ -131,8 +157,10 @@ pub(super) fn load_scenario(id: usize, sc: &Scenario) {
 
 pub(super) fn load_texts(id: usize, texts: HashMap<String, String>) {
     with_instance(id, |dom, st, id| {
-        // A loaded scenario is a committed edit: its answer closes the history entry.
+        // A loaded scenario is a committed edit: its answer closes the history entry
+        // (a link or Back's own entry: the edits that waited for theirs are dropped).
         st.commit_pending = true;
+        st.committed_link = None;
         st.last_field = None;
         for (f, e) in &dom.inputs {
             set_input_value(e, texts.get(*f).map(String::as_str).unwrap_or_default());

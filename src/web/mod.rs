@@ -240,6 +240,8 @@ struct State {
     /// The history entry of the edit in progress exists: typing replaces it,
     /// and a committed edit (change event) closes it, so Back undoes one edit.
     entry_open: bool,
+    /// The link of the last committed edit, until its answer writes it.
+    committed_link: Option<String>,
 }
 
 struct Hover {

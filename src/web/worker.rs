@@ -631,8 +631,9 @@ pub(super) fn draw(
             continue;
         }
         let key = format!(
-            "{}|{w}x{h}|{dpr}|{stale}|{live:?}|{}",
+            "{}|{w}x{h}|{dpr}|{stale}|{}|{}",
             fig.key(),
+            live.map_or(String::new(), |t| t.to_string()),
             fields.join("\u{1f}")
         );
         // Drawn from these inputs already, at this stride or at the full one: kept

@@ -1000,6 +1000,30 @@ test('each committed edit is one history entry, and Back after the first edit re
   await page.close();
 });
 
+test('an edit committed while typing goes on at once is its own Back step', async () => {
+  // A long run (200,001 samples), so its answer comes after the next edit began.
+  const { page, problems } = await open(context, base, '/app/#fault_time=7.5&t_end=200');
+  await settled(page);
+  const length0 = await page.evaluate(() => history.length);
+  const q = page.getByLabel('q(s)', { exact: true });
+  const tf = page.getByLabel('Fault time', { exact: true });
+  await q.fill('1/(0.2s+1)');
+  await q.press('Tab');
+  await tf.fill('12');
+  await tf.press('Tab');
+  await page.waitForFunction(() => document.querySelector('.ftc').getAttribute('data-busy') === '0');
+  await page.waitForTimeout(400);
+  assert.equal(await page.evaluate(() => history.length), length0 + 2, 'one entry per committed edit');
+  for (const [wq, wt] of [['1/(0.2s+1)', '7.5'], ['1/(0.01s+1)', '7.5']]) {
+    await page.goBack();
+    await page.waitForFunction(([wq, wt]) => document.querySelector('#ftc0-q')?.value === wq && document.querySelector('#ftc0-fault_time')?.value === wt, [wq, wt], { timeout: 5000 }).catch(async () => {
+      assert.fail(`after Back want q ${wq}, fault time ${wt}; have ${await page.evaluate(() => [location.hash, document.querySelector('#ftc0-q').value, document.querySelector('#ftc0-fault_time')?.value, history.length])}`);
+    });
+  }
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
 test('a widget waiting behind another in the shared worker is not blamed for its time', async () => {
   const { page, problems } = await open(context, base, '/site/two-widgets.html');
   for (const id of ['#a', '#b']) await framesAtLeast(page, id, 1);
