@@ -1,6 +1,7 @@
 //! The conditional trigger `--fault-when "y > 0.9"`: one signal of the loop,
-//! or its magnitude (`abs(y) > 0.9`), compared with a number. The fault
-//! happens the first time it holds.
+//! or its magnitude (`abs(y) > 0.9`), compared with a number, or several such
+//! comparisons joined by `and` (or `&&`, as in a goal). The fault happens the
+//! first time all of them hold.
 
 use crate::error::{Error, ErrorKind, Result};
 
@@ -26,8 +27,19 @@ pub const WATCHED: [(&str, Watched); 7] = [
     ("t", Watched::T),
 ];
 
+/// Most comparisons one condition joins.
+pub const MAX_PARTS: usize = 4;
+
+/// Comparisons joined by `and`: the first time all hold.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Condition {
+    parts: [Comparison; MAX_PARTS],
+    count: usize,
+}
+
+/// One comparison of a condition.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Comparison {
     pub signal: Watched,
     /// `abs(signal)`: the magnitude is compared (two levels, ±level, for the signal).
     pub abs: bool,
@@ -37,8 +49,65 @@ pub struct Condition {
 }
 
 impl Condition {
-    /// Reads `SIGNAL > NUMBER` or `SIGNAL < NUMBER`; errors mark the part at fault.
+    /// Reads comparisons joined by `and` or `&&`; errors mark the part at fault.
     pub fn parse(text: &str) -> Result<Condition> {
+        let mut parts = Vec::new();
+        let mut start = 0;
+        let bytes = text.as_bytes();
+        let word = |i: usize| i < bytes.len() && (bytes[i].is_ascii_alphanumeric() || bytes[i] == b'_');
+        let mut i = 0;
+        while i <= text.len() {
+            // `&&`, or `and` standing alone as a word.
+            let sep = if text[i..].starts_with("&&") {
+                2
+            } else if text[i..].starts_with("and") && (i == 0 || !word(i - 1)) && !word(i + 3) {
+                3
+            } else if i == text.len() {
+                0
+            } else {
+                i += text[i..].chars().next().map_or(1, char::len_utf8);
+                continue;
+            };
+            let part = &text[start..i];
+            let c = Comparison::parse(part).map_err(|mut e| {
+                e.span = e.span.map(|(a, b)| (a + start, b + start));
+                e
+            })?;
+            parts.push(c);
+            if sep == 0 {
+                break;
+            }
+            i += sep;
+            start = i;
+        }
+        if parts.len() > MAX_PARTS {
+            return Err(Error::at(ErrorKind::Limit, (0, text.len()), format!("a condition joins at most {MAX_PARTS} comparisons"))
+                .in_field("fault_when"));
+        }
+        let mut c = Condition { parts: [parts[0]; MAX_PARTS], count: parts.len() };
+        c.parts[..parts.len()].copy_from_slice(&parts);
+        Ok(c)
+    }
+
+    pub fn parts(&self) -> &[Comparison] {
+        &self.parts[..self.count]
+    }
+
+    /// The single comparison, when the condition is one.
+    pub fn single(&self) -> Option<&Comparison> {
+        (self.count == 1).then(|| &self.parts[0])
+    }
+}
+
+impl Comparison {
+    /// Whether it holds where the signal is `v`.
+    pub fn holds(&self, v: f64) -> bool {
+        let v = if self.abs { v.abs() } else { v };
+        (self.above && v > self.level) || (!self.above && v < self.level)
+    }
+
+    /// Reads `SIGNAL > NUMBER` or `SIGNAL < NUMBER`; errors mark the part at fault.
+    pub fn parse(text: &str) -> Result<Comparison> {
         let err = |span: (usize, usize), msg: String| {
             Error::at(ErrorKind::Syntax, span, msg).in_field("fault_when")
         };
@@ -97,7 +166,7 @@ impl Condition {
                 format!("a magnitude is never negative: abs(...) {} {level} {}", if above { ">" } else { "<" }, if above { "always holds" } else { "never holds" }),
             ));
         }
-        Ok(Condition {
+        Ok(Comparison {
             signal,
             abs,
             above,

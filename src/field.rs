@@ -167,7 +167,7 @@ pub const FIELD_TABLE: [Field; FIELD_COUNT] = [
         field(
             "fault_when",
             "Fault when",
-            "e.g. y > 0.9; replaces the fault time",
+            "e.g. y > 0.9, or t > 5 and abs(y) > 0.9; replaces the fault time",
             "fault-when",
             "--fault-when",
             false,

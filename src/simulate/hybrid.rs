@@ -370,8 +370,17 @@ impl<'s, 'a> Run<'s, 'a> {
                 }),
             }
         }
-        if let (FaultAt::When(c), true) = (self.policy.fault, self.trigger_armed()) {
+        // Each comparison's crossing into holding (or out of it); the fault when all hold then (`Switch::Fault`).
+        let parts = match (self.policy.fault, self.trigger_armed()) {
+            (FaultAt::When(c), true) => c,
+            _ => return g,
+        };
+        for c in parts.parts() {
             let sig = watched_sig(sys, c.signal);
+            // A comparison that holds already is watched for when it stops holding
+            // (its negation's crossing): it may hold again later, when the others do.
+            let now = sig.map_or(self.st.t, |s| self.st.value(s));
+            let c = &if c.holds(now) { crate::condition::Comparison { above: !c.above, ..*c } } else { *c };
             let sign = if c.above { 1.0 } else { -1.0 };
             match (c.abs, c.above) {
                 (false, _) => g.push(Guard { sig, sign, level: c.level, then: Switch::Fault }),
@@ -393,6 +402,17 @@ impl<'s, 'a> Run<'s, 'a> {
             }
         }
         g
+    }
+
+    /// Whether every comparison of the trigger holds now.
+    fn trigger_holds(&self, c: &Condition) -> bool {
+        c.parts().iter().all(|p| {
+            let v = match watched_sig(self.st.sys, p.signal) {
+                Some(s) => self.st.value(s),
+                None => self.st.t,
+            };
+            p.holds(v)
+        })
     }
 
     fn g_at(&self, guard: &Guard, z: &DVector<f64>, t: f64) -> f64 {
@@ -605,7 +625,14 @@ impl<'s, 'a> Run<'s, 'a> {
         }
         match to {
             Switch::Saturate(s) => self.set_sat(s)?,
-            Switch::Fault => self.fault_now(),
+            // One comparison crossed into holding: the fault if the others hold too.
+            Switch::Fault => {
+                if let FaultAt::When(c) = self.policy.fault {
+                    if self.trigger_holds(&c) {
+                        self.fault_now();
+                    }
+                }
+            }
             Switch::Above(side) => self.rise(side),
             Switch::Below => self.above = None,
         }
@@ -655,12 +682,7 @@ impl<'s, 'a> Run<'s, 'a> {
         for _ in 0..4 {
             let mut changed = false;
             if let (FaultAt::When(c), true) = (self.policy.fault, self.trigger_armed()) {
-                let v = match watched_sig(self.st.sys, c.signal) {
-                    Some(s) => self.st.value(s),
-                    None => self.st.t,
-                };
-                let v = if c.abs { v.abs() } else { v };
-                if (c.above && v > c.level) || (!c.above && v < c.level) {
+                if self.trigger_holds(&c) {
                     self.fault_now();
                     changed = true;
                 }

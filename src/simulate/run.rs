@@ -520,9 +520,10 @@ fn hybrid_runs<'s>(design: &Design, sys: &'s System, plan: &Plan) -> Result<Runs
     };
     let fault = match design.condition {
         // A condition on time is a fixed time, exactly (the first t > level is level+).
-        Some(c) if c.signal == crate::condition::Watched::T && c.above && !c.abs => {
-            if c.level < sc.t_end {
-                FaultAt::Time(c.level.max(0.0))
+        Some(c) if c.single().is_some_and(|c| c.signal == crate::condition::Watched::T && c.above && !c.abs) => {
+            let level = c.parts()[0].level;
+            if level < sc.t_end {
+                FaultAt::Time(level.max(0.0))
             } else {
                 FaultAt::Never
             }

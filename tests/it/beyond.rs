@@ -177,6 +177,50 @@ check! {
 }
 
 check! {
+    fn comparisons_joined_by_and_fire_when_the_last_of_them_comes_to_hold() {
+        // On the paper's example before the fault: y = y_nominal and u2 = r2 = sin(0.4πt),
+        // both in closed form. The first time found by a 1e-4 grid on the closed
+        // form, then bisection: the comparisons' order does not matter.
+        let y = crate::closed_form::Paper::y_nominal;
+        let first = |holds: &dyn Fn(f64) -> bool, from: f64| {
+            let mut k = 0;
+            while !holds(from + k as f64 * 1e-4) {
+                k += 1;
+            }
+            let (mut lo, mut hi) = (from + (k.max(1) - 1) as f64 * 1e-4, from + k as f64 * 1e-4);
+            for _ in 0..80 {
+                let mid = 0.5 * (lo + hi);
+                if holds(mid) { hi = mid } else { lo = mid }
+            }
+            hi
+        };
+        let r2 = |t: f64| (0.4 * std::f64::consts::PI * t).sin();
+        let cases: [(&str, &dyn Fn(f64) -> bool, f64); 4] = [
+            // |y| first reaches 0.9 after t = 5 on the falling half-wave.
+            ("t > 5 and abs(y) > 0.9", &|t| t > 5.0 && y(t).abs() > 0.9, 1e-10),
+            ("abs(y) > 0.9 && t > 5", &|t| t > 5.0 && y(t).abs() > 0.9, 1e-10),
+            // y > 0.5 already holds when u2 turns negative at t = 2.5.
+            ("y > 0.5 and u2 < 0", &|t| y(t) > 0.5 && r2(t) < 0.0, 1e-10),
+            // Entering the band |y| < 0.1 after t = 3 (|y(3)| is above it).
+            ("abs(y) < 0.1 and t > 3", &|t| t > 3.0 && y(t).abs() < 0.1, 1e-10),
+        ];
+        for (cond, holds, tol) in cases {
+            let got = run(&with(&[("fault_when", cond)])).metrics.triggered_fault_time.expect(cond);
+            let want = first(holds, 0.0);
+            assert!((got - want).abs() < tol, "{cond}: {got} vs {want}");
+        }
+        // A comparison that held, stopped, and holds again while the other holds:
+        // y > 0.8 holds near 1.2 s and 6.2 s; with t > 4 it fires on the second rise.
+        let got = run(&with(&[("fault_when", "y > 0.8 and t > 4")])).metrics.triggered_fault_time.unwrap();
+        let want = first(&|t| t > 4.0 && y(t) > 0.8, 0.0);
+        assert!((got - want).abs() < 1e-10 && got > 5.0, "{got} vs {want}");
+        // Each part's error marks its own text.
+        let errs = Design::build(&with(&[("fault_when", "y > 0.9 and x < 1")])).err().expect("an error");
+        assert_eq!(errs[0].span, Some((12, 13)), "{errs:?}");
+    }
+}
+
+check! {
     fn a_trigger_on_a_magnitude_fires_on_either_side() {
         // abs(y) > 0.9 with the references negated: y = −y_nominal of the paper's
         // example, which first reaches −0.9 where y_nominal first reaches 0.9
