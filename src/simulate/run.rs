@@ -325,15 +325,16 @@ fn linear_runs<'s>(design: &Design, sys: &'s System, plan: &Plan) -> Result<Runs
         u.advance_to(tf.max(u.time()));
         Some(u)
     };
+    // The fault run from its right limit, even when no sample follows the fault.
+    if let (Some(c), true) = (continuum.as_mut(), tf < sc.t_end) {
+        c.fault = Some(from_fault(&at_fault));
+    }
     if has_suffix {
         // The states of y and d̂ either way, so y_nominal has the same bits.
         if d_hat_normal {
             nominal.record_last(k0, k1, dt, &[w.y, w.d_hat], &mut [&mut tr.y_nominal, &mut tr.d_hat_normal]);
         } else if plan.nominal {
             nominal.record_last_carrying(&[w.y, w.d_hat], k0, k1, dt, &[w.y], &mut [&mut tr.y_nominal]);
-        }
-        if let Some(c) = continuum.as_mut() {
-            c.fault = Some(from_fault(&at_fault));
         }
         let mut faulty = at_fault;
         faulty.watch = watch.take();
@@ -416,57 +417,61 @@ fn linear_runs<'s>(design: &Design, sys: &'s System, plan: &Plan) -> Result<Runs
 
 /// Why the maxima are read off the samples, when they are.
 const NOISE_SAMPLED: &str = "maxima over the samples: the noise steps at every noise sample, between which the run is not searched";
-const TOO_FAST: &str = "maxima partly over the samples: the loop has too many fast states for a search between samples at this \
-                        sample step; a shorter dt reads them closer";
+const TOO_FAST: &str = "maxima partly over the samples: the search between them was cut short (a loop far faster than the sample \
+                        step, or many peaks of nearly one height); a shorter dt reads them closer";
 const SWITCHED_SAMPLED: &str =
-    "maxima over the samples: the loop switches on its own state (a limit, a trigger or a detector), between samples it is not searched";
+    "maxima over the samples: the run takes the switching path (a limit, a trigger or a detector), between whose samples it is not searched";
 
 /// The maxima over continuous time (`supremum`): after the fault for the
 /// errors, over the whole run for u2; each sampled maximum kept beside it.
-fn between_samples(m: &mut Metrics, tr: &Traces, c: &Continuum, sys: &System, kf: usize, tf: Option<f64>, dt: f64) {
+fn between_samples(m: &mut Metrics, tr: &Traces, c: &Continuum, sys: &System, kf: usize, tf: Option<f64>, sc: &crate::scenario::Scenario) {
     let n = tr.y.len();
-    let w = sys.wires;
-    let t_last = (n.max(1) - 1) as f64 * dt;
+    let (w, dt) = (sys.wires, sc.dt);
+    // The run's horizon, which may lie past its last sample.
+    let t_end = sc.t_end;
     let full = |v: &Vec<f64>| v.len() == n;
-    // A search past its budget leaves that maximum as the samples show it.
-    let mut searched = true;
-    let mut keep = |found: Option<(f64, f64)>, into: &mut f64| match found {
-        Some((v, _)) => *into = into.max(v),
-        None => searched = false,
+    let size = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    // A search cut short leaves that maximum partly as the samples show it.
+    let mut whole = true;
+    let mut keep = |found: (f64, f64, bool), into: &mut f64| {
+        whole &= found.2;
+        *into = into.max(found.0);
     };
     if let (Some(tf), Some(fault)) = (tf, &c.fault) {
         let after = kf + 1..n;
         if full(&tr.y_nominal) {
+            let scale = size(&tr.y_nominal);
             let e = |k: usize| tr.y[k] - tr.y_nominal[k];
             let terms = [(fault, w.y, 1.0), (&c.healthy, w.y, -1.0)];
-            keep(sup_abs(&terms, (tf, t_last), after.clone(), e, dt, 0.0), &mut m.max_error_compensated);
+            keep(sup_abs(&terms, (tf, t_end), after.clone(), e, dt, 0.0, scale), &mut m.max_error_compensated);
             if let (Some(unc), true) = (&c.uncompensated, full(&tr.y_uncompensated)) {
                 let e = |k: usize| tr.y_uncompensated[k] - tr.y_nominal[k];
                 let terms = [(unc, w.y, 1.0), (&c.healthy, w.y, -1.0)];
-                keep(sup_abs(&terms, (tf, t_last), after.clone(), e, dt, 0.0), &mut m.max_error_uncompensated);
+                keep(sup_abs(&terms, (tf, t_end), after.clone(), e, dt, 0.0, scale), &mut m.max_error_uncompensated);
             }
         }
         if full(&tr.d_hat) && full(&tr.lost) {
             let e = |k: usize| tr.d_hat[k] - tr.lost[k];
             let terms = [(fault, w.d_hat, 1.0), (fault, w.lost, -1.0)];
-            keep(sup_abs(&terms, (tf, t_last), after.clone(), e, dt, 0.0), &mut m.max_estimate_error);
+            let scale = size(&tr.lost);
+            keep(sup_abs(&terms, (tf, t_end), after.clone(), e, dt, 0.0, scale), &mut m.max_estimate_error);
         }
-        match sup_abs(&[(fault, w.u2, 1.0)], (tf, t_last), after, |k| tr.u2[k], dt, 0.0) {
-            Some((peak, at)) if peak > m.peak_u2 => (m.peak_u2, m.peak_u2_time) = (peak, at),
-            Some(_) => {}
-            None => searched = false,
+        let (peak, at, all) = sup_abs(&[(fault, w.u2, 1.0)], (tf, t_end), after, |k| tr.u2[k], dt, 0.0, 0.0);
+        whole &= all;
+        if peak > m.peak_u2 {
+            (m.peak_u2, m.peak_u2_time) = (peak, at);
         }
     }
-    // Before the fault, after what the fault run reached (a peak within half of it is searched).
-    let before_end = tf.unwrap_or(t_last);
+    // Before the fault: a peak that may pass what the fault run reached is searched.
+    let before_end = tf.unwrap_or(t_end);
     let samples = 0..(kf + 1).min(n);
     let elsewhere = if tf.is_some() { m.peak_u2 } else { 0.0 };
-    match sup_abs(&[(&c.healthy, w.u2, 1.0)], (0.0, before_end), samples, |k| tr.u2[k], dt, elsewhere) {
-        Some((peak, at)) if peak > m.peak_u2 => (m.peak_u2, m.peak_u2_time) = (peak, at),
-        Some(_) => {}
-        None => searched = false,
+    let (peak, at, all) = sup_abs(&[(&c.healthy, w.u2, 1.0)], (0.0, before_end), samples, |k| tr.u2[k], dt, elsewhere, 0.0);
+    whole &= all;
+    if peak > m.peak_u2 {
+        (m.peak_u2, m.peak_u2_time) = (peak, at);
     }
-    if !searched {
+    if !whole {
         m.maxima_note = Some(TOO_FAST.into());
     }
 }
@@ -745,7 +750,7 @@ pub fn simulate_planned(design: &Design, sys: &System, plan: &Plan) -> Result<Ou
         && sc.compensate == crate::scenario::Compensate::Always;
     let mut metrics = metrics(design, &traces, kf, fault_time, u2_after_fault, linear);
     match &continuum {
-        Some(c) => between_samples(&mut metrics, &traces, c, sys, kf, fault_time, dt),
+        Some(c) => between_samples(&mut metrics, &traces, c, sys, kf, fault_time, sc),
         None => metrics.maxima_note = Some(if sc.noise_rms > 0.0 { NOISE_SAMPLED } else { SWITCHED_SAMPLED }.into()),
     }
     // A fixed fault within the horizon's last step: no sample shows it (a hybrid

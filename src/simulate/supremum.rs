@@ -3,21 +3,25 @@
 //! series in τ is summed here (the products M^j z, on pieces short enough that
 //! ‖M‖τ ≤ 1, where 24 terms reach rounding) and maximised in absolute value.
 //!
-//! The windows searched are the one that opens at a segment's start (the right
-//! limit at the fault, where y, d̂ and u2 jump) and the two sample intervals
-//! around each of the highest sampled peaks. A peak that the samples show at
-//! less than half its height needs a sample step beyond the loop's time
-//! constants, which `dt`'s warning reports (`run::SAMPLED_MAXIMA`).
+//! The windows searched (see `sup_abs`) are those that open at a jump (the right
+//! limit at the fault, where y, d̂ and u2 jump; a repair; a reference step) and
+//! the two sample intervals around each sampled peak that may hide more than
+//! the supremum found. A search cut short (too many candidates, a loop too fast
+//! for its series) says so: the metrics' `maxima_note`.
 
 use super::Stepper;
 use crate::ss::Sig;
 use nalgebra::{DMatrix, DVector};
 
-/// Taylor terms per piece: with ‖M‖τ ≤ 1 the remainder is below 1/25!.
-const TERMS: usize = 24;
-/// Sampled peaks whose neighbourhood is searched, highest first.
-const PEAKS: usize = 3;
-/// Most pieces one window is cut into (a very coarse dt over a fast loop).
+/// Taylor terms per piece: with ‖B‖τ ≤ 1 the remainder is below 1/19! ≈ 8e-18.
+const TERMS: usize = 18;
+/// Most sampled peaks searched, the likeliest first; more that may hide a
+/// higher value leave the search not whole.
+const PEAK_WINDOWS: usize = 12;
+/// Most jumps (right limits) searched in one range.
+const EVENT_WINDOWS: usize = 64;
+/// Most pieces one window is cut into (‖B‖τ ≤ 1 each): beyond, the loop is far
+/// faster than the sample step, and the search is not whole.
 const MAX_PIECES: usize = 256;
 /// Critical points are bracketed on this many sub-intervals of a piece.
 const BRACKETS: usize = 8;
@@ -97,11 +101,17 @@ impl<'a> Trajectory<'a> {
 /// One run's signal with a sign: y − y_nominal is `[(fault, y, 1), (nominal, y, −1)]`.
 pub(super) type Term<'r, 'a> = (&'r Trajectory<'a>, Sig, f64);
 
-/// The supremum of |e| over [t0, t1] and where it is, with e = Σ sign·signal
-/// over `terms`, given its samples `e(k)` at k·dt for k in `ks` (all within
-/// [t0, t1]). Peaks are searched within half of the larger of the sampled
-/// maximum and `elsewhere` (what the same quantity reaches outside [t0, t1]).
-/// `None` when a window's series would pass its budget.
+/// The supremum of |e| over [t0, t1], where it is, and whether the search was
+/// whole; e = Σ sign·signal over `terms`, given its samples `e(k)` at k·dt for k
+/// in `ks` (all within [t0, t1]). `elsewhere`: what the same quantity reaches
+/// outside [t0, t1]; `scale`: the size of the signals, below whose 1e-12 a
+/// difference is rounding.
+///
+/// Searched: the interval that opens at t0 and at each jump inside (the right
+/// limits: the fault, a repair, a reference step), then the sampled peaks in
+/// the order of what they may hide (the parabola through a peak and its
+/// neighbours, its rise counted twice), until none may pass the supremum found.
+#[allow(clippy::too_many_arguments)]
 pub(super) fn sup_abs(
     terms: &[Term],
     (t0, t1): (f64, f64),
@@ -109,65 +119,95 @@ pub(super) fn sup_abs(
     e: impl Fn(usize) -> f64,
     dt: f64,
     elsewhere: f64,
-) -> Option<(f64, f64)> {
+    scale: f64,
+) -> (f64, f64, bool) {
+    let at = |k: usize| e(k).abs();
     let mut best = (0.0f64, t0);
     for k in ks.clone() {
-        if e(k).abs() > best.0 {
-            best = (e(k).abs(), k as f64 * dt);
+        if at(k) > best.0 {
+            best = (at(k), k as f64 * dt);
         }
     }
+    let mut whole = true;
     if t1 <= t0 {
-        return Some(best);
+        return (best.0, best.1, whole);
     }
-    let floor = 0.5 * best.0.max(elsewhere);
-    let first = if ks.is_empty() { t1 } else { (ks.start as f64 * dt).min(t1) };
-    let mut windows = vec![(t0, if first > t0 { first } else { (t0 + dt).min(t1) })];
-    // The highest sampled local maxima of |e| within half of the highest.
-    let at = |k: usize| e(k).abs();
-    let is_peak = |k: usize| {
-        let v = at(k);
-        v >= floor && (k == ks.start || at(k - 1) <= v) && (k + 1 == ks.end || at(k + 1) <= v)
-    };
-    // One pass, keeping the PEAKS highest (highest first).
-    let mut top: Vec<(f64, usize)> = Vec::with_capacity(PEAKS + 1);
-    for k in ks.clone().filter(|&k| is_peak(k)) {
-        let v = at(k);
-        let i = top.iter().position(|p| p.0 < v).unwrap_or(top.len());
-        if i < PEAKS {
-            top.insert(i, (v, k));
-            top.truncate(PEAKS);
-        }
-    }
-    for &(_, k) in &top {
-        let tk = k as f64 * dt;
-        windows.push(((tk - dt).max(t0), (tk + dt).min(t1)));
-    }
-    // Overlapping windows searched once (by start: a few, inserted in order).
-    let mut merged: Vec<(f64, f64)> = Vec::new();
-    for w in windows {
-        let i = merged.iter().position(|m| m.0 > w.0).unwrap_or(merged.len());
-        merged.insert(i, w);
-    }
-    let mut i = 1;
-    while i < merged.len() {
-        if merged[i].0 <= merged[i - 1].1 {
-            merged[i - 1].1 = merged[i - 1].1.max(merged[i].1);
-            merged.remove(i);
-        } else {
-            i += 1;
-        }
-    }
-    for (a, b) in merged {
-        let w = window_sup(terms, a, b)?;
+    let consider = |w: (f64, f64, bool), best: &mut (f64, f64), whole: &mut bool| {
+        *whole &= w.2;
         if w.0 > best.0 {
-            best = w;
+            *best = (w.0, w.1);
+        }
+    };
+    // The right limits: t0 and each jump inside, to the next sample.
+    let mut jumps = Vec::new();
+    for (traj, _, _) in terms {
+        traj.breaks(t0, t1, &mut jumps);
+    }
+    // In order, once each (the terms share the reference steps).
+    let mut starts = vec![t0];
+    for t in jumps {
+        let i = starts.iter().position(|&c| c >= t).unwrap_or(starts.len());
+        if starts.get(i) != Some(&t) {
+            starts.insert(i, t);
         }
     }
-    Some(best)
+    starts.truncate(EVENT_WINDOWS);
+    for &a in &starts {
+        let next = ((a / dt).floor() + 1.0) * dt;
+        consider(window_sup(terms, a, next.min(t1).max(a.min(t1))), &mut best, &mut whole);
+    }
+    if starts.len() == EVENT_WINDOWS {
+        whole = false;
+    }
+    // The sampled peaks, each with the most it may hide, the highest first.
+    let floor = best.0.max(elsewhere);
+    let rounding = 1e-12 * scale.max(best.0);
+    let mut top: Vec<(f64, usize)> = Vec::with_capacity(PEAK_WINDOWS + 2);
+    // |e| at k − 1, k, k + 1, rolled along (one evaluation a sample).
+    let (mut prev, mut here) = (0.0, ks.clone().next().map_or(0.0, at));
+    for k in ks.clone() {
+        let (l, r) = (k > ks.start, k + 1 < ks.end);
+        let next = if r { at(k + 1) } else { 0.0 };
+        let (a, v, c) = (prev, here, next);
+        (prev, here) = (here, next);
+        if (l && a > v) || (r && c > v) || v <= rounding {
+            continue;
+        }
+        let rise = match (l, r) {
+            (true, true) => {
+                let (d1, d2) = (0.5 * (c - a), a - 2.0 * v + c);
+                if d2 < 0.0 { -d1 * d1 / (2.0 * d2) } else { (c - a).abs() }
+            }
+            (true, false) => v - a,
+            (false, true) => v - c,
+            (false, false) => v,
+        };
+        let key = v + 2.0 * rise + rounding;
+        if key < floor {
+            continue;
+        }
+        let i = top.iter().position(|p| p.0 < key).unwrap_or(top.len());
+        if i <= PEAK_WINDOWS {
+            top.insert(i, (key, k));
+            top.truncate(PEAK_WINDOWS + 1);
+        }
+    }
+    for (i, &(key, k)) in top.iter().enumerate() {
+        if key < best.0.max(elsewhere) {
+            break;
+        }
+        if i == PEAK_WINDOWS {
+            whole = false;
+            break;
+        }
+        let tk = k as f64 * dt;
+        consider(window_sup(terms, (tk - dt).max(t0), (tk + dt).min(t1)), &mut best, &mut whole);
+    }
+    (best.0, best.1, whole)
 }
 
 /// The supremum of |e| over [a, b], cut at every jump of a term's run.
-fn window_sup(terms: &[Term], a: f64, b: f64) -> Option<(f64, f64)> {
+fn window_sup(terms: &[Term], a: f64, b: f64) -> (f64, f64, bool) {
     let mut inside = Vec::new();
     for (traj, _, _) in terms {
         traj.breaks(a, b, &mut inside);
@@ -178,20 +218,22 @@ fn window_sup(terms: &[Term], a: f64, b: f64) -> Option<(f64, f64)> {
         let i = cuts.iter().position(|&c| c > t).unwrap_or(cuts.len());
         cuts.insert(i, t);
     }
-    let mut best = (0.0f64, a);
+    let mut best = (0.0f64, a, true);
     for span in cuts.windows(2) {
         if span[1] > span[0] {
-            let w = smooth_sup(terms, span[0], span[1])?;
+            let w = smooth_sup(terms, span[0], span[1]);
+            best.2 &= w.2;
             if w.0 > best.0 {
-                best = w;
+                best = (w.0, w.1, best.2);
             }
         }
     }
-    Some(best)
+    best
 }
 
-/// The supremum of |e| over [a, b], where no term's run jumps inside.
-fn smooth_sup(terms: &[Term], a: f64, b: f64) -> Option<(f64, f64)> {
+/// The supremum of |e| over [a, b], where no term's run jumps inside. Past the
+/// budget (a loop far faster than the interval), only e(a) itself, not whole.
+fn smooth_sup(terms: &[Term], a: f64, b: f64) -> (f64, f64, bool) {
     // Each term in its mode's balanced coordinates: state D⁻¹z, signal row c D.
     let mut runs: Vec<(&Balanced, Vec<f64>, DVector<f64>, f64)> = terms
         .iter()
@@ -204,41 +246,41 @@ fn smooth_sup(terms: &[Term], a: f64, b: f64) -> Option<(f64, f64)> {
             (bal, row, z, *sign)
         })
         .collect();
+    let value = |runs: &[(&Balanced, Vec<f64>, DVector<f64>, f64)]| {
+        runs.iter().map(|(_, row, z, sign)| sign * row.iter().zip(z.iter()).map(|(c, x)| c * x).sum::<f64>()).sum::<f64>()
+    };
     let h = b - a;
     let norm = runs.iter().map(|r| r.0.norm).fold(0.0, f64::max);
     let pieces = (norm * h).ceil();
-    let pieces = if pieces.is_finite() && pieces >= 1.0 { (pieces as usize).min(MAX_PIECES) } else { 1 };
     let states = runs.first().map_or(0, |r| r.2.len());
-    if pieces * TERMS * states * states * runs.len() > WINDOW_BUDGET {
-        return None;
+    if !(pieces <= MAX_PIECES as f64) || pieces as usize * TERMS * states * states * runs.len() > WINDOW_BUDGET {
+        return (value(&runs).abs(), a, false);
     }
+    let pieces = (pieces as usize).max(1);
     let hp = h / pieces as f64;
-    let mut best = (0.0f64, a);
-    let mut v = vec![DVector::zeros(0); TERMS];
+    let mut best = (0.0f64, a, true);
+    let (mut prev, mut next) = (DVector::zeros(states), DVector::zeros(states));
     for piece in 0..pieces {
         // coef[j] = e^{(j)}(start) hp^j / j!: e on the piece is Σ coef[j] x^j, x ∈ [0, 1].
         let mut coef = [0.0; TERMS];
         for (bal, row, z, sign) in runs.iter_mut() {
-            v[0] = z.clone();
-            for j in 0..TERMS {
+            prev.copy_from(z);
+            for (j, c) in coef.iter_mut().enumerate() {
                 if j > 0 {
-                    v[j] = &bal.b * &v[j - 1] * (hp / j as f64);
+                    next.gemv(hp / j as f64, &bal.b, &prev, 0.0);
+                    std::mem::swap(&mut prev, &mut next);
+                    // The state at the piece's end: Σ of the same terms.
+                    *z += &prev;
                 }
-                coef[j] += *sign * row.iter().zip(v[j].iter()).map(|(c, x)| c * x).sum::<f64>();
+                *c += *sign * row.iter().zip(prev.iter()).map(|(c, x)| c * x).sum::<f64>();
             }
-            // The state at the piece's end: Σ v[j], the same series.
-            let mut end = v[TERMS - 1].clone();
-            for j in (0..TERMS - 1).rev() {
-                end += &v[j];
-            }
-            *z = end;
         }
-        let (value, x) = poly_sup(&coef);
-        if value > best.0 {
-            best = (value, a + (piece as f64 + x) * hp);
+        let (v, x) = poly_sup(&coef);
+        if v > best.0 {
+            best = (v, a + (piece as f64 + x) * hp, true);
         }
     }
-    Some(best)
+    best
 }
 
 /// max |p(x)| over x ∈ [0, 1] and where, p = Σ c[j] x^j: the ends, and each

@@ -92,3 +92,59 @@ check! {
         assert_eq!(m.max_error_compensated, m.max_error_compensated_sampled);
     }
 }
+
+check! {
+    fn a_peak_among_many_of_nearly_one_height_is_found() {
+        // G1 = s/(s² + 2σs + 100) with r1 a unit step and the fault at t = 0: without
+        // compensation the error is −G1·(1/s), e(t) = −e^{−σt} sin(ω_d t)/ω_d, whose
+        // largest magnitude is the first peak, at tan(ω_d t) = ω_d/σ. At this dt the
+        // samples catch later, lower peaks closer to their tops than the first.
+        let sigma: f64 = 0.002;
+        let wd = (100.0 - sigma * sigma).sqrt();
+        let t_star = (wd / sigma).atan() / wd;
+        let want = (-sigma * t_star).exp() * (wd * t_star).sin() / wd;
+        let sc = Scenario {
+            g1: "s/(s^2+0.004s+100)".into(),
+            q: "1/(0.1s+1)".into(),
+            r1: "1".into(),
+            fault_time: 0.0,
+            dt: 0.018405,
+            ..Scenario::default()
+        };
+        let m = run(&sc).metrics;
+        assert_eq!(m.maxima_note, None);
+        let got = m.max_error_uncompensated;
+        assert!((got - want).abs() < 1e-12 * want, "{got} vs {want}");
+        assert!(m.max_error_uncompensated_sampled < want * (1.0 - 1e-4));
+    }
+}
+
+check! {
+    fn a_reference_step_between_samples_is_a_right_limit_searched() {
+        // u2 = r2 with the plant normal (model = plant: d̂ = 0; the fault after the
+        // horizon): a pulse of 100 between two samples, 1 ms long, that no sample sees.
+        let sc = Scenario {
+            r2: "100*step(t-0.50037)-100*step(t-0.50137)".into(),
+            fault_time: 3.0,
+            t_end: 2.0,
+            dt: 0.002,
+            ..Scenario::default()
+        };
+        let m = run(&sc).metrics;
+        assert!((m.peak_u2 - 100.0).abs() < 1e-12, "{}", m.peak_u2);
+        assert_eq!(m.peak_u2_time, 0.50037);
+        assert_eq!(m.peak_u2_sampled, 0.0);
+    }
+}
+
+check! {
+    fn a_loop_far_faster_than_its_sample_step_keeps_the_right_limit_and_says_the_rest_is_sampled() {
+        // q = 1/(1e-5 s + 1) at dt = 0.05: 5,000 time constants a sample. The
+        // right limit at the fault is still exact; the search between samples is not whole.
+        let m = run(&Scenario { q: "1/(1e-5s+1)".into(), dt: 0.05, ..Scenario::default() }).metrics;
+        let lost = Paper::g1u1(10.0).abs();
+        assert!((m.max_error_compensated - lost).abs() < 5e-14 * lost, "{}", m.max_error_compensated);
+        assert!(m.maxima_note.expect("a note").starts_with("maxima partly over the samples"));
+        assert!(m.max_error_compensated.is_finite() && m.peak_u2.is_finite());
+    }
+}
