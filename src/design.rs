@@ -428,6 +428,18 @@ impl Design {
                 ),
             );
         }
+        // Rounding in the loop grows with q/G2's direct gain: at 1e12 (q = 1/(1e-4 s+1)³
+        // over G2 = 1/(s+1)³) the traces are off by 1e3 at dt = 0.01; at 1e9 they hold.
+        if compensator.relative_degree() == 0 && compensator.gain().abs() > 1e10 {
+            warn(
+                "q",
+                format!(
+                    "q/G2's direct gain is {}: the loop's rounding grows as much, and the traces may be far from exact; \
+                     use a slower q",
+                    crate::factored::short(compensator.gain().abs())
+                ),
+            );
+        }
         if one_q.is_zero() {
             warn("Q", "1 + Q is zero: the estimator d̂ = (1+Q)(G1u1 + G2u2 − y) is identically zero and sees no fault".into());
         } else if !q_est.is_zero() {

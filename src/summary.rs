@@ -103,7 +103,7 @@ pub fn metric_rows(mm: &Metrics, cx: MetricsContext) -> Vec<(String, String)> {
     let both = |a: f64, b: f64| format!("{} compensated, {} uncompensated", fmt(a), fmt(b));
     // A supremum over continuous time, with what the samples alone show beside it when less.
     let beside = |sup: f64, sampled: f64| {
-        if mm.maxima_note.is_none() && sup > sampled && fmt(sup) != fmt(sampled) {
+        if sup > sampled && fmt(sup) != fmt(sampled) {
             format!(" ({} at the samples)", fmt(sampled))
         } else {
             String::new()
@@ -145,18 +145,7 @@ pub fn metric_rows(mm: &Metrics, cx: MetricsContext) -> Vec<(String, String)> {
     let commanded = if cx.limited { " (commanded)" } else { "" };
     row(
         &format!("peak |u2|{commanded}"),
-        if mm.peak_u2 > mm.peak_u2_sampled {
-            let right_limit = mm.u2_after_fault.is_some_and(|u| u.abs() == mm.peak_u2);
-            format!(
-                "{} at {} = {} s, where no sample shows it ({} at the samples)",
-                fmt(mm.peak_u2),
-                if right_limit { "t_f+" } else { "t" },
-                fmt(mm.peak_u2_time),
-                fmt(mm.peak_u2_sampled)
-            )
-        } else {
-            format!("{} at t = {} s", fmt(mm.peak_u2), fmt(mm.peak_u2_time))
-        },
+        format!("{} at t = {} s{}", fmt(mm.peak_u2), fmt(mm.peak_u2_time), beside(mm.peak_u2, mm.peak_u2_sampled)),
     );
     if let Some(note) = &mm.maxima_note {
         row("maxima", note.clone());

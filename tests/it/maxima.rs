@@ -148,3 +148,18 @@ check! {
         assert!(m.max_error_compensated.is_finite() && m.peak_u2.is_finite());
     }
 }
+
+check! {
+    fn a_compensator_whose_direct_gain_amplifies_rounding_is_warned_of() {
+        // q/G2 = (s+1)³/(1e-4 s+1)³ has a direct gain of 1e12: its traces at dt = 0.01
+        // are off by about 1e3 (y − y_nominal reads 3e4 where the exact error is 0.75).
+        let warned = |q: &str| {
+            let sc = Scenario { q: q.into(), g2: "1/(s+1)^3".into(), ..Scenario::default() };
+            Design::build(&sc).unwrap().warnings.iter().any(|w| w.field == "q" && w.message.contains("direct gain"))
+        };
+        assert!(warned("1/(1e-4 s+1)^3"));
+        // At 1e9 the traces hold (max |y − y_nominal| = |G1u1(10)| at dt 0.01 and 0.001).
+        assert!(!warned("1/(1e-3 s+1)^3"));
+        assert!(!Design::build(&Scenario::default()).unwrap().warnings.iter().any(|w| w.message.contains("direct gain")));
+    }
+}
