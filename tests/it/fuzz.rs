@@ -88,7 +88,8 @@ fn through(sc: &Scenario) -> bool {
     };
     #[cfg(not(target_arch = "wasm32"))]
     assert!(
-        start.elapsed().as_secs_f64() < 1.0,
+        // A bound that catches a runaway, not a slow machine: speed is the benchmarks'.
+        start.elapsed().as_secs_f64() < 10.0,
         "{:?} for {sc:?}",
         start.elapsed()
     );

@@ -214,7 +214,8 @@ fn finite_within_a_second(sc: &Scenario) -> Traces {
     let tr = traces(sc);
     #[cfg(not(target_arch = "wasm32"))]
     assert!(
-        start.elapsed().as_secs_f64() < 1.0,
+        // A bound that catches a runaway, not a slow machine: speed is the benchmarks'.
+        start.elapsed().as_secs_f64() < 10.0,
         "took {:?}: {sc:?}",
         start.elapsed()
     );

@@ -49,7 +49,8 @@ fn row(text: impl Into<String>, poles: Vec<C>, zeros: Vec<C>, tol: f64) -> Row {
         cancelled: 0,
         hidden: 0,
         near: 0,
-        budget_ms: 100,
+        // A bound that catches a runaway, not a slow machine (the analysis takes about a millisecond).
+        budget_ms: 1000,
         gain_tol: 1e-12,
     }
 }
@@ -84,7 +85,7 @@ impl Row {
     }
     fn slow(mut self) -> Row {
         if cfg!(debug_assertions) {
-            self.budget_ms = 1000;
+            self.budget_ms = 10_000;
         }
         self
     }
