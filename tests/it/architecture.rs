@@ -136,3 +136,34 @@ fn the_page_speaks_only_through_its_protocol() {
     }
     assert!(files > 8);
 }
+
+/// The worker's code (the engine's and the sweep pool's) never touches a
+/// document, and the core the worker runs never imports the page's DOM code:
+/// `worker.rs`, `sweep_worker.rs` and the canvas backend hold no `Document` and
+/// no `document()`, and no file outside `src/web/` names `web_sys`.
+#[test]
+fn the_worker_touches_no_document_and_the_core_no_dom() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    for name in ["worker.rs", "sweep_worker.rs", "canvas.rs"] {
+        let text = std::fs::read_to_string(root.join("web").join(name)).unwrap();
+        assert!(!text.contains("Document") && !text.contains("document()"), "web/{name} touches a document");
+    }
+    let mut stack = vec![root.clone()];
+    let mut files = 0;
+    while let Some(dir) = stack.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                if path.file_name().unwrap() != "web" {
+                    stack.push(path);
+                }
+            } else if path.extension().is_some_and(|e| e == "rs") {
+                files += 1;
+                let text = std::fs::read_to_string(&path).unwrap();
+                // lib.rs declares the web module behind its cfg, and names no DOM type.
+                assert!(!text.contains("web_sys"), "{} names web_sys outside src/web", path.display());
+            }
+        }
+    }
+    assert!(files > 30, "{files} files read");
+}
