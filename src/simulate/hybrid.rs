@@ -433,31 +433,14 @@ impl<'s, 'a> Run<'s, 'a> {
         }
     }
 
-    /// e^{Mτ} z for the current mode. Short steps (‖Mτ‖₁ ≤ 1, every root
-    /// search inside a piece of a non-stiff loop) sum the Taylor series on the
-    /// vector, terms until they vanish against z, instead of forming e^{Mτ}.
+    /// e^{Mτ} z for the current mode: the Taylor series on the vector in the
+    /// mode's balanced coordinates where ‖B‖τ ≤ 1 (every root search inside a
+    /// piece of a non-stiff loop, and most of a stiff one), else e^{Mτ} formed.
     fn state_after(&self, tau: f64) -> DVector<f64> {
-        let m = &self.st.sys.lti(self.st.mode).m;
-        let z = &self.st.z;
-        let norm = m
-            .column_iter()
-            .map(|c| c.iter().map(|v| v.abs()).sum::<f64>())
-            .fold(0.0, f64::max);
-        if !(norm * tau <= 1.0) {
-            return expm(m, tau) * z;
-        }
-        let scale = z.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        let mut sum = z.clone();
-        let mut term = z.clone();
-        for k in 1..40 {
-            term = (m * term) * (tau / k as f64);
-            sum += &term;
-            let size = term.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            if size <= 1e-17 * scale {
-                break;
-            }
-        }
-        sum
+        let (sys, mode) = (self.st.sys, self.st.mode);
+        super::supremum::balanced(sys, mode)
+            .exp_times(&self.st.z, tau)
+            .unwrap_or_else(|| expm(&sys.lti(mode).m, tau) * &self.st.z)
     }
 
     /// Carries the state from now to `target` (a sample time), taking every

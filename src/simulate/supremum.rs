@@ -40,7 +40,33 @@ pub(crate) struct Balanced {
     norm: f64,
 }
 
-fn balanced(sys: &super::System, mode: super::Mode) -> &Balanced {
+impl Balanced {
+    /// e^{Mτ} z by its Taylor series in balanced coordinates, where ‖B‖τ ≤ 1 (terms
+    /// until they vanish against z); `None` beyond, where e^{Mτ} is to be formed.
+    pub(super) fn exp_times(&self, z: &DVector<f64>, tau: f64) -> Option<DVector<f64>> {
+        if !(self.norm * tau <= 1.0) {
+            return None;
+        }
+        let mut term = DVector::from_iterator(z.len(), z.iter().zip(&self.d).map(|(z, d)| z / d));
+        let scale = term.amax();
+        let mut sum = term.clone();
+        let mut next = term.clone();
+        for k in 1..40 {
+            next.gemv(tau / k as f64, &self.b, &term, 0.0);
+            std::mem::swap(&mut term, &mut next);
+            sum += &term;
+            if term.amax() <= 1e-17 * scale {
+                break;
+            }
+        }
+        for (v, d) in sum.iter_mut().zip(&self.d) {
+            *v *= d;
+        }
+        Some(sum)
+    }
+}
+
+pub(super) fn balanced(sys: &super::System, mode: super::Mode) -> &Balanced {
     sys.balanced[mode.index()].get_or_init(|| {
         let mut b = sys.lti(mode).m.clone();
         let d = crate::roots::balance(&mut b);
