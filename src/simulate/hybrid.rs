@@ -392,8 +392,7 @@ impl<'s, 'a> Run<'s, 'a> {
                 // |v| < L, from outside: the band's edge on the side v is on (a guard
                 // already positive would fire at once); a jump across is a new piece.
                 (true, false) => {
-                    let v = sig.map_or(self.st.t, |s| self.st.value(s));
-                    if v > 0.0 {
+                    if now > 0.0 {
                         g.push(Guard { sig, sign: -1.0, level: c.level, then: Switch::Fault });
                     } else {
                         g.push(Guard { sig, sign: 1.0, level: -c.level, then: Switch::Fault });
@@ -406,13 +405,7 @@ impl<'s, 'a> Run<'s, 'a> {
 
     /// Whether every comparison of the trigger holds now.
     fn trigger_holds(&self, c: &Condition) -> bool {
-        c.parts().iter().all(|p| {
-            let v = match watched_sig(self.st.sys, p.signal) {
-                Some(s) => self.st.value(s),
-                None => self.st.t,
-            };
-            p.holds(v)
-        })
+        c.parts().iter().all(|p| p.holds(watched_sig(self.st.sys, p.signal).map_or(self.st.t, |s| self.st.value(s))))
     }
 
     fn g_at(&self, guard: &Guard, z: &DVector<f64>, t: f64) -> f64 {

@@ -289,7 +289,10 @@ fn linear_runs<'s>(design: &Design, sys: &'s System, plan: &Plan) -> Result<Runs
         f.watch = None;
         f.inject_fault();
         let t = Trajectory::from(sys, &f);
-        repair_at.map_or(t.clone(), |r| t.repaired_at(r))
+        match repair_at {
+            Some(r) => t.repaired_at(r),
+            None => t,
+        }
     };
     let u2_after_fault = {
         let mut right = at_fault.clone();
@@ -456,23 +459,24 @@ fn between_samples(m: &mut Metrics, tr: &Traces, c: &Continuum, sys: &System, kf
             let scale = size(&tr.lost);
             keep(sup_abs(&terms, (tf, t_end), after.clone(), e, dt, 0.0, scale), &mut m.max_estimate_error);
         }
-        let (peak, at, all) = sup_abs(&[(fault, w.u2, 1.0)], (tf, t_end), after, |k| tr.u2[k], dt, 0.0, 0.0);
-        whole &= all;
-        if peak > m.peak_u2 {
-            (m.peak_u2, m.peak_u2_time) = (peak, at);
-        }
+        let found = sup_abs(&[(fault, w.u2, 1.0)], (tf, t_end), after, |k| tr.u2[k], dt, 0.0, 0.0);
+        peak_into(m, found, &mut whole);
     }
-    // Before the fault: a peak that may pass what the fault run reached is searched.
-    let before_end = tf.unwrap_or(t_end);
+    // Before the fault: a peak that may pass what the run reached (the samples
+    // and the fault run's supremum, both in peak_u2 by now) is searched.
     let samples = 0..(kf + 1).min(n);
-    let elsewhere = if tf.is_some() { m.peak_u2 } else { 0.0 };
-    let (peak, at, all) = sup_abs(&[(&c.healthy, w.u2, 1.0)], (0.0, before_end), samples, |k| tr.u2[k], dt, elsewhere, 0.0);
-    whole &= all;
-    if peak > m.peak_u2 {
-        (m.peak_u2, m.peak_u2_time) = (peak, at);
-    }
+    let found = sup_abs(&[(&c.healthy, w.u2, 1.0)], (0.0, tf.unwrap_or(t_end)), samples, |k| tr.u2[k], dt, m.peak_u2, 0.0);
+    peak_into(m, found, &mut whole);
     if !whole {
         m.maxima_note = Some(TOO_FAST.into());
+    }
+}
+
+/// peak |u2| and its time from a search, where it is higher.
+fn peak_into(m: &mut Metrics, (peak, at, all): (f64, f64, bool), whole: &mut bool) {
+    *whole &= all;
+    if peak > m.peak_u2 {
+        (m.peak_u2, m.peak_u2_time) = (peak, at);
     }
 }
 

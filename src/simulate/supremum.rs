@@ -1,7 +1,8 @@
 //! Maxima over continuous time (issue 22, item 2). Every sample is exact, so a
 //! maximum can be too: between events a signal is c·e^{Mτ}z, whose Taylor
-//! series in τ is summed here (the products M^j z, on pieces short enough that
-//! ‖M‖τ ≤ 1, where 24 terms reach rounding) and maximised in absolute value.
+//! series in τ is summed here (the products B^j z in the mode's balanced
+//! coordinates, on pieces short enough that ‖B‖τ ≤ 1, where 18 terms reach
+//! rounding) and maximised in absolute value.
 //!
 //! The windows searched (see `sup_abs`) are those that open at a jump (the right
 //! limit at the fault, where y, d̂ and u2 jump; a repair; a reference step) and
@@ -26,8 +27,8 @@ const MAX_PIECES: usize = 256;
 /// Critical points are bracketed on this many sub-intervals of a piece.
 const BRACKETS: usize = 8;
 /// Most multiply-adds one window's series may take (pieces × terms × n²):
-/// beyond, a loop with many states is too fast for its sample step, and the
-/// maxima stay those of the samples (a note says so).
+/// beyond, a loop with many states is too fast for its sample step, and only
+/// the window's right limit is read (a note says so).
 const WINDOW_BUDGET: usize = 1 << 22;
 
 /// A mode's M balanced by powers of two (`roots::balance`): B = D⁻¹ M D, whose
@@ -172,15 +173,12 @@ pub(super) fn sup_abs(
     // In order, once each (the terms share the reference steps).
     let mut starts = vec![t0];
     for t in jumps {
-        let i = starts.iter().position(|&c| c >= t).unwrap_or(starts.len());
-        if starts.get(i) != Some(&t) {
-            starts.insert(i, t);
-        }
+        insert_in_order(&mut starts, t);
     }
     starts.truncate(EVENT_WINDOWS);
     for &a in &starts {
         let next = ((a / dt).floor() + 1.0) * dt;
-        consider(window_sup(terms, a, next.min(t1).max(a.min(t1))), &mut best, &mut whole);
+        consider(window_sup(terms, a, next.min(t1)), &mut best, &mut whole);
     }
     if starts.len() == EVENT_WINDOWS {
         whole = false;
@@ -232,17 +230,23 @@ pub(super) fn sup_abs(
     (best.0, best.1, whole)
 }
 
+/// Puts `t` into the ordered `v` unless it is there: a few times, no sort.
+fn insert_in_order(v: &mut Vec<f64>, t: f64) {
+    let i = v.iter().position(|&c| c >= t).unwrap_or(v.len());
+    if v.get(i) != Some(&t) {
+        v.insert(i, t);
+    }
+}
+
 /// The supremum of |e| over [a, b], cut at every jump of a term's run.
 fn window_sup(terms: &[Term], a: f64, b: f64) -> (f64, f64, bool) {
     let mut inside = Vec::new();
     for (traj, _, _) in terms {
         traj.breaks(a, b, &mut inside);
     }
-    // A few times, in order.
     let mut cuts = vec![a, b];
     for t in inside {
-        let i = cuts.iter().position(|&c| c > t).unwrap_or(cuts.len());
-        cuts.insert(i, t);
+        insert_in_order(&mut cuts, t);
     }
     let mut best = (0.0f64, a, true);
     for span in cuts.windows(2) {
