@@ -455,7 +455,11 @@ test('while an input moves the plots show a preview that says so, refined to the
 });
 
 test('a preview draws only the plots in view; a plot out of view is drawn by the full run, or at once when it scrolls into view', async () => {
-  const { page, problems } = await open(context, base, '/app/');
+  // The rest before the full run (REST_MS, 150 ms) is stretched to 1.5 s in this
+  // page only, so that a loaded machine cannot land the full run before a read
+  // of the preview (CI ran this test beside the build of the next one).
+  const stretch = () => { const st = window.setTimeout; window.setTimeout = (f, ms, ...a) => st(f, ms === 150 ? 1500 : ms, ...a); };
+  const { page, problems } = await open(context, base, '/app/', stretch);
   await page.setViewportSize({ width: 1000, height: 250 });
   await settled(page);
   await page.waitForTimeout(300);
