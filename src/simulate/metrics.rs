@@ -142,10 +142,10 @@ pub(super) fn metrics(
         if fault_time.is_none_or(|tf| start <= tf) || start < 0.0 || tr.y_nominal.len() < n {
             return None;
         }
-        let ks: Vec<usize> = (0..n).filter(|&k| tr.t[k] >= start && tr.t[k] <= end).collect();
-        let err: Vec<f64> = ks.iter().map(|&k| tr.y[k] - tr.y_nominal[k]).collect();
-        let ts: Vec<f64> = ks.iter().map(|&k| tr.t[k]).collect();
-        fit_sinusoid(&ts, &err, w)
+        // The samples in [start, end]: t is increasing, so two binary searches.
+        let ks = tr.t.partition_point(|&t| t < start)..tr.t.partition_point(|&t| t <= end);
+        let err: Vec<f64> = ks.clone().map(|k| tr.y[k] - tr.y_nominal[k]).collect();
+        fit_sinusoid(&tr.t[ks], &err, w)
     };
     let last = fit_period(0.0);
     let measured = last.map(|f| f.0);

@@ -305,6 +305,10 @@ impl<'a> Stepper<'a> {
             sigs.len() <= MAX_SIGS && out.len() == sigs.len(),
             "record takes at most {MAX_SIGS} signals"
         );
+        // Room for the samples at once: no regrowth and copy on the way.
+        for v in out.iter_mut() {
+            v.reserve((k1 + 1).saturating_sub(k0));
+        }
         if super::kernel::LINEAR_NOISE && (self.noise.is_some() || self.watch.is_some()) {
             return self.record_with_input(states, k0, k1, dt, sigs, out);
         }

@@ -151,8 +151,9 @@ pub(super) fn sup_abs(
     let at = |k: usize| e(k).abs();
     let mut best = (0.0f64, t0);
     for k in ks.clone() {
-        if at(k) > best.0 {
-            best = (at(k), k as f64 * dt);
+        let v = at(k);
+        if v > best.0 {
+            best = (v, k as f64 * dt);
         }
     }
     let mut whole = true;
