@@ -149,7 +149,7 @@ impl Comparison {
                 )
             })?;
         let num_at = text.len() - rhs.len();
-        let level: f64 = rhs.trim().parse().map_err(|_| {
+        let level: f64 = crate::decimal::parse_f64(rhs.trim()).map_err(|_| {
             let lead = rhs.len() - rhs.trim_start().len();
             let span = (num_at + lead, (num_at + lead + rhs.trim().len()).max(num_at + lead + 1).min(text.len().max(1)));
             err(span, format!("'{}' is not a number: the right side of the condition is the level, as in 'y > 0.9'", rhs.trim()))

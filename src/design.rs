@@ -120,7 +120,7 @@ pub(crate) fn list(r: &[C64]) -> String {
     // Rounding through the exponent form keeps six digits at any magnitude
     // and drops the noise of computed roots (100.0000000000001 reads 100).
     let short = |x: f64| {
-        let v: f64 = format!("{x:.5e}").parse().unwrap_or(x);
+        let v: f64 = crate::decimal::parse_f64(&format!("{x:.5e}")).unwrap_or(x);
         format!("{v}")
     };
     r.iter()

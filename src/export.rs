@@ -17,11 +17,7 @@ use crate::tf::Tf;
 /// The fields a script cannot carry yet: the loop beyond the paper's.
 fn unsupported(sc: &Scenario) -> Option<(&'static str, &'static str)> {
     let d = Scenario::default();
-    if !sc.fault_mode.is_loss() {
-        return Some(("fault_mode", "a stuck, bias or drift fault"));
-    }
     for (field, what) in [
-        ("repair_time", "a repair"),
         ("fault_when", "a conditional trigger"),
         ("u2_limit", "an actuator limit"),
         ("detect_threshold", "a detector"),
@@ -53,15 +49,14 @@ fn check(design: &Design) -> Result<()> {
             // Said with the field's visible label; a menu is set, not cleared.
             let label = crate::scenario::find_field(field).map_or(field, |f| f.label);
             let fix = match field {
-                "fault_mode" => format!("set {label} to output loss or actuator loss to export"),
                 "noise_rms" => format!("set {label} to 0 to export"),
                 _ => format!("empty {label} to export"),
             };
             Err(Error::new(
                 ErrorKind::Design,
                 format!(
-                    "the script export rebuilds the paper's loop (output or actuator loss, any severity, mismatch, Q); \
-                     {what} is not exported yet: {fix}"
+                    "the script export rebuilds the loop without switching or noise (every fault mode, a repair, \
+                     mismatch, Q); {what} is not exported yet: {fix}"
                 ),
             )
             .in_field(field))
@@ -78,7 +73,7 @@ const ESTIMATOR_TWO_COPIES: &str =
         ct.summing_junction(inputs=[\"y1m\", \"y2m\", \"-y\"], output=\"e\", name=\"sum_e\"),";
 const ESTIMATOR_ONE_COPY: &str =
     "        # G2's model is the real plant: G2 u2 - y is minus plant 1's share of y.
-        ct.summing_junction(inputs=[\"y1m\", \"-y1o\"], output=\"e\", name=\"sum_e\"),";
+        ct.summing_junction(inputs=[\"y1m\", \"-y1o\", \"-f\"], output=\"e\", name=\"sum_e\"),";
 
 fn list(v: &[f64]) -> String {
     v.iter()
@@ -115,6 +110,11 @@ struct Parts {
     output: f64,
     r1: (String, Vec<(f64, f64)>),
     r2: (String, Vec<(f64, f64)>),
+    /// What the fault adds to y while it lasts, level + slope (t − t_f); a
+    /// stuck output adds plant 1's output at t_f, which the script reads then.
+    level: f64,
+    slope: f64,
+    stuck: bool,
 }
 
 fn parts(design: &Design, np: &str) -> Parts {
@@ -135,13 +135,16 @@ fn parts(design: &Design, np: &str) -> Parts {
         } else {
             1.0
         },
-        output: if sc.fault_mode == FaultMode::OutputLoss {
-            1.0 - sev
-        } else {
-            1.0
+        output: match sc.fault_mode {
+            FaultMode::OutputLoss => 1.0 - sev,
+            FaultMode::Stuck => 0.0,
+            _ => 1.0,
         },
         r1: smooth(&design.r1, np),
         r2: smooth(&design.r2, np),
+        level: if sc.fault_mode == FaultMode::Bias { sc.fault_value } else { 0.0 },
+        slope: if sc.fault_mode == FaultMode::Drift { sc.fault_value } else { 0.0 },
+        stuck: sc.fault_mode == FaultMode::Stuck,
     }
 }
 
@@ -171,7 +174,7 @@ pub fn python(design: &Design) -> Result<String> {
         r#""""The loop of ftc-playground's scenario {header}, rebuilt with python-control.
 
 Plant y = G1 u1 + G2 u2; the estimator d_hat = (1+Q)(G1 u1 + G2 u2 - y) (Theorem 3.1);
-the compensator u2 = r2 + (q/G2) d_hat (eq. 35). Plant 1 fails for t > t_f.
+the compensator u2 = r2 + (q/G2) d_hat (eq. 35). Plant 1 fails for t_f < t <= t_r.
 Run: python this.py [traces.csv]   (writes t,y,d_hat,u2 and figure4.png)
 """
 import sys
@@ -198,8 +201,10 @@ import matplotlib.pyplot as plt
     s.push_str(&format!(
         r#"K = q / G2  # the compensator q/G2 of eq. (35), proper by the choice of q
 
-T_F, T_END, DT = {tf:?}, {t_end:?}, {dt:?}
-ACTUATOR, OUTPUT = {act:?}, {out:?}  # the healthy plant's gains after the fault (severity {sev:?})
+T_F, T_R, T_END, DT = {tf:?}, {tr}, {t_end:?}, {dt:?}  # T_R: the repair
+ACTUATOR, OUTPUT = {act:?}, {out:?}  # plant 1's input and output gains while faulted (severity {sev:?})
+# While faulted, y gains F_LEVEL + F_SLOPE (t - T_F); a stuck output (F_STUCK) plant 1's output at T_F.
+F_LEVEL, F_SLOPE, F_STUCK = {level:?}, {slope:?}, {stuck}
 
 
 def r1_smooth(t):
@@ -215,7 +220,7 @@ R2_STEPS = [{s2}]
 
 
 def loop(faulted):
-    """The loop in one mode; inputs r1, r2; the blocks are the same in both modes."""
+    """The loop in one mode; inputs r1, r2 and the fault's signal f; the blocks are the same in both modes."""
     a, o = (ACTUATOR, OUTPUT) if faulted else (1.0, 1.0)
     blocks = [
         ct.tf([a], [1], inputs="u1", outputs="u1a", name="actuator"),
@@ -223,7 +228,7 @@ def loop(faulted):
         ct.tf([o], [1], inputs="y1", outputs="y1o", name="output"),
         ct.tf(G1, inputs="u1", outputs="y1m", name="model1"),
         ct.tf(G2_real, inputs="u2", outputs="y2", name="plant2"),
-        ct.summing_junction(inputs=["y1o", "y2"], output="y", name="sum_y"),
+        ct.summing_junction(inputs=["y1o", "y2", "f"], output="y", name="sum_y"),
 {estimator}
         ct.tf(Q, inputs="e", outputs="qe", name="Q"),
         ct.summing_junction(inputs=["e", "qe"], output="d_hat", name="sum_d"),
@@ -231,7 +236,7 @@ def loop(faulted):
         ct.summing_junction(inputs=["r2", "uc"], output="u2", name="sum_u2"),
         ct.summing_junction(inputs=["r1"], output="u1", name="sum_u1"),
     ]
-    return ct.interconnect(blocks, inputs=["r1", "r2"], outputs=["y", "d_hat", "u2", "y2"])
+    return ct.interconnect(blocks, inputs=["r1", "r2", "f"], outputs=["y", "d_hat", "u2", "y2", "y1"])
 
 
 def levels(steps, t):
@@ -243,17 +248,24 @@ def simulate():
     n = int(np.floor(T_END / DT * (1 + 4 * np.finfo(float).eps))) + 1
     t = np.arange(n) * DT
     modes = {{False: loop(False), True: loop(True)}}
-    events = sorted({{t0 for t0, _ in R1_STEPS + R2_STEPS if 0 < t0 < T_END}} | ({{T_F}} if 0 < T_F < T_END else set()))
+    events = sorted({{t0 for t0, _ in R1_STEPS + R2_STEPS if 0 < t0 < T_END}} | {{e for e in (T_F, T_R) if 0 < e < T_END}})
     edges = [0.0] + events + [T_END]
     states = np.zeros((modes[False].nstates, n))
     x = np.zeros(modes[False].nstates)
+    level = F_LEVEL
     for a, b in zip(edges, edges[1:]):
         # Inside (a, b): the mode and the step levels just after a.
-        sys_ = modes[a >= T_F]
+        faulted = T_F <= a < T_R
+        sys_ = modes[faulted]
         lv = (levels(R1_STEPS, a), levels(R2_STEPS, a))
+        if F_STUCK and a == T_F:
+            # The stuck sensor holds plant 1's output at the fault's instant.
+            h = modes[False]
+            level = h.C[4] @ x + h.D[4] @ np.array([r1_smooth(a) + lv[0], r2_smooth(a) + lv[1], 0.0])
 
         def go(tt, x0):
-            u = np.vstack([r1_smooth(tt) + lv[0], r2_smooth(tt) + lv[1]])
+            f = (level + F_SLOPE * (tt - T_F)) * faulted
+            u = np.vstack([r1_smooth(tt) + lv[0], r2_smooth(tt) + lv[1], f])
             return ct.forced_response(sys_, tt, u, X0=x0, return_x=True).states
 
         # forced_response takes evenly spaced times: a to the first sample, the
@@ -272,17 +284,19 @@ def simulate():
         else:
             x = go(np.array([a, b]), x)[:, -1]
         states[:, np.flatnonzero(t == b)] = x[:, None]
-    # Each sample from its state: the fault acts for t > t_f, a step from t0 on.
-    out = np.zeros((4, n))
+    # Each sample from its state: the fault acts for t_f < t <= t_r, a step from t0 on.
+    out = np.zeros((5, n))
     for j, tj in enumerate(t):
-        sys_ = modes[tj > T_F]
-        u = np.array([r1_smooth(tj) + levels(R1_STEPS, tj), r2_smooth(tj) + levels(R2_STEPS, tj)])
+        faulted = T_F < tj <= T_R
+        sys_ = modes[faulted]
+        f = (level + F_SLOPE * (tj - T_F)) * faulted
+        u = np.array([r1_smooth(tj) + levels(R1_STEPS, tj), r2_smooth(tj) + levels(R2_STEPS, tj), f])
         out[:, j] = sys_.C @ states[:, j] + sys_.D @ u
     return t, out
 
 
 if __name__ == "__main__":
-    t, (y, d_hat, u2, g2u2) = simulate()
+    t, (y, d_hat, u2, g2u2, _) = simulate()
     if len(sys.argv) > 1:
         np.savetxt(sys.argv[1], np.column_stack([t, y, d_hat, u2]), delimiter=",", header="t,y,d_hat,u2", comments="")
     plt.figure(figsize=(8, 3))
@@ -299,11 +313,15 @@ if __name__ == "__main__":
         plt.show()
 "#,
         tf = sc.fault_time,
+        tr = sc.repair_time.map_or("np.inf".into(), |r| format!("{r:?}")),
         t_end = sc.t_end,
         dt = sc.dt,
         act = p.actuator,
         out = p.output,
         sev = sc.severity,
+        level = p.level,
+        slope = p.slope,
+        stuck = if p.stuck { "True" } else { "False" },
         estimator = if design.mismatch_g2() {
             ESTIMATOR_TWO_COPIES
         } else {
@@ -326,7 +344,7 @@ pub fn matlab(design: &Design) -> Result<String> {
     s.push_str(&format!(
         "% The loop of ftc-playground's scenario {}, rebuilt with the Control System Toolbox.\n\
          % Plant y = G1 u1 + G2 u2; estimator d_hat = (1+Q)(G1 u1 + G2 u2 - y) (Theorem 3.1);\n\
-         % compensator u2 = r2 + (q/G2) d_hat (eq. 35). Plant 1 fails for t > t_f.\n\n",
+         % compensator u2 = r2 + (q/G2) d_hat (eq. 35). Plant 1 fails for t_f < t <= t_r.\n\n",
         p.header
     ));
     for (name, g) in &p.blocks {
@@ -338,8 +356,10 @@ pub fn matlab(design: &Design) -> Result<String> {
     }
     s.push_str(&format!(
         "K = minreal(q / G2);  % the compensator q/G2 of eq. (35)\n\n\
-         T_F = {tf:?}; T_END = {t_end:?}; DT = {dt:?};\n\
-         ACTUATOR = {act:?}; OUTPUT = {out:?};  % the plant's gains after the fault\n\
+         T_F = {tf:?}; T_R = {tr}; T_END = {t_end:?}; DT = {dt:?};  % T_R: the repair\n\
+         ACTUATOR = {act:?}; OUTPUT = {out:?};  % plant 1's input and output gains while faulted\n\
+         % While faulted, y gains F_LEVEL + F_SLOPE (t - T_F); a stuck output (F_STUCK) plant 1's output at T_F.\n\
+         F_LEVEL = {level:?}; F_SLOPE = {slope:?}; F_STUCK = {stuck};\n\
          r1_smooth = @(t) {r1};\n\
          r2_smooth = @(t) {r2};\n\
          R1_STEPS = {s1};  % rows (t0, amount): amount * step(t - t0)\n\
@@ -348,40 +368,50 @@ pub fn matlab(design: &Design) -> Result<String> {
          faulted = ftc_loop(G1, G2, G1_real, G2_real, Q, K, ACTUATOR, OUTPUT);\n\
          n = floor(T_END / DT * (1 + 4 * eps)) + 1;\n\
          t = (0:n-1)' * DT;\n\
-         edges = unique([0; R1_STEPS(:, 1); R2_STEPS(:, 1); T_F; T_END]);\n\
+         edges = unique([0; R1_STEPS(:, 1); R2_STEPS(:, 1); T_F; T_R; T_END]);\n\
          edges = edges(edges >= 0 & edges <= T_END);\n\
          states = zeros(n, order(healthy));\n\
          x = zeros(order(healthy), 1);\n\
+         level = F_LEVEL;\n\
          for i = 1:numel(edges) - 1\n\
          \x20   a = edges(i); b = edges(i + 1);\n\
          \x20   % Inside (a, b): the mode and the step levels just after a.\n\
-         \x20   if a >= T_F\n\
+         \x20   on = a >= T_F && a < T_R;\n\
+         \x20   if on\n\
          \x20       sys = faulted;\n\
          \x20   else\n\
          \x20       sys = healthy;\n\
          \x20   end\n\
          \x20   lv = [sum(R1_STEPS(R1_STEPS(:, 1) <= a, 2)), sum(R2_STEPS(R2_STEPS(:, 1) <= a, 2))];\n\
+         \x20   if F_STUCK && a == T_F\n\
+         \x20       % The stuck sensor holds plant 1's output at the fault's instant.\n\
+         \x20       hc = healthy.C;\n\
+         \x20       hd = healthy.D;\n\
+         \x20       level = hc(5, :) * x + hd(5, :) * [r1_smooth(a) + lv(1); r2_smooth(a) + lv(2); 0];\n\
+         \x20   end\n\
+         \x20   fsig = @(tt) (level + F_SLOPE * (tt - T_F)) * on;\n\
          \x20   % lsim takes evenly spaced times: a to the first sample, the samples, the last sample to b.\n\
          \x20   inside = find(t > a & t < b);\n\
          \x20   if isempty(inside)\n\
-         \x20       x = ftc_step(sys, [a; b], x, lv, r1_smooth, r2_smooth);\n\
+         \x20       x = ftc_step(sys, [a; b], x, lv, r1_smooth, r2_smooth, fsig);\n\
          \x20   else\n\
-         \x20       x = ftc_step(sys, [a; t(inside(1))], x, lv, r1_smooth, r2_smooth);\n\
-         \x20       [x, xs] = ftc_step(sys, t(inside), x, lv, r1_smooth, r2_smooth);\n\
+         \x20       x = ftc_step(sys, [a; t(inside(1))], x, lv, r1_smooth, r2_smooth, fsig);\n\
+         \x20       [x, xs] = ftc_step(sys, t(inside), x, lv, r1_smooth, r2_smooth, fsig);\n\
          \x20       states(inside, :) = xs;\n\
-         \x20       x = ftc_step(sys, [t(inside(end)); b], x, lv, r1_smooth, r2_smooth);\n\
+         \x20       x = ftc_step(sys, [t(inside(end)); b], x, lv, r1_smooth, r2_smooth, fsig);\n\
          \x20   end\n\
          \x20   states(t == b, :) = repmat(x', nnz(t == b), 1);\n\
          end\n\
-         % Each sample from its state: the fault acts for t > t_f, a step from t0 on.\n\
-         out = zeros(n, 4);\n\
+         % Each sample from its state: the fault acts for t_f < t <= t_r, a step from t0 on.\n\
+         out = zeros(n, 5);\n\
          for j = 1:n\n\
-         \x20   if t(j) > T_F\n\
+         \x20   on = t(j) > T_F && t(j) <= T_R;\n\
+         \x20   if on\n\
          \x20       sys = faulted;\n\
          \x20   else\n\
          \x20       sys = healthy;\n\
          \x20   end\n\
-         \x20   u = [r1_smooth(t(j)) + sum(R1_STEPS(R1_STEPS(:, 1) <= t(j), 2)); r2_smooth(t(j)) + sum(R2_STEPS(R2_STEPS(:, 1) <= t(j), 2))];\n\
+         \x20   u = [r1_smooth(t(j)) + sum(R1_STEPS(R1_STEPS(:, 1) <= t(j), 2)); r2_smooth(t(j)) + sum(R2_STEPS(R2_STEPS(:, 1) <= t(j), 2)); (level + F_SLOPE * (t(j) - T_F)) * on];\n\
          \x20   out(j, :) = (sys.C * states(j, :)' + sys.D * u)';\n\
          end\n\n\
          figure;\n\
@@ -391,9 +421,9 @@ pub fn matlab(design: &Design) -> Result<String> {
          xlabel('t [s]');\n\
          title('Fig. 4: fault at t_f, y and G2u2');\n\
          legend('y', 'G2u2', 'fault');\n\n\
-         function [x, xs] = ftc_step(sys, tt, x0, lv, r1_smooth, r2_smooth)\n\
+         function [x, xs] = ftc_step(sys, tt, x0, lv, r1_smooth, r2_smooth, fsig)\n\
          % The states over the evenly spaced times tt from x0, the step levels lv held.\n\
-         \x20   u = [r1_smooth(tt) + lv(1), r2_smooth(tt) + lv(2)];\n\
+         \x20   u = [r1_smooth(tt) + lv(1), r2_smooth(tt) + lv(2), fsig(tt)];\n\
          \x20   if numel(tt) == 1\n\
          \x20       xs = x0';\n\
          \x20   else\n\
@@ -402,7 +432,7 @@ pub fn matlab(design: &Design) -> Result<String> {
          \x20   x = xs(end, :)';\n\
          end\n\n\
          function sys = ftc_loop(G1, G2, G1_real, G2_real, Q, K, a, o)\n\
-         % The loop in one mode; inputs r1, r2; outputs y, d_hat, u2, G2u2.\n\
+         % The loop in one mode; inputs r1, r2, f; outputs y, d_hat, u2, G2u2, y1.\n\
          \x20   act = tf(a); act.InputName = 'u1'; act.OutputName = 'u1a';\n\
          \x20   P1 = G1_real; P1.InputName = 'u1a'; P1.OutputName = 'y1';\n\
          \x20   out = tf(o); out.InputName = 'y1'; out.OutputName = 'y1o';\n\
@@ -411,14 +441,14 @@ pub fn matlab(design: &Design) -> Result<String> {
          \x20   M2 = G2; M2.InputName = 'u2'; M2.OutputName = 'y2m';\n\
          \x20   Qb = Q; Qb.InputName = 'e'; Qb.OutputName = 'qe';\n\
          \x20   Kb = K; Kb.InputName = 'd_hat'; Kb.OutputName = 'uc';\n\
-         \x20   s_y = sumblk('y = y1o + y2');\n\
+         \x20   s_y = sumblk('y = y1o + y2 + f');\n\
          \x20   s_e = sumblk('{sum_e}');\n\
          \x20   s_d = sumblk('d_hat = e + qe');\n\
          \x20   s_u2 = sumblk('u2 = r2 + uc');\n\
          \x20   s_u1 = sumblk('u1 = r1');\n\
          \x20   % Simplify false: every state stays, so a state carries across the fault.\n\
          \x20   opts = connectOptions('Simplify', false);\n\
-         \x20   sys = connect(act, P1, out, M1, P2, M2, Qb, Kb, s_y, s_e, s_d, s_u2, s_u1, {{'r1', 'r2'}}, {{'y', 'd_hat', 'u2', 'y2'}}, opts);\n\
+         \x20   sys = connect(act, P1, out, M1, P2, M2, Qb, Kb, s_y, s_e, s_d, s_u2, s_u1, {{'r1', 'r2', 'f'}}, {{'y', 'd_hat', 'u2', 'y2', 'y1'}}, opts);\n\
          \x20   sys = ss(sys);\n\
          end\n",
         tf = sc.fault_time,
@@ -426,7 +456,11 @@ pub fn matlab(design: &Design) -> Result<String> {
         dt = sc.dt,
         act = p.actuator,
         out = p.output,
-        sum_e = if design.mismatch_g2() { "e = y1m + y2m - y" } else { "e = y1m - y1o" },
+        sum_e = if design.mismatch_g2() { "e = y1m + y2m - y" } else { "e = y1m - y1o - f" },
+        tr = sc.repair_time.map_or("Inf".into(), |r| format!("{r:?}")),
+        level = p.level,
+        slope = p.slope,
+        stuck = if p.stuck { "true" } else { "false" },
         r1 = p.r1.0,
         r2 = p.r2.0,
         s1 = rows(&p.r1.1),

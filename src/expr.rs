@@ -128,7 +128,7 @@ fn lex(text: &str) -> Result<Vec<Token>> {
                     }
                 }
                 let s = &text[start..i];
-                match s.parse::<f64>() {
+                match crate::decimal::parse_f64(s) {
                     Ok(v) if v.is_finite() => out.push(Token { tok: Tok::Num(v), span: (start, i) }),
                     Ok(_) => {
                         return Err(Error::at(

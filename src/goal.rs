@@ -268,7 +268,7 @@ impl Goal {
                 ));
             };
             let num = rest[len..].trim();
-            let level: f64 = match num.parse() {
+            let level: f64 = match crate::decimal::parse_f64(num) {
                 Ok(v) if f64::is_finite(v) => v,
                 _ => {
                     let n0 = a + at + len + (rest[len..].len() - rest[len..].trim_start().len());

@@ -12,6 +12,7 @@ pub mod cli;
 #[cfg(not(target_arch = "wasm32"))]
 mod cli_sweep;
 pub mod condition;
+pub mod decimal;
 pub mod design;
 pub mod error;
 pub mod export;

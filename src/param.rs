@@ -170,7 +170,7 @@ pub fn definitions(text: &str) -> Result<Vec<Definition>> {
             Some((v, r)) => (v, Some(r)),
             None => (value, None),
         };
-        let v: f64 = value.trim().parse().map_err(|_| {
+        let v: f64 = crate::decimal::parse_f64(value.trim()).map_err(|_| {
             at(format!(
                 "the value of '{name}' must be a number such as 1.2 or 1e-3, not '{}'",
                 value.trim()
@@ -183,7 +183,7 @@ pub fn definitions(text: &str) -> Result<Vec<Definition>> {
             None => None,
             Some(r) => {
                 let bounds = r.split_once("..").and_then(|(lo, hi)| {
-                    let (lo, hi) = (lo.trim().parse::<f64>().ok()?, hi.trim().parse::<f64>().ok()?);
+                    let (lo, hi) = (crate::decimal::parse_f64(lo.trim()).ok()?, crate::decimal::parse_f64(hi.trim()).ok()?);
                     (lo.is_finite() && hi.is_finite() && lo < hi).then_some((lo, hi))
                 });
                 Some(bounds.ok_or_else(|| {

@@ -274,7 +274,7 @@ pub fn parse_number(v: &str) -> Result<f64> {
         ));
     }
     let ascii = t.replace('\u{2212}', "-");
-    match ascii.parse::<f64>() {
+    match crate::decimal::parse_f64(&ascii) {
         Ok(x) if x.is_finite() => Ok(x),
         Ok(x) if x.is_nan() => Err(Error::at(
             ErrorKind::Syntax,

@@ -37,7 +37,7 @@ fn number(out: &mut String, text: &str) {
         out.push_str(if digits.is_empty() { "0" } else { digits });
         return;
     }
-    match t.parse::<f64>() {
+    match crate::decimal::parse_f64(t) {
         Ok(v) if v.is_finite() => out.push_str(&format!("{v:?}")),
         _ => out.push_str("null"),
     }

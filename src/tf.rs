@@ -725,7 +725,7 @@ pub fn poly_text(p: &Poly) -> String {
 pub fn fmt_num(x: f64) -> String {
     for digits in 1..17 {
         let s = format!("{:.*e}", digits - 1, x);
-        if let Ok(v) = s.parse::<f64>() {
+        if let Ok(v) = crate::decimal::parse_f64(&s) {
             if (v - x).abs() <= 4.0 * f64::EPSILON * x.abs() {
                 let plain = format!("{v}");
                 return if plain.len() <= s.len() + 2 { plain } else { s };

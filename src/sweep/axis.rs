@@ -49,7 +49,7 @@ fn err(span: (usize, usize), msg: String) -> Error {
 
 fn number(text: &str, at: usize) -> Result<f64> {
     let t = text.trim();
-    match t.parse::<f64>() {
+    match crate::decimal::parse_f64(t) {
         Ok(v) if v.is_finite() => Ok(v),
         _ => Err(err(
             (at, at + text.len()),

@@ -269,8 +269,7 @@ impl Summary {
         let mut m = serde_json::Map::new();
         // The CSV's columns, numbers as numbers and empty cells as null.
         for (k, v) in header.split(',').zip(cells.split(',')) {
-            let value = v
-                .parse::<f64>()
+            let value = crate::decimal::parse_f64(v)
                 .ok()
                 .map_or(serde_json::Value::Null, serde_json::Value::from);
             m.insert(k.to_string(), value);

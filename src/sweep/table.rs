@@ -53,7 +53,7 @@ impl Table {
                     columns.len()
                 )));
             }
-            rows.push(c.iter().map(|v| v.trim().parse::<f64>().ok().filter(|x| x.is_finite())).collect());
+            rows.push(c.iter().map(|v| crate::decimal::parse_f64(v.trim()).ok().filter(|x| x.is_finite())).collect());
         }
         if rows.is_empty() {
             return Err(bad("the file has a header and no rows".into()));

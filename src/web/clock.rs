@@ -85,7 +85,7 @@ pub(super) fn build_bar(doc: &Document, id: usize) -> (Element, LiveBar) {
     listen(&speed, "change", move |_| {
         with_instance(id, |dom, st, _| {
             if let (Some(c), Some(b)) = (&mut st.live, &dom.live) {
-                c.speed = b.speed.value().parse().unwrap_or(1.0);
+                c.speed = crate::decimal::parse_f64(&b.speed.value()).unwrap_or(1.0);
             }
         })
     });
@@ -181,10 +181,7 @@ fn toggle_live(id: usize) {
                 post_live(id, LiveOp::Stop { actions: std::mem::take(&mut c.actions) });
             }
             None => {
-                let window = bar
-                    .window
-                    .value()
-                    .parse::<f64>()
+                let window = crate::decimal::parse_f64(&bar.window.value())
                     .ok()
                     .filter(|w| *w >= 1.0 && *w <= 60.0)
                     .unwrap_or(10.0);
@@ -194,7 +191,7 @@ fn toggle_live(id: usize) {
                 });
                 st.live = Some(LiveClock {
                     running: true,
-                    speed: bar.speed.value().parse().unwrap_or(1.0),
+                    speed: crate::decimal::parse_f64(&bar.speed.value()).unwrap_or(1.0),
                     t: 0.0,
                     last_ts: None,
                     window,

@@ -63,15 +63,15 @@ pub(super) fn sync_slider(dom: &Dom, st: &State) {
     let number = |f: &str| {
         st.texts
             .get(f)
-            .and_then(|t| t.trim().parse::<f64>().ok())
+            .and_then(|t| crate::decimal::parse_f64(t.trim()).ok())
             .filter(|v| v.is_finite())
     };
     if let Some(end) = number("t_end").filter(|&v| v > 0.0) {
-        if s.max().parse::<f64>().ok() != Some(end) {
+        if crate::decimal::parse_f64(&s.max()).ok() != Some(end) {
             s.set_max(&end.to_string());
         }
     }
-    let end = s.max().parse::<f64>().unwrap_or(f64::INFINITY);
+    let end = crate::decimal::parse_f64(&s.max()).unwrap_or(f64::INFINITY);
     if let Some(tf) = number("fault_time").map(|v| v.clamp(0.0, end)) {
         if s.value_as_number() != tf {
             s.set_value_as_number(tf);

@@ -1119,7 +1119,7 @@ test('the page exports the scenario as a python-control and a MATLAB script', as
   await framesAtLeast(page, '.ftc', 1);
   const fs = await import('node:fs');
   for (const [button, name, needles] of [
-    ['Export python-control script', 'ftc_loop.py', ['ct.interconnect', 'ct.forced_response', 'T_F, T_END, DT = 7.0, 20.0, 0.001', 'q = ct.tf([20.0], [1.0, 20.0])']],
+    ['Export python-control script', 'ftc_loop.py', ['ct.interconnect', 'ct.forced_response', 'T_F, T_R, T_END, DT = 7.0, np.inf, 20.0, 0.001', 'q = ct.tf([20.0], [1.0, 20.0])']],
     ['Export MATLAB script', 'ftc_loop_script.m', ['connect(', 'lsim(', 'T_F = 7.0;']],
   ]) {
     const [download] = await Promise.all([page.waitForEvent('download'), page.getByRole('button', { name: button }).click()]);
@@ -1135,6 +1135,17 @@ test('the page exports the scenario as a python-control and a MATLAB script', as
   await page.waitForFunction(() => /No script: u2 limit: .*empty u2 limit to export/.test(document.querySelector('.ftc-toolbar .ftc-export-note')?.textContent || ''));
   assert.deepEqual(problems, []);
   await page.close();
+  // A stuck output with a repair is exported (the script's agreement with the
+  // simulator is the cross-check's: tests/peers/test_export.py).
+  const { page: p2, problems: pr2 } = await open(context, base, '/app/#fault_mode=stuck&repair_time=12.5');
+  await framesAtLeast(p2, '.ftc', 1);
+  const [download] = await Promise.all([p2.waitForEvent('download'), p2.getByRole('button', { name: 'Export python-control script' }).click()]);
+  const text = fs.readFileSync(await download.path(), 'utf8');
+  for (const n of ['T_F, T_R, T_END, DT = 10.0, 12.5, 20.0, 0.001', 'F_LEVEL, F_SLOPE, F_STUCK = 0.0, 0.0, True', 'ACTUATOR, OUTPUT = 1.0, 0.0']) {
+    assert.ok(text.includes(n), `the stuck scenario's script holds ${n}`);
+  }
+  assert.deepEqual(pr2, []);
+  await p2.close();
 });
 
 test('hovering a time plot reads every curve at the pointer\'s time, the same trace alike on two plots', async () => {

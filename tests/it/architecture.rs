@@ -167,3 +167,27 @@ fn the_worker_touches_no_document_and_the_core_no_dom() {
     }
     assert!(files > 30, "{files} files read");
 }
+
+/// Numbers are read by `decimal::parse_f64` only: a `parse::<f64>()` anywhere
+/// else would bring core's float parser (13.6 KB gzipped) back into the page.
+#[test]
+fn numbers_are_read_in_one_place() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut stack = vec![root];
+    let mut files = 0;
+    while let Some(dir) = stack.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+            } else if path.extension().is_some_and(|e| e == "rs") && !path.ends_with("decimal.rs") {
+                files += 1;
+                let text = std::fs::read_to_string(&path).unwrap();
+                for bad in ["parse::<f64>", "f64::from_str"] {
+                    assert!(!text.contains(bad), "{} reads a number with {bad}", path.display());
+                }
+            }
+        }
+    }
+    assert!(files > 30, "{files} files read");
+}

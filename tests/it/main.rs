@@ -19,6 +19,7 @@
 //! - `maxima`: maxima over continuous time against closed forms.
 //! - `message`: the page's messages through their bytes, and the panel's text.
 //! - `sort`: the crate's small stable sort against the standard library's.
+//! - `decimal`: decimal text to f64 (JavaScript's parser in the page) against the standard library's.
 //! - `sweep`: named parameters, sweep points against single runs, the Monte Carlo closed form.
 //! - `sweep_view`: the page's sweep view: its fields' errors, points, clicks, link and figure.
 //! - `cli`: the `ftc` binary (native only: it starts processes).
@@ -41,6 +42,7 @@ mod caret;
 #[cfg(not(target_arch = "wasm32"))]
 mod cli;
 mod closed_form;
+mod decimal;
 mod drawing;
 mod factored;
 mod frequency;

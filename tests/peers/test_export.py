@@ -28,6 +28,15 @@ CASES = {
     "events_off_grid": ["--r1", "sin(0.4*pi*t) + 0.5*step(t-1.2345)", "--r2", "sin(0.4*pi*t) + step(t-3.0005)",
                         "--fault-time", "3.0005", "--t-end", "6"],
     "biproper_g2": ["--g2", "(s+6)/(s+4)", "--q", "(0.5s+1)/(0.01s+1)", "--t-end", "6", "--fault-time", "3"],
+    # Every fault mode and a repair (issue 22, item 14): the fault's own signal
+    # on y, a stuck output's level read at the fault, the mode back at t_r.
+    "stuck_repair": ["--fault-mode", "stuck", "--fault-time", "3.0005", "--repair-time", "5.4321", "--t-end", "8"],
+    "stuck_biproper_g1": ["--g1", "2(s+3)/(s+1)", "--fault-mode", "stuck", "--fault-time", "2.5", "--t-end", "5",
+                          "--r1", "step(t-1) + sin(t)"],
+    "bias": ["--fault-mode", "bias", "--fault-value", "0.4", "--fault-time", "3.0005", "--t-end", "8"],
+    "drift_mismatch_repair": ["--fault-mode", "drift", "--fault-value", "-0.3", "--plant-g2", "1.1(s+6)/((s+4)(s+5))",
+                              "--Q", "0.5/(s+10)", "--fault-time", "2", "--repair-time", "6.5", "--t-end", "9"],
+    "loss_repair": ["--repair-time", "12", "--severity", "0.6"],
 }
 
 
