@@ -27,6 +27,8 @@ pub struct PlotAsk {
     pub w: u32,
     pub h: u32,
     pub hidden: bool,
+    /// The share of a time plot's axis shown, `plot::View` ((0, 1): all of it).
+    pub view: (f64, f64),
 }
 
 /// A live-mode button press, at the clock's time.
@@ -89,8 +91,9 @@ pub enum Request {
     /// The last run's traces as a CSV file.
     Csv { handle: u32 },
     Script { handle: u32, format: ScriptFormat, texts: Texts },
-    /// A plot's values under the pointer, at a fraction of its ω or t axis.
-    Hover { handle: u32, plot: String, frac: f64 },
+    /// A plot's values under the pointer, at a fraction of its ω or t axis
+    /// (of the `view` shown of a time plot's).
+    Hover { handle: u32, plot: String, frac: f64, view: (f64, f64) },
     /// The handle is gone: its state in the worker goes too.
     Release { handle: u32 },
     /// The sweep view: check its fields; the answer is the sweep's shape.

@@ -260,14 +260,70 @@ pub enum Layer {
 }
 
 /// What the static layer of `fig` depends on: equal keys, equal axes.
-pub fn static_key(fig: Figure, o: &Outcome, sc: &Scenario, y: (f64, f64)) -> String {
-    let (t0, t_end) = time_span(o, sc);
+pub fn static_key(fig: Figure, o: &Outcome, sc: &Scenario, y: (f64, f64), view: View) -> String {
+    let (t0, t_end) = viewed(o, sc, view);
     format!("{}|{t0:e}|{t_end:e}|{:e}|{:e}", fig.key(), y.0, y.1)
 }
 
-/// The y axis a figure's data asks for (padded, rounded outward).
-pub fn y_range(fig: Figure, o: &Outcome, sc: &Scenario) -> (f64, f64) {
-    range(&curves(fig, o, sc).0)
+/// The y axis a figure's data asks for (padded, rounded outward): the data in view.
+pub fn y_range(fig: Figure, o: &Outcome, sc: &Scenario, view: View) -> (f64, f64) {
+    range(&in_view(fig, o, sc, viewed(o, sc, view)).0)
+}
+
+/// The share of a time plot's axis shown, (from, to) in [0, 1]: (0, 1) is the
+/// whole run. A zoom is kept as a share, so it follows an edit of the horizon.
+pub type View = (f64, f64);
+
+/// The whole axis.
+pub const WHOLE: View = (0.0, 1.0);
+
+/// The narrowest view, as a share of the axis (2 ms of 20 s).
+pub const NARROWEST: f64 = 1e-4;
+
+/// `view` made valid: at least [`NARROWEST`] wide, at most the whole axis, inside it.
+pub fn clamp_view((a, b): View) -> View {
+    let w = (b - a).clamp(NARROWEST, 1.0);
+    let w = if w.is_finite() { w } else { 1.0 };
+    let a = if a.is_finite() { a.clamp(0.0, 1.0 - w) } else { 0.0 };
+    (a, a + w)
+}
+
+/// The times a view shows.
+fn viewed(o: &Outcome, sc: &Scenario, view: View) -> (f64, f64) {
+    let (t0, t1) = time_span(o, sc);
+    if o.span.is_some() || view == WHOLE {
+        return (t0, t1);
+    }
+    let (a, b) = clamp_view(view);
+    (t0 + a * (t1 - t0), t0 + b * (t1 - t0))
+}
+
+/// The figure's curves over the samples of [a, b] and one either side (the
+/// line to each edge, which [`clip`] cuts there), with those samples' times.
+fn in_view<'a>(fig: Figure, o: &'a Outcome, sc: &Scenario, (a, b): (f64, f64)) -> (Vec<Curve<'a>>, &'static str, &'a [f64]) {
+    let t = &o.traces.t;
+    let (mut curves, label) = curves(fig, o, sc);
+    let shown = t.partition_point(|&x| x < a).saturating_sub(1)..(t.partition_point(|&x| x <= b) + 1).min(t.len());
+    for c in &mut curves {
+        c.data = c.data.get(shown.clone()).unwrap_or(&[]);
+        c.event = c.event.filter(|e| e.0 >= a && e.0 <= b);
+    }
+    (curves, label, &t[shown])
+}
+
+/// A polyline cut to [a, b]: an end point outside moves along its segment to the edge.
+fn clip(pts: &mut Vec<(f64, f64)>, (a, b): (f64, f64)) {
+    let to = |p: (f64, f64), q: (f64, f64), x: f64| {
+        let s = if q.0 != p.0 { (x - p.0) / (q.0 - p.0) } else { 0.0 };
+        (x, p.1 + s * (q.1 - p.1))
+    };
+    let n = pts.len();
+    if n >= 2 && pts[0].0 < a {
+        pts[0] = to(pts[0], pts[1], a);
+    }
+    if n >= 2 && pts[n - 1].0 > b {
+        pts[n - 1] = to(pts[n - 2], pts[n - 1], b);
+    }
 }
 
 /// How much of a held axis a preview's data must span for the axis to stay.
@@ -374,12 +430,13 @@ pub fn draw<DB: DrawingBackend>(
     scale: f64,
     stale: bool,
 ) -> Result<()> {
-    draw_layer(area, fig, o, sc, scale, stale, Layer::All, None)
+    draw_layer(area, fig, o, sc, scale, stale, Layer::All, None, WHOLE)
 }
 
 /// [`draw`], one layer of it. The curves layer lays out the chart exactly as
 /// the static one (the caption drawn transparent), so the two superpose.
-/// `y` is the y axis to draw in (a held one, see [`moving_axis`]), else the data's.
+/// `y` is the y axis to draw in (a held one, see [`moving_axis`]), else the data's;
+/// `view` the share of the time axis shown.
 #[allow(clippy::too_many_arguments)]
 pub fn draw_layer<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
@@ -390,20 +447,20 @@ pub fn draw_layer<DB: DrawingBackend>(
     stale: bool,
     layer: Layer,
     y: Option<(f64, f64)>,
+    view: View,
 ) -> Result<()> {
     if fig == Figure::Bode {
         return draw_bode(area, o, scale, stale, layer);
     }
-    let (curves, ylabel) = curves(fig, o, sc);
-    let tr = &o.traces;
+    let (t0, t_end) = viewed(o, sc, view);
+    let t_end = t_end.max(t0 + 1e-9);
+    let (curves, ylabel, times) = in_view(fig, o, sc, (t0, t_end));
     let statics = layer != Layer::Curves;
     if statics {
         area.fill(&WHITE).map_err(draw_error)?;
     }
     let px = |v: f64| (v * scale).round() as u32;
     let font = |size: f64| (FontFamily::SansSerif, size * scale).into_font();
-    let (t0, t_end) = time_span(o, sc);
-    let t_end = t_end.max(t0 + 1e-9);
     let (y0, y1) = y.unwrap_or_else(|| range(&curves));
     let caption = if statics {
         font(13.0).color(&BLACK)
@@ -448,10 +505,11 @@ pub fn draw_layer<DB: DrawingBackend>(
     let base = chart.plotting_area().get_base_pixel();
     let mut ink: Vec<(i32, i32)> = Vec::new();
     for c in &curves {
-        let mut pts = decimate(&tr.t, c.data, columns);
+        let mut pts = decimate(times, c.data, columns);
         if let Some(e) = c.event {
             pts.insert(pts.partition_point(|p| p.0 <= e.0), e);
         }
+        clip(&mut pts, (t0, t_end));
         ink.extend(pts.iter().map(|&(t, v)| {
             let (x, y) = chart.plotting_area().map_coordinate(&(t, v.clamp(y0, y1)));
             (x - base.0, y - base.1)
@@ -478,9 +536,14 @@ pub fn draw_layer<DB: DrawingBackend>(
     // The actuator's limit ±U and, shaded, where it holds u2 there.
     if let (Figure::Effort, Some(u)) = (fig, sc.u2_limit) {
         for &(a, b) in &o.saturated {
+            // At least a thousandth of the axis wide, and inside it.
+            let (a, b) = (a.max(t0), b.max(a + (t_end - t0) * 1e-3).min(t_end));
+            if a >= b {
+                continue;
+            }
             chart
                 .draw_series(std::iter::once(Rectangle::new(
-                    [(a, y0), (b.max(a + t_end * 1e-3), y1)],
+                    [(a, y0), (b, y1)],
                     FAULT_.mix(0.12).filled(),
                 )))
                 .map_err(draw_error)?;

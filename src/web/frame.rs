@@ -469,7 +469,8 @@ pub(super) fn plot_request(dom: &Dom, st: &State, dpr: f64) -> Vec<PlotAsk> {
         } else {
             share < IN_VIEW
         };
-        plots.push(PlotAsk { key: fig.key().to_string(), w, h, hidden });
+        let view = st.views.get(i).copied().unwrap_or(crate::plot::WHOLE);
+        plots.push(PlotAsk { key: fig.key().to_string(), w, h, hidden, view });
     }
     plots
 }
@@ -654,7 +655,7 @@ fn refine_after_rest(id: usize, edits: u32) {
 /// its margin and label area (8 + 56 CSS px), its right edge 8 px from the side,
 /// ω logarithmic between (as draw_bode lays it out). The worker holds the view's
 /// data and answers with the lines to show; one question is in flight at a time.
-pub(super) fn on_plot_hover(id: usize, fig: Figure, x: f64, width: f64, tip: &Element) {
+pub(super) fn on_plot_hover(id: usize, fig: Figure, index: usize, x: f64, width: f64, tip: &Element) {
     with_instance(id, |_, st, id| {
         // The plotting area's edges in CSS px: the margin and label area on the
         // left (8 + 56), the margin on the right (8 for the frequency view, 18 for
@@ -671,14 +672,79 @@ pub(super) fn on_plot_hover(id: usize, fig: Figure, x: f64, width: f64, tip: &El
         st.hover = Some(Hover {
             tip: tip.clone(),
             fig,
+            index,
             in_flight: true,
             next: busy.then_some(frac),
         });
         if !busy {
-            post_hover(id, fig, frac);
+            post_hover(id, st, fig, frac);
         }
     });
 }
+
+/// What the pointer, the wheel or a key does to a time plot's view, in shares of what it shows.
+pub(super) enum ViewChange {
+    /// By `factor` (below 1: in) about the share `at` of the plotting area.
+    Zoom { at: f64, factor: f64 },
+    /// By `by` widths of the view (above 0: later times).
+    Pan { by: f64 },
+    Whole,
+    /// A drag begins at x (CSS px), moves to x in a plot `width` wide, ends.
+    Grab(f64),
+    Drag { x: f64, width: f64 },
+    Release,
+}
+
+/// A plot's share of the pointer's x: the plotting area runs from 64 CSS px
+/// (margin and labels) to 18 px from the right edge (see on_plot_hover).
+pub(super) fn plot_share(x: f64, width: f64) -> f64 {
+    ((x - 64.0) / (width - 82.0).max(1.0)).clamp(0.0, 1.0)
+}
+
+/// Zooms or pans time plot `i` and redraws it (no run: the samples are there).
+/// Live mode's window scrolls on its own and keeps no zoom.
+pub(super) fn on_view(id: usize, i: usize, change: ViewChange) {
+    with_instance(id, |_, st, id| change_view(st, id, i, change));
+}
+
+fn change_view(st: &mut State, id: usize, i: usize, change: ViewChange) {
+    let change = match change {
+        ViewChange::Grab(x) => return st.drag = Some((i, x)),
+        ViewChange::Release => return st.drag = None,
+        // A drag pans by the pointer's move.
+        ViewChange::Drag { x, width } => match &mut st.drag {
+            Some((j, last)) if *j == i => {
+                let by = (*last - x) / (width - 82.0).max(1.0);
+                *last = x;
+                ViewChange::Pan { by }
+            }
+            _ => return,
+        },
+        c => c,
+    };
+    if st.live.is_some() {
+        return;
+    }
+    if st.views.len() <= i {
+        st.views.resize(i + 1, crate::plot::WHOLE);
+    }
+    let (a, b) = st.views[i];
+    let w = b - a;
+    let next = crate::plot::clamp_view(match change {
+        ViewChange::Zoom { at, factor } => {
+            let w2 = (w * factor).clamp(crate::plot::NARROWEST, 1.0);
+            let from = a + at * (w - w2);
+            (from, from + w2)
+        }
+        ViewChange::Pan { by } => (a + by * w, b + by * w),
+        _ => crate::plot::WHOLE,
+    });
+    if next != st.views[i] {
+        st.views[i] = next;
+        schedule(st, id, false);
+    }
+}
+
 
 /// The pointer left the frequency view.
 pub(super) fn on_plot_leave(id: usize, tip: &Element) {
@@ -686,8 +752,10 @@ pub(super) fn on_plot_leave(id: usize, tip: &Element) {
     tip.set_attribute("hidden", "").ok();
 }
 
-fn post_hover(id: usize, fig: Figure, frac: f64) {
-    engine::post(&Request::Hover { handle: id as u32, plot: fig.key().to_string(), frac });
+fn post_hover(id: usize, st: &State, fig: Figure, frac: f64) {
+    let i = st.hover.as_ref().map_or(0, |h| h.index);
+    let view = st.views.get(i).copied().unwrap_or(crate::plot::WHOLE);
+    engine::post(&Request::Hover { handle: id as u32, plot: fig.key().to_string(), frac, view });
 }
 
 /// The worker's lines for the pointer's ω.
@@ -703,7 +771,8 @@ fn on_hover_reply(id: usize, text: &str) {
         h.in_flight = false;
         if let Some(frac) = h.next.take() {
             h.in_flight = true;
-            post_hover(id, h.fig, frac);
+            let fig = h.fig;
+            post_hover(id, st, fig, frac);
         }
     });
 }

@@ -25,8 +25,8 @@ mod worker;
 
 use export::{download_blob, download_text, download_url, export};
 use frame::{
-    on_edit, on_plot_hover, on_plot_leave, on_reply, on_slider, on_timeout, on_worker_lost,
-    parent_width, schedule, still_waiting, sync_slider, IN_VIEW,
+    on_edit, on_plot_hover, on_plot_leave, on_reply, on_slider, on_timeout, on_view,
+    on_worker_lost, parent_width, plot_share, schedule, still_waiting, sync_slider, ViewChange, IN_VIEW,
 };
 use history::{apply_preset, open_mismatch_if_set, restore_from_url, url_soon, PRESETS};
 pub use mount::{
@@ -242,12 +242,17 @@ struct State {
     entry_open: bool,
     /// The link of the last committed edit, until its answer writes it.
     committed_link: Option<String>,
+    /// The share of each time plot's axis shown (a zoom), by plot; none: all.
+    views: Vec<crate::plot::View>,
+    /// A drag that pans a plot: its index and the pointer's last x.
+    drag: Option<(usize, f64)>,
 }
 
 struct Hover {
     tip: Element,
-    /// The plot under the pointer.
+    /// The plot under the pointer, and its index among the handle's plots.
     fig: Figure,
+    index: usize,
     in_flight: bool,
     next: Option<f64>,
 }

@@ -245,6 +245,8 @@ pub(super) struct PlotAsk {
     /// Out of the viewport: a preview or a live frame leaves it for the full run
     /// (or for the redraw the page asks for when it scrolls into view).
     hidden: bool,
+    /// The share of the time axis shown (a zoom).
+    view: plot::View,
 }
 
 /// The plots a request asks for whose figures this build knows.
@@ -257,6 +259,7 @@ fn plot_list(plots: &[protocol::PlotAsk]) -> Vec<PlotAsk> {
                 w: p.w,
                 h: p.h,
                 hidden: p.hidden,
+                view: plot::clamp_view(p.view),
             })
         })
         .collect()
@@ -368,7 +371,7 @@ fn handle_message(msg: JsValue) {
             post(&Reply::Script { handle, format, text }, seq, Attached::default());
         }
         Request::Live { op, .. } => live(handle, seq, op),
-        Request::Hover { plot, frac, .. } => {
+        Request::Hover { plot, frac, view, .. } => {
             let fig = Figure::from_key(&plot);
             let text = HANDLES.with(|h| {
                 let h = h.borrow();
@@ -380,7 +383,11 @@ fn handle_message(msg: JsValue) {
                 let (o, sc) = s.last.as_ref()?;
                 match fig? {
                     Figure::Bode => Some(bode_lines(&o.bode, frac)),
-                    f => Some(plot::readout(f, o, sc, frac)),
+                    // The pointer's share of the view, as a share of the whole axis.
+                    f => {
+                        let (a, b) = plot::clamp_view(view);
+                        Some(plot::readout(f, o, sc, a + frac.clamp(0.0, 1.0) * (b - a)))
+                    }
                 }
             });
             post(&Reply::Hover { handle, text: text.unwrap_or_default() }, seq, Attached::default());
@@ -613,7 +620,9 @@ pub(super) fn draw(
     // A stale redraw of a preview's outcome (the full run then failed) is not
     // refined: it draws every plot.
     let moving = (out.stride > 1 && !stale) || live.is_some();
-    for (i, &PlotAsk { fig, w, h, hidden }) in plots.iter().enumerate() {
+    for (i, &PlotAsk { fig, w, h, hidden, view }) in plots.iter().enumerate() {
+        // A live window scrolls on its own: no zoom.
+        let view = if live.is_some() { plot::WHOLE } else { view };
         if w == 0 || h == 0 || (hidden && moving) {
             continue;
         }
@@ -631,8 +640,10 @@ pub(super) fn draw(
             continue;
         }
         let key = format!(
-            "{}|{w}x{h}|{dpr}|{stale}|{}|{}",
+            "{}|{w}x{h}|{dpr}|{stale}|{}|{}|{}|{}",
             fig.key(),
+            view.0,
+            view.1,
             live.map_or(String::new(), |t| t.to_string()),
             fields.join("\u{1f}")
         );
@@ -668,10 +679,10 @@ pub(super) fn draw(
             // The frequency view's axes follow its curves: no static layer to keep.
             OffscreenBackend::opaque(&picture).is_some_and(|b| {
                 let area = b.into_drawing_area();
-                plot::draw_layer(&area, fig, out, sc, dpr, stale, Layer::All, None).is_ok()
+                plot::draw_layer(&area, fig, out, sc, dpr, stale, Layer::All, None, view).is_ok()
             })
         } else {
-            let wanted = plot::y_range(fig, out, sc);
+            let wanted = plot::y_range(fig, out, sc, view);
             let y = if moving {
                 let share = if live.is_some() {
                     plot::LIVE_SHARE
@@ -682,12 +693,12 @@ pub(super) fn draw(
             } else {
                 wanted
             };
-            let skey = format!("{}|{w}x{h}|{dpr}", plot::static_key(fig, out, sc, y));
+            let skey = format!("{}|{w}x{h}|{dpr}", plot::static_key(fig, out, sc, y, view));
             if st.statics[i].as_ref().is_none_or(|s| s.key != skey) {
                 drop_static(&mut st.statics[i]);
                 let drew = OffscreenBackend::opaque(&axes).is_some_and(|b| {
                     let area = b.into_drawing_area();
-                    plot::draw_layer(&area, fig, out, sc, dpr, stale, Layer::Static, Some(y))
+                    plot::draw_layer(&area, fig, out, sc, dpr, stale, Layer::Static, Some(y), view)
                         .is_ok()
                 });
                 st.statics[i] = drew
@@ -703,7 +714,7 @@ pub(super) fn draw(
                 OffscreenBackend::opaque(&picture).is_some_and(|b| {
                     b.copy_from(&s.image) && {
                         let area = b.into_drawing_area();
-                        plot::draw_layer(&area, fig, out, sc, dpr, stale, Layer::Curves, Some(y))
+                        plot::draw_layer(&area, fig, out, sc, dpr, stale, Layer::Curves, Some(y), view)
                             .is_ok()
                     }
                 })

@@ -1178,6 +1178,98 @@ test('hovering a time plot reads every curve at the pointer\'s time, the same tr
   await page.close();
 });
 
+test('a time plot zooms and pans (keys, Ctrl + wheel about the pointer, a drag) and a double-click shows the whole run again', async () => {
+  const { page, problems } = await open(context, base, '/app/');
+  await page.setViewportSize({ width: 1200, height: 900 });
+  await settled(page);
+  const sel = '.ftc-plot[data-plot=fig4]';
+  const layers = page.locator(`${sel} .ftc-layers`);
+  await layers.scrollIntoViewIfNeeded();
+  const pixels = () => page.$eval(`${sel} .ftc-layers canvas`, (c) => {
+    const k = document.createElement('canvas'); k.width = c.width; k.height = c.height;
+    const x = k.getContext('2d'); x.drawImage(c, 0, 0);
+    const d = x.getImageData(0, 0, k.width, k.height).data; let h = 0;
+    for (let i = 0; i < d.length; i += 16) h = (h * 31 + d[i]) >>> 0; return h; });
+  const redrawn = async (old) => page.waitForFunction(([s, o]) => {
+    const c = document.querySelector(`${s} .ftc-layers canvas`);
+    const k = document.createElement('canvas'); k.width = c.width; k.height = c.height;
+    const x = k.getContext('2d'); x.drawImage(c, 0, 0);
+    const d = x.getImageData(0, 0, k.width, k.height).data; let h = 0;
+    for (let i = 0; i < d.length; i += 16) h = (h * 31 + d[i]) >>> 0;
+    return h !== o && document.querySelector('.ftc').getAttribute('data-busy') === '0';
+  }, [sel, old], { polling: 'raf' });
+  // The time under the pointer at a share of the plotting area (64 px from the left, 18 from the right).
+  let box = await layers.boundingBox();
+  const at = (share) => box.x + 64 + share * (box.width - 82);
+  const timeAt = async (share, s = sel) => {
+    const b = s === sel ? box : await page.locator(`${s} .ftc-layers`).boundingBox();
+    await page.mouse.move(b.x + 64 + share * (b.width - 82), b.y + b.height / 2);
+    await page.waitForFunction((q) => /^t = /.test(document.querySelector(`${q} .ftc-tip`)?.textContent || ''), s);
+    // The readout answers the last position asked: wait for it to settle.
+    let text = '';
+    for (let i = 0; i < 20; i++) {
+      await page.waitForTimeout(50);
+      const now = await page.textContent(`${s} .ftc-tip`);
+      if (now === text) break;
+      text = now;
+    }
+    return Number(text.match(/^t = (-?[\d.]+) s/)[1]);
+  };
+  const whole = await pixels();
+  const near = (a, b, tol, what) => assert.ok(Math.abs(a - b) <= tol, `${what}: ${a} against ${b}`);
+  near(await timeAt(0.75), 15, 0.05, 'the whole run: three quarters of 0–20 s');
+  // Three presses of + with the plot focused: an eighth of the axis about its middle, 8.75–11.25 s.
+  await layers.focus();
+  for (let i = 0; i < 3; i++) await page.keyboard.press('+');
+  await redrawn(whole);
+  near(await timeAt(0.75), 8.75 + 0.75 * 2.5, 0.01, 'after three presses of +');
+  near(await timeAt(0), 8.75, 0.01, 'the left edge');
+  // Ctrl + wheel zooms about the pointer: the time under it stays.
+  const t0 = await timeAt(0.3);
+  const before = await pixels();
+  await page.keyboard.down('Control');
+  await page.mouse.wheel(0, -300);
+  await page.keyboard.up('Control');
+  await redrawn(before);
+  near(await timeAt(0.3), t0, 0.002, 'the time under the pointer after Ctrl + wheel');
+  const span = (await timeAt(1)) - (await timeAt(0));
+  near(span, 2.5 * Math.exp(-0.6), 0.01, 'the view after the wheel');
+  // A plain wheel scrolls the page and leaves the zoom.
+  const scrolled = await pixels();
+  await page.mouse.move(at(0.5), box.y + box.height / 2);
+  await page.mouse.wheel(0, 60);
+  await page.waitForTimeout(300);
+  assert.equal(await pixels(), scrolled, 'a plain wheel does not zoom');
+  await layers.scrollIntoViewIfNeeded();
+  box = await layers.boundingBox();
+  // Zooms are the plot's own: the recovery plot still shows 0–20 s.
+  await page.locator('.ftc-plot[data-plot=recovery] .ftc-layers').scrollIntoViewIfNeeded();
+  near(await timeAt(0.75, '.ftc-plot[data-plot=recovery]'), 15, 0.05, 'the recovery plot, not zoomed');
+  await layers.scrollIntoViewIfNeeded();
+  box = await layers.boundingBox();
+  // A drag to the left by a quarter of the plotting area shows later times.
+  const t5 = await timeAt(0.5);
+  await page.mouse.move(at(0.5), box.y + box.height / 2);
+  await page.mouse.down();
+  await page.mouse.move(at(0.25), box.y + box.height / 2, { steps: 5 });
+  await page.mouse.up();
+  await redrawn(scrolled);
+  near(await timeAt(0.5), t5 + span / 4, 0.01, 'after a drag of a quarter');
+  // A double-click shows the whole run, the same pixels as before the zoom.
+  await page.mouse.dblclick(at(0.5), box.y + box.height / 2);
+  await page.waitForFunction(([s, o]) => {
+    const c = document.querySelector(`${s} .ftc-layers canvas`);
+    const k = document.createElement('canvas'); k.width = c.width; k.height = c.height;
+    const x = k.getContext('2d'); x.drawImage(c, 0, 0);
+    const d = x.getImageData(0, 0, k.width, k.height).data; let h = 0;
+    for (let i = 0; i < d.length; i += 16) h = (h * 31 + d[i]) >>> 0;
+    return h === o;
+  }, [sel, whole], { polling: 'raf', timeout: 5000 });
+  near(await timeAt(0.75), 15, 0.05, 'the whole run again');
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
 test('the frequency view finds the peak of a lightly damped G1 to 1 %', async () => {
   const { page, problems } = await open(context, base, '/app/#g1=1/(s%5E2%2B0.01s%2B1)');
   await framesAtLeast(page, '.ftc', 1);

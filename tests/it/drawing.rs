@@ -153,7 +153,7 @@ check! {
         for fig in [Figure::EstimatorNormal, Figure::Output, Figure::Recovery, Figure::Effort] {
             let changes = axis_changes(taus.iter().map(|&tau| {
                 let (out, sc) = simulate_with(&[("q", format!("1/({tau}s+1)"))]);
-                y_range(fig, &out, &sc)
+                y_range(fig, &out, &sc, ftc_playground::plot::WHOLE)
             }));
             assert!(changes <= taus.len() / 3, "{fig:?}: the axis changed at {changes} of {} edits", taus.len());
         }
@@ -203,7 +203,7 @@ check! {
             let (preview, sc) = run(tf, 0.017, 20.0);
             let jump = preview.metrics.u2_after_fault.unwrap();
             assert!((jump - right_limit).abs() <= 2e-3 * right_limit.abs().max(1.0), "t_f {tf}: u2(t_f+) {jump} against {right_limit}");
-            let (lo, hi) = y_range(Figure::Effort, &preview, &sc);
+            let (lo, hi) = y_range(Figure::Effort, &preview, &sc, ftc_playground::plot::WHOLE);
             assert!(lo <= right_limit && right_limit <= hi, "t_f {tf}: ({lo}, {hi}) holds {right_limit}");
             if tf == 2.0 {
                 assert!(right_limit.abs() > 10.0 * fine.traces.u2[kf].abs().max(1.0), "a jump: {right_limit}");
@@ -213,14 +213,14 @@ check! {
         // sample to show it: the plot takes no point there (nor the axis its value).
         let (late, sc) = run(19.9, 0.3, 20.0);
         let jump = late.metrics.u2_after_fault.unwrap();
-        let (lo, hi) = y_range(Figure::Effort, &late, &sc);
+        let (lo, hi) = y_range(Figure::Effort, &late, &sc, ftc_playground::plot::WHOLE);
         assert!(jump.abs() > 10.0 && !(lo <= jump && jump <= hi), "({lo}, {hi}) against u2(t_f+) = {jump}");
         // A mouse's steps of 10 ms: the axis stays, where the samples alone (the
         // peak caught between 5 % and 90 % of the jump, by where t_f falls on the
         // preview's grid) changed it at most positions.
         let changes = axis_changes((0..40).map(|i| {
             let (preview, sc) = run(2.0 + 0.01 * i as f64, 0.017, 20.0);
-            y_range(Figure::Effort, &preview, &sc)
+            y_range(Figure::Effort, &preview, &sc, ftc_playground::plot::WHOLE)
         }));
         assert!(changes <= 2, "steps of 10 ms: the effort axis changed at {changes} of 40 positions");
     }
@@ -236,5 +236,52 @@ check! {
         // Past 7 characters, the shortest exponent form: neighbours stay apart.
         assert_eq!(labels[6..], ["1.8e6", "-2.3e5", "-2.3e4", "1e5", "1.00001e5"].map(String::from)[..], "{labels:?}");
         assert!(labels.iter().all(|l| l.len() <= 9), "{labels:?}");
+    }
+}
+
+check! {
+    fn a_zoomed_plot_scales_to_the_samples_it_shows() {
+        use ftc_playground::plot::{clamp_view, y_range, NARROWEST, WHOLE};
+        // The paper's example: before the fault u2 = r2 = sin(0.4πt), amplitude 1;
+        // at t_f = 10 s it jumps to u2(t_f+) = 74.9 (q/G2's direct gain times G1u1).
+        let (o, sc) = simulate_with(&[]);
+        let jump = o.metrics.u2_after_fault.unwrap();
+        assert!(jump.abs() > 50.0);
+        let (lo, hi) = y_range(Figure::Effort, &o, &sc, WHOLE);
+        assert!(lo <= jump && jump <= hi, "the whole run: ({lo}, {hi}) against {jump}");
+        // 2.5–5 s (an eighth of the axis): |u2| ≤ 1 there, and the axis is its own.
+        let (lo, hi) = y_range(Figure::Effort, &o, &sc, (0.125, 0.25));
+        assert!(lo >= -1.2 && hi <= 1.2 && hi - lo >= 1.0, "2.5–5 s: ({lo}, {hi})");
+        // 9.99–10.03 s: the jump is in view, so the axis holds it.
+        let (lo, hi) = y_range(Figure::Effort, &o, &sc, (0.4995, 0.5015));
+        assert!(lo <= jump && jump <= hi, "around t_f: ({lo}, {hi}) against {jump}");
+        // Views are kept inside the axis, no narrower than NARROWEST, never NaN.
+        for (v, want) in [((-0.5, 0.25), (0.0, 0.75)), ((0.9, 1.3), (0.6, 1.0)), ((0.3, 0.3), (0.3, 0.3 + NARROWEST)),
+                          ((f64::NAN, 0.5), (0.0, 1.0)), ((0.2, f64::INFINITY), (0.0, 1.0))] {
+            let got = clamp_view(v);
+            assert!((got.0 - want.0).abs() < 1e-12 && (got.1 - want.1).abs() < 1e-12, "{v:?}: {got:?}");
+        }
+        // A zoomed picture differs from the whole one, and drawing a view as
+        // narrow as allowed, at either end of the axis, draws the curve (native:
+        // plotters measures text through a browser's canvas under wasm).
+        #[cfg(not(target_arch = "wasm32"))]
+        {
+        use ftc_playground::plot::{draw_layer, register_font, Layer};
+        register_font();
+        let svg = |view| {
+            let mut s = String::new();
+            {
+                use plotters::prelude::IntoDrawingArea;
+                let area = plotters::prelude::SVGBackend::with_string(&mut s, (600, 260)).into_drawing_area();
+                draw_layer(&area, Figure::Effort, &o, &sc, 1.0, false, Layer::All, None, view).unwrap();
+            }
+            s
+        };
+        let whole = svg(WHOLE);
+        assert_ne!(svg((0.125, 0.25)), whole);
+        for v in [(0.5, 0.5 + NARROWEST), (1.0 - NARROWEST, 1.0), (0.0, NARROWEST)] {
+            assert!(svg(v).contains("<polyline"), "{v:?} draws its curve");
+        }
+        }
     }
 }

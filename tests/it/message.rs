@@ -78,7 +78,7 @@ check! {
     fn every_request_survives_its_bytes() {
         // One text: a map's order is its own, and the Debug texts compared below show it.
         let t = texts(&[("g1", "k*(s+3)/((s+1)(s+2))")]);
-        let plots = vec![PlotAsk { key: "fig4".into(), w: 640, h: 320, hidden: false }];
+        let plots = vec![PlotAsk { key: "fig4".into(), w: 640, h: 320, hidden: false, view: (0.25, 0.5) }];
         let requests = vec![
             Request::Run { handle: 2, texts: t.clone(), plots: plots.clone(), dpr: 2.0, resimulate: true, preview: true, goal: Some("max_error < 0.1".into()) },
             Request::Live { handle: 2, op: LiveOp::Start { texts: t.clone(), window: 10.0 } },
@@ -87,7 +87,7 @@ check! {
             Request::Live { handle: 2, op: LiveOp::Cancel },
             Request::Csv { handle: 3 },
             Request::Script { handle: 3, format: ScriptFormat::Matlab, texts: t },
-            Request::Hover { handle: 4, plot: "bode".into(), frac: 0.5 },
+            Request::Hover { handle: 4, plot: "fig4".into(), frac: 0.5, view: (0.1, 0.3) },
             Request::Release { handle: 4 },
         ];
         for r in &requests {
