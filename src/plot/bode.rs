@@ -60,14 +60,18 @@ pub(super) fn draw_bode<DB: DrawingBackend>(
         (&top, (m0, m1), "|·| [dB]", true),
         (&bottom, (p0, p1), "phase [°]", false),
     ] {
-        // The phase in units of 45° (90° past a turn): the axis's round steps
-        // (1, 2, 5 units) then fall on multiples of 45° or 90°, as phase is read.
-        let unit = if magnitude {
-            1.0
-        } else if y1 - y0 <= 400.0 {
-            45.0
+        // The phase in units of 45° × 2^j, the smallest in which a step of one or
+        // two units gives the labels the panel holds: plotters' round steps (1, 2,
+        // 5 units) then fall on multiples of 45° or 90°, as phase is read (in units
+        // of 45°, 270° on a short panel took a step of 5 units, and one label).
+        let (fewest, every) = if magnitude { (2, 22.0) } else { (3, 22.0) };
+        let labels = |h: f64| ((h / (every * scale)) as usize).clamp(fewest, 10);
+        let (unit, asked) = if magnitude {
+            (1.0, None)
         } else {
-            90.0
+            // The plotting area's height: the panel's less its margins and the ω labels.
+            let (u, n) = phase_axis((y0, y1), labels(panel.dim_in_pixel().1 as f64 - 50.0 * scale));
+            (u, Some(n))
         };
         let (y0, y1) = (y0 / unit, y1 / unit);
         let mut chart = ChartBuilder::on(panel)
@@ -103,8 +107,7 @@ pub(super) fn draw_bode<DB: DrawingBackend>(
             .x_label_formatter(&x_label)
             .x_labels(super::sweep::labels(w0.log10(), w1.log10(), true));
         // The phase keeps three labels on a phone's short panel (−90, 0, 90), not one.
-        let fewest = if magnitude { 2 } else { 3 };
-        mesh.y_labels(((plot_h / (22.0 * scale)) as usize).clamp(fewest, 10))
+        mesh.y_labels(asked.unwrap_or_else(|| labels(plot_h)))
             .y_desc(ylabel)
             .label_style(font(11.0))
             .axis_desc_style(font(11.0))
@@ -163,4 +166,22 @@ pub(super) fn draw_bode<DB: DrawingBackend>(
 
 fn o_title() -> &'static str {
     Figure::Bode.title()
+}
+
+/// The phase axis's unit, 45° × 2^j, and how many labels to ask plotters for,
+/// for a span (in degrees) with room for about `labels`: the smallest unit in
+/// which a step of two units or less fits them, and no more labels than whole
+/// units (plotters would step by half a unit, 22.5°); 1° for a span under 90°,
+/// which two multiples of 45° may not both reach.
+pub fn phase_axis((lo, hi): (f64, f64), labels: usize) -> (f64, usize) {
+    if hi - lo < 90.0 {
+        return (1.0, labels);
+    }
+    let n = labels.max(2) as f64;
+    let mut u = 45.0;
+    while (hi - lo) / u > 2.0 * (n - 1.0) && u < 1e6 {
+        u *= 2.0;
+    }
+    let whole = ((hi - lo) / u).floor() as usize + 1;
+    (u, labels.min(whole).max(2))
 }

@@ -11,6 +11,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 mod bode;
+pub use bode::phase_axis;
 pub mod sweep;
 use bode::draw_bode;
 

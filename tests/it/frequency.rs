@@ -54,3 +54,26 @@ check! {
         assert!(summary.notes.iter().any(|n| n.contains("unbounded")));
     }
 }
+
+check! {
+    fn phase_labels_fall_on_multiples_of_45_degrees_and_are_at_least_two() {
+        use plotters::coord::ranged1d::Ranged;
+        use plotters::coord::types::RangedCoordf64;
+        // Plotters' own choice of ticks over the span in the chosen unit: a
+        // 270° span on a three-label panel once gave a step of 225° (one label, 0).
+        for lo in [-30.0, -95.0, -180.0, -270.0, -370.0, -540.0, -1000.0, -5000.0] {
+            for hi in [0.0, 10.0, 90.0, 95.0, 180.0] {
+                for labels in 3..=10 {
+                    let (u, asked) = ftc_playground::plot::phase_axis((lo, hi), labels);
+                    assert!(asked <= labels);
+                    let ticks = RangedCoordf64::from(lo / u..hi / u).key_points(asked);
+                    let deg: Vec<f64> = ticks.iter().map(|t| t * u).collect();
+                    assert!(deg.len() >= 2, "{lo}..{hi}, {labels} labels: {deg:?}");
+                    // Multiples of 45° over 90° or more; of 5° below, where 45° may not show twice.
+                    let step = if hi - lo >= 90.0 { 45.0 } else { 5.0 };
+                    assert!(deg.iter().all(|d| (d / step - (d / step).round()).abs() < 1e-9), "{lo}..{hi}, {labels} labels: {deg:?}");
+                }
+            }
+        }
+    }
+}
