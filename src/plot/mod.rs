@@ -224,15 +224,13 @@ pub fn decimate(t: &[f64], y: &[f64], columns: usize) -> Vec<(f64, f64)> {
     out
 }
 
-fn range(curves: &[Curve]) -> (f64, f64) {
+fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let mut lo = f64::INFINITY;
     let mut hi = f64::NEG_INFINITY;
-    for c in curves {
-        for &v in c.data.iter().chain(c.event.as_ref().map(|e| &e.1)) {
-            if v.is_finite() {
-                lo = lo.min(v);
-                hi = hi.max(v);
-            }
+    for v in values {
+        if v.is_finite() {
+            lo = lo.min(v);
+            hi = hi.max(v);
         }
     }
     if !lo.is_finite() {
@@ -266,9 +264,33 @@ pub fn static_key(fig: Figure, o: &Outcome, sc: &Scenario, y: (f64, f64), view: 
     format!("{}|{t0:e}|{t_end:e}|{:e}|{:e}", fig.key(), y.0, y.1)
 }
 
-/// The y axis a figure's data asks for (padded, rounded outward): the data in view.
+/// The y axis a figure's data asks for (padded, rounded outward): the data in
+/// view, each line cut at the edges as it is drawn.
 pub fn y_range(fig: Figure, o: &Outcome, sc: &Scenario, view: View) -> (f64, f64) {
-    range(&in_view(fig, o, sc, viewed(o, sc, view)).0)
+    let span = viewed(o, sc, view);
+    let (curves, _, times) = in_view(fig, o, sc, span);
+    if view == WHOLE || o.span.is_some() {
+        return range(curves.iter().flat_map(|c| c.data.iter().chain(c.event.as_ref().map(|e| &e.1)).copied()));
+    }
+    let lines: Vec<Vec<(f64, f64)>> = curves.iter().map(|c| line(times, c, 0, span)).collect();
+    range(lines.iter().flatten().map(|p| p.1))
+}
+
+/// A curve's polyline over [a, b]: its samples (decimated to `columns`), the
+/// jump where it falls, cut at both edges. The jump is vertical: the value
+/// before it is held from the sample before (a line between two samples is
+/// drawn, not computed; a slope through the jump would rise before the fault).
+fn line(times: &[f64], c: &Curve, columns: usize, span: (f64, f64)) -> Vec<(f64, f64)> {
+    let mut pts = decimate(times, c.data, columns);
+    if let Some(e) = c.event {
+        let j = pts.partition_point(|p| p.0 <= e.0);
+        pts.insert(j, e);
+        if j > 0 && pts[j - 1].0 < e.0 {
+            pts.insert(j, (e.0, pts[j - 1].1));
+        }
+    }
+    clip(&mut pts, span);
+    pts
 }
 
 /// The share of a time plot's axis shown, (from, to) in [0, 1]: (0, 1) is the
@@ -305,25 +327,35 @@ fn in_view<'a>(fig: Figure, o: &'a Outcome, sc: &Scenario, (a, b): (f64, f64)) -
     let t = &o.traces.t;
     let (mut curves, label) = curves(fig, o, sc);
     let shown = t.partition_point(|&x| x < a).saturating_sub(1)..(t.partition_point(|&x| x <= b) + 1).min(t.len());
+    let times = &t[shown.clone()];
+    // The jump point stays where it lies between the samples kept, outside the
+    // view too: the line to an edge passes through it.
+    let (first, last) = (times.first().copied().unwrap_or(a), times.last().copied().unwrap_or(b));
     for c in &mut curves {
         c.data = c.data.get(shown.clone()).unwrap_or(&[]);
-        c.event = c.event.filter(|e| e.0 >= a && e.0 <= b);
+        c.event = c.event.filter(|e| e.0 >= first && e.0 <= last);
     }
-    (curves, label, &t[shown])
+    (curves, label, times)
 }
 
-/// A polyline cut to [a, b]: an end point outside moves along its segment to the edge.
+/// A polyline (in time order) cut to [a, b]: the points outside go, and the
+/// segments that cross an edge end on it.
 fn clip(pts: &mut Vec<(f64, f64)>, (a, b): (f64, f64)) {
     let to = |p: (f64, f64), q: (f64, f64), x: f64| {
         let s = if q.0 != p.0 { (x - p.0) / (q.0 - p.0) } else { 0.0 };
         (x, p.1 + s * (q.1 - p.1))
     };
-    let n = pts.len();
-    if n >= 2 && pts[0].0 < a {
-        pts[0] = to(pts[0], pts[1], a);
+    let inside = pts.partition_point(|p| p.0 < a);
+    if inside > 0 && inside < pts.len() {
+        let cut = to(pts[inside - 1], pts[inside], a);
+        pts.drain(..inside - 1);
+        pts[0] = cut;
     }
-    if n >= 2 && pts[n - 1].0 > b {
-        pts[n - 1] = to(pts[n - 2], pts[n - 1], b);
+    let beyond = pts.partition_point(|p| p.0 <= b);
+    if beyond > 0 && beyond < pts.len() {
+        let cut = to(pts[beyond - 1], pts[beyond], b);
+        pts.truncate(beyond + 1);
+        pts[beyond] = cut;
     }
 }
 
@@ -462,7 +494,7 @@ pub fn draw_layer<DB: DrawingBackend>(
     }
     let px = |v: f64| (v * scale).round() as u32;
     let font = |size: f64| (FontFamily::SansSerif, size * scale).into_font();
-    let (y0, y1) = y.unwrap_or_else(|| range(&curves));
+    let (y0, y1) = y.unwrap_or_else(|| y_range(fig, o, sc, view));
     let caption = if statics {
         font(13.0).color(&BLACK)
     } else {
@@ -506,11 +538,7 @@ pub fn draw_layer<DB: DrawingBackend>(
     let base = chart.plotting_area().get_base_pixel();
     let mut ink: Vec<(i32, i32)> = Vec::new();
     for c in &curves {
-        let mut pts = decimate(times, c.data, columns);
-        if let Some(e) = c.event {
-            pts.insert(pts.partition_point(|p| p.0 <= e.0), e);
-        }
-        clip(&mut pts, (t0, t_end));
+        let pts = line(times, c, columns, (t0, t_end));
         ink.extend(pts.iter().map(|&(t, v)| {
             let (x, y) = chart.plotting_area().map_coordinate(&(t, v.clamp(y0, y1)));
             (x - base.0, y - base.1)
@@ -537,11 +565,11 @@ pub fn draw_layer<DB: DrawingBackend>(
     // The actuator's limit ±U and, shaded, where it holds u2 there.
     if let (Figure::Effort, Some(u)) = (fig, sc.u2_limit) {
         for &(a, b) in &o.saturated {
-            // At least a thousandth of the axis wide, and inside it.
-            let (a, b) = (a.max(t0), b.max(a + (t_end - t0) * 1e-3).min(t_end));
-            if a >= b {
+            // At least a thousandth of the axis wide, and inside it; none out of view.
+            if b < t0 || a > t_end {
                 continue;
             }
+            let (a, b) = (a.max(t0), b.max(a + (t_end - t0) * 1e-3).min(t_end));
             chart
                 .draw_series(std::iter::once(Rectangle::new(
                     [(a, y0), (b, y1)],

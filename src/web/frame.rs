@@ -673,6 +673,7 @@ pub(super) fn on_plot_hover(id: usize, fig: Figure, index: usize, x: f64, width:
             tip: tip.clone(),
             fig,
             index,
+            frac,
             in_flight: true,
             next: busy.then_some(frac),
         });
@@ -742,6 +743,16 @@ fn change_view(st: &mut State, id: usize, i: usize, change: ViewChange) {
     if next != st.views[i] {
         st.views[i] = next;
         schedule(st, id, false);
+        // The readout under a still pointer follows the view.
+        if let Some(h) = st.hover.as_mut().filter(|h| h.index == i) {
+            if h.in_flight {
+                h.next = Some(h.frac);
+            } else {
+                h.in_flight = true;
+                let (fig, frac) = (h.fig, h.frac);
+                post_hover(id, st, fig, frac);
+            }
+        }
     }
 }
 

@@ -253,6 +253,8 @@ struct Hover {
     /// The plot under the pointer, and its index among the handle's plots.
     fig: Figure,
     index: usize,
+    /// The pointer's share of the plotting area, asked again when the view moves.
+    frac: f64,
     in_flight: bool,
     next: Option<f64>,
 }

@@ -439,7 +439,9 @@ fn run(
                     return Err(errs);
                 }
                 let d = Design::build(&sc)?;
-                let columns = plots.iter().map(|p| p.w).max().unwrap_or(0);
+                // The samples the widest picture shows per pixel, a zoom's included:
+                // a view of a ten-thousandth of the axis takes the full run.
+                let columns = plots.iter().map(|p| p.w as f64 / (p.view.1 - p.view.0)).fold(0.0, f64::max).min(u32::MAX as f64) as u32;
                 let out = match preview.then(|| simulate_preview(&d, columns)).flatten() {
                     Some(o) => o,
                     None => simulate(&d).map_err(|e| vec![e])?,

@@ -255,6 +255,15 @@ check! {
         // 9.99–10.03 s: the jump is in view, so the axis holds it.
         let (lo, hi) = y_range(Figure::Effort, &o, &sc, (0.4995, 0.5015));
         assert!(lo <= jump && jump <= hi, "around t_f: ({lo}, {hi}) against {jump}");
+        // An edge between t_f and the next sample: the line to it runs from the
+        // jump point u2(t_f+), not from the sample before the fault (10.0005–10.0025 s:
+        // u2 rises from about −71 to −59 there, all below zero).
+        let (lo, hi) = y_range(Figure::Effort, &o, &sc, (0.500025, 0.500125));
+        assert!(lo >= -80.0 && lo <= -71.0 && hi <= -50.0, "10.0005–10.0025 s: ({lo}, {hi})");
+        // The mirror: a fault off the grid just after the view's right edge adds nothing.
+        let (late, sc2) = simulate_with(&[("fault_time", "10.0005".into())]);
+        let (lo, hi) = y_range(Figure::Effort, &late, &sc2, (0.4999, 0.50001));
+        assert!(lo >= -2.0 && hi <= 2.0, "9.998–10.0002 s, the fault at 10.0005 s: ({lo}, {hi})");
         // Views are kept inside the axis, no narrower than NARROWEST, never NaN.
         for (v, want) in [((-0.5, 0.25), (0.0, 0.75)), ((0.9, 1.3), (0.6, 1.0)), ((0.3, 0.3), (0.3, 0.3 + NARROWEST)),
                           ((f64::NAN, 0.5), (0.0, 1.0)), ((0.2, f64::INFINITY), (0.0, 1.0))] {
