@@ -262,11 +262,25 @@ struct Hover {
 struct Entry {
     dom: Rc<Dom>,
     state: Rc<RefCell<State>>,
+    /// The handle's listeners and observers' closures: dropped with the entry
+    /// when the widget is removed, so nothing keeps its elements reachable.
+    owned: Vec<Box<dyn std::any::Any>>,
 }
 
 thread_local! {
     /// Every handle by id; a removed widget leaves `None`.
     static REGISTRY: RefCell<Vec<Option<Entry>>> = const { RefCell::new(Vec::new()) };
+    /// While a handle mounts, the closures it creates, which its entry then
+    /// owns; outside a mount a closure lives as long as the page.
+    static MOUNTING: RefCell<Option<Vec<Box<dyn std::any::Any>>>> = const { RefCell::new(None) };
+}
+
+/// Keeps a closure as long as what it serves: the handle being mounted, else the page.
+fn keep<T: ?Sized + wasm_bindgen::closure::WasmClosure + 'static>(c: Closure<T>) {
+    MOUNTING.with(|m| match m.borrow_mut().as_mut() {
+        Some(v) => v.push(Box::new(c)),
+        None => c.forget(),
+    });
 }
 
 
@@ -369,7 +383,7 @@ pub(crate) fn once(f: impl FnOnce() + 'static) -> wasm_bindgen::JsValue {
 fn listen(target: &Element, event: &str, f: impl FnMut(web_sys::Event) + 'static) {
     let c = Closure::<dyn FnMut(web_sys::Event)>::new(f);
     let _ = target.add_event_listener_with_callback(event, c.as_ref().unchecked_ref());
-    c.forget(); // the handle lives as long as the page
+    keep(c);
 }
 
 fn install_panic_hook() {

@@ -148,6 +148,7 @@ pub(super) fn mount(
     texts: HashMap<String, String>,
 ) -> usize {
     install_panic_hook();
+    MOUNTING.with(|m| *m.borrow_mut() = Some(Vec::new()));
     let doc = document();
     let id = REGISTRY.with(|r| r.borrow().len());
     root.set_text_content(None);
@@ -485,6 +486,7 @@ pub(super) fn mount(
         r.borrow_mut().push(Some(Entry {
             dom: dom.clone(),
             state,
+            owned: Vec::new(),
         }))
     });
 
@@ -515,7 +517,7 @@ pub(super) fn mount(
         ro.observe(&root);
         *dom.resize.borrow_mut() = Some(ro);
     }
-    on_resize.forget();
+    keep(on_resize);
     // How much of each plot is in the viewport: a preview draws only those with
     // a tenth of their area in view (a row of pixels at the window's edge, as the
     // effort plot at 1400 × 1000, waits for the full run), a live frame those in
@@ -563,10 +565,16 @@ pub(super) fn mount(
         }
         *dom.sight.borrow_mut() = Some(io);
     }
-    on_sight.forget();
+    keep(on_sight);
     with_instance(id, |dom, st, id| {
         open_mismatch_if_set(dom, &st.texts);
         schedule(st, id, true)
+    });
+    let owned = MOUNTING.with(|m| m.borrow_mut().take()).unwrap_or_default();
+    REGISTRY.with(|r| {
+        if let Some(Some(e)) = r.borrow_mut().get_mut(id) {
+            e.owned = owned;
+        }
     });
     id
 }
@@ -657,5 +665,5 @@ fn listen_zoom(layers: &Element, id: usize, i: usize) {
     for kind in ["wheel", "keydown", "pointerdown", "pointermove", "pointerup", "pointercancel", "dblclick"] {
         let _ = layers.add_event_listener_with_callback(kind, on.as_ref().unchecked_ref());
     }
-    on.forget(); // the handle lives as long as the page
+    keep(on);
 }

@@ -897,12 +897,25 @@ test('widgets share one worker, and a removed widget leaves nothing behind', asy
   await framesAtLeast(page, '#temp', 1);
   assert.equal(await mounted(), n0 + 1);
   const input = await page.evaluateHandle(() => document.querySelector('#temp').shadowRoot.querySelector('input'));
+  const layers = await page.evaluateHandle(() => document.querySelector('#temp').shadowRoot.querySelector('.ftc-layers'));
   assert.ok((await input.evaluate((i) => i.isConnected)), 'the widget has its input');
   await page.evaluate(() => document.querySelector('#temp').remove());
   await page.waitForFunction(async () => (await import('/app/ftc-playground.js')).mounted_handles() === 3);
   assert.equal(await mounted(), n0);
   assert.ok(!(await input.evaluate((i) => i.isConnected)), 'its elements, and their listeners, are gone');
   assert.deepEqual([await listeners('window'), await listeners('document')], before, 'no listener on window or document');
+  // Nothing keeps the removed widget's elements reachable: its plot's layers,
+  // which its pointer and zoom closures hold, are collected once the page drops them.
+  await layers.evaluate((l) => { window.__removed = new WeakRef(l); });
+  await layers.dispose();
+  await input.dispose();
+  let collected = false;
+  for (let i = 0; i < 20 && !collected; i++) {
+    await cdp.send('HeapProfiler.collectGarbage');
+    collected = await page.evaluate(() => window.__removed.deref() === undefined);
+    if (!collected) await page.waitForTimeout(100);
+  }
+  assert.ok(collected, "the removed widget's elements are collected");
   // The others still work.
   const a0 = await fingerprint(page, '#a');
   await edit(page, 'q(s)', '1/(0.4s+1)', '#a');
