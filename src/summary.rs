@@ -151,6 +151,8 @@ pub fn metric_rows(mm: &Metrics, cx: MetricsContext) -> Vec<(String, String)> {
         row("maxima", note.clone());
     }
     if let Some(u) = mm.u2_after_fault {
+        // Rounding (a fault that adds no jump, e.g. a drift from 0) reads 0, not -1.1e-15.
+        let u = if u.abs() <= 1e-12 * mm.peak_u2.max(1.0) { 0.0 } else { u };
         row(&format!("u2 just after the fault, u2(t_f+){commanded}"), fmt(u));
     }
     if cx.triggered {

@@ -176,3 +176,15 @@ check! {
         }
     }
 }
+
+check! {
+    fn a_fault_without_a_jump_reads_zero_just_after_it() {
+        // A drift starts from 0: u2(t_f+) is u2(t_f), about 0 (r2 = sin(0.4πt) at 10 s),
+        // computed as -1e-15; the panel says 0. The paper's loss jumps to -74.9.
+        let p = panel(&[("fault_mode", "drift"), ("fault_value", "0.3")], None);
+        assert_eq!(row(&p, "u2 just after the fault, u2(t_f+)"), Some(fmt(0.0).as_str()));
+        let p = panel(&[], None);
+        let v: f64 = row(&p, "u2 just after the fault, u2(t_f+)").unwrap().parse().unwrap();
+        assert!((v + 74.92).abs() < 0.01, "{v}");
+    }
+}
