@@ -424,7 +424,10 @@ test('each lesson of the course flips its goal to met when its widget is set to 
 });
 
 test('while an input moves the plots show a preview that says so, refined to the full step once it rests', async () => {
-  const { page, problems } = await open(context, base, '/app/');
+  // The rest before the full run (150 ms) stretched to 1.5 s, as below: a loaded
+  // machine cannot land the full run before the preview is read.
+  const stretch = () => { const st = window.setTimeout; window.setTimeout = (f, ms, ...a) => st(f, ms === 150 ? 1500 : ms, ...a); };
+  const { page, problems } = await open(context, base, '/app/', stretch);
   await settled(page);
   const metrics = () => page.$eval('.ftc-metrics', (e) => e.textContent);
   const n = Number(await page.$eval('.ftc', (e) => e.getAttribute('data-frames')));
@@ -433,7 +436,7 @@ test('while an input moves the plots show a preview that says so, refined to the
   // An input event (typing, a drag), no change event: a preview first.
   await page.getByLabel('Fault time', { exact: true }).fill('7.3');
   await page.waitForFunction((k) => Number(document.querySelector('.ftc').getAttribute('data-previews') || 0) > k, p);
-  // One read (the full run follows 150 ms after the preview): metrics read off 1
+  // One read (the full run follows 1.5 s after the preview here): metrics read off 1
   // sample in k would miss u2's peak, so the last full run's stay, marked.
   const during = await page.$eval('.ftc', (e) => [e.classList.contains('ftc-preview'), e.getAttribute('data-busy'),
     e.querySelector('.ftc-metrics').textContent, getComputedStyle(e.querySelector('.ftc-metrics h2'), '::after').content]);
