@@ -1201,19 +1201,20 @@ test('a time plot zooms and pans (keys, Ctrl + wheel about the pointer, a drag) 
   const sel = '.ftc-plot[data-plot=fig4]';
   const layers = page.locator(`${sel} .ftc-layers`);
   await layers.scrollIntoViewIfNeeded();
-  const pixels = () => page.$eval(`${sel} .ftc-layers canvas`, (c) => {
-    const k = document.createElement('canvas'); k.width = c.width; k.height = c.height;
-    const x = k.getContext('2d'); x.drawImage(c, 0, 0);
-    const d = x.getImageData(0, 0, k.width, k.height).data; let h = 0;
-    for (let i = 0; i < d.length; i += 16) h = (h * 31 + d[i]) >>> 0; return h; });
-  const redrawn = async (old) => page.waitForFunction(([s, o]) => {
-    const c = document.querySelector(`${s} .ftc-layers canvas`);
-    const k = document.createElement('canvas'); k.width = c.width; k.height = c.height;
-    const x = k.getContext('2d'); x.drawImage(c, 0, 0);
-    const d = x.getImageData(0, 0, k.width, k.height).data; let h = 0;
-    for (let i = 0; i < d.length; i += 16) h = (h * 31 + d[i]) >>> 0;
-    return h !== o && document.querySelector('.ftc').getAttribute('data-busy') === '0';
-  }, [sel, old], { polling: 'raf' });
+  // A hash of the plot's pixels, as the page sees them.
+  await page.evaluate(() => {
+    window.__pixels = (s) => {
+      const c = document.querySelector(`${s} .ftc-layers canvas`);
+      const k = document.createElement('canvas'); k.width = c.width; k.height = c.height;
+      const x = k.getContext('2d'); x.drawImage(c, 0, 0);
+      const d = x.getImageData(0, 0, k.width, k.height).data; let h = 0;
+      for (let i = 0; i < d.length; i += 16) h = (h * 31 + d[i]) >>> 0;
+      return h;
+    };
+  });
+  const pixels = () => page.evaluate((s) => window.__pixels(s), sel);
+  const redrawn = async (old) => page.waitForFunction(([s, o]) =>
+    window.__pixels(s) !== o && document.querySelector('.ftc').getAttribute('data-busy') === '0', [sel, old], { polling: 'raf' });
   // The time under the pointer at a share of the plotting area (64 px from the left, 18 from the right).
   let box = await layers.boundingBox();
   const at = (share) => box.x + 64 + share * (box.width - 82);
@@ -1273,14 +1274,7 @@ test('a time plot zooms and pans (keys, Ctrl + wheel about the pointer, a drag) 
   near(await timeAt(0.5), t5 + span / 4, 0.01, 'after a drag of a quarter');
   // A double-click shows the whole run, the same pixels as before the zoom.
   await page.mouse.dblclick(at(0.5), box.y + box.height / 2);
-  await page.waitForFunction(([s, o]) => {
-    const c = document.querySelector(`${s} .ftc-layers canvas`);
-    const k = document.createElement('canvas'); k.width = c.width; k.height = c.height;
-    const x = k.getContext('2d'); x.drawImage(c, 0, 0);
-    const d = x.getImageData(0, 0, k.width, k.height).data; let h = 0;
-    for (let i = 0; i < d.length; i += 16) h = (h * 31 + d[i]) >>> 0;
-    return h === o;
-  }, [sel, whole], { polling: 'raf', timeout: 5000 });
+  await page.waitForFunction(([s, o]) => window.__pixels(s) === o, [sel, whole], { polling: 'raf', timeout: 5000 });
   near(await timeAt(0.75), 15, 0.05, 'the whole run again');
   assert.deepEqual(problems, []);
   await page.close();
