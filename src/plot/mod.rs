@@ -269,7 +269,13 @@ pub fn static_key(fig: Figure, o: &Outcome, sc: &Scenario, y: (f64, f64), view: 
 pub fn y_range(fig: Figure, o: &Outcome, sc: &Scenario, view: View) -> (f64, f64) {
     let span = viewed(o, sc, view);
     let (curves, _, times) = in_view(fig, o, sc, span);
-    if view == WHOLE || o.span.is_some() {
+    axis(&curves, times, span, view == WHOLE || o.span.is_some())
+}
+
+/// The y axis of `curves` over `span`: over their samples and jumps when the
+/// span is the whole run (nothing to cut), else over their lines as cut.
+fn axis(curves: &[Curve], times: &[f64], span: (f64, f64), whole: bool) -> (f64, f64) {
+    if whole {
         return range(curves.iter().flat_map(|c| c.data.iter().chain(c.event.as_ref().map(|e| &e.1)).copied()));
     }
     let lines: Vec<Vec<(f64, f64)>> = curves.iter().map(|c| line(times, c, 0, span)).collect();
@@ -399,12 +405,12 @@ pub fn with_headroom(wanted: (f64, f64)) -> (f64, f64) {
     (wanted.0 - pad, wanted.1 + pad)
 }
 
-/// Every curve's value at the sample nearest the fraction `frac` of a time
-/// plot's axis, as lines: `t = 10.25 s`, then `y: 0.8127`, one per curve (the
+/// Every curve's value at the sample nearest the fraction `frac` of the `view`
+/// shown of a time plot's axis, as lines: `t = 10.25 s`, then `y: 0.8127`, one per curve (the
 /// page's hover readout; the samples are exact, so is each value).
-pub fn readout(fig: Figure, o: &Outcome, sc: &Scenario, frac: f64) -> String {
+pub fn readout(fig: Figure, o: &Outcome, sc: &Scenario, frac: f64, view: View) -> String {
     let tr = &o.traces;
-    let (t0, t_end) = time_span(o, sc);
+    let (t0, t_end) = viewed(o, sc, view);
     let t = t0 + frac.clamp(0.0, 1.0) * (t_end - t0);
     let n = tr.t.len();
     if n == 0 || fig == Figure::Bode {
@@ -494,7 +500,7 @@ pub fn draw_layer<DB: DrawingBackend>(
     }
     let px = |v: f64| (v * scale).round() as u32;
     let font = |size: f64| (FontFamily::SansSerif, size * scale).into_font();
-    let (y0, y1) = y.unwrap_or_else(|| y_range(fig, o, sc, view));
+    let (y0, y1) = y.unwrap_or_else(|| axis(&curves, times, (t0, t_end), view == WHOLE || o.span.is_some()));
     let caption = if statics {
         font(13.0).color(&BLACK)
     } else {

@@ -660,8 +660,8 @@ pub(super) fn on_plot_hover(id: usize, fig: Figure, index: usize, x: f64, width:
         // The plotting area's edges in CSS px: the margin and label area on the
         // left (8 + 56), the margin on the right (8 for the frequency view, 18 for
         // a time plot, whose last label is centred on the axis's end).
-        let right_margin = if fig == Figure::Bode { 8.0 } else { 18.0 };
-        let (left, right) = (64.0, width - right_margin);
+        let right_margin = if fig == Figure::Bode { 8.0 } else { TIME_RIGHT };
+        let (left, right) = (PLOT_LEFT, width - right_margin);
         if !(right > left) || x < left || x > right {
             st.hover = None;
             tip.set_attribute("hidden", "").ok();
@@ -675,10 +675,10 @@ pub(super) fn on_plot_hover(id: usize, fig: Figure, index: usize, x: f64, width:
             index,
             frac,
             in_flight: true,
-            next: busy.then_some(frac),
+            owed: busy,
         });
         if !busy {
-            post_hover(id, st, fig, frac);
+            post_hover(id, st);
         }
     });
 }
@@ -696,10 +696,19 @@ pub(super) enum ViewChange {
     Release,
 }
 
-/// A plot's share of the pointer's x: the plotting area runs from 64 CSS px
-/// (margin and labels) to 18 px from the right edge (see on_plot_hover).
+/// Where a plotting area begins, in CSS px from a plot's left edge (margin and labels).
+const PLOT_LEFT: f64 = 64.0;
+/// Where a time plot's plotting area ends, in CSS px from its right edge.
+const TIME_RIGHT: f64 = 18.0;
+
+/// The width of a time plot's plotting area, for the plot's `width` (CSS px).
+fn time_area(width: f64) -> f64 {
+    (width - PLOT_LEFT - TIME_RIGHT).max(1.0)
+}
+
+/// A time plot's share of the pointer's x (as on_plot_hover reads it).
 pub(super) fn plot_share(x: f64, width: f64) -> f64 {
-    ((x - 64.0) / (width - 82.0).max(1.0)).clamp(0.0, 1.0)
+    ((x - PLOT_LEFT) / time_area(width)).clamp(0.0, 1.0)
 }
 
 /// Zooms or pans time plot `i` and redraws it (no run: the samples are there).
@@ -715,7 +724,7 @@ fn change_view(st: &mut State, id: usize, i: usize, change: ViewChange) {
         // A drag pans by the pointer's move.
         ViewChange::Drag { x, width } => match &mut st.drag {
             Some((j, last)) if *j == i => {
-                let by = (*last - x) / (width - 82.0).max(1.0);
+                let by = (*last - x) / time_area(width);
                 *last = x;
                 ViewChange::Pan { by }
             }
@@ -746,11 +755,10 @@ fn change_view(st: &mut State, id: usize, i: usize, change: ViewChange) {
         // The readout under a still pointer follows the view.
         if let Some(h) = st.hover.as_mut().filter(|h| h.index == i) {
             if h.in_flight {
-                h.next = Some(h.frac);
+                h.owed = true;
             } else {
                 h.in_flight = true;
-                let (fig, frac) = (h.fig, h.frac);
-                post_hover(id, st, fig, frac);
+                post_hover(id, st);
             }
         }
     }
@@ -763,10 +771,11 @@ pub(super) fn on_plot_leave(id: usize, tip: &Element) {
     tip.set_attribute("hidden", "").ok();
 }
 
-fn post_hover(id: usize, st: &State, fig: Figure, frac: f64) {
-    let i = st.hover.as_ref().map_or(0, |h| h.index);
-    let view = st.views.get(i).copied().unwrap_or(crate::plot::WHOLE);
-    engine::post(&Request::Hover { handle: id as u32, plot: fig.key().to_string(), frac, view });
+/// Asks the worker for the values under the pointer (`st.hover`), in the plot's view.
+fn post_hover(id: usize, st: &State) {
+    let Some(h) = &st.hover else { return };
+    let view = st.views.get(h.index).copied().unwrap_or(crate::plot::WHOLE);
+    engine::post(&Request::Hover { handle: id as u32, plot: h.fig.key().to_string(), frac: h.frac, view });
 }
 
 /// The worker's lines for the pointer's ω.
@@ -779,11 +788,9 @@ fn on_hover_reply(id: usize, text: &str) {
             h.tip.set_text_content(Some(text));
             h.tip.remove_attribute("hidden").ok();
         }
-        h.in_flight = false;
-        if let Some(frac) = h.next.take() {
-            h.in_flight = true;
-            let fig = h.fig;
-            post_hover(id, st, fig, frac);
+        h.in_flight = std::mem::take(&mut h.owed);
+        if h.in_flight {
+            post_hover(id, st);
         }
     });
 }

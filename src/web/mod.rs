@@ -253,10 +253,11 @@ struct Hover {
     /// The plot under the pointer, and its index among the handle's plots.
     fig: Figure,
     index: usize,
-    /// The pointer's share of the plotting area, asked again when the view moves.
+    /// The pointer's share of the plotting area: asked again once the question
+    /// in flight answers (`owed`), when the pointer or the view moved meanwhile.
     frac: f64,
     in_flight: bool,
-    next: Option<f64>,
+    owed: bool,
 }
 
 struct Entry {

@@ -383,11 +383,7 @@ fn handle_message(msg: JsValue) {
                 let (o, sc) = s.last.as_ref()?;
                 match fig? {
                     Figure::Bode => Some(bode_lines(&o.bode, frac)),
-                    // The pointer's share of the view, as a share of the whole axis.
-                    f => {
-                        let (a, b) = plot::clamp_view(view);
-                        Some(plot::readout(f, o, sc, a + frac.clamp(0.0, 1.0) * (b - a)))
-                    }
+                    f => Some(plot::readout(f, o, sc, frac, view)),
                 }
             });
             post(&Reply::Hover { handle, text: text.unwrap_or_default() }, seq, Attached::default());
