@@ -16,6 +16,7 @@ pub mod decimal;
 pub mod design;
 pub mod error;
 pub mod export;
+pub mod expm;
 pub mod expr;
 pub mod factored;
 pub mod field;

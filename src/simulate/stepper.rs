@@ -68,38 +68,7 @@ impl Watch {
     }
 }
 
-/// A time step carried exactly: e^{M τ}.
-/// nalgebra's Padé exponential takes a power of ‖A‖ that overflows for large
-/// norms and then squares for ever: the argument is scaled below this first,
-/// and the result squared back here, at most 1100 times (2^1100 exceeds any
-/// finite norm).
-const EXPM_NORM: f64 = 1e3;
-
-pub(super) fn expm(m: &DMatrix<f64>, tau: f64) -> DMatrix<f64> {
-    if m.nrows() == 0 {
-        return m.clone();
-    }
-    let a = m * tau;
-    let norm = a
-        .column_iter()
-        .map(|c| c.iter().map(|v| v.abs()).sum::<f64>())
-        .fold(0.0, f64::max);
-    if !(norm > EXPM_NORM) {
-        // Small, or NaN (which no scaling mends; the finite check reports it).
-        return a.exp();
-    }
-    let k = if norm.is_finite() {
-        (norm / EXPM_NORM).log2().ceil() as u32
-    } else {
-        1100
-    };
-    let k = k.min(1100);
-    let mut e = (a * 0.5f64.powi(k as i32)).exp();
-    for _ in 0..k {
-        e = &e * &e;
-    }
-    e
-}
+pub(super) use crate::expm::expm;
 
 /// Rounding grows with the number of products applied: every ANCHOR samples
 /// the state restarts from e^{M·ANCHOR·dt} applied to the previous anchor, so

@@ -32,7 +32,9 @@ check! {
         // 0b2e0a5; taken again when the stepping went by blocks of 8 samples, which
         // moves the last bits, within the closed-form tests' bounds, and again when the
         // kernel's output map was summed row by row, so that a signal's values do
-        // not depend on which others a run records), for the paper's
+        // not depend on which others a run records, and again when e^{Mτ} stopped
+        // scaling the loop's badly scaled matrices by their norm, which made the
+        // step matrices up to 80 times more accurate: src/expm.rs), for the paper's
         // example and for one with mismatch, Q ≠ 0 and actuator loss: the new fields
         // at their defaults change nothing.
         let paper = run(&Scenario::default());
@@ -46,9 +48,9 @@ check! {
         // Native and wasm differ in the last bits of sin (the platform's libm
         // against Rust's), so each target has its own pair.
         let expected: (u64, u64) = if cfg!(target_arch = "wasm32") {
-            (278805779374933275, 5654291273277349324)
+            (5733879944506560516, 6642835527435918245)
         } else {
-            (13263315365631402692, 16737856881554059644)
+            (15513057023854758306, 2814698403110889178)
         };
         assert_eq!((bits_hash(&paper), bits_hash(&other)), expected);
     }

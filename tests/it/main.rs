@@ -19,6 +19,8 @@
 //! - `maxima`: maxima over continuous time against closed forms.
 //! - `message`: the page's messages through their bytes, and the panel's text.
 //! - `sort`: the crate's small stable sort against the standard library's.
+//! - `expm`: the matrix exponential against closed forms (rotations, Jordan and badly
+//!   scaled triangular blocks) and identities; non-finite and huge arguments end.
 //! - `decimal`: decimal text to f64 (JavaScript's parser in the page) against the standard library's.
 //! - `sweep`: named parameters, sweep points against single runs, the Monte Carlo closed form.
 //! - `sweep_view`: the page's sweep view: its fields' errors, points, clicks, link and figure.
@@ -44,6 +46,7 @@ mod cli;
 mod closed_form;
 mod decimal;
 mod drawing;
+mod expm;
 mod factored;
 mod frequency;
 mod fuzz;
