@@ -479,16 +479,16 @@ fn input_dyn(
 /// output rows (signals, and the detector's), and dt's bits.
 pub(super) type CacheKey = (usize, Vec<usize>, Vec<usize>, Option<usize>, u64);
 
-/// Input kernels by what they are built for: a few per system (a run's
-/// stretches before and after the fault, the nominal's), so a short list.
-#[derive(Default)]
-pub(super) struct Cache(Mutex<Vec<(CacheKey, Arc<InputKernel>)>>);
+/// Input kernels (or step matrices) by what they are built for: a few per
+/// system (a run's stretches before and after the fault, the nominal's), so
+/// a short list.
+pub(super) struct Cache<K = CacheKey, V = InputKernel>(Mutex<Vec<(K, Arc<V>)>>);
 
-/// Most kernels kept per system.
+/// Most entries kept per system.
 const CACHED: usize = 16;
 
-impl Cache {
-    pub(super) fn get_or_build(&self, key: CacheKey, build: impl FnOnce() -> InputKernel) -> Arc<InputKernel> {
+impl<K: PartialEq, V> Cache<K, V> {
+    pub(super) fn get_or_build(&self, key: K, build: impl FnOnce() -> V) -> Arc<V> {
         // A poisoned lock only means another run panicked mid-insert: start afresh.
         let mut list = self.0.lock().unwrap_or_else(|p| {
             let mut g = p.into_inner();
@@ -507,14 +507,20 @@ impl Cache {
     }
 }
 
-/// A copy of a system starts with no kernels (they are rebuilt on demand).
-impl Clone for Cache {
-    fn clone(&self) -> Cache {
+impl<K, V> Default for Cache<K, V> {
+    fn default() -> Cache<K, V> {
+        Cache(Mutex::new(Vec::new()))
+    }
+}
+
+/// A copy of a system starts with an empty cache (entries are rebuilt on demand).
+impl<K, V> Clone for Cache<K, V> {
+    fn clone(&self) -> Cache<K, V> {
         Cache::default()
     }
 }
 
-impl std::fmt::Debug for Cache {
+impl<K, V> std::fmt::Debug for Cache<K, V> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str("kernel::Cache")
     }

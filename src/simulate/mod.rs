@@ -186,6 +186,10 @@ pub struct System {
     /// The kernels of the runs with an input, kept for the next run of the
     /// same system (a Monte Carlo point changes only the noise).
     kernels: kernel::Cache,
+    /// e^{M dt} and e^{M·ANCHOR·dt} on a set of carried states, by (mode,
+    /// states, dt's bits): the fault run's prefix and the nominal run's
+    /// suffix step the same states of the same mode.
+    steps: kernel::Cache<(usize, Vec<usize>, u64), stepper::StepMatrices>,
 }
 
 /// A state set when the fault begins.
@@ -457,6 +461,7 @@ impl System {
             fastest_turn: std::sync::OnceLock::new(),
             balanced: (0..modes_len).map(|_| std::sync::OnceLock::new()).collect(),
             kernels: kernel::Cache::default(),
+            steps: kernel::Cache::default(),
         })
     }
 

@@ -75,6 +75,12 @@ pub(super) use crate::expm::expm;
 /// no sample is more than a few hundred products from the exact solution.
 const ANCHOR: usize = 256;
 
+/// e^{M dt} and e^{M·ANCHOR·dt} on the states a recording carries.
+pub(super) struct StepMatrices {
+    step: DMatrix<f64>,
+    anchor: DMatrix<f64>,
+}
+
 /// The sub-system of the states one recording carries, with its step
 /// matrices computed once for all segments between events.
 struct Carried {
@@ -284,12 +290,17 @@ impl<'a> Stepper<'a> {
         let lti = self.sys.lti(self.mode);
         let na = states.len();
         let m = DMatrix::from_fn(na, na, |i, j| lti.m[(states[i], states[j])]);
+        let key = (self.mode.index(), states.clone(), dt.to_bits());
+        let steps = self.sys.steps.get_or_build(key, || StepMatrices {
+            step: expm(&m, dt),
+            anchor: expm(&m, ANCHOR as f64 * dt),
+        });
         let c = Carried {
             kernel: Kernel::new(
-                expm(&m, dt),
+                steps.step.clone(),
                 DMatrix::from_fn(sigs.len(), na, |i, j| lti.s[(sigs[i].0, states[j])]),
             ),
-            anchor: expm(&m, ANCHOR as f64 * dt),
+            anchor: steps.anchor.clone(),
             m,
             states,
         };
