@@ -64,20 +64,25 @@ const LN_CENTRE: [f64; 32] = [
 /// next term is below 1e-19), ln 2 in two parts so e ln 2 keeps its digits.
 /// Four dependent steps instead of a long series: a noise value is drawn
 /// for every sample of every Monte Carlo run.
+#[inline]
 pub fn portable_ln(x: f64) -> f64 {
-    const LN2_HI: f64 = 6.931_471_803_691_238_2e-1;
-    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
     if !(x > 0.0) {
         return f64::NEG_INFINITY;
     }
-    let mut bits = x.to_bits();
-    let mut e: i64 = 0;
+    let bits = x.to_bits();
     if bits >> 52 == 0 {
         // Subnormal: scale up by 2^54 first (exact).
-        bits = (x * (1u64 << 54) as f64).to_bits();
-        e -= 54;
+        return ln_bits((x * (1u64 << 54) as f64).to_bits(), -54);
     }
-    e += ((bits >> 52) & 0x7ff) as i64 - 1023;
+    ln_bits(bits, 0)
+}
+
+/// ln of the positive normal number of these bits, times 2^extra.
+#[inline(always)]
+fn ln_bits(bits: u64, extra: i32) -> f64 {
+    const LN2_HI: f64 = 6.931_471_803_691_238_2e-1;
+    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+    let e = (((bits >> 52) & 0x7ff) as i32 - 1023 + extra) as f64;
     let m = f64::from_bits((bits & ((1u64 << 52) - 1)) | (1023u64 << 52));
     let i = ((bits >> 47) & 31) as usize;
     let c = 1.0 + (2 * i + 1) as f64 / 64.0;
@@ -85,24 +90,71 @@ pub fn portable_ln(x: f64) -> f64 {
     let f2 = f * f;
     let series = 1.0 + f2 * (1.0 / 3.0 + f2 * (1.0 / 5.0 + f2 * (1.0 / 7.0)));
     let ln_m = LN_CENTRE[i] + 2.0 * f * series;
-    let e = e as f64;
     e * LN2_HI + (e * LN2_LO + ln_m)
 }
 
 /// `count` independent N(0, rms²) values from `seed` (Marsaglia's polar method).
+///
+/// Pairs are drawn in batches: the candidates' squares, then every
+/// candidate's factor, then the accepted pairs kept in order, without a branch
+/// on the acceptance (one pair in five is rejected, at random: a branch on it
+/// mispredicts), so the factors' divisions and square roots go four at a time
+/// where the processor has the vectors. Each value is the same sequence of
+/// IEEE operations on the same draws as one pair at a time: the same bits on
+/// every platform and instruction set.
 pub fn gaussian(seed: u64, count: usize, rms: f64) -> Vec<f64> {
-    let mut g = SplitMix(seed);
-    let mut out = Vec::with_capacity(count + 1);
-    while out.len() < count {
-        let (u, v) = (g.symmetric(), g.symmetric());
-        let s = u * u + v * v;
-        if s >= 1.0 || s == 0.0 {
-            continue;
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has AVX2, checked just above.
+            return unsafe { gaussian_avx2(seed, count, rms) };
         }
-        let k = (-2.0 * portable_ln(s) / s).sqrt();
-        out.push(rms * u * k);
-        out.push(rms * v * k);
+    }
+    gaussian_body(seed, count, rms)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn gaussian_avx2(seed: u64, count: usize, rms: f64) -> Vec<f64> {
+    gaussian_body(seed, count, rms)
+}
+
+#[inline(always)]
+fn gaussian_body(seed: u64, count: usize, rms: f64) -> Vec<f64> {
+    const BATCH: usize = 32;
+    let mut g = SplitMix(seed);
+    let mut out = Vec::with_capacity(count + 2 * BATCH);
+    let (mut u, mut v, mut s) = ([0.0f64; BATCH], [0.0f64; BATCH], [0.0f64; BATCH]);
+    let mut k = [0.0f64; BATCH];
+    let mut kept = [0.0f64; 2 * BATCH];
+    while out.len() < count {
+        for i in 0..BATCH {
+            u[i] = g.symmetric();
+            v[i] = g.symmetric();
+            s[i] = u[i] * u[i] + v[i] * v[i];
+        }
+        // A rejected candidate's factor (of s = 0 or s ≥ 1) is computed and dropped.
+        for i in 0..BATCH {
+            k[i] = (-2.0 * ln_normal(s[i]) / s[i]).sqrt();
+        }
+        let mut j = 0;
+        for i in 0..BATCH {
+            let accept = s[i] < 1.0 && s[i] != 0.0;
+            kept[j] = rms * u[i] * k[i];
+            kept[j + 1] = rms * v[i] * k[i];
+            j += 2 * accept as usize;
+        }
+        out.extend_from_slice(&kept[..j]);
     }
     out.truncate(count);
     out
+}
+
+/// [`portable_ln`] without its branches, for a normal positive x (the polar
+/// method's s: a sum of squares of multiples of 2^-53, at least 2^-106):
+/// the same operations, so the same bits. Other inputs give a finite or
+/// infinite value that the caller drops.
+#[inline(always)]
+fn ln_normal(x: f64) -> f64 {
+    ln_bits(x.to_bits(), 0)
 }

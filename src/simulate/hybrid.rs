@@ -975,21 +975,30 @@ fn quiet(
 ) -> bool {
     // The signal as the guard sees it: |d̂| below the threshold, or d̂ beyond it on `side`.
     let side = above.map_or(0.0, |a| a.1 as f64);
-    let mut worst = f64::NEG_INFINITY;
-    let mut size: f64 = 0.0;
-    for k in k0..k1 {
-        let (v0, r0, v1, r1) = ends(watch, noise, feed, k);
-        let reach0 = 2.0 * r0.abs() * dt;
-        let reach1 = 2.0 * r1.abs() * dt;
-        // How far each end comes towards the level, its tangent included.
-        let near = if side == 0.0 {
-            (v0.abs() + reach0).max(v1.abs() + reach1) - h
-        } else {
-            h - (side * v0 - reach0).min(side * v1 - reach1)
-        };
-        worst = worst.max(near);
-        size = size.max(v0.abs()).max(v1.abs());
+    // Four running maxima, one a lane, so the samples' maxima are independent
+    // chains (a maximum does not depend on the order it is taken in).
+    const LANES: usize = 4;
+    let mut worst = [f64::NEG_INFINITY; LANES];
+    let mut size = [0.0f64; LANES];
+    let mut k = k0;
+    while k < k1 {
+        for lane in 0..LANES.min(k1 - k) {
+            let (v0, r0, v1, r1) = ends(watch, noise, feed, k + lane);
+            let reach0 = 2.0 * r0.abs() * dt;
+            let reach1 = 2.0 * r1.abs() * dt;
+            // How far each end comes towards the level, its tangent included.
+            let near = if side == 0.0 {
+                (v0.abs() + reach0).max(v1.abs() + reach1) - h
+            } else {
+                h - (side * v0 - reach0).min(side * v1 - reach1)
+            };
+            worst[lane] = worst[lane].max(near);
+            size[lane] = size[lane].max(v0.abs()).max(v1.abs());
+        }
+        k += LANES;
     }
+    let worst = worst.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let size = size.iter().copied().fold(0.0, f64::max);
     worst < -(touch + 1e-9 * (1.0 + size + h))
 }
 

@@ -382,6 +382,16 @@ impl<'a> Stepper<'a> {
         });
         let m = DMatrix::from_fn(states.len(), states.len(), |i, j| lti.m[(states[i], states[j])]);
         let mut watch = self.watch.take();
+        if let Some(wt) = watch.as_deref_mut() {
+            // Room for the whole recording at once: no regrowth and copy on the way
+            // (each block of BLOCK samples adds a checkpoint of every state).
+            let samples = (k1 + 1).saturating_sub(k0);
+            let checkpoints = samples.div_ceil(BLOCK) + 1;
+            wt.d.reserve(samples);
+            wt.rate.reserve(samples);
+            wt.at.reserve(checkpoints);
+            wt.states.reserve(checkpoints * self.z.len());
+        }
         self.by_segments(&states, &m, k0, k1, dt, |st, k, kend| {
             let w: Vec<f64> = (k..=kend).map(|j| st.noise.map_or(0.0, |h| h.at(j))).collect();
             let z0: Vec<f64> = carried.iter().map(|&j| st.z[j]).collect();
