@@ -980,22 +980,31 @@ fn quiet(
     const LANES: usize = 4;
     let mut worst = [f64::NEG_INFINITY; LANES];
     let mut size = [0.0f64; LANES];
-    let mut k = k0;
-    while k < k1 {
-        for lane in 0..LANES.min(k1 - k) {
-            let (v0, r0, v1, r1) = ends(watch, noise, feed, k + lane);
-            let reach0 = 2.0 * r0.abs() * dt;
-            let reach1 = 2.0 * r1.abs() * dt;
-            // How far each end comes towards the level, its tangent included.
-            let near = if side == 0.0 {
-                (v0.abs() + reach0).max(v1.abs() + reach1) - h
-            } else {
-                h - (side * v0 - reach0).min(side * v1 - reach1)
-            };
-            worst[lane] = worst[lane].max(near);
-            size[lane] = size[lane].max(v0.abs()).max(v1.abs());
+    let mut lane = |lane: usize, (v0, r0, v1, r1): (f64, f64, f64, f64)| {
+        let reach0 = 2.0 * r0.abs() * dt;
+        let reach1 = 2.0 * r1.abs() * dt;
+        // How far each end comes towards the level, its tangent included.
+        let near = if side == 0.0 {
+            (v0.abs() + reach0).max(v1.abs() + reach1) - h
+        } else {
+            h - (side * v0 - reach0).min(side * v1 - reach1)
+        };
+        worst[lane] = worst[lane].max(near);
+        size[lane] = size[lane].max(v0.abs()).max(v1.abs());
+    };
+    // A new noise value at every sample, all recorded: `ends` read off slices.
+    let every_sample = noise.is_none_or(|hn| hn.every == 1 && k1 < hn.values.len());
+    if every_sample && k1 < watch.d.len() && k1 < watch.rate.len() {
+        let (d, r) = (&watch.d[k0..=k1], &watch.rate[k0..=k1]);
+        let held = noise.map_or(&[][..], |hn| &hn.values[k0..=k1]);
+        for j in 0..k1 - k0 {
+            let jump = if held.is_empty() { 0.0 } else { held[j + 1] - held[j] };
+            lane(j % LANES, (d[j], r[j], d[j + 1] - feed.0 * jump, r[j + 1] - feed.1 * jump));
         }
-        k += LANES;
+    } else {
+        for k in k0..k1 {
+            lane((k - k0) % LANES, ends(watch, noise, feed, k));
+        }
     }
     let worst = worst.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let size = size.iter().copied().fold(0.0, f64::max);

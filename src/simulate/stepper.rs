@@ -393,7 +393,11 @@ impl<'a> Stepper<'a> {
             wt.states.reserve(checkpoints * self.z.len());
         }
         self.by_segments(&states, &m, k0, k1, dt, |st, k, kend| {
-            let w: Vec<f64> = (k..=kend).map(|j| st.noise.map_or(0.0, |h| h.at(j))).collect();
+            let w: Vec<f64> = match st.noise {
+                // A value a sample, all drawn: a copy of the stretch.
+                Some(h) if h.every == 1 && kend < h.values.len() => h.values[k..=kend].to_vec(),
+                _ => (k..=kend).map(|j| st.noise.map_or(0.0, |h| h.at(j))).collect(),
+            };
             let z0: Vec<f64> = carried.iter().map(|&j| st.z[j]).collect();
             let mut cks = Vec::new();
             let watching = watch.is_some();
