@@ -149,12 +149,34 @@ pub(super) fn sup_abs(
     scale: f64,
 ) -> (f64, f64, bool) {
     let at = |k: usize| e(k).abs();
+    // One pass over the samples: the sampled maximum, and every local peak
+    // (k, |e|, what the parabola through it and its neighbours may hide),
+    // ranked below once the windows at the jumps have raised the floor.
     let mut best = (0.0f64, t0);
+    let mut peaks: Vec<(usize, f64, f64)> = Vec::new();
+    // |e| at k − 1, k, k + 1, rolled along (one evaluation a sample).
+    let (mut prev, mut here) = (0.0, ks.clone().next().map_or(0.0, at));
     for k in ks.clone() {
-        let v = at(k);
+        let (l, r) = (k > ks.start, k + 1 < ks.end);
+        let next = if r { at(k + 1) } else { 0.0 };
+        let (a, v, c) = (prev, here, next);
+        (prev, here) = (here, next);
         if v > best.0 {
             best = (v, k as f64 * dt);
         }
+        if (l && a > v) || (r && c > v) {
+            continue;
+        }
+        let rise = match (l, r) {
+            (true, true) => {
+                let (d1, d2) = (0.5 * (c - a), a - 2.0 * v + c);
+                if d2 < 0.0 { -d1 * d1 / (2.0 * d2) } else { (c - a).abs() }
+            }
+            (true, false) => v - a,
+            (false, true) => v - c,
+            (false, false) => v,
+        };
+        peaks.push((k, v, rise));
     }
     let mut whole = true;
     if t1 <= t0 {
@@ -188,25 +210,10 @@ pub(super) fn sup_abs(
     let floor = best.0.max(elsewhere);
     let rounding = 1e-12 * scale.max(best.0);
     let mut top: Vec<(f64, usize)> = Vec::with_capacity(PEAK_WINDOWS + 2);
-    // |e| at k − 1, k, k + 1, rolled along (one evaluation a sample).
-    let (mut prev, mut here) = (0.0, ks.clone().next().map_or(0.0, at));
-    for k in ks.clone() {
-        let (l, r) = (k > ks.start, k + 1 < ks.end);
-        let next = if r { at(k + 1) } else { 0.0 };
-        let (a, v, c) = (prev, here, next);
-        (prev, here) = (here, next);
-        if (l && a > v) || (r && c > v) || v <= rounding {
+    for (k, v, rise) in peaks {
+        if v <= rounding {
             continue;
         }
-        let rise = match (l, r) {
-            (true, true) => {
-                let (d1, d2) = (0.5 * (c - a), a - 2.0 * v + c);
-                if d2 < 0.0 { -d1 * d1 / (2.0 * d2) } else { (c - a).abs() }
-            }
-            (true, false) => v - a,
-            (false, true) => v - c,
-            (false, false) => v,
-        };
         let key = v + 2.0 * rise + rounding;
         if key < floor {
             continue;
