@@ -976,8 +976,12 @@ fn quiet(
     // The signal as the guard sees it: |d̂| below the threshold, or d̂ beyond it on `side`.
     let side = above.map_or(0.0, |a| a.1 as f64);
     // Four running maxima, one a lane, so the samples' maxima are independent
-    // chains (a maximum does not depend on the order it is taken in).
+    // chains (a maximum does not depend on the order it is taken in). The
+    // recorded values are finite (the runs check), so a plain comparison
+    // serves for the maximum: one instruction where f64::max handles NaN.
     const LANES: usize = 4;
+    let hi = |a: f64, b: f64| if a > b { a } else { b };
+    let lo = |a: f64, b: f64| if a < b { a } else { b };
     let mut worst = [f64::NEG_INFINITY; LANES];
     let mut size = [0.0f64; LANES];
     let mut lane = |lane: usize, (v0, r0, v1, r1): (f64, f64, f64, f64)| {
@@ -985,21 +989,28 @@ fn quiet(
         let reach1 = 2.0 * r1.abs() * dt;
         // How far each end comes towards the level, its tangent included.
         let near = if side == 0.0 {
-            (v0.abs() + reach0).max(v1.abs() + reach1) - h
+            hi(v0.abs() + reach0, v1.abs() + reach1) - h
         } else {
-            h - (side * v0 - reach0).min(side * v1 - reach1)
+            h - lo(side * v0 - reach0, side * v1 - reach1)
         };
-        worst[lane] = worst[lane].max(near);
-        size[lane] = size[lane].max(v0.abs()).max(v1.abs());
+        worst[lane] = hi(worst[lane], near);
+        size[lane] = hi(size[lane], hi(v0.abs(), v1.abs()));
     };
     // A new noise value at every sample, all recorded: `ends` read off slices.
     let every_sample = noise.is_none_or(|hn| hn.every == 1 && k1 < hn.values.len());
     if every_sample && k1 < watch.d.len() && k1 < watch.rate.len() {
         let (d, r) = (&watch.d[k0..=k1], &watch.rate[k0..=k1]);
         let held = noise.map_or(&[][..], |hn| &hn.values[k0..=k1]);
-        for j in 0..k1 - k0 {
-            let jump = if held.is_empty() { 0.0 } else { held[j + 1] - held[j] };
-            lane(j % LANES, (d[j], r[j], d[j + 1] - feed.0 * jump, r[j + 1] - feed.1 * jump));
+        let jump = |j: usize| if held.is_empty() { 0.0 } else { held[j + 1] - held[j] };
+        let at = |j: usize| (d[j], r[j], d[j + 1] - feed.0 * jump(j), r[j + 1] - feed.1 * jump(j));
+        let n = k1 - k0;
+        for c in 0..n / LANES {
+            for l in 0..LANES {
+                lane(l, at(c * LANES + l));
+            }
+        }
+        for j in n / LANES * LANES..n {
+            lane(j % LANES, at(j));
         }
     } else {
         for k in k0..k1 {
