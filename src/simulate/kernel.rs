@@ -314,6 +314,37 @@ pub(super) fn step_input(
     out: &mut [&mut Vec<f64>],
     checkpoints: Option<&mut Vec<f64>>,
 ) -> Vec<f64> {
+    // Wider vectors where the processor has them, as `step_many` takes them.
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has AVX2, checked just above.
+            return unsafe { step_input_avx2(k, z0, w, out, checkpoints) };
+        }
+    }
+    step_input_sized(k, z0, w, out, checkpoints)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn step_input_avx2(
+    k: &InputKernel,
+    z0: &[f64],
+    w: &[f64],
+    out: &mut [&mut Vec<f64>],
+    checkpoints: Option<&mut Vec<f64>>,
+) -> Vec<f64> {
+    step_input_sized(k, z0, w, out, checkpoints)
+}
+
+#[cfg_attr(not(target_arch = "wasm32"), inline(always))]
+fn step_input_sized(
+    k: &InputKernel,
+    z0: &[f64],
+    w: &[f64],
+    out: &mut [&mut Vec<f64>],
+    checkpoints: Option<&mut Vec<f64>>,
+) -> Vec<f64> {
     // Natively, the loop's size known to the compiler (the same products in
     // the same order as the general code below, so the same bits).
     #[cfg(not(target_arch = "wasm32"))]
@@ -335,6 +366,7 @@ pub(super) fn step_input(
 
 /// [`step_input`] for a loop of N states and at most P outputs.
 #[cfg(not(target_arch = "wasm32"))]
+#[inline(always)]
 fn input_fixed<const N: usize, const P: usize>(
     k: &InputKernel,
     z0: &[f64],
