@@ -1,7 +1,7 @@
 // The parameters' sliders: one per definition of the Parameters field,
 // `k=1.2`, or `k=1.2 in 0.5..2` with its range. A drag rewrites that value in
 // the field's text and sends the field the events typing sends, so the edit
-// loop (src/web/frame.rs) takes it as an edit of the field, and so of every
+// loop (src/web/page/frame.rs) takes it as an edit of the field, and so of every
 // field that names the parameter: a preview while it moves, the full run when
 // it is let go. The text's own parser is the Rust one (src/param.rs): a text it
 // refuses shows its error at the field, and the sliders stay as they were.

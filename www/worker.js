@@ -1,5 +1,5 @@
 // The engine's worker: the same wasm as the page, loaded once per page and
-// shared by every widget on it (src/web/worker.rs). Messages that arrive
+// shared by every widget on it (src/web/worker/mod.rs). Messages that arrive
 // while the wasm loads wait in a queue.
 import init, { worker_message } from './ftc-playground.js';
 

@@ -116,6 +116,24 @@ fn the_numeric_core_has_no_import_circles() {
     assert_eq!(circle(&simulate), None, "a circle among simulate's modules");
 }
 
+/// The `.rs` files under `dir`, with their text, walking sub-directories.
+fn sources(dir: &Path) -> Vec<(std::path::PathBuf, String)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+            } else if path.extension().is_some_and(|e| e == "rs") {
+                let text = std::fs::read_to_string(&path).unwrap();
+                out.push((path, text));
+            }
+        }
+    }
+    out
+}
+
 /// The page's code keeps the protocol's keys in one file: no `Reflect` outside
 /// `web/protocol.rs`, and no JSON text (serde_json) anywhere in `web/`, so the
 /// page's wasm carries no JSON parser or writer (JSON.stringify writes the
@@ -123,49 +141,59 @@ fn the_numeric_core_has_no_import_circles() {
 #[test]
 fn the_page_speaks_only_through_its_protocol() {
     let web = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/web");
-    let mut files = 0;
-    for entry in std::fs::read_dir(&web).unwrap() {
-        let path = entry.unwrap().path();
-        let name = path.file_name().unwrap().to_string_lossy().to_string();
-        let text = std::fs::read_to_string(&path).unwrap();
-        files += 1;
+    let files = sources(&web);
+    for (path, text) in &files {
+        let name = path.strip_prefix(&web).unwrap().display().to_string();
         if name != "protocol.rs" {
             assert!(!text.contains("Reflect"), "{name} touches Reflect: go through protocol.rs");
         }
         assert!(!text.contains("serde_json"), "{name} uses serde_json: the page carries no JSON text");
     }
-    assert!(files > 8);
+    assert!(files.len() > 12);
 }
 
-/// The worker's code (the engine's and the sweep pool's) never touches a
-/// document, and the core the worker runs never imports the page's DOM code:
-/// `worker.rs`, `sweep_worker.rs` and the canvas backend hold no `Document` and
-/// no `document()`, and no file outside `src/web/` names `web_sys`.
+/// The two threads' code meets only in the protocol: `web/worker/` never
+/// names `page`, touches a document (`Document`, `document()`); `web/page/`
+/// never names the worker's modules, nor runs or designs (`simulate`,
+/// `design`); `protocol.rs` imports neither side. No file outside `src/web/`
+/// names `web_sys`.
+///
+/// Not yet absent, and listed so that no new one comes in: the page's
+/// pole-zero map finds its roots on the main thread (`pzmap.rs` calls
+/// `tf::parse`), and the page formats numbers with `tf::fmt_num` and keeps
+/// its plots' views with `plot`'s view helpers (issue 21).
 #[test]
-fn the_worker_touches_no_document_and_the_core_no_dom() {
+fn the_two_threads_meet_only_in_the_protocol() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
-    for name in ["worker.rs", "sweep_worker.rs", "canvas.rs"] {
-        let text = std::fs::read_to_string(root.join("web").join(name)).unwrap();
-        assert!(!text.contains("Document") && !text.contains("document()"), "web/{name} touches a document");
+    let worker = sources(&root.join("web/worker"));
+    assert!(worker.len() >= 3);
+    for (path, text) in &worker {
+        let name = path.display();
+        assert!(!text.contains("Document") && !text.contains("document()"), "{name} touches a document");
+        assert!(!text.contains("page::") && !text.contains("mod page"), "{name} imports the page's code");
     }
-    let mut stack = vec![root.clone()];
-    let mut files = 0;
-    while let Some(dir) = stack.pop() {
-        for entry in std::fs::read_dir(&dir).unwrap() {
-            let path = entry.unwrap().path();
-            if path.is_dir() {
-                if path.file_name().unwrap() != "web" {
-                    stack.push(path);
-                }
-            } else if path.extension().is_some_and(|e| e == "rs") {
-                files += 1;
-                let text = std::fs::read_to_string(&path).unwrap();
-                // lib.rs declares the web module behind its cfg, and names no DOM type.
-                assert!(!text.contains("web_sys"), "{} names web_sys outside src/web", path.display());
+    let page = sources(&root.join("web/page"));
+    assert!(page.len() >= 9);
+    let allowed: &[(&str, &str)] = &[("pzmap.rs", "crate::tf"), ("clock.rs", "crate::tf"), ("frame.rs", "crate::plot"), ("mod.rs", "crate::plot"), ("sweep.rs", "crate::plot")];
+    for (path, text) in &page {
+        let file = path.file_name().unwrap().to_string_lossy().to_string();
+        for bad in ["crate::simulate", "crate::design", "worker::", "crate::tf", "crate::plot"] {
+            if allowed.contains(&(file.as_str(), bad)) {
+                continue;
             }
+            assert!(!text.contains(bad), "page/{file} names {bad}: the page's thread neither runs nor draws");
         }
     }
-    assert!(files > 30, "{files} files read");
+    let protocol = std::fs::read_to_string(root.join("web/protocol.rs")).unwrap();
+    for side in ["page::", "worker::", "use super::"] {
+        assert!(!protocol.contains(side), "protocol.rs imports {side}: it belongs to neither side");
+    }
+    let outside: Vec<_> = sources(&root).into_iter().filter(|(p, _)| !p.starts_with(root.join("web"))).collect();
+    assert!(outside.len() > 30, "{} files read", outside.len());
+    for (path, text) in &outside {
+        // lib.rs declares the web module behind its cfg, and names no DOM type.
+        assert!(!text.contains("web_sys"), "{} names web_sys outside src/web", path.display());
+    }
 }
 
 /// Numbers are read by `decimal::parse_f64` only: a `parse::<f64>()` anywhere

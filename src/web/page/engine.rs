@@ -142,7 +142,7 @@ fn arm(id: usize, seq: u32) {
         a.set(a.get() + 1);
         a.get()
     });
-    let cb = crate::web::once(move || {
+    let cb = super::once(move || {
         let current = ARMED.with(|a| a.get()) == generation;
         let head = QUEUE.with(|q| q.borrow().front().copied()) == Some((id, seq));
         if current && head && super::still_waiting(id, seq) {

@@ -34,7 +34,7 @@ pub(super) fn download_blob(blob: &web_sys::Blob, name: &str) {
     };
     download_url(&url, name);
     // Revoked once the download has started: a large file may still be read.
-    let cb = crate::web::once(move || {
+    let cb = super::once(move || {
         let _ = web_sys::Url::revoke_object_url(&url);
     });
     if let Some(w) = web_sys::window() {

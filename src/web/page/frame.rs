@@ -88,7 +88,7 @@ pub(super) fn schedule(st: &mut State, id: usize, resimulate: bool) {
         return;
     }
     st.frame_pending = true;
-    let cb = crate::web::once(move || frame(id));
+    let cb = super::once(move || frame(id));
     if let Some(w) = web_sys::window() {
         w.queue_microtask(cb.unchecked_ref());
     }
@@ -637,7 +637,7 @@ const REST_MS: i32 = 150;
 
 /// Asks for the full run when no edit came within [`REST_MS`] of edit `edits`.
 fn refine_after_rest(id: usize, edits: u32) {
-    let cb = crate::web::once(move || {
+    let cb = super::once(move || {
         with_instance(id, |dom, st, id| {
             if st.edits == edits && st.refine_owed {
                 schedule(st, id, true);

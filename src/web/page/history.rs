@@ -30,7 +30,7 @@ pub(super) fn url_soon(st: &mut State, id: usize) {
     } else if committed {
         push_url(st, false);
     } else {
-        let cb = crate::web::once(move || {
+        let cb = super::once(move || {
             with_instance(id, |_, st, _| {
                 st.url_timer = None;
                 push_url(st, false);

@@ -1,15 +1,14 @@
-//! The only module that touches the DOM. It mounts any number of independent
-//! playground handles on one page: the full playground (`mount_playground`)
-//! and embedded widgets (`mount_widget`). An edit sends the handle's texts to
-//! the engine's worker (`engine.rs`, `worker.rs`), which simulates and draws
-//! on the handle's canvases, transferred to it (or, where the browser cannot
+//! The page's thread: the handles (the full playground, `mount_playground`,
+//! and embedded widgets, `mount_widget`), their DOM and their edit loops. An
+//! edit sends the handle's texts to the engine's worker (`engine.rs`, and
+//! `web/worker/` on the other side), which simulates and draws on the
+//! handle's canvases, transferred to it (or, where the browser cannot
 //! transfer a canvas, sends bitmaps the page draws); the answer's panel data
-//! is written into the page. The main thread never simulates or rasterises.
+//! is written into the page. This thread never simulates or rasterises.
 //!
 //! Text from users, attributes and the URL only ever reaches the page through
 //! `textContent` and input values, never as markup.
 
-mod canvas;
 mod clock;
 mod engine;
 mod export;
@@ -17,11 +16,8 @@ mod frame;
 mod history;
 mod mount;
 mod panel;
-mod protocol;
 mod pzmap;
 mod sweep;
-mod sweep_worker;
-mod worker;
 
 use export::{download_blob, download_text, download_url, export};
 use frame::{
@@ -36,7 +32,6 @@ use mount::{note, scenario_texts};
 use panel::{clear_messages, show_design, show_errors};
 
 pub use engine::set_worker_factory;
-pub use worker::worker_message;
 
 use crate::error::Error;
 use crate::plot::{self, Figure};
@@ -49,6 +44,7 @@ use wasm_bindgen::JsCast;
 use web_sys::{
     Document, Element, HtmlCanvasElement, HtmlElement, HtmlInputElement, HtmlSelectElement,
 };
+use super::protocol;
 use protocol::{Attached, PanelView, Payload, PlotAsk, Reply, Request, ScriptFormat};
 
 #[wasm_bindgen]

@@ -52,7 +52,7 @@ fn new_slot(k: usize, run_id: u32) -> Option<Slot> {
     worker.set_onmessage(Some(on_message.as_ref().unchecked_ref()));
     // A worker that cannot load (or traps) would fail each point after its
     // budget: the sweep stops at once instead.
-    let on_error = crate::web::once(move || {
+    let on_error = super::once(move || {
         if RUN_ID.with(|n| n.get()) == run_id {
             stop("The sweep stopped: one of its workers failed to start or stopped unexpectedly.");
         }
@@ -257,7 +257,7 @@ pub(super) fn restore(fields: &[(&'static str, String)]) {
     v.section.set_attribute("open", "").ok();
     // After the scenario's own texts are in (the link set them first).
     let id = v.id;
-    let cb = crate::web::once(move || start(id, true));
+    let cb = super::once(move || start(id, true));
     if let Some(w) = web_sys::window() {
         let _ = w.set_timeout_with_callback_and_timeout_and_arguments_0(cb.unchecked_ref(), 0);
     }
@@ -459,7 +459,7 @@ fn arm(slot: &mut Slot, k: usize, run_id: u32) {
     slot.armed += 1;
     let armed = slot.armed;
     let budget = budget_ms(slot);
-    let cb = crate::web::once(move || on_timeout(run_id, k, armed));
+    let cb = super::once(move || on_timeout(run_id, k, armed));
     if let Some(w) = web_sys::window() {
         let _ = w.set_timeout_with_callback_and_timeout_and_arguments_0(cb.unchecked_ref(), budget);
     }
@@ -587,7 +587,7 @@ fn request_draw() {
         let wait = DRAW_EVERY_MS.max(2.0 * run.draw_ms) - (now - run.last_draw);
         if wait > 0.0 && run.done < run.shape.points() {
             run.draw_waiting = true;
-            let cb = crate::web::once(|| {
+            let cb = super::once(|| {
                 RUN.with(|r| r.borrow_mut().as_mut().map(|run| run.draw_waiting = false));
                 request_draw();
             });

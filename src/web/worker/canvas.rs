@@ -72,7 +72,7 @@ impl OffscreenBackend {
     /// opaque surface is cheaper to draw onto and composite. The options count at
     /// a canvas's first context only.
     pub fn opaque(canvas: &OffscreenCanvas) -> Option<OffscreenBackend> {
-        let opts = super::protocol::opaque_context_options();
+        let opts = crate::web::protocol::opaque_context_options();
         let ctx = canvas
             .get_context_with_context_options("2d", &opts)
             .ok()??

@@ -10,8 +10,10 @@
 //! transferred here as its targets; a [`Reply`] out, with the pictures drawn
 //! here as bitmaps (each a plot's whole picture) and a CSV file as a blob.
 
-use super::canvas::OffscreenBackend;
-use super::sweep_worker;
+mod canvas;
+mod sweep;
+
+use canvas::OffscreenBackend;
 use super::protocol::{self, Action, Attached, LiveOp, PanelView, Payload, Reply, Request, ScriptFormat, Texts};
 use crate::design::Design;
 
@@ -391,13 +393,13 @@ fn handle_message(msg: JsValue) {
         Request::Release { .. } => {
             HANDLES.with(|h| h.borrow_mut().0.retain(|(k, _)| *k != handle));
         }
-        Request::SweepPlan { ask, .. } => post(&sweep_worker::plan(handle, &ask), seq, Attached::default()),
-        Request::SweepPoints { ask, start, end } => sweep_worker::points(&ask, start, end, |r| post(&r, seq, Attached::default())),
+        Request::SweepPlan { ask, .. } => post(&sweep::plan(handle, &ask), seq, Attached::default()),
+        Request::SweepPoints { ask, start, end } => sweep::points(&ask, start, end, |r| post(&r, seq, Attached::default())),
         Request::SweepDraw { ask, values, w, h, .. } => {
-            let (reply, att) = sweep_worker::draw(handle, &ask, &values, w, h);
+            let (reply, att) = sweep::draw(handle, &ask, &values, w, h);
             post(&reply, seq, att)
         }
-        Request::SweepOpen { ask, index, .. } => post(&sweep_worker::open(handle, &ask, index), seq, Attached::default()),
+        Request::SweepOpen { ask, index, .. } => post(&sweep::open(handle, &ask, index), seq, Attached::default()),
     }
 }
 

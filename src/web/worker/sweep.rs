@@ -4,7 +4,7 @@
 //! `ftc sweep`: each value is the single run's, to the bit.
 
 use super::canvas::OffscreenBackend;
-use super::protocol::{Attached, Reply, SweepAsk, Texts};
+use crate::web::protocol::{Attached, Reply, SweepAsk, Texts};
 use crate::plot::sweep::draw_map;
 use crate::sweep::{error_text, view, Cache, Sweep};
 use plotters::prelude::IntoDrawingArea;
