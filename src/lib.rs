@@ -14,6 +14,7 @@ mod cli_sweep;
 pub mod condition;
 pub mod decimal;
 pub mod design;
+pub mod edit_loop;
 pub mod error;
 pub mod export;
 pub mod expm;

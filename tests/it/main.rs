@@ -19,6 +19,8 @@
 //! - `maxima`: maxima over continuous time against closed forms.
 //! - `message`: the page's messages through their bytes, and the panel's text.
 //! - `sort`: the crate's small stable sort against the standard library's.
+//! - `edit_loop`: the page's edit loop as a state machine: preview then full run, edits in
+//!   flight, the watchdog, Back, a lost worker, a widget removed mid-run.
 //! - `expm`: the matrix exponential against closed forms (rotations, Jordan and badly
 //!   scaled triangular blocks) and identities; non-finite and huge arguments end.
 //! - `decimal`: decimal text to f64 (JavaScript's parser in the page) against the standard library's.
@@ -46,6 +48,7 @@ mod cli;
 mod closed_form;
 mod decimal;
 mod drawing;
+mod edit_loop;
 mod expm;
 mod factored;
 mod frequency;

@@ -408,10 +408,10 @@ pub(super) fn on_live_reply(id: usize, reply: Reply, bitmaps: Vec<(u32, web_sys:
                 super::sync_slider(dom, st);
                 super::history::begin_edit(st);
                 super::history::mark_commit(st);
-                st.edits = st.edits.wrapping_add(1);
                 // The repair time is in the section "Beyond the ideal loop": opened to show it.
                 open_mismatch_if_set(dom, &st.texts);
-                schedule(st, id, true);
+                let more = st.edit.restore();
+                super::frame::queue(id, &more);
             }
             _ => {}
         }

@@ -2,6 +2,7 @@
 //! worker, the answer becomes pixels and panel; the watchdog's outcomes.
 
 use super::*;
+use crate::edit_loop::Effect;
 
 pub(super) fn on_edit(id: usize, field: &'static str, commit: bool) {
     with_instance(id, |dom, st, id| {
@@ -17,9 +18,8 @@ pub(super) fn on_edit(id: usize, field: &'static str, commit: bool) {
         if commit {
             sync_slider(dom, st);
         }
-        st.edits = st.edits.wrapping_add(1);
-        st.preview_next = !commit;
-        schedule(st, id, true);
+        let more = st.edit.edit(commit);
+        queue(id, &more);
         if commit {
             super::history::mark_commit(st);
             // The scenario is the user's own now: the menu no longer names a preset.
@@ -46,12 +46,11 @@ pub(super) fn edit_text(dom: &Dom, st: &mut State, id: usize, field: &'static st
         set_input_value(e, value);
     }
     st.texts.insert(field.into(), value.to_string());
-    st.edits = st.edits.wrapping_add(1);
-    st.preview_next = !commit;
+    let more = st.edit.edit(commit);
     if commit {
         super::history::mark_commit(st);
     }
-    schedule(st, id, true);
+    queue(id, &more);
 }
 
 /// Puts the fault-time slider at the texts' fault time, within their horizon,
@@ -83,14 +82,47 @@ pub(super) fn sync_slider(dom: &Dom, st: &State) {
 /// the task ends (a microtask, not the next animation frame: the worker
 /// starts a frame earlier, and the page's frame does no work of ours).
 pub(super) fn schedule(st: &mut State, id: usize, resimulate: bool) {
-    st.resimulate |= resimulate;
-    if st.frame_pending {
-        return;
+    let more = st.edit.schedule(resimulate);
+    queue(id, &more);
+}
+
+/// Queues the frame the edit loop asks for, if it asks (the only effect of
+/// scheduling, which needs no DOM).
+pub(super) fn queue(id: usize, effects: &[Effect<HashMap<String, String>>]) {
+    if effects.contains(&Effect::QueueFrame) {
+        let cb = super::once(move || frame(id));
+        if let Some(w) = web_sys::window() {
+            w.queue_microtask(cb.unchecked_ref());
+        }
     }
-    st.frame_pending = true;
-    let cb = super::once(move || frame(id));
-    if let Some(w) = web_sys::window() {
-        w.queue_microtask(cb.unchecked_ref());
+}
+
+/// Carries out the edit loop's effects (`crate::edit_loop`), in order. The
+/// answer's own (showing it, dropping it), the watchdog's and a lost worker's
+/// messages are their callers'.
+fn apply(dom: &Dom, st: &mut State, id: usize, effects: Vec<Effect<HashMap<String, String>>>) {
+    for e in effects {
+        match e {
+            Effect::QueueFrame => queue(id, &[Effect::QueueFrame]),
+            Effect::Post { texts, resimulate, preview } => {
+                let dpr = device_pixel_ratio();
+                let plots = plot_request(dom, st, dpr);
+                let msg = Request::Run { handle: id as u32, texts, plots, dpr, resimulate, preview, goal: dom.opts.goal.clone() };
+                let more = st.edit.posted(post_with_canvases(dom, &msg));
+                apply(dom, st, id, more);
+            }
+            Effect::Watch(seq) => engine::watch(id, seq),
+            Effect::Busy(b) => {
+                dom.host.set_attribute("data-busy", if b { "1" } else { "0" }).ok();
+            }
+            Effect::ArmRest(edits) => refine_after_rest(id, edits),
+            Effect::Previewed => count(dom, "data-previews"),
+            Effect::Completed => count_frame(dom),
+            Effect::CannotStart => {
+                dom.status.set_text_content(Some("The simulator could not start: this browser may not run module workers."));
+            }
+            Effect::Show | Effect::Drop | Effect::TimedOut | Effect::Lost => {}
+        }
     }
 }
 
@@ -98,42 +130,8 @@ pub(super) fn schedule(st: &mut State, id: usize, resimulate: bool) {
 /// request in flight answers.
 pub(super) fn frame(id: usize) {
     with_instance(id, |dom, st, id| {
-        st.frame_pending = false;
-        if st.in_flight.is_some() {
-            st.dirty = true;
-            return;
-        }
-        let dpr = device_pixel_ratio();
-        let plots = plot_request(dom, st, dpr);
-        // The texts the watchdog gave up on are not sent again: an edit must change them.
-        if st.gave_up.as_ref() == Some(&st.texts) {
-            dom.host.set_attribute("data-busy", "0").ok();
-            return;
-        }
-        st.sent_map = st.texts.clone();
-        let msg = Request::Run {
-            handle: id as u32,
-            texts: st.texts.clone(),
-            plots,
-            dpr,
-            resimulate: st.resimulate,
-            preview: st.preview_next && st.resimulate,
-            goal: dom.opts.goal.clone(),
-        };
-        st.resimulate = false;
-        st.preview_next = false;
-        match post_with_canvases(dom, &msg) {
-            Some(seq) => {
-                st.in_flight = Some(seq);
-                dom.host.set_attribute("data-busy", "1").ok();
-                engine::watch(id, seq);
-            }
-            None => {
-                dom.status.set_text_content(Some(
-                    "The simulator could not start: this browser may not run module workers.",
-                ));
-            }
-        }
+        let effects = st.edit.frame(&st.texts);
+        apply(dom, st, id, effects);
     });
 }
 
@@ -314,15 +312,15 @@ pub(super) fn on_result(id: usize, seq: u32, data: Answer) {
     with_instance(id, move |dom, st, id| {
         // The worker drew these on the page's canvases whether the answer is shown or not.
         placed(dom, &drawn);
-        if st.in_flight != Some(seq) {
+        // A preview (every k-th sample) answers for the plots; the panel below
+        // them (metrics, block table, pole-zero maps) waits for the full run.
+        let preview = stride > 1;
+        let effects = st.edit.answer(seq, preview);
+        if effects.first() != Some(&Effect::Show) {
             close_bitmaps(bitmaps); // an answer to an abandoned request
             return;
         }
         let start = perf_now();
-        st.in_flight = None;
-        // A preview (every k-th sample) answers for the plots; the panel below
-        // them (metrics, block table, pole-zero maps) waits for the full run.
-        let preview = stride > 1;
         if let Some(payload) = payload {
             // Messages and warnings are rewritten only when they change: a drag of
             // the fault time changes the plots and metrics, not the notes.
@@ -361,7 +359,7 @@ pub(super) fn on_result(id: usize, seq: u32, data: Answer) {
                 Payload::Ok(panel) => {
                     st.stale = false;
                     st.simulated = true;
-                    st.good_texts = st.sent_map.clone();
+                    st.good_texts = st.edit.sent.clone();
                     show_design(dom, st, &panel, rewrite, preview);
                     if !preview {
                         super::pzmap::refresh(dom, st);
@@ -413,35 +411,19 @@ pub(super) fn on_result(id: usize, seq: u32, data: Answer) {
             .ok();
         if preview {
             dom.root.class_list().add_1("ftc-metrics-behind").ok();
-            st.refine_owed = true;
-            // One timer per edit: a redraw answered as a preview (a plot scrolled
-            // into view) must not ask for the same full run again.
-            if st.refine_armed != Some(st.edits) {
-                st.refine_armed = Some(st.edits);
-                refine_after_rest(id, st.edits);
+        } else if st.simulated && !st.stale {
+            dom.root.class_list().remove_1("ftc-metrics-behind").ok();
+        }
+        // The rest timer, the counts, the edits that waited; then data-busy,
+        // 0 once nothing more is asked or on its way (tests wait for it).
+        for e in effects.into_iter().skip(1) {
+            // Every answer, with a payload or not (a redraw after a resize), may be
+            // the one that closes a committed edit's history entry.
+            if matches!(e, Effect::Busy(_)) && dom.opts.full {
+                url_soon(st, id);
             }
-            count(dom, "data-previews");
-        } else {
-            if st.simulated && !st.stale {
-                dom.root.class_list().remove_1("ftc-metrics-behind").ok();
-            }
-            st.refine_owed = false;
-            count_frame(dom);
+            apply(dom, st, id, vec![e]);
         }
-        if st.dirty {
-            st.dirty = false;
-            schedule(st, id, false);
-        }
-        // Every answer, with a payload or not (a redraw after a resize), may be the
-        // one that closes a committed edit's history entry.
-        if dom.opts.full {
-            url_soon(st, id);
-        }
-        // 0 once nothing more is asked or on its way: tests wait for it.
-        let busy = st.in_flight.is_some() || st.frame_pending || st.refine_owed;
-        dom.host
-            .set_attribute("data-busy", if busy { "1" } else { "0" })
-            .ok();
     });
 }
 
@@ -528,7 +510,7 @@ pub(super) fn blit(dom: &Dom, canvas: &HtmlCanvasElement, bitmap: &web_sys::Imag
 /// Whether handle `id` still waits for request `seq` (the watchdog asks).
 pub(super) fn still_waiting(id: usize, seq: u32) -> bool {
     let mut waiting = false;
-    with_instance(id, |_, st, _| waiting = st.in_flight == Some(seq));
+    with_instance(id, |_, st, _| waiting = st.edit.in_flight == Some(seq));
     waiting
 }
 
@@ -543,17 +525,13 @@ pub(super) fn on_worker_lost(why: &str) {
             super::clock::cancel(dom, st);
             st.hover = None;
             dom.root.class_list().remove_1("ftc-preview").ok();
-            let lost = st.in_flight.take().is_some();
-            if lost && !why.is_empty() {
+            let effects = st.edit.worker_lost(!why.is_empty());
+            if effects.contains(&Effect::Lost) {
                 dom.status
                     .set_text_content(Some(&format!("{why}; edit any field to try again.")));
                 st.notes_key.clear();
-                return;
             }
-            if lost || st.dirty {
-                st.dirty = false;
-                schedule(st, id, true);
-            }
+            queue(id, &effects);
         });
     }
 }
@@ -562,22 +540,19 @@ pub(super) fn on_worker_lost(why: &str) {
 /// marked stale, and the field edited last says so.
 pub(super) fn on_timeout(id: usize) {
     with_instance(id, |dom, st, id| {
+        let effects = st.edit.timeout();
+        if effects.is_empty() {
+            return;
+        }
         st.stale = true;
-        st.resimulate = true;
-        st.in_flight = None;
-        st.refine_owed = false;
         // Not refining any more: the preview's note goes, the metrics stay behind.
         dom.root.class_list().remove_1("ftc-preview").ok();
         if let Some(line) = &dom.goal {
             super::panel::goal_unchecked(dom, line, "the run took too long");
         }
         st.notes_key.clear();
-        st.gave_up = Some(st.sent_map.clone());
-        dom.host.set_attribute("data-busy", "0").ok();
-        // Edits made while it ran are new texts: they are sent to the next worker.
-        if std::mem::take(&mut st.dirty) {
-            schedule(st, id, true);
-        }
+        // data-busy 0; edits made while it ran are new texts, sent to the next worker.
+        apply(dom, st, id, effects);
         dom.root
             .class_list()
             .toggle_with_force("ftc-stale", true)
@@ -639,10 +614,8 @@ const REST_MS: i32 = 150;
 fn refine_after_rest(id: usize, edits: u32) {
     let cb = super::once(move || {
         with_instance(id, |dom, st, id| {
-            if st.edits == edits && st.refine_owed {
-                schedule(st, id, true);
-                dom.host.set_attribute("data-busy", "1").ok();
-            }
+            let effects = st.edit.rest(edits);
+            apply(dom, st, id, effects);
         })
     });
     if let Some(w) = web_sys::window() {

@@ -13,7 +13,7 @@ pub(super) fn url_soon(st: &mut State, id: usize) {
         w.clear_timeout_with_handle(t);
     }
     // The answer to the committed edit itself (nothing newer asked or waiting).
-    let committed = st.commit_pending && st.in_flight.is_none() && !st.dirty && !st.frame_pending;
+    let committed = st.commit_pending && st.edit.in_flight.is_none() && !st.edit.dirty && !st.edit.frame_pending;
     // Only an answer that simulated the inputs as they are now is written: one
     // for older texts (a Back that overtook a request) would push a stale entry,
     // and inputs with an error have no link. A committed edit still closes the entry.
@@ -168,7 +168,8 @@ pub(super) fn load_texts(id: usize, texts: HashMap<String, String>) {
         st.texts = texts;
         super::sync_slider(dom, st);
         open_mismatch_if_set(dom, &st.texts);
-        schedule(st, id, true);
+        let more = st.edit.restore();
+        super::frame::queue(id, &more);
     });
 }
 

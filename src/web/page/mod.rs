@@ -194,17 +194,13 @@ struct State {
     /// A scenario has simulated: there are plots to keep (marked stale) on an error.
     simulated: bool,
     stale: bool,
-    /// The request the engine is working on for this handle.
-    in_flight: Option<u32>,
-    /// Edits arrived while a request was in flight: send again when it answers.
-    dirty: bool,
+    /// The edit loop: the request in flight, edits made meanwhile, a preview's
+    /// full run owed, the texts sent and those the watchdog gave up on.
+    edit: crate::edit_loop::EditLoop<HashMap<String, String>>,
     /// The field edited last: a request that takes too long is reported there.
     last_field: Option<&'static str>,
-    /// The texts of the request in flight, and those the watchdog gave up on.
-    sent_map: HashMap<String, String>,
     /// The texts of the last answer that simulated: what the URL and links hold.
     good_texts: HashMap<String, String>,
-    gave_up: Option<HashMap<String, String>>,
     /// A committed edit (change event) waits for its answer to close the history entry.
     commit_pending: bool,
     /// A CSV export waits for this request's answer.
@@ -216,21 +212,10 @@ struct State {
     /// The share of each plot's area in the viewport, from the intersection
     /// observer (0 when it does not intersect at all; 1 until it reports).
     in_view: Vec<f64>,
-    /// The edit whose preview has armed the timer of its full run.
-    refine_armed: Option<u32>,
     /// The URL is written when an edit is committed, or once typing pauses.
     url_timer: Option<i32>,
     /// The metrics last shown, row by row.
     metric_rows: Vec<(String, String)>,
-    frame_pending: bool,
-    resimulate: bool,
-    /// The next request comes from an input that moves (typing, a drag): the
-    /// worker may answer with a preview at display resolution.
-    preview_next: bool,
-    /// The plots show a preview: the full run is asked for once the input rests.
-    refine_owed: bool,
-    /// Counts edits, so a rest timer knows whether another came since.
-    edits: u32,
     /// The live clock, while live mode runs.
     live: Option<clock::LiveClock>,
     /// The history entry of the edit in progress exists: typing replaces it,

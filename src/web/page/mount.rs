@@ -479,7 +479,7 @@ pub(super) fn mount(
     });
     let state = Rc::new(RefCell::new(State {
         texts,
-        resimulate: true,
+        edit: crate::edit_loop::EditLoop::new(),
         ..State::default()
     }));
     REGISTRY.with(|r| {
@@ -547,8 +547,9 @@ pub(super) fn mount(
                     st.in_view[i] = share;
                 }
             }
-            if shown && st.refine_owed && st.live.is_none() {
-                schedule(st, id, false)
+            if shown && st.live.is_none() {
+                let more = st.edit.came_into_view();
+                super::frame::queue(id, &more);
             }
         });
     });
@@ -593,7 +594,8 @@ pub fn set_widget_attribute(id: u32, attr: String, value: String) {
         }
         st.texts.insert(f.key.to_string(), value);
         st.last_field = Some(f.key);
-        schedule(st, id, true);
+        let more = st.edit.restore();
+        super::frame::queue(id, &more);
     });
 }
 

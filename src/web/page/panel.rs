@@ -108,7 +108,7 @@ pub(super) fn show_design(dom: &Dom, st: &mut State, out: &PanelView, notes: boo
         let row = |f: &str| table.rows.iter().find(|(field, _)| field == f).map(|(_, c)| c[1].clone());
         for (f, echo) in &dom.echoes {
             // A field's own block is its first row (the compensator's row is q's too).
-            let sent = st.sent_map.get(*f).map(String::as_str).unwrap_or("");
+            let sent = st.edit.sent.get(*f).map(String::as_str).unwrap_or("");
             let read = match row(f) {
                 Some(text) => Some(format!("= {text}")),
                 // A real plant equal to its model has no row of its own.
