@@ -160,39 +160,54 @@ const fn factorial(n: u32) -> u128 {
 /// error to stay below unit roundoff (Al-Mohy and Higham 2009, eq. 5.3, as
 /// scipy's `_ell`): ‖|A|^{2m+1}‖₁ / ‖A‖₁ against the Padé error's coefficient.
 /// The vectors (|A|ᵀ)^p·1 are kept, so each degree tried adds only its own.
+/// They are kept as a vector times 2^e: |A|'s powers may pass the largest
+/// float where A's do not (a sum that cancels, as in [[c, c], [−c, −c]]),
+/// and an infinite power would ask for unbounded squarings.
 struct Ell {
     n: usize,
     abs_t: Vec<f64>,
     norm: f64,
-    /// (|A|ᵀ)^p·1 for p = 0, 1, …
-    v: Vec<Vec<f64>>,
+    /// (|A|ᵀ)^p·1 = v·2^e for p = 0, 1, …
+    v: Vec<(Vec<f64>, i32)>,
 }
+
+/// A power vector past this is scaled down by it (a power of two: exact).
+const ELL_RESCALE: f64 = 1e250;
 
 impl Ell {
     fn new(a: &[f64], n: usize) -> Ell {
         // |A|ᵀ, column-major: its column i is row i of |A|.
         let abs_t = (0..n * n).map(|k| a[(k / n) + (k % n) * n].abs()).collect();
-        Ell { n, abs_t, norm: one_norm(a, n), v: vec![vec![1.0; n]] }
+        Ell { n, abs_t, norm: one_norm(a, n), v: vec![(vec![1.0; n], 0)] }
     }
 
     fn of(&mut self, m: u32) -> u64 {
         let p = (2 * m + 1) as usize;
         while self.v.len() <= p {
-            let last = self.v.last().map_or(&[][..], |v| &v[..]);
-            let next = mul(&self.abs_t, last, self.n);
-            self.v.push(next);
+            let (last, e) = self.v.last().map_or((&[][..], 0), |(v, e)| (&v[..], *e));
+            let mut next = mul(&self.abs_t, last, self.n);
+            let mut e = e;
+            if next.iter().any(|&x| x > ELL_RESCALE) {
+                next.iter_mut().for_each(|x| *x *= 2f64.powi(-830));
+                e += 830;
+            }
+            self.v.push((next, e));
         }
         // max of (|A|ᵀ)^p·1 is ‖|A|^p‖₁.
-        let power = self.v[p].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let (v, e) = &self.v[p];
+        let power = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         if power == 0.0 {
             return 0;
         }
         let mf = factorial(m);
         let coefficient = (factorial(2 * m) / (mf * mf)) as f64 * factorial(2 * m + 1) as f64;
         let alpha = power / self.norm / coefficient;
-        let value = ((alpha / 2f64.powi(-53)).log2() / (2.0 * m as f64)).ceil();
+        // log2(α/u), with the power's 2^e added in the exponent (none as a rule).
+        let log2 = (alpha / 2f64.powi(-53)).log2() + *e as f64;
+        let value = (log2 / (2.0 * m as f64)).ceil();
+        // NaN (a NaN argument) asks for none; at most 1100 (any finite norm).
         if value > 0.0 {
-            value as u64
+            value.min(1100.0) as u64
         } else {
             0
         }
@@ -310,14 +325,14 @@ fn pade_exp(a: Vec<f64>, n: usize) -> Vec<f64> {
     } else {
         let l2 = (eta5 / 4.25).log2().ceil();
         if l2 > 0.0 {
-            l2 as u64
+            l2.min(1100.0) as u64
         } else {
             0
         }
     };
     let scaled: Vec<f64> = pw.a.iter().map(|v| v * 2f64.powf(-(s as f64))).collect();
     // Bounded: an |A| far from normal can ask for more than any finite norm needs.
-    s = (s + Ell::new(&scaled, n).of(13)).min(1100);
+    s = s.saturating_add(Ell::new(&scaled, n).of(13)).min(1100);
     // Degree 13 on A/2^s: the powers scaled by 2^{-2s}, 2^{-4s}, 2^{-6s}.
     let sf = s as f64;
     let a = pw.a.iter().map(|v| v * 2f64.powf(-sf)).collect::<Vec<_>>();

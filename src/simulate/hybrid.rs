@@ -976,9 +976,10 @@ fn quiet(
     // The signal as the guard sees it: |d̂| below the threshold, or d̂ beyond it on `side`.
     let side = above.map_or(0.0, |a| a.1 as f64);
     // Four running maxima, one a lane, so the samples' maxima are independent
-    // chains (a maximum does not depend on the order it is taken in). The
-    // recorded values are finite (the runs check), so a plain comparison
-    // serves for the maximum: one instruction where f64::max handles NaN.
+    // chains (a maximum does not depend on the order it is taken in). A plain
+    // comparison serves for the maximum (one instruction where f64::max handles
+    // NaN), with a NaN `near` taken as +∞: never quiet (the traces' finite
+    // check comes after this pass).
     const LANES: usize = 4;
     let hi = |a: f64, b: f64| if a > b { a } else { b };
     let lo = |a: f64, b: f64| if a < b { a } else { b };
@@ -993,6 +994,7 @@ fn quiet(
         } else {
             h - lo(side * v0 - reach0, side * v1 - reach1)
         };
+        let near = if near.is_nan() { f64::INFINITY } else { near };
         worst[lane] = hi(worst[lane], near);
         size[lane] = hi(size[lane], hi(v0.abs(), v1.abs()));
     };

@@ -152,47 +152,119 @@ fn the_page_speaks_only_through_its_protocol() {
     assert!(files.len() > 12);
 }
 
+/// The code of a source file without its comments (line comments and doc
+/// comments; the crate writes no block comments).
+fn code(text: &str) -> String {
+    text.lines().map(|l| l.split("//").next().unwrap_or("")).collect::<Vec<_>>().join("\n")
+}
+
+/// Whether `code` names module `name` in a path: `name::`, `{name` / `, name`
+/// inside a `use` group, or `name as`.
+fn names_module(code: &str, name: &str) -> bool {
+    let bytes = code.as_bytes();
+    let mut from = 0;
+    while let Some(i) = code[from..].find(name) {
+        let at = from + i;
+        from = at + name.len();
+        let before = code[..at].chars().next_back().unwrap_or(' ');
+        if before.is_alphanumeric() || before == '_' || before == '.' || before == '"' || before == '\'' {
+            continue;
+        }
+        let rest = code[at + name.len()..].trim_start();
+        let after_char = bytes.get(at + name.len()).copied().unwrap_or(b' ') as char;
+        if after_char.is_alphanumeric() || after_char == '_' {
+            continue;
+        }
+        // Inside a `use` statement's braces: the statement so far starts with `use`.
+        let statement = code[..at].rsplit([';', '}']).next().unwrap_or("").trim_start();
+        let in_use = statement.starts_with("use ") || statement.contains(" use ");
+        let in_group = in_use && matches!(code[..at].trim_end().chars().next_back(), Some('{') | Some(','));
+        if rest.starts_with("::") || rest.starts_with("as ") || in_group {
+            return true;
+        }
+    }
+    false
+}
+
 /// The two threads' code meets only in the protocol: `web/worker/` never
-/// names `page`, touches a document (`Document`, `document()`); `web/page/`
-/// never names the worker's modules, nor runs or designs (`simulate`,
-/// `design`); `protocol.rs` imports neither side. No file outside `src/web/`
-/// names `web_sys`.
+/// names the page's module or touches a document (`Document`, `document()`);
+/// `web/page/` never names `simulate`, `design` or the worker's module;
+/// neither reaches past its own directory except to `crate::web::protocol`;
+/// `protocol.rs` imports neither side. No file outside `src/web/` names
+/// `web_sys`.
 ///
-/// Not yet absent, and listed so that no new one comes in: the page's
+/// Not yet absent, and listed by file so that no new one comes in: the page's
 /// pole-zero map finds its roots on the main thread (`pzmap.rs` calls
-/// `tf::parse`), and the page formats numbers with `tf::fmt_num` and keeps
-/// its plots' views with `plot`'s view helpers (issue 21).
+/// `tf::parse`), the page formats numbers with `tf::fmt_num`, and keeps its
+/// plots' views and list with `plot`'s helpers (issue 21).
 #[test]
 fn the_two_threads_meet_only_in_the_protocol() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
-    let worker = sources(&root.join("web/worker"));
+    let web = root.join("web");
+    let worker = sources(&web.join("worker"));
     assert!(worker.len() >= 3);
     for (path, text) in &worker {
-        let name = path.display();
-        assert!(!text.contains("Document") && !text.contains("document()"), "{name} touches a document");
-        assert!(!text.contains("page::") && !text.contains("mod page"), "{name} imports the page's code");
+        let (name, code) = (path.display(), code(text));
+        assert!(!code.contains("Document") && !code.contains("document()"), "{name} touches a document");
+        assert!(!names_module(&code, "page"), "{name} names the page's module");
     }
-    let page = sources(&root.join("web/page"));
+    let page = sources(&web.join("page"));
     assert!(page.len() >= 9);
-    let allowed: &[(&str, &str)] = &[("pzmap.rs", "crate::tf"), ("clock.rs", "crate::tf"), ("frame.rs", "crate::plot"), ("mod.rs", "crate::plot"), ("sweep.rs", "crate::plot")];
+    let allowed: &[(&str, &str)] = &[
+        ("pzmap.rs", "tf"),
+        ("clock.rs", "tf"),
+        ("frame.rs", "plot"),
+        ("mod.rs", "plot"),
+        ("mount.rs", "plot"),
+        ("sweep.rs", "plot"),
+    ];
     for (path, text) in &page {
-        let file = path.file_name().unwrap().to_string_lossy().to_string();
-        for bad in ["crate::simulate", "crate::design", "worker::", "crate::tf", "crate::plot"] {
-            if allowed.contains(&(file.as_str(), bad)) {
+        let file = path.strip_prefix(web.join("page")).unwrap().display().to_string();
+        let code = code(text);
+        for module in ["simulate", "design", "worker", "worker_message", "tf", "plot"] {
+            if allowed.contains(&(file.as_str(), module)) {
                 continue;
             }
-            assert!(!text.contains(bad), "page/{file} names {bad}: the page's thread neither runs nor draws");
+            assert!(!names_module(&code, module), "page/{file} names {module}: the page's thread neither runs nor draws");
         }
     }
-    let protocol = std::fs::read_to_string(root.join("web/protocol.rs")).unwrap();
-    for side in ["page::", "worker::", "use super::"] {
-        assert!(!protocol.contains(side), "protocol.rs imports {side}: it belongs to neither side");
+    for (path, text) in worker.iter().chain(&page) {
+        let code = code(text);
+        assert!(!code.contains("super::super"), "{} reaches past its directory: go through crate::web::protocol", path.display());
+        for (i, _) in code.match_indices("crate::web::") {
+            let rest = &code[i + "crate::web::".len()..];
+            assert!(rest.starts_with("protocol"), "{} names crate::web::{}", path.display(), &rest[..rest.len().min(20)]);
+        }
     }
-    let outside: Vec<_> = sources(&root).into_iter().filter(|(p, _)| !p.starts_with(root.join("web"))).collect();
+    let protocol = code(&std::fs::read_to_string(web.join("protocol.rs")).unwrap());
+    for side in ["page", "worker"] {
+        assert!(!names_module(&protocol, side), "protocol.rs names {side}: it belongs to neither side");
+    }
+    assert!(!protocol.contains("super::"), "protocol.rs imports from web/");
+    // The allowances are still needed (a stale one would hide a new use).
+    for (file, module) in allowed {
+        let text = &page.iter().find(|(p, _)| p.ends_with(file)).unwrap().1;
+        assert!(names_module(&code(text), module), "page/{file} no longer names {module}: drop its allowance");
+    }
+    let outside: Vec<_> = sources(&root).into_iter().filter(|(p, _)| !p.starts_with(&web)).collect();
     assert!(outside.len() > 30, "{} files read", outside.len());
     for (path, text) in &outside {
         // lib.rs declares the web module behind its cfg, and names no DOM type.
         assert!(!text.contains("web_sys"), "{} names web_sys outside src/web", path.display());
+    }
+}
+
+/// `names_module` finds the ways a path names a module, and not a word.
+#[test]
+fn a_module_named_in_a_path_is_found() {
+    for yes in ["use crate::plot::View;", "crate::plot::WHOLE", "use crate::{simulate, design};", "use super::super::worker as w;", "plot::ALL.to_vec()", "use crate::{tf};"] {
+        let m = ["plot", "simulate", "design", "worker", "tf"].into_iter().find(|m| names_module(yes, m));
+        assert!(m.is_some(), "{yes}");
+    }
+    for no in ["let plots = 1;", "the page's canvases", "self.worker_count", "\"plot::x\"", "replot::go", "Some(Slot { worker, held: None })"] {
+        for m in ["plot", "page", "worker"] {
+            assert!(!names_module(no, m), "{no} names {m}");
+        }
     }
 }
 

@@ -106,6 +106,21 @@ check! {
             let e = expm(&m, 1.0);
             assert!(e.iter().all(|v| v.is_finite() || v.is_nan()), "{big}: {e}");
         }
+        // A nilpotent block whose |A| is not: [[c, c], [−c, −c]]² = 0, so e^A = I + A,
+        // while |A|'s 27th power passes the largest float. It asked for unbounded
+        // squarings (an overflow), and 1100 of them turned the answer into I, a
+        // finite wrong one. Scaling and squaring cannot serve such a block (the
+        // squarings |A| asks for amplify the rounding: scipy's expm fails alike):
+        // the answer is NaN, which a run reports as an error, never I.
+        for c in [2e11, 1e13, 4e14] {
+            let m = DMatrix::from_row_slice(3, 3, &[c, c, 0.0, -c, -c, 0.0, 0.0, 0.0, 1.0]);
+            let e = expm(&m, 1.0);
+            let want = DMatrix::from_row_slice(3, 3, &[1.0 + c, c, 0.0, -c, 1.0 - c, 0.0, 0.0, 0.0, 1f64.exp()]);
+            assert!(e.iter().any(|v| v.is_nan()) || rel(&e, &want) < 1e-12, "{c}: {e}");
+        }
+        let m = DMatrix::from_row_slice(3, 3, &[1e13, 1e13, 0.0, -1e13, -1e13, 0.0, 0.0, 0.0, 100.0]);
+        let e = expm(&m, 1.0);
+        assert!(e.iter().all(|v| v.is_nan()) || (e[(2, 2)] / 100f64.exp() - 1.0).abs() < 1e-13, "{e}");
         // Far from normal with a nilpotent A: every power above the first is 0.
         let m = DMatrix::from_row_slice(2, 2, &[0.0, 1e14, 0.0, 0.0]);
         let e = expm(&m, 1.0);
