@@ -21,6 +21,7 @@ pub mod expm;
 pub mod expr;
 pub mod factored;
 pub mod field;
+pub mod figure;
 pub mod freq;
 pub mod goal;
 pub mod message;

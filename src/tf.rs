@@ -720,17 +720,4 @@ pub fn poly_text(p: &Poly) -> String {
     out
 }
 
-/// Short, exact-looking numbers: 0.01 rather than 0.010000000000000002 when
-/// that is within rounding.
-pub fn fmt_num(x: f64) -> String {
-    for digits in 1..17 {
-        let s = format!("{:.*e}", digits - 1, x);
-        if let Ok(v) = crate::decimal::parse_f64(&s) {
-            if (v - x).abs() <= 4.0 * f64::EPSILON * x.abs() {
-                let plain = format!("{v}");
-                return if plain.len() <= s.len() + 2 { plain } else { s };
-            }
-        }
-    }
-    format!("{x}")
-}
+pub use crate::decimal::fmt_num;

@@ -90,16 +90,7 @@ fn span(v: &[f64]) -> (f64, f64) {
     }
 }
 
-/// Where a figure put its data: the plotting area in the backend's pixels
-/// `[left, top, right, bottom]`, and each axis's range and scale (`lo`, `hi`,
-/// log), so a click finds the point under it. `y` is the metric's range for
-/// lines, the second axis's for a heatmap.
-#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Frame {
-    pub px: [i32; 4],
-    pub x: (f64, f64, bool),
-    pub y: (f64, f64, bool),
-}
+pub use crate::sweep::view::Frame;
 
 fn frame_of<DB: DrawingBackend, X: Ranged, Y: Ranged>(chart: &ChartContext<DB, Cartesian2d<X, Y>>, x: (f64, f64, bool), y: (f64, f64, bool)) -> Frame {
     let (xr, yr) = chart.plotting_area().get_pixel_range();

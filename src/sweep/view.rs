@@ -164,3 +164,14 @@ pub fn split_fragment(frag: &str) -> (String, Vec<(&'static str, String)>) {
         .collect();
     (rest.join("&"), view)
 }
+
+/// Where a figure put its data: the plotting area in the backend's pixels
+/// `[left, top, right, bottom]`, and each axis's range and scale (`lo`, `hi`,
+/// log), so a click finds the point under it. `y` is the metric's range for
+/// lines, the second axis's for a heatmap.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Frame {
+    pub px: [i32; 4],
+    pub x: (f64, f64, bool),
+    pub y: (f64, f64, bool),
+}

@@ -195,8 +195,8 @@ fn names_module(code: &str, name: &str) -> bool {
 ///
 /// Not yet absent, and listed by file so that no new one comes in: the page's
 /// pole-zero map finds its roots on the main thread (`pzmap.rs` calls
-/// `tf::parse`), the page formats numbers with `tf::fmt_num`, and keeps its
-/// plots' views and list with `plot`'s helpers (issue 21).
+/// `tf::parse`, issue 21). The plots' names and views the page keeps are
+/// `figure`'s, a leaf without the drawing code.
 #[test]
 fn the_two_threads_meet_only_in_the_protocol() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
@@ -210,14 +210,7 @@ fn the_two_threads_meet_only_in_the_protocol() {
     }
     let page = sources(&web.join("page"));
     assert!(page.len() >= 9);
-    let allowed: &[(&str, &str)] = &[
-        ("pzmap.rs", "tf"),
-        ("clock.rs", "tf"),
-        ("frame.rs", "plot"),
-        ("mod.rs", "plot"),
-        ("mount.rs", "plot"),
-        ("sweep.rs", "plot"),
-    ];
+    let allowed: &[(&str, &str)] = &[("pzmap.rs", "tf")];
     for (path, text) in &page {
         let file = path.strip_prefix(web.join("page")).unwrap().display().to_string();
         let code = code(text);

@@ -360,10 +360,10 @@ pub(super) fn on_live_reply(id: usize, reply: Reply, bitmaps: Vec<(u32, web_sys:
                 let mut line = format!("t = {now:.2} s");
                 let mut said = String::new();
                 if let Some(f) = fault_time {
-                    said = format!("Plant 1 broken at {} s", crate::tf::fmt_num(f));
+                    said = format!("Plant 1 broken at {} s", crate::decimal::fmt_num(f));
                 }
                 if let Some(r) = repair_time {
-                    said.push_str(&format!(", repaired at {} s", crate::tf::fmt_num(r)));
+                    said.push_str(&format!(", repaired at {} s", crate::decimal::fmt_num(r)));
                 }
                 if !said.is_empty() {
                     line.push_str(&format!(" · {}", said.to_ascii_lowercase()));

@@ -451,7 +451,7 @@ pub(super) fn plot_request(dom: &Dom, st: &State, dpr: f64) -> Vec<PlotAsk> {
         } else {
             share < IN_VIEW
         };
-        let view = st.views.get(i).copied().unwrap_or(crate::plot::WHOLE);
+        let view = st.views.get(i).copied().unwrap_or(crate::figure::WHOLE);
         plots.push(PlotAsk { key: fig.key().to_string(), w, h, hidden, view });
     }
     plots
@@ -709,18 +709,18 @@ fn change_view(st: &mut State, id: usize, i: usize, change: ViewChange) {
         return;
     }
     if st.views.len() <= i {
-        st.views.resize(i + 1, crate::plot::WHOLE);
+        st.views.resize(i + 1, crate::figure::WHOLE);
     }
     let (a, b) = st.views[i];
     let w = b - a;
-    let next = crate::plot::clamp_view(match change {
+    let next = crate::figure::clamp_view(match change {
         ViewChange::Zoom { at, factor } => {
-            let w2 = (w * factor).clamp(crate::plot::NARROWEST, 1.0);
+            let w2 = (w * factor).clamp(crate::figure::NARROWEST, 1.0);
             let from = a + at * (w - w2);
             (from, from + w2)
         }
         ViewChange::Pan { by } => (a + by * w, b + by * w),
-        _ => crate::plot::WHOLE,
+        _ => crate::figure::WHOLE,
     });
     if next != st.views[i] {
         st.views[i] = next;
@@ -747,7 +747,7 @@ pub(super) fn on_plot_leave(id: usize, tip: &Element) {
 /// Asks the worker for the values under the pointer (`st.hover`), in the plot's view.
 fn post_hover(id: usize, st: &State) {
     let Some(h) = &st.hover else { return };
-    let view = st.views.get(h.index).copied().unwrap_or(crate::plot::WHOLE);
+    let view = st.views.get(h.index).copied().unwrap_or(crate::figure::WHOLE);
     engine::post(&Request::Hover { handle: id as u32, plot: h.fig.key().to_string(), frac: h.frac, view });
 }
 

@@ -34,7 +34,7 @@ use panel::{clear_messages, show_design, show_errors};
 pub use engine::set_worker_factory;
 
 use crate::error::Error;
-use crate::plot::{self, Figure};
+use crate::figure::{self, Figure};
 use crate::scenario::{Scenario, Section, FIELDS};
 use std::cell::RefCell;
 use std::collections::HashMap;
@@ -224,7 +224,7 @@ struct State {
     /// The link of the last committed edit, until its answer writes it.
     committed_link: Option<String>,
     /// The share of each time plot's axis shown (a zoom), by plot; none: all.
-    views: Vec<crate::plot::View>,
+    views: Vec<crate::figure::View>,
     /// A drag that pans a plot: its index and the pointer's last x.
     drag: Option<(usize, f64)>,
 }

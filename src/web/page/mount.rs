@@ -8,7 +8,7 @@ use super::*;
 #[wasm_bindgen]
 pub fn mount_playground(root: Element) -> Result<(), JsValue> {
     let opts = Options {
-        plots: plot::ALL.to_vec(),
+        plots: figure::ALL.to_vec(),
         inputs: FIELDS.to_vec(),
         compact: false,
         readonly: false,

@@ -9,7 +9,7 @@
 
 use super::protocol::{self, Attached, Reply, Request, SweepAsk};
 use super::*;
-use crate::plot::sweep::Frame;
+use crate::sweep::view::Frame;
 use crate::sweep::view::{self, Shape};
 use web_sys::{MessageEvent, Worker};
 
