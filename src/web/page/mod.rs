@@ -305,8 +305,12 @@ fn with_instance(id: usize, f: impl FnOnce(&Rc<Dom>, &mut State, usize)) {
     let state = match poisoned {
         false => state,
         true => {
+            // A trap (a panic: the wasm aborts) left the state mid-change. The panic
+            // hook has told the user, on every status line, to edit a field; the
+            // handle starts afresh from its inputs, its first request a full run.
             let fresh = Rc::new(RefCell::new(State {
                 texts: read_texts(&dom),
+                edit: crate::edit_loop::EditLoop::new(),
                 ..State::default()
             }));
             REGISTRY.with(|r| {
