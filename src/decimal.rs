@@ -63,6 +63,21 @@ fn is_number(b: &[u8]) -> bool {
     i == b.len()
 }
 
+/// Short, exact-looking numbers: 0.01 rather than 0.010000000000000002 when
+/// that is within rounding.
+pub fn fmt_num(x: f64) -> String {
+    for digits in 1..17 {
+        let s = format!("{:.*e}", digits - 1, x);
+        if let Ok(v) = parse_f64(&s) {
+            if (v - x).abs() <= 4.0 * f64::EPSILON * x.abs() {
+                let plain = format!("{v}");
+                return if plain.len() <= s.len() + 2 { plain } else { s };
+            }
+        }
+    }
+    format!("{x}")
+}
+
 #[cfg(test)]
 mod tests {
     use super::is_number;
@@ -77,19 +92,4 @@ mod tests {
             assert!(s.parse::<f64>().is_err(), "{s}");
         }
     }
-}
-
-/// Short, exact-looking numbers: 0.01 rather than 0.010000000000000002 when
-/// that is within rounding.
-pub fn fmt_num(x: f64) -> String {
-    for digits in 1..17 {
-        let s = format!("{:.*e}", digits - 1, x);
-        if let Ok(v) = parse_f64(&s) {
-            if (v - x).abs() <= 4.0 * f64::EPSILON * x.abs() {
-                let plain = format!("{v}");
-                return if plain.len() <= s.len() + 2 { plain } else { s };
-            }
-        }
-    }
-    format!("{x}")
 }

@@ -35,13 +35,19 @@ pub fn expm(m: &DMatrix<f64>, tau: f64) -> DMatrix<f64> {
         1100
     };
     let a = if k == 0 { a } else { a.iter().map(|v| v * 0.5f64.powi(k as i32)).collect() };
-    let mut e = pade_exp(a, n);
+    // The approximant's own squarings, then those of the scaling above.
+    let (e, s) = pade_exp(a, n);
+    DMatrix::from_vec(n, n, squared(e, n, s + k as u64))
+}
+
+/// `e` squared `times` times.
+fn squared(mut e: Vec<f64>, n: usize, times: u64) -> Vec<f64> {
     let mut tmp = vec![0.0; n * n];
-    for _ in 0..k {
-        square_into(&e, n, &mut tmp);
+    for _ in 0..times {
+        mul_into(&e, &e, n, &mut tmp);
         std::mem::swap(&mut e, &mut tmp);
     }
-    DMatrix::from_vec(n, n, e)
+    e
 }
 
 /// The 1-norm: the largest column sum of |a|.
@@ -126,10 +132,6 @@ fn mul_block<const J: usize>(a: &[f64], b: &[f64], n: usize, c: &mut [f64], j0: 
             c[(j0 + jj) * n + i] = *s;
         }
     }
-}
-
-fn square_into(a: &[f64], n: usize, c: &mut [f64]) {
-    mul_into(a, a, n, c);
 }
 
 /// Σ cᵢ·Xᵢ plus c₀·I.
@@ -284,11 +286,12 @@ const B13: [f64; 14] = [
     1.0,
 ];
 
-/// e^A for ‖A‖₁ ≤ EXPM_NORM (or NaN): the lowest Padé degree whose error bound
-/// holds, with the squarings degree 13 needs.
-fn pade_exp(a: Vec<f64>, n: usize) -> Vec<f64> {
+/// e^A for ‖A‖₁ ≤ EXPM_NORM (or NaN), as r and s with e^A = r^(2^s): the
+/// lowest Padé degree whose error bound holds, and the squarings degree 13
+/// needs (none for the lower degrees).
+fn pade_exp(a: Vec<f64>, n: usize) -> (Vec<f64>, u64) {
     if n == 1 {
-        return vec![a[0].exp()];
+        return (vec![a[0].exp()], 0);
     }
     let mut ell = Ell::new(&a, n);
     let mut pw = Powers { n, a, p: Default::default() };
@@ -301,7 +304,7 @@ fn pade_exp(a: Vec<f64>, n: usize) -> Vec<f64> {
         let even: Vec<(f64, &[f64])> = evens.iter().enumerate().map(|(j, x)| (b[2 * j + 2], &x[..])).collect();
         let u = mul(&pw.a, &combine(n, b[1], &odd), n);
         let v = combine(n, b[0], &even);
-        solve_p_q(u, v, n)
+        (solve_p_q(u, v, n), 0)
     };
     let eta1 = d4.max(d6);
     if eta1 < 1.495_585_217_958_292e-2 && ell.of(3) == 0 {
@@ -345,13 +348,7 @@ fn pade_exp(a: Vec<f64>, n: usize) -> Vec<f64> {
     let u = mul(&a, &u_inner, n);
     let v_high = mul(&a6, &combine(n, 0.0, &[(b[12], &a6), (b[10], &a4), (b[8], &a2)]), n);
     let v = combine(n, b[0], &[(1.0, &v_high), (b[6], &a6), (b[4], &a4), (b[2], &a2)]);
-    let mut x = solve_p_q(u, v, n);
-    let mut tmp = vec![0.0; n * n];
-    for _ in 0..s {
-        square_into(&x, n, &mut tmp);
-        std::mem::swap(&mut x, &mut tmp);
-    }
-    x
+    (solve_p_q(u, v, n), s)
 }
 
 /// r = (V − U)⁻¹(V + U), the Padé approximant r_m(A), by Gaussian

@@ -11,7 +11,8 @@
 //! fastest oscillation is slower than the sample step.
 
 use super::grid::last_sample_at_or_before;
-use super::stepper::{expm, HeldNoise, Watch};
+use super::stepper::{HeldNoise, Watch};
+use crate::expm::expm;
 use super::{Mode, Stepper, System};
 use crate::condition::{Condition, Watched};
 use crate::error::{Error, ErrorKind, Result};
@@ -999,10 +1000,12 @@ fn quiet(
         size[lane] = hi(size[lane], hi(v0.abs(), v1.abs()));
     };
     // A new noise value at every sample, all recorded: `ends` read off slices.
-    let every_sample = noise.is_none_or(|hn| hn.every == 1 && k1 < hn.values.len());
-    if every_sample && k1 < watch.d.len() && k1 < watch.rate.len() {
+    let held = match noise {
+        None => Some(&[][..]),
+        Some(hn) => hn.per_sample(k0, k1),
+    };
+    if let (Some(held), true) = (held, k1 < watch.d.len() && k1 < watch.rate.len()) {
         let (d, r) = (&watch.d[k0..=k1], &watch.rate[k0..=k1]);
-        let held = noise.map_or(&[][..], |hn| &hn.values[k0..=k1]);
         let jump = |j: usize| if held.is_empty() { 0.0 } else { held[j + 1] - held[j] };
         let at = |j: usize| (d[j], r[j], d[j + 1] - feed.0 * jump(j), r[j + 1] - feed.1 * jump(j));
         let n = k1 - k0;

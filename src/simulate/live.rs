@@ -139,7 +139,7 @@ impl Live {
         if let Some(k) = self.steps.iter().position(|(m, _)| *m == mode) {
             return k;
         }
-        let e = super::stepper::expm(&self.sys.lti(mode).m, self.scenario.dt);
+        let e = crate::expm::expm(&self.sys.lti(mode).m, self.scenario.dt);
         self.steps.push((mode, e));
         self.steps.len() - 1
     }

@@ -5,7 +5,7 @@
 //! Φᵢ x + Γᵢ n, so a sample i steps into the hold has variance
 //! c Φᵢ P Φᵢᵀ cᵀ + σ² (c Γᵢ + d)², averaged over the steps of a hold.
 
-use super::stepper::expm;
+use crate::expm::expm;
 use super::{Mode, System};
 use crate::scenario::Scenario;
 use nalgebra::DMatrix;

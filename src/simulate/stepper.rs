@@ -4,6 +4,7 @@
 use super::kernel::{step_input, step_many, InputKernel, Kernel, BLOCK, MAX_SIGS};
 use super::grid::last_sample_at_or_before;
 use super::{Mode, System};
+use crate::expm::expm;
 use crate::ss::Sig;
 use nalgebra::{DMatrix, DVector};
 
@@ -30,11 +31,17 @@ pub(super) struct HeldNoise<'a> {
     pub every: usize,
 }
 
-impl HeldNoise<'_> {
+impl<'a> HeldNoise<'a> {
     /// The value held from sample k on.
     pub(super) fn at(&self, k: usize) -> f64 {
         let i = if self.every == 1 { k } else { k / self.every };
         self.values.get(i).copied().unwrap_or(0.0)
+    }
+
+    /// The values held at samples k0..=k1 as one slice, when a new value
+    /// starts at every sample and all of them are drawn.
+    pub(super) fn per_sample(self, k0: usize, k1: usize) -> Option<&'a [f64]> {
+        (self.every == 1 && k1 < self.values.len()).then(|| &self.values[k0..=k1])
     }
 
     /// Whether a new value starts at sample k.
@@ -67,8 +74,6 @@ impl Watch {
         }
     }
 }
-
-pub(super) use crate::expm::expm;
 
 /// Rounding grows with the number of products applied: every ANCHOR samples
 /// the state restarts from e^{M·ANCHOR·dt} applied to the previous anchor, so
@@ -393,10 +398,9 @@ impl<'a> Stepper<'a> {
             wt.states.reserve(checkpoints * self.z.len());
         }
         self.by_segments(&states, &m, k0, k1, dt, |st, k, kend| {
-            let w: Vec<f64> = match st.noise {
-                // A value a sample, all drawn: a copy of the stretch.
-                Some(h) if h.every == 1 && kend < h.values.len() => h.values[k..=kend].to_vec(),
-                _ => (k..=kend).map(|j| st.noise.map_or(0.0, |h| h.at(j))).collect(),
+            let w: Vec<f64> = match st.noise.and_then(|h| h.per_sample(k, kend)) {
+                Some(stretch) => stretch.to_vec(),
+                None => (k..=kend).map(|j| st.noise.map_or(0.0, |h| h.at(j))).collect(),
             };
             let z0: Vec<f64> = carried.iter().map(|&j| st.z[j]).collect();
             let mut cks = Vec::new();

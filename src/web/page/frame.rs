@@ -90,10 +90,14 @@ pub(super) fn schedule(st: &mut State, id: usize, resimulate: bool) {
 /// scheduling, which needs no DOM).
 pub(super) fn queue(id: usize, effects: &[Effect<HashMap<String, String>>]) {
     if effects.contains(&Effect::QueueFrame) {
-        let cb = super::once(move || frame(id));
-        if let Some(w) = web_sys::window() {
-            w.queue_microtask(cb.unchecked_ref());
-        }
+        queue_frame(id);
+    }
+}
+
+fn queue_frame(id: usize) {
+    let cb = super::once(move || frame(id));
+    if let Some(w) = web_sys::window() {
+        w.queue_microtask(cb.unchecked_ref());
     }
 }
 
@@ -103,7 +107,7 @@ pub(super) fn queue(id: usize, effects: &[Effect<HashMap<String, String>>]) {
 fn apply(dom: &Dom, st: &mut State, id: usize, effects: Vec<Effect<HashMap<String, String>>>) {
     for e in effects {
         match e {
-            Effect::QueueFrame => queue(id, &[Effect::QueueFrame]),
+            Effect::QueueFrame => queue_frame(id),
             Effect::Post { texts, resimulate, preview } => {
                 let dpr = device_pixel_ratio();
                 let plots = plot_request(dom, st, dpr);

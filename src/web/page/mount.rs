@@ -123,6 +123,10 @@ pub fn unmount_widget(id: u32) {
             .and_then(|mut v| v.get_mut(id).and_then(Option::take))
     });
     if let Some(e) = entry {
+        // An answer or a timer still under way for it does nothing from now on.
+        if let Ok(mut st) = e.state.try_borrow_mut() {
+            st.edit.remove();
+        }
         if let Some(ro) = e.dom.resize.borrow_mut().take() {
             ro.disconnect();
         }
