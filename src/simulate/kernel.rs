@@ -1,5 +1,7 @@
-//! The stepping loops: `z ← E z` with the outputs recorded, in fixed sizes
-//! the compiler unrolls and vectorises.
+//! The stepping loops: `z ← E z` with the outputs recorded. Natively in
+//! fixed sizes the compiler unrolls and vectorises; in the page's wasm
+//! (opt-level z, which does neither) one loop of any size, its multiply-adds
+//! written two lanes wide.
 //!
 //! A sample's state depends on the one before, so stepping one sample at a
 //! time waits on a chain of dependent multiply-adds. The loops go by blocks
@@ -78,6 +80,9 @@ pub(super) fn step_many(
             return unsafe { step_many_avx2(k, z0, count, out) };
         }
     }
+    #[cfg(target_arch = "wasm32")]
+    return step_wasm(k, z0, count, out);
+    #[cfg(not(target_arch = "wasm32"))]
     dispatch(k, z0, count, out)
 }
 
@@ -95,7 +100,8 @@ unsafe fn step_many_avx2(k: &Kernel, z0: &[f64], count: usize, out: &mut [&mut V
 
 /// The kernel of the loop's size; inlined into each of the callers above, so
 /// each is compiled for its own instruction set.
-#[cfg_attr(not(target_arch = "wasm32"), inline(always))]
+#[cfg(not(target_arch = "wasm32"))]
+#[inline(always)]
 fn dispatch(k: &Kernel, z0: &[f64], count: usize, out: &mut [&mut Vec<f64>]) -> Vec<f64> {
     // Two output widths (2 and 8) keep the number of compiled kernels, and the wasm, small.
     macro_rules! fixed {
@@ -106,14 +112,6 @@ fn dispatch(k: &Kernel, z0: &[f64], count: usize, out: &mut [&mut Vec<f64>]) -> 
             }
         };
     }
-    // The page's wasm has a size budget (300 KiB): there one set of sizes
-    // serves both, up to the paper's loop (8 states); larger loops take the
-    // general path.
-    #[cfg(target_arch = "wasm32")]
-    {
-        fixed!(8; 0 1 2 3 4 5 6 7 8)
-    }
-    #[cfg(not(target_arch = "wasm32"))]
     if k.out.nrows() <= 2 {
         fixed!(2; 0 1 2 3 4 5 6 7 8 9 10 11 12)
     } else {
@@ -122,7 +120,8 @@ fn dispatch(k: &Kernel, z0: &[f64], count: usize, out: &mut [&mut Vec<f64>]) -> 
 }
 
 /// Copies interleaved samples out to one vector per signal.
-#[cfg_attr(not(target_arch = "wasm32"), inline(always))]
+#[cfg(not(target_arch = "wasm32"))]
+#[inline(always)]
 fn deinterleave<const P: usize>(buf: &[[f64; P]], out: &mut [&mut Vec<f64>]) {
     for (o, v) in out.iter_mut().enumerate() {
         v.extend(buf.iter().map(|row| row[o]));
@@ -130,7 +129,8 @@ fn deinterleave<const P: usize>(buf: &[[f64; P]], out: &mut [&mut Vec<f64>]) {
 }
 
 /// `a z` for a square matrix stored by columns.
-#[cfg_attr(not(target_arch = "wasm32"), inline(always))]
+#[cfg(not(target_arch = "wasm32"))]
+#[inline(always)]
 fn times<const N: usize>(cols: &[[f64; N]; N], z: &[f64; N]) -> [f64; N] {
     let mut next = [0.0f64; N];
     for j in 0..N {
@@ -141,7 +141,8 @@ fn times<const N: usize>(cols: &[[f64; N]; N], z: &[f64; N]) -> [f64; N] {
     next
 }
 
-#[cfg_attr(not(target_arch = "wasm32"), inline(always))]
+#[cfg(not(target_arch = "wasm32"))]
+#[inline(always)]
 fn step_fixed<const N: usize, const P: usize>(
     k: &Kernel,
     z0: &[f64],
@@ -200,6 +201,84 @@ fn step_fixed<const N: usize, const P: usize>(
     z.to_vec()
 }
 
+/// The page's kernel. It is built at opt-level z (the wasm's size budget),
+/// which neither unrolls nor inlines: one copy for every size, reading the
+/// matrices where they are, the multiply-adds two lanes wide (WebAssembly
+/// SIMD) and written out, not called. Each sum runs over the state in the
+/// same order as `step_fixed`'s, a multiply then an add, so the samples are
+/// the same to the bit.
+#[cfg(target_arch = "wasm32")]
+#[target_feature(enable = "simd128")]
+fn step_wasm(k: &Kernel, z0: &[f64], count: usize, out: &mut [&mut Vec<f64>]) -> Vec<f64> {
+    use core::arch::wasm32::{f64x2_add, f64x2_mul, f64x2_splat, v128, v128_load, v128_store};
+    let n = z0.len();
+    let rows = k.outs.nrows();
+    let p = k.out.nrows();
+    let (step, block, outs) = (k.step.as_slice(), k.block.as_slice(), k.outs.as_slice());
+    assert!(step.len() == n * n && block.len() == n * n && outs.len() == n * rows && rows == BLOCK * p);
+    // `y[..len] += c[i0..i0 + len] s`, all inside the slices (asserted above).
+    macro_rules! axpy {
+        ($y:expr, $c:expr, $i0:expr, $s:expr, $len:expr) => {{
+            let (y, c, i0, len): (&mut [f64], &[f64], usize, usize) = ($y, $c, $i0, $len);
+            let sv = f64x2_splat($s);
+            let mut i = 0;
+            while i + 1 < len {
+                // SAFETY: i + 1 < len ≤ y.len() and i0 + len ≤ c.len();
+                // v128_load and v128_store take any alignment.
+                unsafe {
+                    let yp = y.as_mut_ptr().add(i) as *mut v128;
+                    let cp = c.as_ptr().add(i0 + i) as *const v128;
+                    v128_store(yp, f64x2_add(v128_load(yp), f64x2_mul(v128_load(cp), sv)));
+                }
+                i += 2;
+            }
+            if i < len {
+                y[i] += c[i0 + i] * $s;
+            }
+        }};
+    }
+    let mut buf = vec![0.0f64; 2 * n + rows];
+    let (mut z, rest) = buf.split_at_mut(n);
+    let (mut next, y) = rest.split_at_mut(n);
+    z.copy_from_slice(z0);
+    // Each signal's samples are written in place.
+    let mut dsts: Vec<&mut [f64]> = out
+        .iter_mut()
+        .map(|v| {
+            let start = v.len();
+            v.resize(start + count, 0.0);
+            &mut v[start..]
+        })
+        .collect();
+    assert!(dsts.len() <= p);
+    let mut done = 0;
+    while done < count {
+        let m = (count - done).min(BLOCK);
+        y.fill(0.0);
+        for j in 0..n {
+            axpy!(&mut *y, outs, j * rows, z[j], rows);
+        }
+        for (i, d) in dsts.iter_mut().enumerate() {
+            let d: &mut [f64] = &mut d[done..done + m];
+            for b in 0..m {
+                d[b] = y[b * p + i];
+            }
+        }
+        done += m;
+        // E^B to the next block, or E up to the last sample, m - 1 steps in.
+        let (e, times) = if done < count { (block, 1) } else { (step, m - 1) };
+        for _ in 0..times {
+            next.fill(0.0);
+            for j in 0..n {
+                axpy!(&mut *next, e, j * n, z[j], n);
+            }
+            (z, next) = (next, z);
+        }
+    }
+    z.to_vec()
+}
+
+#[cfg(not(target_arch = "wasm32"))]
 fn step_dyn(k: &Kernel, z0: &[f64], count: usize, out: &mut [&mut Vec<f64>]) -> Vec<f64> {
     let mut z = DVector::from_column_slice(z0);
     for step in 0..count {

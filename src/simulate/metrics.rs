@@ -109,7 +109,9 @@ pub(super) fn metrics(
         let mut sq = 0.0;
         for k in after.clone() {
             let e = a[k] - b[k];
-            max = max.max(e.abs());
+            if e.abs() > max {
+                max = e.abs();
+            }
             sq += e * e;
         }
         let cnt = after.len().max(1) as f64;
@@ -119,9 +121,9 @@ pub(super) fn metrics(
     let (max_u, rms_u) = stats(&tr.y_uncompensated, &tr.y_nominal);
     let (max_est, _) = stats(&tr.d_hat, &tr.lost);
     let (mut peak, mut peak_t) = (0.0f64, 0.0);
-    for (k, v) in tr.u2.iter().enumerate() {
-        if v.abs() > peak {
-            peak = v.abs();
+    for k in 0..tr.u2.len().min(n) {
+        if tr.u2[k].abs() > peak {
+            peak = tr.u2[k].abs();
             peak_t = tr.t[k];
         }
     }
@@ -260,25 +262,32 @@ fn fit_sinusoid(t: &[f64], v: &[f64], w: f64) -> Option<(f64, f64)> {
     if t.len() < 4 {
         return None;
     }
-    let mut ata = nalgebra::Matrix3::<f64>::zeros();
-    let mut atb = nalgebra::Vector3::<f64>::zeros();
     // On a uniform grid sin and cos advance by one rotation per sample; the
     // rounding this accumulates over a period is far below what the fit resolves.
     let h = if t.len() > 1 { t[1] - t[0] } else { 0.0 };
-    let uniform = t
-        .windows(2)
-        .all(|p| ((p[1] - p[0]) - h).abs() <= 1e-9 * h.abs().max(1e-300));
+    let tol = 1e-9 * h.abs().max(1e-300);
+    let mut uniform = true;
+    for k in 1..t.len() {
+        uniform &= ((t[k] - t[k - 1]) - h).abs() <= tol;
+    }
     let (rs, rc) = (w * h).sin_cos();
     let (mut sn, mut cs) = (w * t[0]).sin_cos();
-    for (k, (&ti, &vi)) in t.iter().zip(v).enumerate() {
+    // AᵀA and Aᵀv for the rows (sin, cos, 1), entry by entry in plain
+    // scalars (nalgebra's small products are calls in the page's wasm).
+    let (mut ss, mut sc, mut s1, mut cc, mut c1, mut n1) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    let (mut sv, mut cv, mut v1) = (0.0, 0.0, 0.0);
+    for k in 0..t.len().min(v.len()) {
         if !uniform || k % 256 == 0 {
-            (sn, cs) = (w * ti).sin_cos();
+            (sn, cs) = (w * t[k]).sin_cos();
         }
-        let row = nalgebra::Vector3::new(sn, cs, 1.0);
-        ata += row * row.transpose();
-        atb += row * vi;
+        let vi = v[k];
+        (ss, sc, s1) = (ss + sn * sn, sc + sn * cs, s1 + sn);
+        (cc, c1, n1) = (cc + cs * cs, c1 + cs, n1 + 1.0);
+        (sv, cv, v1) = (sv + sn * vi, cv + cs * vi, v1 + vi);
         (sn, cs) = (sn * rc + cs * rs, cs * rc - sn * rs);
     }
+    let ata = nalgebra::Matrix3::new(ss, sc, s1, sc, cc, c1, s1, c1, n1);
+    let atb = nalgebra::Vector3::new(sv, cv, v1);
     let x = ata.lu().solve(&atb)?;
     Some(((x[0] * x[0] + x[1] * x[1]).sqrt(), x[2]))
 }

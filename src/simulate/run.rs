@@ -5,7 +5,7 @@ use super::metrics::{metrics, Metrics};
 use super::grid::last_sample_at_or_before;
 use super::kernel::LINEAR_NOISE;
 use super::stepper::{HeldNoise, Watch};
-use super::supremum::{sup_abs, Trajectory};
+use super::supremum::{largest_abs, sup_abs, Samples, Trajectory};
 use super::{Mode, Stepper, System, Traces};
 use crate::design::{Design, Warning};
 use crate::error::{Error, ErrorKind, Result};
@@ -433,7 +433,6 @@ fn between_samples(m: &mut Metrics, tr: &Traces, c: &Continuum, sys: &System, kf
     // The run's horizon, which may lie past its last sample.
     let t_end = sc.t_end;
     let full = |v: &Vec<f64>| v.len() == n;
-    let size = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     // A search cut short leaves that maximum partly as the samples show it.
     let mut whole = true;
     let mut keep = |found: (f64, f64, bool), into: &mut f64| {
@@ -443,29 +442,29 @@ fn between_samples(m: &mut Metrics, tr: &Traces, c: &Continuum, sys: &System, kf
     if let (Some(tf), Some(fault)) = (tf, &c.fault) {
         let after = kf + 1..n;
         if full(&tr.y_nominal) {
-            let scale = size(&tr.y_nominal);
-            let e = |k: usize| tr.y[k] - tr.y_nominal[k];
+            let scale = largest_abs(&tr.y_nominal);
+            let e = Samples { a: &tr.y, b: Some(&tr.y_nominal) };
             let terms = [(fault, w.y, 1.0), (&c.healthy, w.y, -1.0)];
             keep(sup_abs(&terms, (tf, t_end), after.clone(), e, dt, 0.0, scale), &mut m.max_error_compensated);
             if let (Some(unc), true) = (&c.uncompensated, full(&tr.y_uncompensated)) {
-                let e = |k: usize| tr.y_uncompensated[k] - tr.y_nominal[k];
+                let e = Samples { a: &tr.y_uncompensated, b: Some(&tr.y_nominal) };
                 let terms = [(unc, w.y, 1.0), (&c.healthy, w.y, -1.0)];
                 keep(sup_abs(&terms, (tf, t_end), after.clone(), e, dt, 0.0, scale), &mut m.max_error_uncompensated);
             }
         }
         if full(&tr.d_hat) && full(&tr.lost) {
-            let e = |k: usize| tr.d_hat[k] - tr.lost[k];
+            let e = Samples { a: &tr.d_hat, b: Some(&tr.lost) };
             let terms = [(fault, w.d_hat, 1.0), (fault, w.lost, -1.0)];
-            let scale = size(&tr.lost);
+            let scale = largest_abs(&tr.lost);
             keep(sup_abs(&terms, (tf, t_end), after.clone(), e, dt, 0.0, scale), &mut m.max_estimate_error);
         }
-        let found = sup_abs(&[(fault, w.u2, 1.0)], (tf, t_end), after, |k| tr.u2[k], dt, 0.0, 0.0);
+        let found = sup_abs(&[(fault, w.u2, 1.0)], (tf, t_end), after, Samples { a: &tr.u2, b: None }, dt, 0.0, 0.0);
         peak_into(m, found, &mut whole);
     }
     // Before the fault: a peak that may pass what the run reached (the samples
     // and the fault run's supremum, both in peak_u2 by now) is searched.
     let samples = 0..(kf + 1).min(n);
-    let found = sup_abs(&[(&c.healthy, w.u2, 1.0)], (0.0, tf.unwrap_or(t_end)), samples, |k| tr.u2[k], dt, m.peak_u2, 0.0);
+    let found = sup_abs(&[(&c.healthy, w.u2, 1.0)], (0.0, tf.unwrap_or(t_end)), samples, Samples { a: &tr.u2, b: None }, dt, m.peak_u2, 0.0);
     peak_into(m, found, &mut whole);
     if !whole {
         m.maxima_note = Some(TOO_FAST.into());
@@ -707,7 +706,11 @@ pub fn simulate_planned(design: &Design, sys: &System, plan: &Plan) -> Result<Ou
         noise_share,
         continuum,
     } = runs;
-    tr.t = (0..tr.y.len()).map(|k| k as f64 * sc.dt).collect();
+    // An index loop, not an iterator: a call a sample in the page's wasm (opt-level z).
+    tr.t = vec![0.0; tr.y.len()];
+    for k in 0..tr.t.len() {
+        tr.t[k] = k as f64 * sc.dt;
+    }
     if plan.copies {
         tr.u1 = tr.r1.clone();
         if tr.u2_applied.is_empty() {

@@ -128,8 +128,38 @@ impl<'a> Trajectory<'a> {
 /// One run's signal with a sign: y − y_nominal is `[(fault, y, 1), (nominal, y, −1)]`.
 pub(super) type Term<'r, 'a> = (&'r Trajectory<'a>, Sig, f64);
 
+/// A difference's samples, `a[k] − b[k]`, or one signal's, `a[k]`.
+#[derive(Clone, Copy)]
+pub(super) struct Samples<'s> {
+    pub a: &'s [f64],
+    pub b: Option<&'s [f64]>,
+}
+
+impl Samples<'_> {
+    // Inlined even at the page's opt-level z: it is read at every sample.
+    #[inline(always)]
+    fn at(&self, k: usize) -> f64 {
+        match self.b {
+            Some(b) => self.a[k] - b[k],
+            None => self.a[k],
+        }
+    }
+}
+
+/// The largest |v|, 0 for none (NaN skipped), in a plain loop: `fold` with
+/// `f64::max` is a call a sample in the page's wasm.
+pub(crate) fn largest_abs(v: &[f64]) -> f64 {
+    let mut m = 0.0f64;
+    for &x in v {
+        if x.abs() > m {
+            m = x.abs();
+        }
+    }
+    m
+}
+
 /// The supremum of |e| over [t0, t1], where it is, and whether the search was
-/// whole; e = Σ sign·signal over `terms`, given its samples `e(k)` at k·dt for k
+/// whole; e = Σ sign·signal over `terms`, given its samples `e.at(k)` at k·dt for k
 /// in `ks` (all within [t0, t1]). `elsewhere`: what the same quantity reaches
 /// outside [t0, t1]; `scale`: the size of the signals, below whose 1e-12 a
 /// difference is rounding.
@@ -143,12 +173,12 @@ pub(super) fn sup_abs(
     terms: &[Term],
     (t0, t1): (f64, f64),
     ks: std::ops::Range<usize>,
-    e: impl Fn(usize) -> f64,
+    e: Samples,
     dt: f64,
     elsewhere: f64,
     scale: f64,
 ) -> (f64, f64, bool) {
-    let at = |k: usize| e(k).abs();
+    let at = |k: usize| e.at(k).abs();
     // One pass over the samples: the sampled maximum, and every local peak
     // (k, |e|, what the parabola through it and its neighbours may hide),
     // ranked below once the windows at the jumps have raised the floor.

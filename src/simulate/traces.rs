@@ -139,8 +139,9 @@ impl Traces {
 /// adding one to such an exponent carries into the sign bit.
 pub(super) fn all_finite(values: &[f64]) -> bool {
     const EXP: u64 = 0x7ff0_0000_0000_0000;
-    let carry = values
-        .iter()
-        .fold(0u64, |acc, v| acc | ((v.to_bits() & EXP) + (1u64 << 52)));
+    let mut carry = 0u64;
+    for v in values {
+        carry |= (v.to_bits() & EXP) + (1u64 << 52);
+    }
     carry & (1u64 << 63) == 0
 }

@@ -34,7 +34,9 @@ check! {
         // kernel's output map was summed row by row, so that a signal's values do
         // not depend on which others a run records, and again when e^{Mτ} stopped
         // scaling the loop's badly scaled matrices by their norm, which made the
-        // step matrices up to 80 times more accurate: src/expm.rs), for the paper's
+        // step matrices up to 80 times more accurate: src/expm.rs; the wasm pair again
+        // when the page's kernel took loops over 8 states by blocks too, as the
+        // native one does, where it had stepped them one sample at a time), for the paper's
         // example and for one with mismatch, Q ≠ 0 and actuator loss: the new fields
         // at their defaults change nothing.
         let paper = run(&Scenario::default());
@@ -48,7 +50,7 @@ check! {
         // Native and wasm differ in the last bits of sin (the platform's libm
         // against Rust's), so each target has its own pair.
         let expected: (u64, u64) = if cfg!(target_arch = "wasm32") {
-            (5733879944506560516, 6642835527435918245)
+            (5733879944506560516, 4810511504390825751)
         } else {
             (15513057023854758306, 2814698403110889178)
         };
