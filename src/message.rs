@@ -10,6 +10,7 @@
 use crate::design::Warning;
 use crate::error::Error;
 use crate::plot::sweep::Frame;
+pub use crate::summary::{BlockRoots, PZ_BLOCKS};
 use crate::summary::{DesignTable, GoalLine};
 use crate::sweep::view::Shape;
 use serde::de::DeserializeOwned;
@@ -148,6 +149,8 @@ pub enum Reply {
         stride: u32,
         work_ms: f64,
         simulate_ms: f64,
+        /// [`PZ_BLOCKS`]' roots, in order, with a panel (none for a redraw).
+        roots: Vec<BlockRoots>,
     },
     Live {
         handle: u32,

@@ -243,3 +243,41 @@ pub fn goal_line(g: &GoalStatus) -> GoalLine {
     };
     GoalLine { met: g.met, text: format!("{head}: {}", parts.join("; ")) }
 }
+
+/// The blocks with a pole-zero map on the page: field key and name.
+pub const PZ_BLOCKS: [(&str, &str); 4] = [("g1", "G1"), ("g2", "G2"), ("q", "q"), ("Q", "Q")];
+
+/// A block's roots as the worker read them from its text: the page draws
+/// them and finds none itself (the main thread runs no numerics).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BlockRoots {
+    pub text: String,
+    pub gain: f64,
+    /// re, im, re, im, …
+    pub zeros: Vec<f64>,
+    pub poles: Vec<f64>,
+    /// Why the text gives no roots to drag (none when it reads).
+    pub unreadable: Option<String>,
+}
+
+/// A block's roots for its pole-zero map. The map reads numbers only: a
+/// drag rewrites the text in factored form, which would drop a parameter's
+/// name (its slider moves it instead).
+pub fn block_roots(texts: &std::collections::HashMap<String, String>, &(field, name): &(&str, &str)) -> BlockRoots {
+    let text = texts.get(field).cloned().unwrap_or_default();
+    let flat = |zs: Vec<crate::poly::C64>| zs.into_iter().flat_map(|z| [z.re, z.im]).collect();
+    let mut b = BlockRoots { text, gain: 0.0, zeros: Vec::new(), poles: Vec::new(), unreadable: None };
+    match crate::tf::parse(&b.text) {
+        Ok(g) => (b.gain, b.zeros, b.poles) = (g.gain(), flat(g.zeros()), flat(g.poles())),
+        Err(_) => {
+            let params = crate::param::Params::parse(texts.get("params").map_or("", |p| p.as_str()));
+            let named = params.is_ok_and(|p| crate::tf::parse_with(&b.text, &p, &mut Vec::new()).is_ok());
+            b.unreadable = Some(if named {
+                format!("{name}: its text names parameters; move them with their sliders, or type numbers to drag")
+            } else {
+                format!("{name}: fix the field first, then drag")
+            });
+        }
+    }
+    b
+}

@@ -192,11 +192,9 @@ fn names_module(code: &str, name: &str) -> bool {
 /// neither reaches past its own directory except to `crate::web::protocol`;
 /// `protocol.rs` imports neither side. No file outside `src/web/` names
 /// `web_sys`.
-///
-/// Not yet absent, and listed by file so that no new one comes in: the page's
-/// pole-zero map finds its roots on the main thread (`pzmap.rs` calls
-/// `tf::parse`, issue 21). The plots' names and views the page keeps are
-/// `figure`'s, a leaf without the drawing code.
+/// `web/page/` names neither `tf` nor `plot` either: the pole-zero maps' roots
+/// come from the worker (`BlockRoots`), and the plots' names and views the
+/// page keeps are `figure`'s, a leaf without the drawing code.
 #[test]
 fn the_two_threads_meet_only_in_the_protocol() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
@@ -210,14 +208,10 @@ fn the_two_threads_meet_only_in_the_protocol() {
     }
     let page = sources(&web.join("page"));
     assert!(page.len() >= 9);
-    let allowed: &[(&str, &str)] = &[("pzmap.rs", "tf")];
     for (path, text) in &page {
         let file = path.strip_prefix(web.join("page")).unwrap().display().to_string();
         let code = code(text);
-        for module in ["simulate", "design", "worker", "worker_message", "tf", "plot"] {
-            if allowed.contains(&(file.as_str(), module)) {
-                continue;
-            }
+        for module in ["simulate", "design", "worker", "worker_message", "tf", "plot", "roots"] {
             assert!(!names_module(&code, module), "page/{file} names {module}: the page's thread neither runs nor draws");
         }
     }
@@ -234,11 +228,6 @@ fn the_two_threads_meet_only_in_the_protocol() {
         assert!(!names_module(&protocol, side), "protocol.rs names {side}: it belongs to neither side");
     }
     assert!(!protocol.contains("super::"), "protocol.rs imports from web/");
-    // The allowances are still needed (a stale one would hide a new use).
-    for (file, module) in allowed {
-        let text = &page.iter().find(|(p, _)| p.ends_with(file)).unwrap().1;
-        assert!(names_module(&code(text), module), "page/{file} no longer names {module}: drop its allowance");
-    }
     let outside: Vec<_> = sources(&root).into_iter().filter(|(p, _)| !p.starts_with(&web)).collect();
     assert!(outside.len() > 30, "{} files read", outside.len());
     for (path, text) in &outside {

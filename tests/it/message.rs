@@ -7,10 +7,10 @@
 use ftc_playground::design::{Design, Warning};
 use ftc_playground::error::{Error, ErrorKind};
 use ftc_playground::goal::Goal;
-use ftc_playground::message::{from_bytes, to_bytes, Action, LiveOp, Payload, PanelView, PlotAsk, Reply, Request, ScriptFormat, Texts};
+use ftc_playground::message::{from_bytes, to_bytes, Action, BlockRoots, LiveOp, Payload, PanelView, PlotAsk, Reply, Request, ScriptFormat, Texts};
 use ftc_playground::scenario::Scenario;
 use ftc_playground::simulate::simulate;
-use ftc_playground::summary::{design_table, fmt, goal_line, metric_rows, MetricsContext};
+use ftc_playground::summary::{block_roots, design_table, fmt, goal_line, metric_rows, MetricsContext};
 
 fn scenario(sets: &[(&str, &str)]) -> Scenario {
     let mut sc = Scenario::default();
@@ -53,6 +53,10 @@ check! {
             stride: 1,
             work_ms: 3.25,
             simulate_ms: f64::NAN,
+            roots: vec![
+                BlockRoots { text: "(s+3)/((s+1)(s+2))".into(), gain: 1.0, zeros: vec![-3.0, 0.0], poles: vec![-1.0, 0.0, -2.0, 0.0], unreadable: None },
+                BlockRoots { text: "1/(s+".into(), gain: 0.0, zeros: vec![], poles: vec![], unreadable: Some("G2: fix the field first, then drag".into()) },
+            ],
         };
         let back: Reply = from_bytes(&to_bytes(&reply)).expect("decodes");
         // NaN is not equal to itself: compare the text of both, which names it.
@@ -66,7 +70,7 @@ check! {
             Error { kind: ErrorKind::Syntax, field: "g1".into(), span: Some((3, 5)), message: "a ‘)’ is missing".into() },
             Error { kind: ErrorKind::Limit, field: String::new(), span: None, message: "10⁹ samples".into() },
         ];
-        let reply = Reply::Result { handle: 1, payload: Some(Payload::Errors(errs.clone())), drawn: vec![], stride: 1, work_ms: 0.0, simulate_ms: 0.0 };
+        let reply = Reply::Result { handle: 1, payload: Some(Payload::Errors(errs.clone())), drawn: vec![], stride: 1, work_ms: 0.0, simulate_ms: 0.0, roots: vec![] };
         match from_bytes::<Reply>(&to_bytes(&reply)) {
             Some(Reply::Result { payload: Some(Payload::Errors(back)), .. }) => assert_eq!(back, errs),
             other => panic!("{other:?}"),
@@ -186,5 +190,28 @@ check! {
         let p = panel(&[], None);
         let v: f64 = row(&p, "u2 just after the fault, u2(t_f+)").unwrap().parse().unwrap();
         assert!((v + 74.92).abs() < 0.01, "{v}");
+    }
+}
+
+check! {
+    fn the_pole_zero_maps_roots_are_read_by_the_worker() {
+        let t = texts(&[("g1", "2(s+3)/((s+1)(s^2+2s+5))"), ("g2", "1/(s+"), ("q", "k/(s+1)"), ("params", "k=2")]);
+        let blocks = ftc_playground::message::PZ_BLOCKS;
+        let g1 = block_roots(&t, &blocks[0]);
+        assert_eq!(g1.unreadable, None);
+        assert_eq!(g1.gain, 2.0);
+        assert_eq!(g1.zeros.len(), 2);
+        assert!((g1.zeros[0] + 3.0).abs() < 1e-12 && g1.zeros[1] == 0.0, "{:?}", g1.zeros);
+        // The poles -1 and -1 ± 2j, in some order: their sum and product, by Vieta.
+        let poles: Vec<(f64, f64)> = g1.poles.chunks_exact(2).map(|p| (p[0], p[1])).collect();
+        assert_eq!(poles.len(), 3);
+        let re_sum: f64 = poles.iter().map(|p| p.0).sum();
+        let im_sq: f64 = poles.iter().map(|p| p.1 * p.1).sum();
+        assert!((re_sum + 3.0).abs() < 1e-12 && (im_sq - 8.0).abs() < 1e-12, "{poles:?}");
+        assert_eq!(block_roots(&t, &blocks[1]).unreadable.as_deref(), Some("G2: fix the field first, then drag"));
+        let q = block_roots(&t, &blocks[2]).unreadable.unwrap_or_default();
+        assert!(q.starts_with("q: its text names parameters"), "{q}");
+        // A field the texts lack reads as empty: no roots to drag.
+        assert!(block_roots(&t, &blocks[3]).unreadable.is_some());
     }
 }

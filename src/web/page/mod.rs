@@ -45,7 +45,7 @@ use web_sys::{
     Document, Element, HtmlCanvasElement, HtmlElement, HtmlInputElement, HtmlSelectElement,
 };
 use super::protocol;
-use protocol::{Attached, PanelView, Payload, PlotAsk, Reply, Request, ScriptFormat};
+use protocol::{Attached, BlockRoots, PanelView, Payload, PlotAsk, Reply, Request, ScriptFormat};
 
 #[wasm_bindgen]
 extern "C" {

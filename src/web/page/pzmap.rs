@@ -14,9 +14,9 @@ const SVG: &str = "http://www.w3.org/2000/svg";
 /// The map's size in CSS pixels.
 const SIZE: f64 = 180.0;
 
-pub(super) const BLOCKS: [(&str, &str); 4] = [("g1", "G1"), ("g2", "G2"), ("q", "q"), ("Q", "Q")];
-
-#[derive(Default)]
+/// What a map shows: the roots the worker read from its field's text
+/// (`BlockRoots`), then moved by drags.
+#[derive(Clone, Default)]
 struct Roots {
     gain: f64,
     zeros: Vec<C64>,
@@ -25,6 +25,8 @@ struct Roots {
     half: f64,
     /// The text the roots were read from (or written to).
     text: String,
+    /// Why the text gives no roots to drag (the markers stay the last ones read).
+    unreadable: Option<String>,
 }
 
 pub(super) struct PzMap {
@@ -36,8 +38,8 @@ pub(super) struct PzMap {
     /// The marker being dragged: is a pole, index, the pointer's start
     /// (client px) and the root's start.
     drag: Cell<Option<(bool, usize, (f64, f64), C64)>>,
-    /// The field's text when the drag began: a cancelled drag puts it back.
-    before: RefCell<String>,
+    /// The roots when the drag began: a cancelled drag puts them back.
+    before: RefCell<Roots>,
     /// The marker to focus again after a redraw (keyboard moves).
     focus: Cell<Option<(bool, usize)>>,
 }
@@ -61,7 +63,7 @@ pub(super) fn build(doc: &Document, id: usize) -> (Element, Vec<Rc<PzMap>>) {
     append(&section, &text(doc, "summary", "", "Pole-zero maps: drag a pole (×) or zero (○), or select it with Tab and move it with the arrow keys"));
     let row = el(doc, "div", "ftc-pzrow");
     let mut maps = Vec::new();
-    for (k, &(field, name)) in BLOCKS.iter().enumerate() {
+    for (k, &(field, name)) in protocol::PZ_BLOCKS.iter().enumerate() {
         let fig = el(doc, "figure", "ftc-pzmap");
         let svg = svg_el("svg");
         attrs(
@@ -87,7 +89,7 @@ pub(super) fn build(doc: &Document, id: usize) -> (Element, Vec<Rc<PzMap>>) {
             note,
             roots: RefCell::new(Roots::default()),
             drag: Cell::new(None),
-            before: RefCell::new(String::new()),
+            before: RefCell::new(Roots::default()),
             focus: Cell::new(None),
         });
         // One set of listeners per map (the markers are redrawn at every step):
@@ -127,66 +129,51 @@ fn nice_half(r: &Roots) -> f64 {
         .unwrap_or(10.0 * p)
 }
 
-/// Reads each map's field again when its text changed (not during a drag).
-pub(super) fn refresh(dom: &Dom, st: &State) {
-    for k in 0..dom.maps.len() {
-        if dom.maps[k].drag.get().is_none() && sync(dom, st, k) == Sync::Read {
-            draw(dom, k);
+/// Takes the roots a full answer brings for each map whose field still holds
+/// the text they were read from and is not being dragged: an answer to an
+/// older text (typing, or keys held down, went on meanwhile) is left for the
+/// next one.
+pub(super) fn refresh(dom: &Dom, st: &State, roots: &[BlockRoots]) {
+    for (k, (map, b)) in dom.maps.iter().zip(roots).enumerate() {
+        let current = st.texts.get(map.field).map_or("", |t| t.as_str());
+        if map.drag.get().is_some() || b.text != current || map.roots.borrow().text == b.text {
+            continue;
+        }
+        let mut r = map.roots.borrow_mut();
+        r.text = b.text.clone();
+        r.unreadable = b.unreadable.clone();
+        match &b.unreadable {
+            None => {
+                let c = |v: &[f64]| v.chunks_exact(2).map(|p| C64::new(p[0], p[1])).collect();
+                (r.gain, r.zeros, r.poles) = (b.gain, c(&b.zeros), c(&b.poles));
+                r.half = nice_half(&r);
+                drop(r);
+                draw(dom, k);
+            }
+            Some(why) => {
+                drop(r);
+                say(map, why);
+            }
         }
     }
 }
 
-#[derive(PartialEq)]
-enum Sync {
-    Same,
-    Read,
-    Unreadable,
-}
-
-/// Brings map `k`'s roots in line with its field's text: the same text, read
-/// again, or a text that does not parse (then the map cannot be dragged: the
-/// field's own message says what is wrong, the map says to fix it first).
-fn sync(dom: &Dom, st: &State, k: usize) -> Sync {
-    let map = &dom.maps[k];
-    let textv = st.texts.get(map.field).cloned().unwrap_or_default();
-    if map.roots.borrow().text == textv && !textv.is_empty() {
-        return Sync::Same;
-    }
-    match crate::tf::parse(&textv) {
-        Ok(g) => {
-            let mut r = map.roots.borrow_mut();
-            *r = Roots {
-                gain: g.gain(),
-                zeros: g.zeros(),
-                poles: g.poles(),
-                half: 1.0,
-                text: textv,
-            };
-            r.half = nice_half(&r);
-            Sync::Read
-        }
-        Err(_) => {
-            say(
-                map,
-                &format!("{}: fix the field first, then drag", map.name),
-            );
-            Sync::Unreadable
-        }
-    }
-}
-
-/// Whether map `k` may be moved now (a drag or a key): its roots are its
-/// field's. A text changed since the map was drawn redraws the markers first;
-/// one that does not parse leaves the map and its note that says to fix the
-/// field (a redraw would write over that note).
+/// Whether map `k` may be moved now (a drag or a key): its roots are those of
+/// its field's text. A text the worker has not read yet waits for its answer;
+/// one that gives no roots says why (a redraw would write over that note).
 fn ready(dom: &Dom, st: &State, k: usize) -> bool {
-    match sync(dom, st, k) {
-        Sync::Same => true,
-        Sync::Read => {
-            draw(dom, k);
+    let map = &dom.maps[k];
+    let r = map.roots.borrow();
+    let current = st.texts.get(map.field).map_or("", |t| t.as_str());
+    if current.is_empty() || r.text != current {
+        return false;
+    }
+    match &r.unreadable {
+        Some(why) => {
+            say(map, why);
             false
         }
-        Sync::Unreadable => false,
+        None => true,
     }
 }
 
@@ -230,7 +217,7 @@ fn pointer_down(id: usize, k: usize, e: &web_sys::Event) {
                 (pe.client_x() as f64, pe.client_y() as f64),
                 z,
             )));
-            *map.before.borrow_mut() = map.roots.borrow().text.clone();
+            *map.before.borrow_mut() = map.roots.borrow().clone();
             // The map receives the moves even when the pointer leaves it.
             let _ = map.svg.set_pointer_capture(pe.pointer_id());
         }
@@ -485,16 +472,14 @@ fn pointer(id: usize, k: usize, e: &web_sys::Event, phase: Phase) {
             map.drag.set(None);
         }
         if phase == Phase::Cancel {
-            // The drag did not happen: the field's text as it was.
+            // The drag did not happen: the field's text and roots as they were.
             let before = map.before.borrow().clone();
             if let Some(e) = dom.inputs.get(map.field) {
-                set_input_value(e, &before);
+                set_input_value(e, &before.text);
             }
-            st.texts.insert(map.field.to_string(), before);
-            map.roots.borrow_mut().text.clear();
-            if sync(dom, st, k) == Sync::Read {
-                draw(dom, k);
-            }
+            st.texts.insert(map.field.to_string(), before.text.clone());
+            *map.roots.borrow_mut() = before;
+            draw(dom, k);
             edited = Some(map.field);
             return;
         }

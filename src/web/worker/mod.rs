@@ -14,7 +14,7 @@ mod canvas;
 mod sweep;
 
 use canvas::OffscreenBackend;
-use super::protocol::{self, Action, Attached, LiveOp, PanelView, Payload, Reply, Request, ScriptFormat, Texts};
+use super::protocol::{self, Action, Attached, LiveOp, PanelView, Payload, Reply, Request, ScriptFormat, Texts, PZ_BLOCKS};
 use crate::design::Design;
 
 use crate::plot::{self, Figure, Layer};
@@ -512,6 +512,7 @@ fn run(
     });
     let (payload, bitmaps, simulated, stride, drawn) = payload;
     let shown = !drawn.is_empty();
+    let roots = if payload.is_some() { PZ_BLOCKS.iter().map(|b| crate::summary::block_roots(texts, b)).collect() } else { Vec::new() };
     let reply = Reply::Result {
         handle,
         payload,
@@ -519,10 +520,12 @@ fn run(
         stride: stride as u32,
         work_ms: now() - start,
         simulate_ms: simulated - start,
+        roots,
     };
     let (o, transfer) = protocol::encode(&reply, seq, Attached { bitmaps, ..Attached::default() });
     post_when_shown(o, transfer, shown);
 }
+
 
 /// Posts a reply; one that drew on the page's canvases waits until the
 /// browser has taken those pictures. A worker's canvas commits its picture at
