@@ -72,12 +72,7 @@ impl Live {
     /// Only the linear loop runs live: a limit, trigger, detector or noise is an error.
     pub fn new(design: &Design, window: f64) -> Result<Live> {
         let sc = &design.scenario;
-        if sc.u2_limit.is_some()
-            || design.condition.is_some()
-            || sc.detect_threshold.is_some()
-            || sc.noise_rms > 0.0
-            || sc.compensate != crate::scenario::Compensate::Always
-        {
+        if super::choice::decides_between_samples(design) || sc.compensate != crate::scenario::Compensate::Always {
             return Err(Error::new(
                 ErrorKind::Unsupported,
                 "live mode runs the linear loop: clear the actuator limit, trigger, detector and noise first",

@@ -11,9 +11,12 @@
 //!
 //! Code map: `mod.rs` builds the loop per mode ([`System`]); `stepper.rs`
 //! carries a state through time and events; `kernel.rs` holds the fixed-size
-//! stepping loops; `run.rs` is the one place where the four runs share work;
+//! stepping loops; `choice.rs` decides which runs a scenario takes (linear or
+//! hybrid, and whether a coarser preview may stand in); `run.rs` is the one
+//! place where the four runs share work;
 //! `traces.rs` and `metrics.rs` are what comes out.
 
+mod choice;
 mod grid;
 mod hybrid;
 mod kernel;
@@ -27,6 +30,7 @@ mod traces;
 
 pub use live::{Live, MAX_LIVE_SAMPLES};
 pub use metrics::{fit_amplitude, Metrics};
+pub use choice::simulate_preview;
 pub use grid::last_sample_at_or_before;
 pub use run::{warns_of_sampled_maxima, simulate, simulate_planned, simulate_with, LoopPoles, Outcome, Plan, signal_bits};
 pub use stepper::Stepper;

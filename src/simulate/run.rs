@@ -662,22 +662,6 @@ fn hybrid_runs<'s>(design: &Design, sys: &'s System, plan: &Plan) -> Result<Runs
 }
 
 
-/// Whether the scenario's loop switches on its own state (the actuator
-/// limit, a trigger, compensation switched on by the detector), so that its
-/// runs go through `hybrid::run`. Noise is an input of the linear loop, and a
-/// detector that only watches is a pass over the linear run, when each
-/// sample interval holds at most one extremum of d̂.
-fn is_hybrid(design: &Design, sys: &System) -> bool {
-    let sc = &design.scenario;
-    if !LINEAR_NOISE && (sc.noise_rms > 0.0 || sc.detect_threshold.is_some()) {
-        return true;
-    }
-    sc.u2_limit.is_some()
-        || design.condition.is_some()
-        || (sc.detect_threshold.is_some()
-            && (sc.compensate == crate::scenario::Compensate::OnDetection
-                || super::hybrid::pieces_for(sys, sc.dt) > 1))
-}
 
 pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
     simulate_planned(design, sys, &Plan::FULL)
@@ -690,7 +674,7 @@ pub fn simulate_planned(design: &Design, sys: &System, plan: &Plan) -> Result<Ou
     if let Some(e) = sc.check_numbers().into_iter().next() {
         return Err(e);
     }
-    let runs = if is_hybrid(design, sys) {
+    let runs = if super::choice::is_hybrid(design, sys) {
         hybrid_runs(design, sys, plan)?
     } else {
         linear_runs(design, sys, plan)?

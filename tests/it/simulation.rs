@@ -430,3 +430,32 @@ check! {
         }
     }
 }
+
+check! {
+    fn a_preview_samples_the_exact_solution_at_its_coarser_step() {
+        // The page's preview of the paper's example at 800 pixel columns: every
+        // k-th sample, each on the closed form (partial fractions, Paper).
+        let sc = Scenario::default();
+        let d = Design::build(&sc).unwrap();
+        let out = ftc_playground::simulate::simulate_preview(&d, 800).expect("the paper's example has a preview");
+        let k = out.stride;
+        assert!(k >= 2 && 20_000 / k >= 2 * 800, "k = {k}");
+        let tr = &out.traces;
+        assert_eq!(tr.y.len(), (sc.t_end / (sc.dt * k as f64)).floor() as usize + 1);
+        for (j, (&y, &yn)) in tr.y.iter().zip(&tr.y_nominal).enumerate() {
+            let t = j as f64 * k as f64 * sc.dt;
+            assert!((yn - Paper::y_nominal(t)).abs() < 1e-9, "y_nominal at {t}");
+            let want = if t <= sc.fault_time { Paper::y_nominal(t) } else { Paper::y_ftc(t, sc.fault_time) };
+            assert!((y - want).abs() < 1e-9, "y at {t}: {y} against {want}");
+        }
+        // Nothing to save: two columns a sample already.
+        assert!(ftc_playground::simulate::simulate_preview(&d, 10_000).is_none());
+        // A loop that decides between samples has no preview.
+        for (field, value) in [("u2_limit", "5"), ("noise_rms", "0.01"), ("detect_threshold", "0.1"), ("fault_when", "y > 0.9")] {
+            let mut sc = Scenario::default();
+            sc.set(field, value).unwrap();
+            let d = Design::build(&sc).unwrap();
+            assert!(ftc_playground::simulate::simulate_preview(&d, 800).is_none(), "{field}");
+        }
+    }
+}

@@ -440,7 +440,7 @@ fn run(
                 // The samples the widest picture shows per pixel, a zoom's included:
                 // a view of a ten-thousandth of the axis takes the full run.
                 let columns = plots.iter().map(|p| p.w as f64 / (p.view.1 - p.view.0)).fold(0.0, f64::max).min(u32::MAX as f64) as u32;
-                let out = match preview.then(|| simulate_preview(&d, columns)).flatten() {
+                let out = match preview.then(|| crate::simulate::simulate_preview(&d, columns)).flatten() {
                     Some(o) => o,
                     None => simulate(&d).map_err(|e| vec![e])?,
                 };
@@ -565,42 +565,6 @@ fn post_when_shown(o: JsValue, transfer: js_sys::Array, shown: bool) {
     }
 }
 
-/// The run at display resolution while an input moves (issue 10): every k-th
-/// sample of the scenario's dt, k the largest that keeps 2 samples per pixel
-/// column of the widest plot. Each of those samples is exact (the same run at a
-/// coarser step; every event still at its time). `None` where a preview saves
-/// nothing or would differ in kind: noise (its sequence is tied to dt), a limit,
-/// trigger or detector (decided between samples), a run
-/// that fails or warns about its step at the coarse step (the full run decides).
-fn simulate_preview(d: &Design, columns: u32) -> Option<Outcome> {
-    let sc = &d.scenario;
-    // Every reference sinusoid still sampled 4 times a period (past that the run
-    // warns of aliasing on the step, which would drop the preview).
-    let alias = (d.alias_free_step() / sc.dt).floor();
-    let k = ((sc.samples().saturating_sub(1)) / (2 * columns.max(1) as usize))
-        .min(if alias >= 1.0 { alias as usize } else { 1 });
-    // The hybrid features decide by the state between samples (a trigger on a
-    // brief excursion, a dwell, the limit): a preview could differ in kind.
-    let hybrid = sc.noise_rms > 0.0
-        || sc.u2_limit.is_some()
-        || sc.detect_threshold.is_some()
-        || d.condition.is_some();
-    if k < 2 || hybrid {
-        return None;
-    }
-    let mut coarse = d.clone();
-    coarse.scenario.dt = sc.dt * k as f64;
-    let mut out = simulate(&coarse).ok()?;
-    // A warning of the coarse step changes what the run means; the one about
-    // maxima between samples does not (a preview shows no metrics).
-    if out.warnings.iter().any(|w| w.field == "dt" && !crate::simulate::warns_of_sampled_maxima(w)) {
-        return None;
-    }
-    // Said of the coarse step, which the user never typed: the full run says its own.
-    out.warnings.retain(|w| !crate::simulate::warns_of_sampled_maxima(w));
-    out.stride = k;
-    Some(out)
-}
 
 /// Draws each plot whose inputs changed since it was last drawn: on the
 /// page's canvas where the worker holds it (noted in `st.placed`), else on its
