@@ -5,7 +5,9 @@ use super::*;
 use crate::edit_loop::Effect;
 
 pub(super) fn on_edit(id: usize, field: &'static str, commit: bool) {
-    with_instance(id, |dom, st, id| {
+    // A text field's change fires inside whatever moves the focus away from
+    // it, a call on this handle included: it runs once that call is done.
+    with_instance_soon(id, move |dom, st, id| {
         super::clock::cancel(dom, st);
         super::history::begin_edit(st);
         st.last_field = Some(field);
@@ -33,7 +35,8 @@ pub(super) fn on_edit(id: usize, field: &'static str, commit: bool) {
 }
 
 pub(super) fn on_slider(id: usize, value: &str, commit: bool) {
-    with_instance(id, |dom, st, id| edit_text(dom, st, id, "fault_time", value, commit));
+    let value = value.to_string();
+    with_instance_soon(id, move |dom, st, id| edit_text(dom, st, id, "fault_time", &value, commit));
 }
 
 /// A control other than the field's input (a slider) sets its text: an edit

@@ -247,6 +247,9 @@ struct Entry {
     /// The handle's listeners and observers' closures: dropped with the entry
     /// when the widget is removed, so nothing keeps its elements reachable.
     owned: Vec<Box<dyn std::any::Any>>,
+    /// The page's panic count when this state was made: a state found
+    /// borrowed after a later panic was left mid-change by it.
+    panics_seen: u32,
 }
 
 thread_local! {
@@ -255,6 +258,8 @@ thread_local! {
     /// While a handle mounts, the closures it creates, which its entry then
     /// owns; outside a mount a closure lives as long as the page.
     static MOUNTING: RefCell<Option<Vec<Box<dyn std::any::Any>>>> = const { RefCell::new(None) };
+    /// Panics so far (the hook counts them): each traps the wasm wherever it was.
+    static PANICS: std::cell::Cell<u32> = const { std::cell::Cell::new(0) };
 }
 
 /// Keeps a closure as long as what it serves: the handle being mounted, else the page.
@@ -290,43 +295,92 @@ fn append(parent: &Element, child: &Element) {
     let _ = parent.append_child(child);
 }
 
-/// Runs `f` on handle `id`. A state left borrowed by an earlier trap is
-/// replaced by a fresh one, so the next edit works after a crash.
+/// Runs `f` on handle `id`. A state found borrowed is one of two things:
+/// left mid-change by a panic since it was made (the wasm trapped inside a
+/// call), then it is replaced by a fresh one so the next edit works; or in
+/// use by a call further up this stack (an event the browser fires inside
+/// it, as `focus()` fires a text field's change), then this call is dropped
+/// and said on the console, never run on a state another call is changing.
+/// An event that must not be lost goes through [`with_instance_soon`].
 fn with_instance(id: usize, f: impl FnOnce(&Rc<Dom>, &mut State, usize)) {
+    if try_instance(id, f).is_some() {
+        dropped(id);
+    }
+}
+
+#[inline(never)]
+fn dropped(id: usize) {
+    web_sys::console::error_1(&format!("handle {id}: a call inside another on the same handle was dropped").into());
+}
+
+/// [`with_instance`] for an event: one that arrives inside another call on
+/// the handle runs once that call is done (a microtask), not dropped.
+fn with_instance_soon(id: usize, f: impl FnOnce(&Rc<Dom>, &mut State, usize) + 'static) {
+    if let Some(f) = try_instance(id, f) {
+        let later = once(move || with_instance(id, f));
+        if let Some(w) = web_sys::window() {
+            w.queue_microtask(later.unchecked_ref());
+        }
+    }
+}
+
+/// Runs `f` on handle `id`, or gives it back when another call on the
+/// handle is under way (see [`with_instance`]); a removed handle drops it.
+fn try_instance<F: FnOnce(&Rc<Dom>, &mut State, usize)>(id: usize, f: F) -> Option<F> {
+    match find_instance(id) {
+        Found::Gone => None,
+        Found::Busy => Some(f),
+        Found::Ready(dom, state) => {
+            if let Ok(mut s) = state.try_borrow_mut() {
+                f(&dom, &mut s, id);
+            }
+            None
+        }
+    }
+}
+
+enum Found {
+    Gone,
+    Busy,
+    Ready(Rc<Dom>, Rc<RefCell<State>>),
+}
+
+/// Handle `id`'s parts, its state replaced when a panic left it borrowed.
+/// Not generic: one copy, whatever the closures that call it.
+#[inline(never)]
+fn find_instance(id: usize) -> Found {
     let found = REGISTRY.with(|r| {
         r.try_borrow().ok().and_then(|v| {
             v.get(id)
                 .and_then(|e| e.as_ref())
-                .map(|e| (e.dom.clone(), e.state.clone()))
+                .map(|e| (e.dom.clone(), e.state.clone(), e.panics_seen))
         })
     });
-    let Some((dom, state)) = found else { return };
-    let poisoned = state.try_borrow_mut().is_err();
-    let state = match poisoned {
-        false => state,
-        true => {
-            // A trap (a panic: the wasm aborts) left the state mid-change. The panic
-            // hook has told the user, on every status line, to edit a field; the
-            // handle starts afresh from its inputs, its first request a full run.
-            let fresh = Rc::new(RefCell::new(State {
-                texts: read_texts(&dom),
-                edit: crate::edit_loop::EditLoop::new(),
-                ..State::default()
-            }));
-            REGISTRY.with(|r| {
-                if let Ok(mut v) = r.try_borrow_mut() {
-                    if let Some(Some(e)) = v.get_mut(id) {
-                        e.state = fresh.clone();
-                    }
-                }
-            });
-            fresh
+    let Some((dom, state, panics_seen)) = found else { return Found::Gone };
+    let panics = PANICS.with(|p| p.get());
+    if state.try_borrow_mut().is_ok() {
+        return Found::Ready(dom, state);
+    }
+    if panics == panics_seen {
+        return Found::Busy;
+    }
+    // A trap (a panic: the wasm aborts) left the state mid-change. The panic
+    // hook has told the user, on every status line, to edit a field; the
+    // handle starts afresh from its inputs, its first request a full run.
+    let fresh = Rc::new(RefCell::new(State {
+        texts: read_texts(&dom),
+        edit: crate::edit_loop::EditLoop::new(),
+        ..State::default()
+    }));
+    REGISTRY.with(|r| {
+        if let Ok(mut v) = r.try_borrow_mut() {
+            if let Some(Some(e)) = v.get_mut(id) {
+                e.state = fresh.clone();
+                e.panics_seen = panics;
+            }
         }
-    };
-    let Ok(mut s) = state.try_borrow_mut() else {
-        return;
-    };
-    f(&dom, &mut s, id);
+    });
+    Found::Ready(dom, fresh)
 }
 
 fn input_value(e: &Element) -> String {
@@ -377,6 +431,7 @@ fn install_panic_hook() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         std::panic::set_hook(Box::new(|info| {
+            PANICS.with(|p| p.set(p.get() + 1));
             let msg = format!(
                 "Something went wrong inside the simulator ({info}). Edit any field to try again."
             );
