@@ -149,9 +149,10 @@ pub enum Reply {
         stride: u32,
         work_ms: f64,
         simulate_ms: f64,
-        /// [`PZ_BLOCKS`]' roots, in order, with a panel (none for a redraw).
-        roots: Vec<BlockRoots>,
     },
+    /// [`PZ_BLOCKS`]' roots, in order, sent before a full run simulates: a
+    /// run that times out or fails still leaves its maps draggable.
+    Roots { handle: u32, roots: Vec<BlockRoots> },
     Live {
         handle: u32,
         op: LiveKind,
@@ -212,7 +213,8 @@ impl Reply {
             | Reply::SweepPlan { handle, .. }
             | Reply::SweepDraw { handle, .. }
             | Reply::SweepOpen { handle, .. } => Some(*handle),
-            Reply::Panic { .. } | Reply::SweepPoints { .. } => None,
+            // Roots go ahead of their run's answer, which the watchdog waits for.
+            Reply::Panic { .. } | Reply::SweepPoints { .. } | Reply::Roots { .. } => None,
         }
     }
 }
@@ -257,6 +259,7 @@ impl Kind for Reply {
     fn kind(&self) -> &'static str {
         match self {
             Reply::Result { .. } => "Result",
+            Reply::Roots { .. } => "Roots",
             Reply::Live { .. } => "Live",
             Reply::Csv { .. } => "Csv",
             Reply::Script { .. } => "Script",

@@ -731,8 +731,9 @@ test('a run stopped by the watchdog leaves the last pictures, marked stale; the 
   const good = await fingerprint(page, '.ftc');
   await page.$$eval('.ftc-plot canvas', (cs) => cs.forEach((c) => c.setAttribute('data-first', '')));
   // Legitimately slow: issue 10's link (two degree-40 plants at 500,000 samples),
-  // with q of degree 20, since the engine ran issue 10's alone in 1.5 s.
-  await page.evaluate(() => { location.hash = '#g1=1/(s%2B1)%5E40&plant_g1=1.1/(s%2B1)%5E40&q=1/(0.05s%2B1)%5E20&t_end=99.9&dt=0.0002'; });
+  // with q and Q of degree 20, since the engine ran issue 10's alone in 1.5 s (and
+  // with q alone in 1.7-1.9 s, at the 2 s budget's edge).
+  await page.evaluate(() => { location.hash = '#g1=1/(s%2B1)%5E40&plant_g1=1.1/(s%2B1)%5E40&q=1/(0.05s%2B1)%5E20&Q=0.5/(s%2B3)%5E20&t_end=99.9&dt=0.0002'; });
   await page.waitForFunction(() => /took too long/.test(document.querySelector('.ftc-field[data-field=dt] .ftc-msg')?.textContent || ''), null, { timeout: 10000 });
   assert.ok(await page.$eval('.ftc', (e) => e.classList.contains('ftc-stale')), 'marked stale');
   await page.waitForTimeout(300);

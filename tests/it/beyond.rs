@@ -35,8 +35,9 @@ check! {
         // not depend on which others a run records, and again when e^{Mτ} stopped
         // scaling the loop's badly scaled matrices by their norm, which made the
         // step matrices up to 80 times more accurate: src/expm.rs; the wasm pair again
-        // when the page's kernel took loops over 8 states by blocks too, as the
-        // native one does, where it had stepped them one sample at a time), for the paper's
+        // when the page's kernel took every loop over 8 states by blocks, where it had
+        // stepped them one sample at a time: this example's 11- and 13-state loops,
+        // which natively go by blocks up to 12 states), for the paper's
         // example and for one with mismatch, Q ≠ 0 and actuator loss: the new fields
         // at their defaults change nothing.
         let paper = run(&Scenario::default());

@@ -53,14 +53,21 @@ check! {
             stride: 1,
             work_ms: 3.25,
             simulate_ms: f64::NAN,
+        };
+        let back: Reply = from_bytes(&to_bytes(&reply)).expect("decodes");
+        // NaN is not equal to itself: compare the text of both, which names it.
+        assert_eq!(format!("{back:?}"), format!("{reply:?}"));
+        let roots = Reply::Roots {
+            handle: 7,
             roots: vec![
                 BlockRoots { text: "(s+3)/((s+1)(s+2))".into(), gain: 1.0, zeros: vec![-3.0, 0.0], poles: vec![-1.0, 0.0, -2.0, 0.0], unreadable: None },
                 BlockRoots { text: "1/(s+".into(), gain: 0.0, zeros: vec![], poles: vec![], unreadable: Some("G2: fix the field first, then drag".into()) },
             ],
         };
-        let back: Reply = from_bytes(&to_bytes(&reply)).expect("decodes");
-        // NaN is not equal to itself: compare the text of both, which names it.
-        assert_eq!(format!("{back:?}"), format!("{reply:?}"));
+        let back: Reply = from_bytes(&to_bytes(&roots)).expect("decodes");
+        assert_eq!(format!("{back:?}"), format!("{roots:?}"));
+        // The watchdog waits for the run's own answer: roots answer no request.
+        assert_eq!(roots.handle(), None);
     }
 }
 
@@ -70,7 +77,7 @@ check! {
             Error { kind: ErrorKind::Syntax, field: "g1".into(), span: Some((3, 5)), message: "a ‘)’ is missing".into() },
             Error { kind: ErrorKind::Limit, field: String::new(), span: None, message: "10⁹ samples".into() },
         ];
-        let reply = Reply::Result { handle: 1, payload: Some(Payload::Errors(errs.clone())), drawn: vec![], stride: 1, work_ms: 0.0, simulate_ms: 0.0, roots: vec![] };
+        let reply = Reply::Result { handle: 1, payload: Some(Payload::Errors(errs.clone())), drawn: vec![], stride: 1, work_ms: 0.0, simulate_ms: 0.0 };
         match from_bytes::<Reply>(&to_bytes(&reply)) {
             Some(Reply::Result { payload: Some(Payload::Errors(back)), .. }) => assert_eq!(back, errs),
             other => panic!("{other:?}"),

@@ -254,11 +254,12 @@ pub(super) fn placed(dom: &Dom, drawn: &[u32]) {
 /// A message from the engine's worker.
 pub(super) fn on_reply(reply: Reply, seq: u32, att: Attached) {
     match reply {
-        Reply::Result { handle, payload, drawn, stride, work_ms, simulate_ms, roots } => on_result(
+        Reply::Result { handle, payload, drawn, stride, work_ms, simulate_ms } => on_result(
             handle as usize,
             seq,
-            Answer { payload, drawn, stride, work_ms, simulate_ms, roots, bitmaps: att.bitmaps },
+            Answer { payload, drawn, stride, work_ms, simulate_ms, bitmaps: att.bitmaps },
         ),
+        Reply::Roots { handle, roots } => with_instance(handle as usize, |dom, st, _| super::pzmap::refresh(dom, st, &roots)),
         Reply::Live { handle, .. } => super::clock::on_live_reply(handle as usize, reply, att.bitmaps),
         Reply::Hover { handle, text } => on_hover_reply(handle as usize, &text),
         Reply::Csv { handle } => with_instance(handle as usize, |dom, st, _| {
@@ -311,12 +312,11 @@ pub(super) struct Answer {
     stride: u32,
     work_ms: f64,
     simulate_ms: f64,
-    roots: Vec<BlockRoots>,
     bitmaps: Vec<(u32, web_sys::ImageBitmap)>,
 }
 
 pub(super) fn on_result(id: usize, seq: u32, data: Answer) {
-    let Answer { payload, drawn, stride, work_ms, simulate_ms, roots, bitmaps } = data;
+    let Answer { payload, drawn, stride, work_ms, simulate_ms, bitmaps } = data;
     with_instance(id, move |dom, st, id| {
         // The worker drew these on the page's canvases whether the answer is shown or not.
         placed(dom, &drawn);
@@ -387,9 +387,6 @@ pub(super) fn on_result(id: usize, seq: u32, data: Answer) {
                 }
             }
             super::panel::mark_echoes(dom, st);
-        }
-        if !preview {
-            super::pzmap::refresh(dom, st, &roots);
         }
         // While live, the live frames own the plots.
         if st.live.is_none() {

@@ -247,9 +247,9 @@ struct Entry {
     /// The handle's listeners and observers' closures: dropped with the entry
     /// when the widget is removed, so nothing keeps its elements reachable.
     owned: Vec<Box<dyn std::any::Any>>,
-    /// The page's panic count when this state was made: a state found
-    /// borrowed after a later panic was left mid-change by it.
-    panics_seen: u32,
+    /// Found still borrowed once the task that borrowed it had ended: a trap
+    /// (a panic, or any abort) left it mid-change.
+    crashed: std::cell::Cell<bool>,
 }
 
 thread_local! {
@@ -258,8 +258,8 @@ thread_local! {
     /// While a handle mounts, the closures it creates, which its entry then
     /// owns; outside a mount a closure lives as long as the page.
     static MOUNTING: RefCell<Option<Vec<Box<dyn std::any::Any>>>> = const { RefCell::new(None) };
-    /// Panics so far (the hook counts them): each traps the wasm wherever it was.
-    static PANICS: std::cell::Cell<u32> = const { std::cell::Cell::new(0) };
+    /// A check of the handles' borrows is queued for the end of this task.
+    static CHECK_QUEUED: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
 }
 
 /// Keeps a closure as long as what it serves: the handle being mounted, else the page.
@@ -296,11 +296,12 @@ fn append(parent: &Element, child: &Element) {
 }
 
 /// Runs `f` on handle `id`. A state found borrowed is one of two things:
-/// left mid-change by a panic since it was made (the wasm trapped inside a
-/// call), then it is replaced by a fresh one so the next edit works; or in
-/// use by a call further up this stack (an event the browser fires inside
-/// it, as `focus()` fires a text field's change), then this call is dropped
-/// and said on the console, never run on a state another call is changing.
+/// left mid-change by a trap (a panic or any abort: the call never
+/// returned), which a check at the end of the task that borrowed it finds,
+/// then it is replaced by a fresh one so the next edit works; or in use by a
+/// call further up this stack (an event the browser fires inside it, as
+/// `focus()` fires a text field's change), then this call is dropped and
+/// said on the console, never run on a state another call is changing.
 /// An event that must not be lost goes through [`with_instance_soon`].
 fn with_instance(id: usize, f: impl FnOnce(&Rc<Dom>, &mut State, usize)) {
     if try_instance(id, f).is_some() {
@@ -332,10 +333,35 @@ fn try_instance<F: FnOnce(&Rc<Dom>, &mut State, usize)>(id: usize, f: F) -> Opti
         Found::Busy => Some(f),
         Found::Ready(dom, state) => {
             if let Ok(mut s) = state.try_borrow_mut() {
+                check_borrows_after_this_task();
                 f(&dom, &mut s, id);
             }
             None
         }
+    }
+}
+
+/// Queues, once per task, a check for the end of it: no call on a handle is
+/// under way between tasks, so a state still borrowed then was left by a
+/// call that never returned (a trap).
+fn check_borrows_after_this_task() {
+    if CHECK_QUEUED.with(|q| q.replace(true)) {
+        return;
+    }
+    let check = once(|| {
+        CHECK_QUEUED.with(|q| q.set(false));
+        REGISTRY.with(|r| {
+            if let Ok(v) = r.try_borrow() {
+                for e in v.iter().flatten() {
+                    if e.state.try_borrow_mut().is_err() {
+                        e.crashed.set(true);
+                    }
+                }
+            }
+        });
+    });
+    if let Some(w) = web_sys::window() {
+        w.queue_microtask(check.unchecked_ref());
     }
 }
 
@@ -353,15 +379,14 @@ fn find_instance(id: usize) -> Found {
         r.try_borrow().ok().and_then(|v| {
             v.get(id)
                 .and_then(|e| e.as_ref())
-                .map(|e| (e.dom.clone(), e.state.clone(), e.panics_seen))
+                .map(|e| (e.dom.clone(), e.state.clone(), e.crashed.get()))
         })
     });
-    let Some((dom, state, panics_seen)) = found else { return Found::Gone };
-    let panics = PANICS.with(|p| p.get());
+    let Some((dom, state, crashed)) = found else { return Found::Gone };
     if state.try_borrow_mut().is_ok() {
         return Found::Ready(dom, state);
     }
-    if panics == panics_seen {
+    if !crashed {
         return Found::Busy;
     }
     // A trap (a panic: the wasm aborts) left the state mid-change. The panic
@@ -376,7 +401,7 @@ fn find_instance(id: usize) -> Found {
         if let Ok(mut v) = r.try_borrow_mut() {
             if let Some(Some(e)) = v.get_mut(id) {
                 e.state = fresh.clone();
-                e.panics_seen = panics;
+                e.crashed.set(false);
             }
         }
     });
@@ -431,7 +456,6 @@ fn install_panic_hook() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         std::panic::set_hook(Box::new(|info| {
-            PANICS.with(|p| p.set(p.get() + 1));
             let msg = format!(
                 "Something went wrong inside the simulator ({info}). Edit any field to try again."
             );

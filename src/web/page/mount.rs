@@ -491,7 +491,7 @@ pub(super) fn mount(
             dom: dom.clone(),
             state,
             owned: Vec::new(),
-            panics_seen: PANICS.with(|p| p.get()),
+            crashed: std::cell::Cell::new(false),
         }))
     });
 

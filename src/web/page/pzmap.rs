@@ -129,7 +129,7 @@ fn nice_half(r: &Roots) -> f64 {
         .unwrap_or(10.0 * p)
 }
 
-/// Takes the roots a full answer brings for each map whose field still holds
+/// Takes the roots the worker read before a full run for each map whose field still holds
 /// the text they were read from and is not being dragged: an answer to an
 /// older text (typing, or keys held down, went on meanwhile) is left for the
 /// next one.
@@ -165,7 +165,8 @@ fn ready(dom: &Dom, st: &State, k: usize) -> bool {
     let map = &dom.maps[k];
     let r = map.roots.borrow();
     let current = st.texts.get(map.field).map_or("", |t| t.as_str());
-    if current.is_empty() || r.text != current {
+    if r.text != current {
+        say(map, &format!("{}: the simulator has not read this text yet; drag again in a moment", map.name));
         return false;
     }
     match &r.unreadable {

@@ -415,6 +415,10 @@ fn run(
     goal: Option<String>,
 ) {
     let start = now();
+    if resimulate && !preview {
+        let roots = PZ_BLOCKS.iter().map(|b| crate::summary::block_roots(texts, b)).collect();
+        post(&Reply::Roots { handle, roots }, 0, Attached::default());
+    }
     let payload = HANDLES.with(|h| {
         let mut h = h.borrow_mut();
         let st = h.slot(handle);
@@ -512,7 +516,6 @@ fn run(
     });
     let (payload, bitmaps, simulated, stride, drawn) = payload;
     let shown = !drawn.is_empty();
-    let roots = if payload.is_some() { PZ_BLOCKS.iter().map(|b| crate::summary::block_roots(texts, b)).collect() } else { Vec::new() };
     let reply = Reply::Result {
         handle,
         payload,
@@ -520,7 +523,6 @@ fn run(
         stride: stride as u32,
         work_ms: now() - start,
         simulate_ms: simulated - start,
-        roots,
     };
     let (o, transfer) = protocol::encode(&reply, seq, Attached { bitmaps, ..Attached::default() });
     post_when_shown(o, transfer, shown);
