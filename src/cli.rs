@@ -299,6 +299,7 @@ fn warn_all(warnings: &[crate::design::Warning]) {
     }
 }
 
+/// The commands: long because it is one arm a subcommand.
 fn run(args: &[String], out: &mut dyn Write) -> Result<(), ExitCode> {
     let Some(cmd) = args.first() else {
         return Err(usage_error("no command given"));

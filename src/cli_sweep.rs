@@ -47,6 +47,7 @@ fn flag_error(flag: &str, msg: String) -> ExitCode {
     usage_error(&format!("--{flag}: {msg}"))
 }
 
+/// `ftc sweep`: flags, plan, the size's confirmation, threads, rows in order, Ctrl-C. Long because each step needs what the one before it made.
 pub(crate) fn sweep(
     base: Scenario,
     flags: &[(String, String)],

@@ -179,6 +179,8 @@ impl Design {
     }
 
     /// Parses and checks everything; all errors at once, each naming its field.
+    ///
+    /// Long because every field is parsed and checked in the form's order and one error does not stop the others: each step reads what the ones before it built.
     pub fn build(sc: &Scenario) -> Result<Design, Vec<Error>> {
         let mut errs = sc.check_numbers();
         let params = crate::param::Params::parse(&sc.params).unwrap_or_else(|e| {

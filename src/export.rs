@@ -165,6 +165,8 @@ fn rows(v: &[(f64, f64)]) -> String {
 }
 
 /// A python-control script; run as `python script.py [traces.csv]`.
+///
+/// Long because it is the script's text, in the order the script reads.
 pub fn python(design: &Design) -> Result<String> {
     check(design)?;
     let sc = &design.scenario;
@@ -336,6 +338,8 @@ if __name__ == "__main__":
 }
 
 /// A MATLAB script (Control System Toolbox).
+///
+/// Long because it is the script's text, in the order the script reads.
 pub fn matlab(design: &Design) -> Result<String> {
     check(design)?;
     let sc = &design.scenario;

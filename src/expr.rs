@@ -94,6 +94,7 @@ pub fn strip_label<'a>(text: &'a str, var: &str) -> (usize, &'a str) {
     (0, text)
 }
 
+/// Long because it is one arm a kind of token.
 fn lex(text: &str) -> Result<Vec<Token>> {
     let mut out = Vec::new();
     let b = text.as_bytes();

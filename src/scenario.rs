@@ -432,6 +432,8 @@ impl Scenario {
     }
 
     /// Checks the numeric fields; every problem, not only the first.
+    ///
+    /// Long because it is one check per numeric field, in the field table's order.
     pub fn check_numbers(&self) -> Vec<Error> {
         let mut errs = Vec::new();
         let limit = |field: &str, msg: String| Error::new(ErrorKind::Limit, msg).in_field(field);

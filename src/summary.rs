@@ -97,6 +97,8 @@ impl MetricsContext {
 }
 
 /// The metrics panel's rows, (label, value), in the order the page shows them.
+///
+/// Long because it is one row a metric, in the page's order.
 pub fn metric_rows(mm: &Metrics, cx: MetricsContext) -> Vec<(String, String)> {
     let mut rows: Vec<(String, String)> = Vec::new();
     let mut row = |k: &str, v: String| rows.push((k.to_string(), v));

@@ -13,6 +13,8 @@ const BODE_COLORS: [RGBColor; 5] = [
 
 /// Magnitude over phase, ω on a logarithmic axis; r1's frequency marked. The
 /// static layer is the background alone: the axes follow the design.
+///
+/// Long because it draws both panels in order, sharing one frequency axis.
 pub(super) fn draw_bode<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     o: &Outcome,

@@ -377,6 +377,8 @@ pub fn draw<DB: DrawingBackend>(
 /// the static one (the caption drawn transparent), so the two superpose.
 /// `y` is the y axis to draw in (a held one, see [`moving_axis`]), else the data's;
 /// `view` the share of the time axis shown.
+///
+/// Long because both layers must lay the chart out identically: one function draws the frame, axes, curves and legend in order for either.
 #[allow(clippy::too_many_arguments)]
 pub fn draw_layer<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,

@@ -132,6 +132,8 @@ fn draw_file<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &Table, heatm
 
 /// Column `metric_col` of the table over its axis columns `axes`: lines over
 /// the first, or a heatmap over the first two (`heatmap`).
+///
+/// Long because lines and heatmap share the axes and the legend.
 pub fn draw_map<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &Table, axes: &[usize], metric_col: usize, heatmap: bool) -> Result<Frame> {
     let frame;
     area.fill(&WHITE).map_err(draw_error)?;

@@ -797,6 +797,8 @@ fn newton(
 /// nearest checkpoint and carried through the interval as [`run`] carries
 /// it. Elsewhere the detector's state stands, and a dwell ends at its time.
 /// Needs one piece per interval (`pieces_for` is 1).
+///
+/// Long because the search for each crossing needs the dwell and the declarations as they stand: one loop over the intervals.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn detect_over(
     sys: &System,

@@ -247,6 +247,7 @@ fn free_block(d: &mut Diagram, a: DMatrix<f64>, c: DVector<f64>) -> (Sig, usize)
     d.block(ss, DVector::zeros(n), Vec::new())
 }
 
+/// The loop of FIGURE1.md for one mode, wire by wire: long because it is the figure written out, one connection a line.
 fn diagram(design: &Design, mode: Mode) -> Result<Compiled> {
     let sc = &design.scenario;
     let ss = |g: &crate::tf::Tf, field: &str| {

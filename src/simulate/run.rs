@@ -242,6 +242,8 @@ struct Continuum<'s> {
 
 /// The linear runs: the fault at a fixed time, the mode known in advance; the
 /// four runs share the healthy prefix.
+///
+/// Long because the four runs share the healthy prefix and its step matrices: the sharing is the point, and split up the prefix's state would be handed around.
 fn linear_runs<'s>(design: &Design, sys: &'s System, plan: &Plan) -> Result<Runs<'s>> {
     let sc = &design.scenario;
     let n = sc.samples();
@@ -498,6 +500,8 @@ fn noise_values(sc: &crate::scenario::Scenario, n: usize) -> Vec<f64> {
 
 /// The runs with state-dependent switches (actuator limit, conditional
 /// trigger), each from t = 0 through hybrid::run.
+///
+/// Long for the reason `linear_runs` is: the runs share their setup.
 fn hybrid_runs<'s>(design: &Design, sys: &'s System, plan: &Plan) -> Result<Runs<'s>> {
     use super::hybrid::{run, FaultAt, Noise, Policy};
     let sc = &design.scenario;
@@ -669,6 +673,8 @@ pub fn simulate_with(design: &Design, sys: &System) -> Result<Outcome> {
 
 /// [`simulate_with`] taking only the runs of `plan`: the traces of the runs
 /// left out are empty, and so are the metrics read off them.
+///
+/// Long because what follows the runs reads the same traces, system and plan: the finiteness check, the warnings on the step and the horizon, the maxima, the detector's figures, the poles; each is a paragraph.
 pub fn simulate_planned(design: &Design, sys: &System, plan: &Plan) -> Result<Outcome> {
     let sc = &design.scenario;
     if let Some(e) = sc.check_numbers().into_iter().next() {

@@ -145,6 +145,8 @@ pub fn mounted_handles() -> u32 {
 }
 
 /// Builds the handle's DOM and registers it; returns its id.
+///
+/// Long because it builds the handle's DOM top to bottom in the page's order, each piece beside the listeners that serve it; split by section, the parts would pass a dozen shared elements between them.
 pub(super) fn mount(
     host: Element,
     root: Element,

@@ -243,6 +243,8 @@ fn describe(z: C64) -> String {
 }
 
 /// Redraws map `k` from its roots.
+///
+/// Long because it writes the SVG element by element, in drawing order.
 fn draw(dom: &Dom, k: usize) {
     let map = &dom.maps[k];
     let r = map.roots.borrow();

@@ -403,6 +403,7 @@ fn handle_message(msg: JsValue) {
     }
 }
 
+/// One request in order: the scenario, its checks, the design, the preview or the run, the panel, the pictures. Long because each step needs the handle's slot.
 #[allow(clippy::too_many_arguments)]
 fn run(
     handle: u32,
@@ -571,6 +572,8 @@ fn post_when_shown(o: JsValue, transfer: js_sys::Array, shown: bool) {
 /// Draws each plot whose inputs changed since it was last drawn: on the
 /// page's canvas where the worker holds it (noted in `st.placed`), else on its
 /// own, returned as a bitmap by plot index.
+///
+/// Long because each plot goes through the same steps in order: its key, its layers, where it is drawn.
 pub(super) fn draw(
     st: &mut Layers,
     plots: &[PlotAsk],
