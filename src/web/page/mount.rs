@@ -507,17 +507,17 @@ pub(super) fn mount(
         let s3 = s.clone();
         listen(s, "change", move |_| on_slider(id, &s3.value(), true));
     }
-    // Redraw (without re-simulating) when the handle's width changes.
+    // Redraw (without re-simulating) when the plots' width changes.
     // The widths are read here, where layout is fresh, and not in the frame,
-    // where reading them would force a layout after every edit.
+    // where reading them would force a layout after every edit. The handle's
+    // height changes with its panel after most answers: that redraws nothing.
     let on_resize = Closure::<dyn FnMut(js_sys::Array)>::new(move |_| {
         with_instance(id, |dom, st, id| {
-            st.widths = dom
-                .canvases
-                .iter()
-                .map(|(_, c)| parent_width(&c.shown()))
-                .collect();
-            schedule(st, id, false)
+            let widths: Vec<f64> = dom.canvases.iter().map(|(_, c)| parent_width(&c.shown())).collect();
+            if widths != st.widths {
+                st.widths = widths;
+                schedule(st, id, false)
+            }
         });
     });
     if let Ok(ro) = web_sys::ResizeObserver::new(on_resize.as_ref().unchecked_ref()) {
