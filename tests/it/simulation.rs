@@ -439,7 +439,7 @@ check! {
         let d = Design::build(&sc).unwrap();
         let out = ftc_playground::simulate::simulate_preview(&d, 800).expect("the paper's example has a preview");
         let k = out.stride;
-        assert!(k >= 2 && 20_000 / k >= 2 * 800, "k = {k}");
+        assert!(k >= 2 && (sc.samples() - 1) / k >= 2 * 800, "k = {k}");
         let tr = &out.traces;
         assert_eq!(tr.y.len(), (sc.t_end / (sc.dt * k as f64)).floor() as usize + 1);
         for (j, (&y, &yn)) in tr.y.iter().zip(&tr.y_nominal).enumerate() {
@@ -456,6 +456,11 @@ check! {
             sc.set(field, value).unwrap();
             let d = Design::build(&sc).unwrap();
             assert!(ftc_playground::simulate::simulate_preview(&d, 800).is_none(), "{field}");
+            // For that reason, not another: the full run works, and live mode,
+            // which asks the same question, refuses the loop.
+            assert!(simulate(&d).is_ok(), "{field}");
+            let live = ftc_playground::simulate::Live::new(&d, 5.0).err().map(|e| e.to_string()).unwrap_or_default();
+            assert!(live.contains("live mode runs the linear loop"), "{field}: {live}");
         }
     }
 }
