@@ -597,9 +597,13 @@ test('live mode: start, break, repair, stop, and the link replays the live trace
   assert.equal(a.length, b.length, 'same samples');
   for (let j = 1; j < a[0].length; j++) {
     const scale = Math.max(1, ...b.slice(1).map((r) => Math.abs(Number(r[j]))));
-    let worst = 0;
-    for (let i = 1; i < a.length; i++) worst = Math.max(worst, Math.abs(Number(a[i][j]) - Number(b[i][j])));
-    assert.ok(worst <= 1e-9 * scale, `${a[0][j]}: live and batch differ by ${worst}`);
+    let worst = 0, at = 0;
+    for (let i = 1; i < a.length; i++) {
+      const d = Math.abs(Number(a[i][j]) - Number(b[i][j]));
+      if (d > worst) [worst, at] = [d, i];
+    }
+    // Where they part, for a failure that happens once in a few runs (12-24).
+    assert.ok(worst <= 1e-9 * scale, `${a[0][j]}: live and batch differ by ${worst} at t = ${a[at]?.[0]} (live ${a[at]?.[j]}, batch ${b[at]?.[j]}); fault ${tf}, repair ${tr}, end ${tEnd}, paused at ${tPaused}; rows ${a.length}`);
   }
   assert.deepEqual(problems, []);
   await page.close();
