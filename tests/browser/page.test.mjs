@@ -735,8 +735,9 @@ test('a run stopped by the watchdog leaves the last pictures, marked stale; the 
   const good = await fingerprint(page, '.ftc');
   await page.$$eval('.ftc-plot canvas', (cs) => cs.forEach((c) => c.setAttribute('data-first', '')));
   // Legitimately slow: issue 10's link (two degree-40 plants at 500,000 samples),
-  // with a Q of degree 20, since the engine ran issue 10's alone in 1.5 s.
-  await page.evaluate(() => { location.hash = '#g1=1/(s%2B1)%5E40&plant_g1=1.1/(s%2B1)%5E40&Q=0.5/(s%2B3)%5E20&t_end=99.9&dt=0.0002'; });
+  // with q and Q of degree 20: the engine runs issue 10's alone in 1.5 s, and
+  // with Q alone in 1.5-2 s, at the 2 s budget's edge.
+  await page.evaluate(() => { location.hash = '#g1=1/(s%2B1)%5E40&plant_g1=1.1/(s%2B1)%5E40&q=1/(0.05s%2B1)%5E20&Q=0.5/(s%2B3)%5E20&t_end=99.9&dt=0.0002'; });
   await page.waitForFunction(() => /took too long/.test(document.querySelector('.ftc-field[data-field=dt] .ftc-msg')?.textContent || ''), null, { timeout: 10000 });
   assert.ok(await page.$eval('.ftc', (e) => e.classList.contains('ftc-stale')), 'marked stale');
   await page.waitForTimeout(300);
@@ -853,10 +854,10 @@ test("issue 10's links: each answers at once, says what is wrong on its field, a
     ['#t_end=1e9', 'dt', /the page simulates at most 500000: make the step at least 2100 s/, ['Horizon', '20']],
     ['#g1=(((s%5E40)%5E40)%5E40)', 'g1', /degree/, ['G1(s)', '(s+3)/((s+1)(s+2))']],
     // Slow on purpose, and legitimately: 500,000 samples of a loop with two
-    // degree-40 plants and a Q of degree 20 take seconds (the plants alone,
+    // degree-40 plants and q and Q of degree 20 take seconds (the plants alone,
     // issue 10's link, now take 1.5 s); the watchdog stops it after 2 s and the
-    // page says so on the sample step.
-    ['#g1=1/(s%2B1)%5E40&plant_g1=1.1/(s%2B1)%5E40&Q=0.5/(s%2B3)%5E20&t_end=99.9&dt=0.0002', 'dt', /took too long/, ['Sample step', '0.01']],
+    // page says so on the sample step. Two edits recover: a light q, a longer step.
+    ['#g1=1/(s%2B1)%5E40&plant_g1=1.1/(s%2B1)%5E40&q=1/(0.05s%2B1)%5E20&Q=0.5/(s%2B3)%5E20&t_end=99.9&dt=0.0002', 'dt', /took too long/, [['q(s)', '1/(0.1s+1)'], ['Sample step', '0.01']]],
   ];
   for (const [hash, field, message, fix] of cases) {
     const { page, problems } = await open(context, base, '/app/' + hash);
@@ -873,7 +874,7 @@ test("issue 10's links: each answers at once, says what is wrong on its field, a
       assert.match(await msg.textContent(), message, hash);
     }
     const n = Number(await page.$eval('.ftc', (e) => e.getAttribute('data-frames')));
-    await edit(page, fix[0], fix[1]);
+    for (const [label, value] of Array.isArray(fix[0]) ? fix : [fix]) await edit(page, label, value);
     await framesAtLeast(page, '.ftc', n + 1);
     if (field) assert.doesNotMatch(await page.locator(`.ftc-field[data-field=${field}] .ftc-msg`).textContent(), message, `${hash}: cleared`);
     assert.ok(!(await page.$eval('.ftc', (e) => e.classList.contains('ftc-stale'))), `${hash}: fresh plots`);
