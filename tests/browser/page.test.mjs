@@ -748,6 +748,7 @@ test('a run stopped by the watchdog leaves the last pictures, marked stale; the 
   assert.equal(await fingerprint(page, '.ftc'), good, 'the last pictures stay after an error');
   assert.deepEqual(await page.$$eval('.ftc-layers', (ls) => ls.map((l) => [...l.querySelectorAll('canvas')].filter((c) => c.checkVisibility()).map((c) => c.hasAttribute('data-first')).join())),
     Array(6).fill('true'), 'the old canvas is the one in view');
+  await edit(page, 'q(s)', '1/(0.1s+1)');
   await edit(page, 'Sample step', '0.01');
   await edit(page, 'G1(s)', '1/(s+1)^40');
   assert.ok(!(await page.$eval('.ftc', (e) => e.classList.contains('ftc-stale'))), 'fresh');
