@@ -371,7 +371,7 @@ enum Found {
     Ready(Rc<Dom>, Rc<RefCell<State>>),
 }
 
-/// Handle `id`'s parts, its state replaced when a panic left it borrowed.
+/// Handle `id`'s parts, its state replaced when a trap left it borrowed.
 /// Not generic: one copy, whatever the closures that call it.
 #[inline(never)]
 fn find_instance(id: usize) -> Found {
@@ -389,8 +389,8 @@ fn find_instance(id: usize) -> Found {
     if !crashed {
         return Found::Busy;
     }
-    // A trap (a panic: the wasm aborts) left the state mid-change. The panic
-    // hook has told the user, on every status line, to edit a field; the
+    // A trap (a panic, or any abort) left the state mid-change. After a panic
+    // the hook has told the user, on every status line, to edit a field; the
     // handle starts afresh from its inputs, its first request a full run.
     let fresh = Rc::new(RefCell::new(State {
         texts: read_texts(&dom),

@@ -34,8 +34,6 @@ struct Handle {
     layers: Layers,
     /// The design fields of the last answer's block table.
     design_key: String,
-    /// The blocks' texts (and the parameters) of the last roots sent.
-    roots_key: String,
     /// The fields of the last outcome's frequency view.
     frequency_key: String,
     /// The live run, with its window in seconds.
@@ -418,25 +416,10 @@ fn run(
     goal: Option<String>,
 ) {
     let start = now();
-    // The roots again only when a block's text (or a parameter) changed: a
-    // drag of the fault time sends none.
-    let roots_key: String = PZ_BLOCKS
-        .iter()
-        .map(|b| b.0)
-        .chain(["params"])
-        .map(|f| texts.get(f).map_or("", |t| t.as_str()))
-        .collect::<Vec<_>>()
-        .join("\u{1f}");
-    let fresh_roots = HANDLES.with(|h| {
-        let mut h = h.borrow_mut();
-        let st = h.slot(handle);
-        let fresh = resimulate && !preview && st.roots_key != roots_key;
-        if fresh {
-            st.roots_key = roots_key;
-        }
-        fresh
-    });
-    if fresh_roots {
+    // Before every full run, whether or not the texts changed: the page may
+    // have passed over the last ones (it takes roots only for the text its
+    // field holds when they arrive), and a later edit may bring that text back.
+    if resimulate && !preview {
         let roots = PZ_BLOCKS.iter().map(|b| crate::summary::block_roots(texts, b)).collect();
         post(&Reply::Roots { handle, roots }, 0, Attached::default());
     }
