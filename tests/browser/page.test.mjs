@@ -226,8 +226,12 @@ test('a link with a bad field keeps the rest, says what it left out, and recover
   assert.equal(new URL(page.url()).hash, '#g1=1%2F(s%2B1)&foo=bar&fault_time=abc');
   const n = Number(await page.$eval('.ftc', (e) => e.getAttribute('data-frames')));
   await page.getByLabel('Fault time', { exact: true }).fill('6');
+  // Each field is a form of its own (for the browser's autofill): Enter commits
+  // the edit and submits nothing (a mark on the window outlives it).
+  await page.evaluate(() => { window.__stayed = true; });
   await page.getByLabel('Fault time', { exact: true }).press('Enter');
   await framesAtLeast(page, '.ftc', n + 1);
+  assert.equal(await page.evaluate(() => window.__stayed), true, 'Enter did not reload the page');
   await settled(page);
   assert.equal(await page.textContent('.ftc-field[data-field=fault_time] .ftc-msg'), '');
   await page.waitForFunction(() => location.hash.includes('fault_time=6') && location.hash.includes('g1=') && !location.hash.includes('foo'));

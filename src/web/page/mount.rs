@@ -198,7 +198,11 @@ pub(super) fn mount(
         } else {
             form.clone()
         };
-        let wrap = el(&doc, "div", "ftc-field");
+        // Each field is a form of its own: Chromium's autofill reads the whole
+        // form a typed-in field belongs to, and the page's fifty formless
+        // controls made one form that cost about 100 forced layouts (3-8 ms) a
+        // keystroke. The `submit` that Enter would send is cancelled below.
+        let wrap = el(&doc, "form", "ftc-field");
         wrap.set_attribute("data-field", field).ok();
         let input_id = format!("ftc{id}-{field}");
         let lab = text(&doc, "label", "", label(field));
@@ -286,6 +290,7 @@ pub(super) fn mount(
     for (_, d) in &sections {
         append(&form, d);
     }
+    listen(&form, "submit", |e| e.prevent_default());
     let mut link = None;
     let toolbar = el(&doc, "div", "ftc-toolbar");
     if opts.full {

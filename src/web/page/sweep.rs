@@ -139,7 +139,8 @@ pub(super) fn build(doc: &Document, id: usize) -> Element {
     let form = el(doc, "div", "ftc-inputs");
     let mut messages = FieldMap::new();
     let mut field = |key: &'static str, label_text: &str, placeholder: &str| {
-        let wrap = el(doc, "div", "ftc-field");
+        // A form per field, as the handle's fields are (mount.rs says why).
+        let wrap = el(doc, "form", "ftc-field");
         wrap.set_attribute("data-field", key).ok();
         let i = input(doc, &wrap, &format!("ftc{id}-{key}"), label_text, placeholder);
         let msg = el(doc, "div", "ftc-msg");
@@ -151,7 +152,7 @@ pub(super) fn build(doc: &Document, id: usize) -> Element {
     };
     let x = field("sweep_x", "First axis", "e.g. fault_time=1:19:37");
     let y = field("sweep_y", "Second axis (optional)", "e.g. severity=0:1:11");
-    let wrap = el(doc, "div", "ftc-field");
+    let wrap = el(doc, "form", "ftc-field");
     wrap.set_attribute("data-field", "sweep_metric").ok();
     let lab = text(doc, "label", "", "Metric");
     lab.set_attribute("for", &format!("ftc{id}-sweep_metric")).ok();
@@ -169,6 +170,7 @@ pub(super) fn build(doc: &Document, id: usize) -> Element {
     messages.insert("sweep_metric", msg);
     append(&form, &wrap);
     append(&section, &form);
+    listen(&form, "submit", |e| e.prevent_default());
 
     let bar = el(doc, "div", "ftc-toolbar");
     let run = text(doc, "button", "", "Run sweep");
