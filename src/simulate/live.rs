@@ -258,18 +258,32 @@ impl Live {
     /// The time an action asked for at clock time `t` takes: the next sample
     /// time, written as the scenario writes it and read back, so the batch run
     /// parses the same number.
+    ///
+    /// Never before the last sample recorded: that sample was recorded before
+    /// the action, and the batch run records a sample at or before the
+    /// action's time the same way. The written time may be a few ulps below
+    /// k dt (2002 dt is written 2.002): when the clock stands at a recorded
+    /// sample (the page's clock waits for a lagging worker there), the next
+    /// sample is taken instead.
     fn event_time(&self, field: &str, t: f64) -> Result<f64> {
         let dt = self.scenario.dt;
-        let k = ((t.max(self.now()) / dt * (1.0 - 4.0 * f64::EPSILON)).ceil() as usize)
+        let mut k = ((t.max(self.now()) / dt * (1.0 - 4.0 * f64::EPSILON)).ceil() as usize)
             .max(self.next.saturating_sub(1))
             .min(MAX_LIVE_SAMPLES - 1);
         let mut sc = self.scenario.clone();
-        sc.set(field, &crate::tf::fmt_num(k as f64 * dt))?;
-        Ok(if field == "fault_time" {
-            sc.fault_time
-        } else {
-            sc.repair_time.unwrap_or(sc.fault_time)
-        })
+        loop {
+            sc.set(field, &crate::tf::fmt_num(k as f64 * dt))?;
+            let at = if field == "fault_time" {
+                sc.fault_time
+            } else {
+                sc.repair_time.unwrap_or(sc.fault_time)
+            };
+            // Two turns at most: (k + 1) dt is a whole step past the recorded sample.
+            if at >= self.now() || k + 1 >= MAX_LIVE_SAMPLES {
+                return Ok(at);
+            }
+            k += 1;
+        }
     }
 
     /// Breaks plant 1 at (the sample time at or after) clock time `t`; returns that time.

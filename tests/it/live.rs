@@ -29,6 +29,11 @@ fn live_vs_batch(sets: &[(&str, &str)], frames: &[f64], break_at: f64, repair_at
     }
     let tb = broke.unwrap();
     assert!(tb >= break_at && tb < break_at + sc.dt * 1.5, "{tb}");
+    assert_replays(&live, tb, repaired);
+}
+
+/// The live run's samples are its scenario's batch run's, up to rounding.
+fn assert_replays(live: &Live, tb: f64, repaired: Option<f64>) {
     let replay = live.scenario().unwrap();
     assert_eq!(replay.fault_time, tb);
     assert_eq!(replay.repair_time, repaired);
@@ -120,5 +125,34 @@ check! {
         let mut sc = Scenario::default();
         sc.set("u2_limit", "5").unwrap();
         assert!(Live::new(&Design::build(&sc).unwrap(), 10.0).is_err());
+    }
+}
+
+check! {
+    fn an_action_at_the_last_recorded_sample_stays_after_it() {
+        // While the worker lags, the page's clock stands at the worker's time
+        // plus a margin, a sample time up to rounding; a click then asks for
+        // the time of the last sample recorded. The scenario writes 2002 dt as
+        // 2.002, one ulp below it: the fault must not go before a sample
+        // already recorded healthy (the batch run would record it broken).
+        let sc = Scenario::default();
+        let d = Design::build(&sc).unwrap();
+        let mut below = 0;
+        for m in 2000..2040usize {
+            let t = m as f64 * sc.dt;
+            below += usize::from(ftc_playground::decimal::parse_f64(&ftc_playground::tf::fmt_num(t)).unwrap() < t);
+            let mut live = Live::new(&d, 1e3).unwrap();
+            live.advance(t).unwrap();
+            let tb = live.break_now(t).unwrap();
+            assert!(tb >= t, "m {m}: the fault at {tb} precedes the recorded sample at {t}");
+            // The repair likewise, at a later recorded sample.
+            let t2 = (m + 1000) as f64 * sc.dt;
+            live.advance(t2).unwrap();
+            let tr = live.repair_now(t2).unwrap();
+            assert!(tr >= t2, "m {m}: the repair at {tr} precedes the recorded sample at {t2}");
+            live.advance(t2 + 2.0).unwrap();
+            assert_replays(&live, tb, Some(tr));
+        }
+        assert!(below >= 5, "the case this test is about occurs ({below} times)");
     }
 }
