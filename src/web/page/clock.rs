@@ -284,8 +284,8 @@ fn request_frame(id: usize, generation: u32) {
 fn tick(id: usize, generation: u32, ts: f64) {
     let mut again = false;
     with_instance(id, |dom, st, id| {
-        let dpr = frame::device_pixel_ratio();
-        let plots = frame::plot_request(dom, st, dpr);
+        let dpr = canvases::device_pixel_ratio();
+        let plots = canvases::plot_request(dom, st, dpr);
         let Some(c) = &mut st.live else { return };
         if c.generation != generation || GENERATION.with(|g| g.get()) != generation || c.stopping {
             return;
@@ -315,7 +315,7 @@ fn tick(id: usize, generation: u32, ts: f64) {
         }
         c.sent_t = c.t;
         let op = LiveOp::Frame { t: c.t, actions: std::mem::take(&mut c.actions), plots, dpr };
-        c.in_flight = frame::post_with_canvases(dom, &Request::Live { handle: id as u32, op }).is_some();
+        c.in_flight = canvases::post_with_canvases(dom, &Request::Live { handle: id as u32, op }).is_some();
     });
     if again {
         request_frame(id, generation);
@@ -329,7 +329,7 @@ pub(super) fn on_live_reply(id: usize, reply: Reply, bitmaps: Vec<(u32, web_sys:
     };
     let mut bitmaps = Some(bitmaps);
     with_instance(id, |dom, st, id| {
-        frame::placed(dom, &drawn);
+        canvases::placed(dom, &drawn);
         let Some(c) = &mut st.live else { return };
         match op {
             LiveKind::Start => match error {
@@ -354,7 +354,7 @@ pub(super) fn on_live_reply(id: usize, reply: Reply, bitmaps: Vec<(u32, web_sys:
                 if full {
                     c.running = false;
                 }
-                frame::show_bitmaps(dom, bitmaps.take().unwrap_or_default());
+                canvases::show_bitmaps(dom, bitmaps.take().unwrap_or_default());
                 let now = now.unwrap_or(0.0);
                 c.worker_now = now;
                 let mut line = format!("t = {now:.2} s");
@@ -417,5 +417,5 @@ pub(super) fn on_live_reply(id: usize, reply: Reply, bitmaps: Vec<(u32, web_sys:
         }
     });
     // Pictures of a frame that was not shown (the run ended meanwhile) are freed.
-    frame::close_bitmaps(bitmaps.take().unwrap_or_default());
+    canvases::close_bitmaps(bitmaps.take().unwrap_or_default());
 }

@@ -9,6 +9,7 @@
 //! Text from users, attributes and the URL only ever reaches the page through
 //! `textContent` and input values, never as markup.
 
+mod canvases;
 mod clock;
 mod engine;
 mod export;
@@ -16,14 +17,14 @@ mod frame;
 mod history;
 mod mount;
 mod panel;
+mod pointer;
 mod pzmap;
 mod sweep;
 
 use export::{download_blob, download_text, download_url, export};
-use frame::{
-    on_edit, on_plot_hover, on_plot_leave, on_reply, on_slider, on_timeout, on_view,
-    on_worker_lost, parent_width, plot_share, schedule, still_waiting, sync_slider, ViewChange, IN_VIEW,
-};
+use canvases::{parent_width, IN_VIEW};
+use frame::{on_edit, on_reply, on_slider, on_timeout, on_worker_lost, schedule, still_waiting, sync_slider};
+use pointer::{on_plot_hover, on_plot_leave, on_view, plot_share, ViewChange};
 use history::{apply_preset, open_mismatch_if_set, restore_from_url, url_soon, PRESETS};
 pub use mount::{
     mount_playground, mount_widget, mounted_handles, set_widget_attribute, unmount_widget,
@@ -148,8 +149,8 @@ struct Dom {
 
 /// A plot's canvas. Where the browser allows it, its control is transferred to
 /// the engine's worker, which draws each picture on it and commits it to the
-/// compositor without the main thread (`frame::attach`). Otherwise it holds an
-/// opaque "2d" context and draws the bitmap the worker sends (`frame::blit`).
+/// compositor without the main thread (`canvases::attach`). Otherwise it holds an
+/// opaque "2d" context and draws the bitmap the worker sends (`canvases::blit`).
 /// A transferred canvas belongs to one worker: after a restart the next one
 /// draws on a new canvas, kept hidden until its first picture replaces the old,
 /// which shows the last picture meanwhile.
@@ -159,7 +160,7 @@ struct PlotCanvas {
     /// The new canvas, transferred to the current worker, not drawn yet.
     pending: Rc<RefCell<Option<HtmlCanvasElement>>>,
     /// The worker (`engine::generation`) the canvas (or the pending one) is
-    /// transferred to: 0 before the first request, `frame::PAGE_DRAWS` where
+    /// transferred to: 0 before the first request, `canvases::PAGE_DRAWS` where
     /// the browser cannot transfer it.
     worker: Rc<std::cell::Cell<u32>>,
 }
