@@ -13,6 +13,7 @@ mod canvases;
 mod clock;
 mod engine;
 mod export;
+mod fields;
 mod frame;
 mod history;
 mod mount;
@@ -24,7 +25,7 @@ mod sweep;
 use export::{download_blob, download_text, download_url, export};
 use canvases::{parent_width, IN_VIEW};
 use frame::{on_edit, on_reply, on_slider, on_timeout, on_worker_lost, schedule, still_waiting, sync_slider};
-use pointer::{on_plot_hover, on_plot_leave, on_view, plot_share, ViewChange};
+use pointer::{listen_zoom, on_plot_hover, on_plot_leave};
 use history::{apply_preset, open_mismatch_if_set, restore_from_url, url_soon, PRESETS};
 pub use mount::{
     mount_playground, mount_widget, mounted_handles, set_widget_attribute, unmount_widget,

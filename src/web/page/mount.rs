@@ -146,7 +146,7 @@ pub fn mounted_handles() -> u32 {
 
 /// Builds the handle's DOM and registers it; returns its id.
 ///
-/// Long because it builds the handle's DOM top to bottom in the page's order, each piece beside the listeners that serve it; split by section, the parts would pass a dozen shared elements between them.
+/// Long because it lays the handle's pieces out in the page's order, then registers the handle and its listeners; each piece is built by a function of its own (`fields::build`, `toolbar`, `plots`, `observe`, the bar, the maps, the sweep view).
 pub(super) fn mount(
     host: Element,
     root: Element,
@@ -164,197 +164,14 @@ pub(super) fn mount(
     }
     let status = text(&doc, "p", "ftc-status", "");
     status.set_attribute("role", "status").ok();
-    let form = el(&doc, "div", "ftc-inputs");
-    let mut inputs = FieldMap::new();
-    let mut messages = FieldMap::new();
-    let mut echoes = FieldMap::new();
-    let mut slider = None;
-    // Fields outside the main section go into closed <details>, one per section.
-    let mut sections: Vec<(Section, Element)> = Vec::new();
-    for &field in &opts.inputs {
-        let section = crate::scenario::find_field(field).map_or(Section::Main, |f| f.section);
-        let container = if section != Section::Main && opts.full {
-            match sections.iter().find(|(s, _)| *s == section) {
-                Some((_, d)) => d.clone(),
-                None => {
-                    let d = el(&doc, "details", "ftc-advanced");
-                    d.set_attribute(
-                        "data-section",
-                        match section {
-                            Section::Mismatch => "mismatch",
-                            _ => "beyond",
-                        },
-                    )
-                    .ok();
-                    let title = match section {
-                        Section::Mismatch => "Real plant differing from the model (mismatch)",
-                        _ => "Beyond the ideal loop: fault kinds, repair, trigger, actuator limit",
-                    };
-                    append(&d, &text(&doc, "summary", "", title));
-                    sections.push((section, d.clone()));
-                    d
-                }
-            }
-        } else {
-            form.clone()
-        };
-        // Each field is a form of its own: Chromium's autofill reads the whole
-        // form a typed-in field belongs to, and the page's fifty formless
-        // controls made one form that cost about 100 forced layouts (3-8 ms) a
-        // keystroke. The `submit` that Enter would send is cancelled below.
-        let wrap = el(&doc, "form", "ftc-field");
-        wrap.set_attribute("data-field", field).ok();
-        let input_id = format!("ftc{id}-{field}");
-        let lab = text(&doc, "label", "", label(field));
-        lab.set_attribute("for", &input_id).ok();
-        append(&wrap, &lab);
-        let value = texts.get(field).cloned().unwrap_or_default();
-        let choices = crate::scenario::find_field(field).map_or(&[][..], |f| f.choices);
-        let input: Element = if !choices.is_empty() {
-            let s = el(&doc, "select", "");
-            for (value, name) in choices {
-                let o = text(&doc, "option", "", name);
-                o.set_attribute("value", value).ok();
-                append(&s, &o);
-            }
-            s
-        } else {
-            let i = el(&doc, "input", "");
-            let numeric = crate::scenario::find_field(field).is_some_and(|f| f.numeric);
-            // A number is typed as text (the keyboard a phone shows for decimals):
-            // a number input would sanitise it silently (`1,5` to 15, a pasted
-            // minus sign dropped, `1e400` to an empty field); the field's own
-            // parser says what is wrong instead, at its place.
-            i.set_attribute("type", "text").ok();
-            if numeric {
-                i.set_attribute("inputmode", "decimal").ok();
-            }
-            i.set_attribute("spellcheck", "false").ok();
-            i.set_attribute("autocomplete", "off").ok();
-            if field.starts_with("plant_") {
-                i.set_attribute("placeholder", "same as the model").ok();
-            }
-            if matches!(field, "repair_time" | "u2_limit") {
-                i.set_attribute("placeholder", "none").ok();
-            }
-            if field == "fault_when" {
-                i.set_attribute("placeholder", "off (e.g. y > 0.9)").ok();
-            }
-            i
-        };
-        input.set_id(&input_id);
-        input
-            .set_attribute("aria-describedby", &format!("{input_id}-msg"))
-            .ok();
-        if opts.readonly {
-            input.set_attribute("disabled", "").ok();
-        }
-        set_input_value(&input, &value);
-        append(&wrap, &input);
-        let u = unit(field);
-        if !u.is_empty() {
-            append(&wrap, &text(&doc, "span", "ftc-unit", u));
-        }
-        if field == "fault_time" {
-            let s = el(&doc, "input", "ftc-slider");
-            s.set_attribute("type", "range").ok();
-            s.set_attribute("min", "0").ok();
-            s.set_attribute("step", "any").ok();
-            s.set_attribute("aria-label", "Fault time (slider)").ok();
-            if opts.readonly {
-                s.set_attribute("disabled", "").ok();
-            }
-            let s: HtmlInputElement = s.unchecked_into();
-            s.set_max(texts.get("t_end").map(String::as_str).unwrap_or("20"));
-            s.set_value(&value);
-            append(&wrap, &s);
-            slider = Some(s);
-        }
-        // The transfer function as the parser read it, under the field
-        // (`1/(2s+1)(s+3)` reads as (s + 3)/(2 s + 1), which this shows).
-        if TF_FIELDS.contains(&field) {
-            let echo = el(&doc, "div", "ftc-echo");
-            append(&wrap, &echo);
-            echoes.insert(field, echo);
-        }
-        let msg = el(&doc, "div", "ftc-msg");
-        msg.set_id(&format!("{input_id}-msg"));
-        msg.set_attribute("aria-live", "polite").ok();
-        append(&wrap, &msg);
-        append(&container, &wrap);
-        inputs.insert(field, input);
-        messages.insert(field, msg);
-    }
-
-    // The sections go last, whatever the order of the fields.
-    for (_, d) in &sections {
-        append(&form, d);
-    }
-    listen(&form, "submit", |e| e.prevent_default());
-    let mut link = None;
-    let toolbar = el(&doc, "div", "ftc-toolbar");
-    if opts.full {
-        let presets = el(&doc, "select", "ftc-presets");
-        presets.set_id(&format!("ftc{id}-preset"));
-        let lab = text(&doc, "label", "", "Preset");
-        lab.set_attribute("for", &format!("ftc{id}-preset")).ok();
-        append(&toolbar, &lab);
-        let blank = text(&doc, "option", "", "choose a preset…");
-        blank.set_attribute("value", "").ok();
-        append(&presets, &blank);
-        for (i, (name, _)) in PRESETS.iter().enumerate() {
-            let o = text(&doc, "option", "", name);
-            o.set_attribute("value", &i.to_string()).ok();
-            append(&presets, &o);
-        }
-        append(&toolbar, &presets);
-        listen(&presets, "change", move |ev| {
-            let v = ev
-                .target()
-                .and_then(|t| t.dyn_into::<HtmlSelectElement>().ok())
-                .map(|s| s.value())
-                .unwrap_or_default();
-            if let Ok(i) = v.parse::<usize>() {
-                apply_preset(id, i);
-            }
-        });
-        for (name, what) in [
-            ("Download CSV", "csv"),
-            ("Download scenario JSON", "json"),
-            ("Export python-control script", "python"),
-            ("Export MATLAB script", "matlab"),
-            ("Copy link", "link"),
-        ] {
-            let b = text(&doc, "button", "", name);
-            b.set_attribute("type", "button").ok();
-            if what == "csv" {
-                // The page's memory budget, said where it binds.
-                b.set_attribute(
-                    "title",
-                    &format!(
-                        "Every sample of the last run, built in chunks. The page simulates at most {} samples \
-                         (horizon / step + 1); ftc simulate on the command line goes to {}.",
-                        thousands(crate::scenario::PAGE_MAX_SAMPLES),
-                        thousands(crate::scenario::MAX_SAMPLES)
-                    ),
-                )
-                .ok();
-            }
-            let what = what.to_string();
-            listen(&b, "click", move |_| export(id, &what));
-            append(&toolbar, &b);
-        }
-        // Why an export was refused, beside the buttons that asked.
-        let refusal = el(&doc, "span", "ftc-export-note");
-        refusal.set_attribute("role", "status").ok();
-        append(&toolbar, &refusal);
-        let l = el(&doc, "input", "ftc-link");
-        l.set_attribute("readonly", "").ok();
-        l.set_attribute("aria-label", "Link to this scenario").ok();
-        let l: HtmlInputElement = l.unchecked_into();
-        append(&toolbar, &l);
-        link = Some(l);
-    }
+    let super::fields::Fields { form, inputs, messages, echoes, slider } =
+        super::fields::build(&doc, id, &opts, &texts);
+    let (toolbar, link) = if opts.full {
+        let (t, l) = toolbar(&doc, id);
+        (Some(t), Some(l))
+    } else {
+        (None, None)
+    };
 
     let (live_bar, live) = if opts.full {
         let (bar, controls) = super::clock::build_bar(&doc, id);
@@ -362,61 +179,7 @@ pub(super) fn mount(
     } else {
         (None, None)
     };
-    let plots = el(&doc, "div", "ftc-plots");
-    let mut canvases = Vec::new();
-    for &fig in &opts.plots {
-        let fig_el = el(&doc, "figure", "ftc-plot");
-        fig_el.set_attribute("data-plot", fig.key()).ok();
-        // One canvas per plot, one layer for the compositor: the worker keeps
-        // the static layer (axes, grid, labels) and draws each picture whole on
-        // it (or sends it as a bitmap where the canvas cannot be transferred).
-        let layers = el(&doc, "div", "ftc-layers");
-        layers.set_attribute("role", "img").ok();
-        layers.set_attribute("aria-label", fig.title()).ok();
-        let c = el(&doc, "canvas", "");
-        c.set_attribute("aria-hidden", "true").ok();
-        append(&layers, &c);
-        let plot = PlotCanvas::new(c.unchecked_into());
-        append(&fig_el, &layers);
-        if opts.full {
-            let b = text(&doc, "button", "ftc-png", "PNG");
-            b.set_attribute("type", "button").ok();
-            b.set_attribute("aria-label", &format!("Download {} as PNG", fig.title()))
-                .ok();
-            let pc = plot.clone();
-            let key = fig.key();
-            listen(&b, "click", move |_| {
-                if let Some(url) = pc.png() {
-                    download_url(&url, &format!("ftc-{key}.png"));
-                }
-            });
-            append(&fig_el, &b);
-        }
-        {
-            // The values under the pointer, from the worker, which holds the plot's data:
-            // ω and each block's gain and phase, or t and each curve's value.
-            let tip = el(&doc, "div", "ftc-tip");
-            tip.set_attribute("hidden", "").ok();
-            tip.set_attribute("role", "status").ok();
-            append(&fig_el, &tip);
-            let (t1, t2) = (tip.clone(), tip.clone());
-            let area = layers.clone();
-            let i = canvases.len();
-            let time_plot = fig != Figure::Bode;
-            listen(&layers, "pointermove", move |e| {
-                if let Some(e) = e.dyn_ref::<web_sys::MouseEvent>() {
-                    let r = area.get_bounding_client_rect();
-                    on_plot_hover(id, fig, i, e.client_x() as f64 - r.left(), r.width(), &t1);
-                }
-            });
-            listen(&layers, "pointerleave", move |_| on_plot_leave(id, &t2));
-            if time_plot {
-                listen_zoom(&layers, id, i);
-            }
-        }
-        append(&plots, &fig_el);
-        canvases.push((fig, plot));
-    }
+    let (plots, canvases) = plots(&doc, id, &opts);
 
     let (maps_section, maps) = if opts.full {
         let (s, m) = super::pzmap::build(&doc, id);
@@ -448,8 +211,8 @@ pub(super) fn mount(
         append(&root, g);
     }
     append(&root, &form);
-    if opts.full {
-        append(&root, &toolbar);
+    if let Some(t) = &toolbar {
+        append(&root, t);
     }
     if let Some(b) = &live_bar {
         append(&root, b);
@@ -512,6 +275,182 @@ pub(super) fn mount(
         let s3 = s.clone();
         listen(s, "change", move |_| on_slider(id, &s3.value(), true));
     }
+    observe(&dom, &root);
+    with_instance(id, |dom, st, id| {
+        open_mismatch_if_set(dom, &st.texts);
+        schedule(st, id, true)
+    });
+    let owned = MOUNTING.with(|m| m.borrow_mut().take()).unwrap_or_default();
+    REGISTRY.with(|r| {
+        if let Some(Some(e)) = r.borrow_mut().get_mut(id) {
+            e.owned = owned;
+        }
+    });
+    id
+}
+
+/// A scenario attribute of a mounted widget changed (`el.setAttribute('q', …)`):
+/// the field takes the new text and the widget answers as to an edit. Display
+/// attributes (plots, inputs, compact, readonly) are read once, at mounting.
+#[wasm_bindgen]
+pub fn set_widget_attribute(id: u32, attr: String, value: String) {
+    let Some(f) = crate::scenario::FIELD_TABLE.iter().find(|f| f.attr == attr) else {
+        return;
+    };
+    with_instance(id as usize, |dom, st, id| {
+        if let Some(e) = dom.inputs.get(f.key) {
+            set_input_value(e, &value);
+        }
+        st.texts.insert(f.key.to_string(), value);
+        st.last_field = Some(f.key);
+        let more = st.edit.restore();
+        super::frame::queue(id, &more);
+    });
+}
+
+/// 500000 as "500,000".
+fn thousands(n: usize) -> String {
+    let digits = n.to_string();
+    let mut out = String::new();
+    for (i, c) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}
+
+/// The full page's toolbar: presets, exports, the link; and the link's field.
+fn toolbar(doc: &Document, id: usize) -> (Element, HtmlInputElement) {
+    let toolbar = el(doc, "div", "ftc-toolbar");
+    let presets = el(doc, "select", "ftc-presets");
+    presets.set_id(&format!("ftc{id}-preset"));
+    let lab = text(doc, "label", "", "Preset");
+    lab.set_attribute("for", &format!("ftc{id}-preset")).ok();
+    append(&toolbar, &lab);
+    let blank = text(doc, "option", "", "choose a preset…");
+    blank.set_attribute("value", "").ok();
+    append(&presets, &blank);
+    for (i, (name, _)) in PRESETS.iter().enumerate() {
+        let o = text(doc, "option", "", name);
+        o.set_attribute("value", &i.to_string()).ok();
+        append(&presets, &o);
+    }
+    append(&toolbar, &presets);
+    listen(&presets, "change", move |ev| {
+        let v = ev
+            .target()
+            .and_then(|t| t.dyn_into::<HtmlSelectElement>().ok())
+            .map(|s| s.value())
+            .unwrap_or_default();
+        if let Ok(i) = v.parse::<usize>() {
+            apply_preset(id, i);
+        }
+    });
+    for (name, what) in [
+        ("Download CSV", "csv"),
+        ("Download scenario JSON", "json"),
+        ("Export python-control script", "python"),
+        ("Export MATLAB script", "matlab"),
+        ("Copy link", "link"),
+    ] {
+        let b = text(doc, "button", "", name);
+        b.set_attribute("type", "button").ok();
+        if what == "csv" {
+            // The page's memory budget, said where it binds.
+            b.set_attribute(
+                "title",
+                &format!(
+                    "Every sample of the last run, built in chunks. The page simulates at most {} samples \
+                     (horizon / step + 1); ftc simulate on the command line goes to {}.",
+                    thousands(crate::scenario::PAGE_MAX_SAMPLES),
+                    thousands(crate::scenario::MAX_SAMPLES)
+                ),
+            )
+            .ok();
+        }
+        let what = what.to_string();
+        listen(&b, "click", move |_| export(id, &what));
+        append(&toolbar, &b);
+    }
+    // Why an export was refused, beside the buttons that asked.
+    let refusal = el(doc, "span", "ftc-export-note");
+    refusal.set_attribute("role", "status").ok();
+    append(&toolbar, &refusal);
+    let l = el(doc, "input", "ftc-link");
+    l.set_attribute("readonly", "").ok();
+    l.set_attribute("aria-label", "Link to this scenario").ok();
+    let l: HtmlInputElement = l.unchecked_into();
+    append(&toolbar, &l);
+    (toolbar, l)
+}
+
+/// A handle's plots, each a canvas in its figure with its PNG button (the full
+/// page), its readout under the pointer and, for a time plot, zoom and pan.
+fn plots(doc: &Document, id: usize, opts: &Options) -> (Element, Vec<(Figure, PlotCanvas)>) {
+    let plots = el(doc, "div", "ftc-plots");
+    let mut canvases = Vec::new();
+    for &fig in &opts.plots {
+        let fig_el = el(doc, "figure", "ftc-plot");
+        fig_el.set_attribute("data-plot", fig.key()).ok();
+        // One canvas per plot, one layer for the compositor: the worker keeps
+        // the static layer (axes, grid, labels) and draws each picture whole on
+        // it (or sends it as a bitmap where the canvas cannot be transferred).
+        let layers = el(doc, "div", "ftc-layers");
+        layers.set_attribute("role", "img").ok();
+        layers.set_attribute("aria-label", fig.title()).ok();
+        let c = el(doc, "canvas", "");
+        c.set_attribute("aria-hidden", "true").ok();
+        append(&layers, &c);
+        let plot = PlotCanvas::new(c.unchecked_into());
+        append(&fig_el, &layers);
+        if opts.full {
+            let b = text(doc, "button", "ftc-png", "PNG");
+            b.set_attribute("type", "button").ok();
+            b.set_attribute("aria-label", &format!("Download {} as PNG", fig.title()))
+                .ok();
+            let pc = plot.clone();
+            let key = fig.key();
+            listen(&b, "click", move |_| {
+                if let Some(url) = pc.png() {
+                    download_url(&url, &format!("ftc-{key}.png"));
+                }
+            });
+            append(&fig_el, &b);
+        }
+        {
+            // The values under the pointer, from the worker, which holds the plot's data:
+            // ω and each block's gain and phase, or t and each curve's value.
+            let tip = el(doc, "div", "ftc-tip");
+            tip.set_attribute("hidden", "").ok();
+            tip.set_attribute("role", "status").ok();
+            append(&fig_el, &tip);
+            let (t1, t2) = (tip.clone(), tip.clone());
+            let area = layers.clone();
+            let i = canvases.len();
+            let time_plot = fig != Figure::Bode;
+            listen(&layers, "pointermove", move |e| {
+                if let Some(e) = e.dyn_ref::<web_sys::MouseEvent>() {
+                    let r = area.get_bounding_client_rect();
+                    on_plot_hover(id, fig, i, e.client_x() as f64 - r.left(), r.width(), &t1);
+                }
+            });
+            listen(&layers, "pointerleave", move |_| on_plot_leave(id, &t2));
+            if time_plot {
+                listen_zoom(&layers, id, i);
+            }
+        }
+        append(&plots, &fig_el);
+        canvases.push((fig, plot));
+    }
+    (plots, canvases)
+}
+
+/// Redraws the plots when their width changes, and follows how much of each is
+/// in the viewport; both observers are the handle's, disconnected on unmount.
+fn observe(dom: &Rc<Dom>, root: &Element) {
+    let id = dom.id;
     // Redraw (without re-simulating) when the plots' width changes.
     // The widths are read here, where layout is fresh, and not in the frame,
     // where reading them would force a layout after every edit. The handle's
@@ -579,105 +518,4 @@ pub(super) fn mount(
         *dom.sight.borrow_mut() = Some(io);
     }
     keep(on_sight);
-    with_instance(id, |dom, st, id| {
-        open_mismatch_if_set(dom, &st.texts);
-        schedule(st, id, true)
-    });
-    let owned = MOUNTING.with(|m| m.borrow_mut().take()).unwrap_or_default();
-    REGISTRY.with(|r| {
-        if let Some(Some(e)) = r.borrow_mut().get_mut(id) {
-            e.owned = owned;
-        }
-    });
-    id
-}
-
-/// A scenario attribute of a mounted widget changed (`el.setAttribute('q', …)`):
-/// the field takes the new text and the widget answers as to an edit. Display
-/// attributes (plots, inputs, compact, readonly) are read once, at mounting.
-#[wasm_bindgen]
-pub fn set_widget_attribute(id: u32, attr: String, value: String) {
-    let Some(f) = crate::scenario::FIELD_TABLE.iter().find(|f| f.attr == attr) else {
-        return;
-    };
-    with_instance(id as usize, |dom, st, id| {
-        if let Some(e) = dom.inputs.get(f.key) {
-            set_input_value(e, &value);
-        }
-        st.texts.insert(f.key.to_string(), value);
-        st.last_field = Some(f.key);
-        let more = st.edit.restore();
-        super::frame::queue(id, &more);
-    });
-}
-
-/// 500000 as "500,000".
-fn thousands(n: usize) -> String {
-    let digits = n.to_string();
-    let mut out = String::new();
-    for (i, c) in digits.chars().enumerate() {
-        if i > 0 && (digits.len() - i) % 3 == 0 {
-            out.push(',');
-        }
-        out.push(c);
-    }
-    out
-}
-
-/// Zoom and pan on a time plot: Ctrl (or ⌘) + wheel and a trackpad's pinch
-/// (which the browser sends as a wheel with Ctrl) zoom about the pointer, a
-/// plain wheel scrolls the page as everywhere else; a drag pans; a double-click
-/// shows the whole run; with the plot focused, + and − zoom, ← and → pan, 0
-/// or Escape show the whole run. One closure for every event (a closure's glue
-/// is code of its own in the page's wasm).
-fn listen_zoom(layers: &Element, id: usize, i: usize) {
-    layers.set_attribute("tabindex", "0").ok();
-    layers
-        .set_attribute("title", "Ctrl + wheel or pinch: zoom · drag: pan · double-click: all · keys + − ← → 0")
-        .ok();
-    let area = layers.clone();
-    let on = Closure::<dyn FnMut(web_sys::Event)>::new(move |e: web_sys::Event| {
-        let r = area.get_bounding_client_rect();
-        let x = |m: &web_sys::MouseEvent| m.client_x() as f64 - r.left();
-        let kind = e.type_();
-        let change = if kind == "dblclick" {
-            ViewChange::Whole
-        } else if let Some(w) = e.dyn_ref::<web_sys::WheelEvent>() {
-            if !(w.ctrl_key() || w.meta_key()) {
-                return;
-            }
-            // Lines (Firefox) as pixels; a notch of 100 px zooms by about 1.2.
-            let dy = w.delta_y() * if w.delta_mode() == 1 { 33.0 } else { 1.0 };
-            ViewChange::Zoom { at: plot_share(x(w), r.width()), factor: (dy * 0.002).clamp(-2.0, 2.0).exp() }
-        } else if let Some(k) = e.dyn_ref::<web_sys::KeyboardEvent>() {
-            match k.key().as_str() {
-                "+" | "=" => ViewChange::Zoom { at: 0.5, factor: 0.5 },
-                "-" | "_" => ViewChange::Zoom { at: 0.5, factor: 2.0 },
-                "ArrowLeft" => ViewChange::Pan { by: -0.1 },
-                "ArrowRight" => ViewChange::Pan { by: 0.1 },
-                "0" | "Escape" | "Home" => ViewChange::Whole,
-                _ => return,
-            }
-        } else if let Some(p) = e.dyn_ref::<web_sys::PointerEvent>() {
-            match kind.as_str() {
-                "pointerdown" if p.button() == 0 => {
-                    let _ = area.set_pointer_capture(p.pointer_id());
-                    ViewChange::Grab(x(p))
-                }
-                "pointermove" => ViewChange::Drag { x: x(p), width: r.width() },
-                "pointerup" | "pointercancel" => ViewChange::Release,
-                _ => return,
-            }
-        } else {
-            return;
-        };
-        if matches!(change, ViewChange::Zoom { .. } | ViewChange::Pan { .. }) || kind == "keydown" {
-            e.prevent_default();
-        }
-        on_view(id, i, change);
-    });
-    for kind in ["wheel", "keydown", "pointerdown", "pointermove", "pointerup", "pointercancel", "dblclick"] {
-        let _ = layers.add_event_listener_with_callback(kind, on.as_ref().unchecked_ref());
-    }
-    keep(on);
 }

@@ -147,3 +147,61 @@ pub(super) fn on_hover_reply(id: usize, text: &str) {
         }
     });
 }
+
+/// Zoom and pan on a time plot: Ctrl (or ⌘) + wheel and a trackpad's pinch
+/// (which the browser sends as a wheel with Ctrl) zoom about the pointer, a
+/// plain wheel scrolls the page as everywhere else; a drag pans; a double-click
+/// shows the whole run; with the plot focused, + and − zoom, ← and → pan, 0
+/// or Escape show the whole run. One closure for every event (a closure's glue
+/// is code of its own in the page's wasm).
+pub(super) fn listen_zoom(layers: &Element, id: usize, i: usize) {
+    layers.set_attribute("tabindex", "0").ok();
+    layers
+        .set_attribute("title", "Ctrl + wheel or pinch: zoom · drag: pan · double-click: all · keys + − ← → 0")
+        .ok();
+    let area = layers.clone();
+    let on = Closure::<dyn FnMut(web_sys::Event)>::new(move |e: web_sys::Event| {
+        let r = area.get_bounding_client_rect();
+        let x = |m: &web_sys::MouseEvent| m.client_x() as f64 - r.left();
+        let kind = e.type_();
+        let change = if kind == "dblclick" {
+            ViewChange::Whole
+        } else if let Some(w) = e.dyn_ref::<web_sys::WheelEvent>() {
+            if !(w.ctrl_key() || w.meta_key()) {
+                return;
+            }
+            // Lines (Firefox) as pixels; a notch of 100 px zooms by about 1.2.
+            let dy = w.delta_y() * if w.delta_mode() == 1 { 33.0 } else { 1.0 };
+            ViewChange::Zoom { at: plot_share(x(w), r.width()), factor: (dy * 0.002).clamp(-2.0, 2.0).exp() }
+        } else if let Some(k) = e.dyn_ref::<web_sys::KeyboardEvent>() {
+            match k.key().as_str() {
+                "+" | "=" => ViewChange::Zoom { at: 0.5, factor: 0.5 },
+                "-" | "_" => ViewChange::Zoom { at: 0.5, factor: 2.0 },
+                "ArrowLeft" => ViewChange::Pan { by: -0.1 },
+                "ArrowRight" => ViewChange::Pan { by: 0.1 },
+                "0" | "Escape" | "Home" => ViewChange::Whole,
+                _ => return,
+            }
+        } else if let Some(p) = e.dyn_ref::<web_sys::PointerEvent>() {
+            match kind.as_str() {
+                "pointerdown" if p.button() == 0 => {
+                    let _ = area.set_pointer_capture(p.pointer_id());
+                    ViewChange::Grab(x(p))
+                }
+                "pointermove" => ViewChange::Drag { x: x(p), width: r.width() },
+                "pointerup" | "pointercancel" => ViewChange::Release,
+                _ => return,
+            }
+        } else {
+            return;
+        };
+        if matches!(change, ViewChange::Zoom { .. } | ViewChange::Pan { .. }) || kind == "keydown" {
+            e.prevent_default();
+        }
+        on_view(id, i, change);
+    });
+    for kind in ["wheel", "keydown", "pointerdown", "pointermove", "pointerup", "pointercancel", "dblclick"] {
+        let _ = layers.add_event_listener_with_callback(kind, on.as_ref().unchecked_ref());
+    }
+    keep(on);
+}
