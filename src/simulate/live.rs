@@ -268,10 +268,19 @@ impl Live {
     fn event_time(&self, field: &str, t: f64) -> Result<f64> {
         let dt = self.scenario.dt;
         let mut k = ((t.max(self.now()) / dt * (1.0 - 4.0 * f64::EPSILON)).ceil() as usize)
-            .max(self.next.saturating_sub(1))
-            .min(MAX_LIVE_SAMPLES - 1);
+            .max(self.next.saturating_sub(1));
         let mut sc = self.scenario.clone();
         loop {
+            // The run's last sample takes no action: a repair there would fall on
+            // its fault, and the replay's horizon would hold neither.
+            if k + 1 >= MAX_LIVE_SAMPLES {
+                return Err(Error::new(
+                    ErrorKind::Limit,
+                    format!(
+                        "the live run has reached its last sample ({MAX_LIVE_SAMPLES} samples): Stop to keep it, Reset to start again"
+                    ),
+                ));
+            }
             sc.set(field, &crate::tf::fmt_num(k as f64 * dt))?;
             let at = if field == "fault_time" {
                 sc.fault_time
@@ -279,7 +288,7 @@ impl Live {
                 sc.repair_time.unwrap_or(sc.fault_time)
             };
             // Two turns at most: (k + 1) dt is a whole step past the recorded sample.
-            if at >= self.now() || k + 1 >= MAX_LIVE_SAMPLES {
+            if at >= self.now() {
                 return Ok(at);
             }
             k += 1;
@@ -326,6 +335,9 @@ impl Live {
             ));
         }
         let tr = self.event_time("repair_time", t.max(tb + self.scenario.dt))?;
+        if tr <= tb {
+            return Err(Error::new(ErrorKind::Unsupported, "the repair must come after the fault: a sample later at least"));
+        }
         self.advance_fully(tr)?;
         for i in [0, 2] {
             self.with_stepper(i, |s| {
@@ -340,16 +352,27 @@ impl Live {
     /// The scenario that reproduces this live run in a batch: its actions'
     /// times, the horizon at the last sample (a run never broken has its
     /// fault at the horizon, where it never acts).
+    ///
+    /// Each time is written short (`fmt_num`) where that reads back as the
+    /// run's own; else in full, which always does: a short horizon may count
+    /// one sample fewer (dt = 0.003333333333333), and `fmt_num` of a time read
+    /// from `fmt_num`'s text may move it by an ulp.
     pub fn scenario(&self) -> Result<Scenario> {
         let mut sc = self.scenario.clone();
-        let end = crate::tf::fmt_num(self.now().max(sc.dt));
+        let now = self.now().max(sc.dt);
+        let full = format!("{now}");
+        sc.set("t_end", &full)?;
+        let samples = sc.samples();
+        let short = crate::tf::fmt_num(now);
+        sc.set("t_end", &short)?;
+        let end = if sc.samples() == samples { short } else { full };
         sc.set("t_end", &end)?;
         match self.fault_time {
-            Some(t) => sc.set("fault_time", &crate::tf::fmt_num(t))?,
+            Some(t) => sc.set("fault_time", &exact_text(t))?,
             None => sc.set("fault_time", &end)?,
         }
         match self.repair_time {
-            Some(r) => sc.set("repair_time", &crate::tf::fmt_num(r))?,
+            Some(r) => sc.set("repair_time", &exact_text(r))?,
             None => sc.repair_time = None,
         }
         Ok(sc)
@@ -414,5 +437,15 @@ impl Live {
         let now = self.now();
         sc.repair_time = self.repair_time.map(|r| r - now);
         sc
+    }
+}
+
+/// `t` as text that reads back as exactly `t`: `fmt_num`'s short form where it does.
+fn exact_text(t: f64) -> String {
+    let short = crate::tf::fmt_num(t);
+    if crate::decimal::parse_f64(&short) == Ok(t) {
+        short
+    } else {
+        format!("{t}")
     }
 }

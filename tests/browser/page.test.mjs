@@ -965,6 +965,15 @@ test('a widget neither restyles its host page nor is restyled by it', async () =
   const cw = await page.$eval('#w', (e) => e.shadowRoot.querySelector('canvas').getBoundingClientRect().width);
   assert.ok(cw > 300, `canvas width ${cw}`);
   assert.equal(await page.locator('#w').getByLabel('q(s)', { exact: true }).count(), 1, 'accessible names reach into the widget');
+  // Enter in a field (a form of its own) commits the edit and submits nothing:
+  // this host has no form-action policy that would stop a submit.
+  const q = page.locator('#w').getByLabel('q(s)', { exact: true });
+  const n = Number(await page.$eval('#w', (e) => e.getAttribute('data-frames')));
+  await page.evaluate(() => { window.__stayed = true; });
+  await q.fill('1/(0.02s+1)');
+  await q.press('Enter');
+  await framesAtLeast(page, '#w', n + 1);
+  assert.equal(await page.evaluate(() => window.__stayed), true, 'Enter did not reload the host');
   assert.deepEqual(problems, []);
   await bare.close();
   await page.close();

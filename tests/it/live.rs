@@ -156,3 +156,47 @@ check! {
         assert!(below >= 5, "the case this test is about occurs ({below} times)");
     }
 }
+
+check! {
+    fn a_stopped_live_run_replays_with_its_own_times() {
+        // A long decimal step: 951 dt written short (3.16999999999968) reads as a
+        // horizon of 951 samples, not 952; and fmt_num of a time read from
+        // fmt_num's own text can move it by an ulp. The replay must keep the
+        // live run's samples and times exactly.
+        let mut sc = Scenario::default();
+        sc.set("dt", "0.003333333333333").unwrap();
+        let d = Design::build(&sc).unwrap();
+        for m in [951usize, 624, 1248] {
+            let mut live = Live::new(&d, 1e3).unwrap();
+            let tb = live.break_now(1.0).unwrap();
+            let tr = live.repair_now(2.07).unwrap();
+            let now = m as f64 * sc.dt;
+            live.advance(now).unwrap();
+            let replay = live.scenario().unwrap();
+            assert_eq!(replay.samples(), live.traces.t.len(), "m {m}: the horizon {} counts the live run's samples", replay.t_end);
+            assert_eq!((replay.fault_time, replay.repair_time), (tb, Some(tr)), "m {m}");
+            assert_replays(&live, tb, Some(tr));
+        }
+    }
+}
+
+check! {
+    fn the_last_sample_of_a_live_run_takes_no_action() {
+        // A live run holds at most MAX_LIVE_SAMPLES: an action at its end is
+        // refused with the reason, and a repair never falls on its fault.
+        let mut sc = Scenario::default();
+        sc.set("dt", "0.1").unwrap();
+        let d = Design::build(&sc).unwrap();
+        let mut live = Live::new(&d, 10.0).unwrap();
+        let end = (ftc_playground::simulate::MAX_LIVE_SAMPLES - 1) as f64 * sc.dt;
+        while !live.full() {
+            live.advance(end + 1.0).unwrap();
+        }
+        let e = live.break_now(end + 1.0).unwrap_err();
+        assert!(e.to_string().contains("last sample"), "{e}");
+        let mut live = Live::new(&d, 10.0).unwrap();
+        let tb = live.break_now(end - 2.0 * sc.dt).unwrap();
+        let tr = live.repair_now(end);
+        assert!(tr.as_ref().map_or(true, |&r| r > tb), "{tr:?}");
+    }
+}

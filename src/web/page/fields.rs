@@ -54,6 +54,9 @@ pub(super) fn build(doc: &Document, id: usize, opts: &Options, texts: &HashMap<S
         // controls made one form that cost about 100 forced layouts (3-8 ms) a
         // keystroke. The `submit` that Enter would send is cancelled below.
         let wrap = el(doc, "form", "ftc-field");
+        // A dialog form outside a dialog submits nothing, should the listener
+        // below never run (a trapped wasm).
+        wrap.set_attribute("method", "dialog").ok();
         wrap.set_attribute("data-field", field).ok();
         let input_id = format!("ftc{id}-{field}");
         let lab = text(doc, "label", "", label(field));

@@ -113,8 +113,9 @@ pub(super) fn build(doc: &Document, id: usize) -> Element {
     let form = el(doc, "div", "ftc-inputs");
     let mut messages = FieldMap::new();
     let mut field = |key: &'static str, label_text: &str, placeholder: &str| {
-        // A form per field, as the handle's fields are (mount.rs says why).
+        // A form per field, as the handle's fields are (fields.rs says why).
         let wrap = el(doc, "form", "ftc-field");
+        wrap.set_attribute("method", "dialog").ok();
         wrap.set_attribute("data-field", key).ok();
         let i = input(doc, &wrap, &format!("ftc{id}-{key}"), label_text, placeholder);
         let msg = el(doc, "div", "ftc-msg");
@@ -127,6 +128,7 @@ pub(super) fn build(doc: &Document, id: usize) -> Element {
     let x = field("sweep_x", "First axis", "e.g. fault_time=1:19:37");
     let y = field("sweep_y", "Second axis (optional)", "e.g. severity=0:1:11");
     let wrap = el(doc, "form", "ftc-field");
+    wrap.set_attribute("method", "dialog").ok();
     wrap.set_attribute("data-field", "sweep_metric").ok();
     let lab = text(doc, "label", "", "Metric");
     lab.set_attribute("for", &format!("ftc{id}-sweep_metric")).ok();
