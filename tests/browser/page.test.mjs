@@ -673,7 +673,21 @@ test('pole-zero maps: a drag and the keyboard move a pole, the field is rewritte
   await page.keyboard.press('ArrowLeft');
   assert.match(await page.textContent('.ftc-pznote'), /G1: fix the field first, then drag/);
   assert.equal(await g1.inputValue(), '1/(s+1', 'the text stays as typed, not rewritten from the map');
-  await edit(page, 'G1(s)', '(s+3)/((s+1)(s+2))');
+  // A text changed under a drag (a preset here) ends the drag: its later moves write nothing.
+  await edit(page, 'G1(s)', '(s+3)/((s+1.5)(s+2))');
+  const p15 = page.getByRole('group', { name: 'Pole-zero map of G1' }).getByRole('button', { name: 'pole of G1 at -1.5' });
+  await p15.scrollIntoViewIfNeeded();
+  const b15 = await p15.boundingBox();
+  const [cx, cy] = [b15.x + b15.width / 2, b15.y + b15.height / 2];
+  await page.mouse.move(cx, cy);
+  await page.mouse.down();
+  for (let i = 1; i <= 3; i++) await page.mouse.move(cx - 3 * i, cy);
+  assert.notEqual(await g1.inputValue(), '(s+3)/((s+1.5)(s+2))', 'the drag rewrote the field');
+  await page.getByLabel('Preset').selectOption({ index: 1 });
+  for (let i = 4; i <= 8; i++) await page.mouse.move(cx - 3 * i, cy);
+  await page.mouse.up();
+  await settle();
+  assert.equal(await g1.inputValue(), '(s+3)/((s+1)(s+2))', "the preset's G1 stays, not the drag's");
   assert.deepEqual(problems, []);
   await page.close();
 });
@@ -1073,7 +1087,9 @@ test('a widget waiting behind another in the shared worker is not blamed for its
   const heavy = (id, tEnd) => page.evaluate(([id, tEnd]) => {
     const w = document.createElement('ftc-playground');
     w.id = id;
-    for (const [k, v] of Object.entries({ g1: '1/(s+1)^40', 'plant-g1': '1.1/(s+1)^40', 't-end': String(tEnd), dt: '0.0002', plots: 'fig4', inputs: 'dt' })) w.setAttribute(k, v);
+    // Degree-40 plants and a degree-20 Q: at the page's 500,000 samples, well past
+    // the calibration's 1.0-1.6 s (the plants alone took 0.9 s there, 12-24).
+    for (const [k, v] of Object.entries({ g1: '1/(s+1)^40', 'plant-g1': '1.1/(s+1)^40', 'estimator-q': '0.5/(s+3)^20', 't-end': String(tEnd), dt: '0.0002', plots: 'fig4', inputs: 'dt' })) w.setAttribute(k, v);
     document.body.prepend(w);
   }, [id, tEnd]);
   const message = (id) => page.locator(id).locator('.ftc-field[data-field=dt] .ftc-msg').textContent();

@@ -283,6 +283,12 @@ fn pointer(id: usize, k: usize, e: &web_sys::Event, phase: Phase) {
         if phase != Phase::Move {
             map.drag.set(None);
         }
+        // The field's text changed under the drag (a preset, a link, Back): the
+        // drag ends there, and neither its next move nor a cancel writes over it.
+        if !holds_drag_text(st, map) {
+            map.drag.set(None);
+            return;
+        }
         if phase == Phase::Cancel {
             // The drag did not happen: the field's text and roots as they were.
             let before = map.before.borrow().clone();
@@ -313,6 +319,12 @@ fn pointer(id: usize, k: usize, e: &web_sys::Event, phase: Phase) {
     if let Some(field) = edited {
         on_edit(id, field, phase != Phase::Move);
     }
+}
+
+/// Whether the map's field still holds the text its roots were read from or
+/// a drag last wrote.
+fn holds_drag_text(st: &State, map: &PzMap) -> bool {
+    st.texts.get(map.field).map(String::as_str) == Some(map.roots.borrow().text.as_str())
 }
 
 /// A root moved out of the view: the view grows to hold it (not during a drag,
