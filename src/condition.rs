@@ -152,7 +152,10 @@ impl Comparison {
         let level: f64 = crate::decimal::parse_f64(rhs.trim()).map_err(|_| {
             let lead = rhs.len() - rhs.trim_start().len();
             let span = (num_at + lead, (num_at + lead + rhs.trim().len()).max(num_at + lead + 1).min(text.len().max(1)));
-            err(span, format!("'{}' is not a number: the right side of the condition is the level, as in 'y > 0.9'", rhs.trim()))
+            // `or` and `||` read as part of the number: say what joins conditions.
+            let joined = [" or ", "||", " OR "].iter().any(|j| rhs.contains(j));
+            let hint = if joined { "; only 'and' (or '&&') joins comparisons: every one must hold" } else { "" };
+            err(span, format!("'{}' is not a number: the right side of the condition is the level, as in 'y > 0.9'{hint}", rhs.trim()))
         })?;
         if !level.is_finite() {
             return Err(err(

@@ -421,8 +421,9 @@ impl Scenario {
             return Err(Error::new(
                 ErrorKind::Limit,
                 format!(
-                    "{n:.0} samples requested; the page simulates at most {PAGE_MAX_SAMPLES}: make the step at least {} s \
+                    "{} samples requested; the page simulates at most {PAGE_MAX_SAMPLES}: make the step at least {} s \
                      or the horizon shorter (ftc simulate on the command line goes to {MAX_SAMPLES})",
+                    count_text(n),
                     crate::tf::fmt_num(round_up(self.t_end / (PAGE_MAX_SAMPLES - 1) as f64))
                 ),
             )
@@ -474,8 +475,8 @@ impl Scenario {
                 errs.push(limit(
                     "dt",
                     format!(
-                        "{:.0} samples requested, at most {MAX_SAMPLES} are allowed: make the step at least {} s or the horizon shorter",
-                        n.floor() + 1.0,
+                        "{} samples requested, at most {MAX_SAMPLES} are allowed: make the step at least {} s or the horizon shorter",
+                        count_text(n.floor() + 1.0),
                         crate::tf::fmt_num(round_up(self.t_end / (MAX_SAMPLES - 1) as f64))
                     ),
                 ));
@@ -614,7 +615,16 @@ impl Scenario {
         let (mut texts, mut odd) = (Vec::new(), Vec::new());
         for (k, v) in fragment_parts(frag) {
             match (FIELDS.iter().find(|&&f| f == k), v) {
-                (Some(&f), Some(v)) => texts.push((f, v)),
+                (Some(&f), Some(v)) => {
+                    // The last of a repeated key is kept, and the link says so.
+                    if let Some(i) = texts.iter().position(|(g, _)| *g == f) {
+                        texts.remove(i);
+                        if !odd.iter().any(|o: &String| o.starts_with(&format!("'{f}' appears more than once"))) {
+                            odd.push(format!("'{f}' appears more than once: the last value is kept"));
+                        }
+                    }
+                    texts.push((f, v))
+                }
                 (Some(_), None) => odd.push(format!("the value of '{k}' is not valid percent-encoding")),
                 (None, _) => odd.push(format!("'{k}' is not a field")),
             }
@@ -813,4 +823,14 @@ fn decode(s: &str) -> Option<String> {
         }
     }
     String::from_utf8(out).ok()
+}
+
+/// A count of samples as a reader takes it in: whole below 1e15, else in
+/// exponent form (dt = 1e-300 asks for 2e301, not three hundred digits).
+fn count_text(n: f64) -> String {
+    if n < 1e15 {
+        format!("{n:.0}")
+    } else {
+        crate::tf::fmt_num(n)
+    }
 }

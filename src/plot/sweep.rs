@@ -144,7 +144,7 @@ pub fn draw_map<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &Table, ax
             let x = *axes.first().ok_or_else(|| fail("the file has no axis column".into()))?;
             let mut pts: Vec<(f64, f64)> = t.rows.iter().filter_map(|r| Some((r[x]?, r[metric_col]?))).collect();
             if pts.is_empty() {
-                return Err(fail(format!("'{name}' has no value in the file")));
+                return Err(fail(format!("'{name}' has no value at any point: a metric of a detector, noise or a trigger needs that part in the scenario")));
             }
             crate::sort::sort_by(&mut pts, |a, b| a.0.total_cmp(&b.0));
             let xs: Vec<f64> = pts.iter().map(|p| p.0).collect();
@@ -203,7 +203,7 @@ pub fn draw_map<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &Table, ax
             let unscaled = |v: f64, log: bool| if log { 10f64.powf(v) } else { v };
             let vals: Vec<f64> = t.rows.iter().filter_map(|r| r[metric_col]).collect();
             if vals.is_empty() {
-                return Err(fail(format!("'{name}' has no value in the file")));
+                return Err(fail(format!("'{name}' has no value at any point: a metric of a detector, noise or a trigger needs that part in the scenario")));
             }
             let (lo, hi) = vals.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
             let goal = t.column("goal_met");

@@ -731,12 +731,16 @@ pub fn simulate_planned(design: &Design, sys: &System, plan: &Plan) -> Result<Ou
             Some(w) => (w.field.as_str(), w.message.split(':').next().unwrap_or_default()),
             None => ("t_end", "an unstable loop or a growing reference"),
         };
+        // No block is unstable: a growing reference, or numbers near double
+        // precision's end (a gain of 1e300, a bias of 1e308) that overflow at once.
+        let advice = if unstable.is_none() {
+            "shorten the horizon, or scale down a coefficient or value near double precision's end (about 1.8e308)"
+        } else {
+            "shorten the horizon or fix the unstable part"
+        };
         return Err(Error::new(
             ErrorKind::Math,
-            format!(
-                "the simulation overflowed by t = {} s: {cause}; shorten the horizon or fix the unstable part",
-                crate::tf::fmt_num(k as f64 * dt)
-            ),
+            format!("the simulation overflowed by t = {} s: {cause}; {advice}", crate::tf::fmt_num(k as f64 * dt)),
         )
         .in_field(field));
     }
@@ -749,6 +753,31 @@ pub fn simulate_planned(design: &Design, sys: &System, plan: &Plan) -> Result<Ou
     match &continuum {
         Some(c) => between_samples(&mut metrics, &traces, c, sys, kf, fault_time, sc),
         None => metrics.maxima_note = Some(if sc.noise_rms > 0.0 { NOISE_SAMPLED } else { SWITCHED_SAMPLED }.into()),
+    }
+    // Finite traces can still give sums that are not (the RMS of values near
+    // 1e300): every figure is finite or the run is an error.
+    let figures = [
+        metrics.max_error_compensated,
+        metrics.rms_error_compensated,
+        metrics.max_error_uncompensated,
+        metrics.rms_error_uncompensated,
+        metrics.max_estimate_error,
+        metrics.max_error_compensated_sampled,
+        metrics.max_error_uncompensated_sampled,
+        metrics.max_estimate_error_sampled,
+        metrics.peak_u2,
+        metrics.peak_u2_sampled,
+        metrics.predicted_error_amplitude.unwrap_or(0.0),
+        metrics.measured_error_amplitude.unwrap_or(0.0),
+        metrics.u2_after_fault.unwrap_or(0.0),
+    ];
+    if figures.iter().any(|v| !v.is_finite()) {
+        return Err(Error::new(
+            ErrorKind::Math,
+            "the run's figures passed double precision (a sum of squares of values near 1e154 or more): scale down the \
+             largest coefficient or value",
+        )
+        .in_field("t_end"));
     }
     // A fixed fault within the horizon's last step: no sample shows it (a hybrid
     // run does not even reach it), and the metrics after it hold no sample.
@@ -877,12 +906,24 @@ pub fn simulate_planned(design: &Design, sys: &System, plan: &Plan) -> Result<Ou
     // (max |y − y_nominal| of the paper's example: 0.677 at 1 ms, 0.0106 at 0.5 s).
     if fastest * dt > 0.25 && stiffness <= 1e5 {
         let suggest = 10f64.powf((0.25 / fastest).log10().floor());
+        // The advice keeps to the page's sample budget, or says what it costs.
+        let page = crate::scenario::PAGE_MAX_SAMPLES as f64;
+        let budget = if sc.t_end / suggest + 1.0 > page {
+            format!(
+                " with a horizon of at most {} s (the page's {} samples; ftc simulate takes {})",
+                crate::factored::short(suggest * (page - 1.0)),
+                crate::scenario::PAGE_MAX_SAMPLES,
+                crate::scenario::MAX_SAMPLES
+            )
+        } else {
+            String::new()
+        };
         warnings.push(Warning {
             field: "dt".into(),
             message: format!(
                 "{SAMPLED_MAXIMA} ({} s) is longer than a quarter of the loop's fastest time constant ({} s, a pole of \
                  magnitude {}): every sample is exact, but the maxima read off the samples miss the peaks between them; \
-                 try dt = {} s",
+                 try dt = {} s{budget}",
                 crate::tf::fmt_num(dt),
                 crate::factored::short(1.0 / fastest),
                 crate::factored::short(fastest),

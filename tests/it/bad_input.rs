@@ -251,3 +251,53 @@ check! {
         assert_eq!(d("step(t-1)", "0*sin(9t)").alias_free_step(), f64::INFINITY);
     }
 }
+
+check! {
+    fn numbers_near_double_precisions_end_are_errors_that_say_so() {
+        use ftc_playground::{simulate, Design, Scenario};
+        let run = |sets: &[(&str, &str)]| {
+            let mut sc = Scenario::default();
+            for (k, v) in sets {
+                sc.set(k, v).unwrap();
+            }
+            simulate(&Design::build(&sc).unwrap())
+        };
+        // A drift of 1e300 keeps every sample finite, but not the RMS of the error.
+        let e = run(&[("fault_mode", "drift"), ("fault_value", "1e300")]).unwrap_err();
+        assert!(e.message.contains("double precision"), "{e}");
+        // A gain of 1e300 in a stable loop overflows at once: not blamed on instability alone.
+        let e = run(&[("g1", "1e300/(s+1)^2")]).unwrap_err();
+        assert!(e.message.contains("near double precision's end"), "{e}");
+        // 'or' is not a joiner: the message says what is.
+        let e = ftc_playground::condition::Condition::parse("t > 5 or y > 1").unwrap_err();
+        assert!(e.message.contains("only 'and'"), "{e}");
+        // A count of samples past 1e15 is written with an exponent.
+        let mut sc = Scenario::default();
+        sc.set("dt", "1e-300").unwrap();
+        let e = sc.check_page_budget().unwrap_err();
+        assert!(e.message.starts_with("2e301 samples requested"), "{e}");
+    }
+}
+
+check! {
+    fn the_sample_step_advice_keeps_to_the_page_budget() {
+        use ftc_playground::{simulate, Design, Scenario};
+        let mut sc = Scenario::default();
+        sc.set("g1", "1/(1e-6s+1)").unwrap();
+        let out = simulate(&Design::build(&sc).unwrap()).unwrap();
+        let w = out.warnings.iter().find(|w| w.field == "dt" && w.message.contains("try dt")).expect("a dt warning");
+        assert!(w.message.contains("with a horizon of at most"), "{}", w.message);
+    }
+}
+
+check! {
+    fn no_steady_state_is_predicted_through_an_unstable_compensator() {
+        use ftc_playground::{simulate, Design, Scenario};
+        let mut sc = Scenario::default();
+        sc.set("g2", "(1-s)/((s+4)(s+5))").unwrap();
+        let out = simulate(&Design::build(&sc).unwrap()).unwrap();
+        assert_eq!(out.metrics.predicted_error_amplitude, None);
+        let note = out.metrics.prediction_note.clone().unwrap_or_default();
+        assert!(note.contains("q/G2 is unstable"), "{note}");
+    }
+}

@@ -46,6 +46,10 @@ check! {
         assert_eq!(texts, vec![("g1", "1/(s+1)".to_string()), ("fault_time", "abc".to_string())]);
         assert_eq!(odd, vec!["'foo' is not a field".to_string(), "the value of 'q' is not valid percent-encoding".to_string()]);
         assert_eq!(Scenario::fragment_texts(""), (vec![], vec![]));
+        // A repeated key: the last value is kept, and the link says so once.
+        let (texts, odd) = Scenario::fragment_texts("g1=1%2F(s%2B1)&g1=2%2F(s%2B1)&g1=3%2F(s%2B1)");
+        assert_eq!(texts, vec![("g1", "3/(s+1)".to_string())]);
+        assert_eq!(odd, vec!["'g1' appears more than once: the last value is kept".to_string()]);
     }
 }
 

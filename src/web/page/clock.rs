@@ -370,7 +370,9 @@ pub(super) fn on_live_reply(id: usize, reply: Reply, bitmaps: Vec<(u32, web_sys:
                 }
                 // The status line (a live region) says each action once.
                 if said != c.said {
-                    dom.status.set_text_content(Some(&format!("{said}.")));
+                    // A new run (Reset) has said nothing yet: no lone full stop.
+                    let text = if said.is_empty() { String::new() } else { format!("{said}.") };
+                    dom.status.set_text_content(Some(&text));
                     c.said = said;
                 }
                 if let Some(e) = error {

@@ -146,7 +146,11 @@ pub(super) fn build(doc: &Document, id: usize) -> Element {
     messages.insert("sweep_metric", msg);
     append(&form, &wrap);
     append(&section, &form);
-    listen(&form, "submit", |e| e.prevent_default());
+    // Enter in an axis starts the sweep, as the button does.
+    listen(&form, "submit", move |e| {
+        e.prevent_default();
+        start(id, false);
+    });
 
     let bar = el(doc, "div", "ftc-toolbar");
     let run = text(doc, "button", "", "Run sweep");
@@ -428,7 +432,7 @@ fn after_progress() {
     if let Some((n, failed, ms, workers)) = finished {
         let first_error = RUN.with(|r| r.borrow().as_ref().and_then(|run| run.failed.first().cloned()));
         stop("");
-        let mut say = format!("{n} points in {:.1} s on {}", ms / 1000.0, workers_text(workers));
+        let mut say = format!("{n} point{} in {:.1} s on {}", if n == 1 { "" } else { "s" }, ms / 1000.0, workers_text(workers));
         if let Some((i, e)) = first_error {
             say.push_str(&format!("; {failed} failed (the first, point {}: {e})", i + 1));
         }
