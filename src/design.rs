@@ -364,12 +364,22 @@ impl Design {
                 );
             }
         }
-        if sc.fault_time > sc.t_end && sc.fault_when.trim().is_empty() {
+        if sc.fault_time >= sc.t_end && sc.fault_when.trim().is_empty() {
+            let when = if sc.fault_time > sc.t_end { "after" } else { "at" };
             warn(
                 "fault_time",
                 format!(
-                    "the fault time {} s is after the horizon {} s: the plant stays normal throughout the run",
+                    "the fault time {} s is {when} the horizon {} s: the plant stays normal throughout the run",
                     crate::tf::fmt_num(sc.fault_time),
+                    crate::tf::fmt_num(sc.t_end)
+                ),
+            );
+        } else if let Some(r) = sc.repair_time.filter(|&r| r >= sc.t_end) {
+            warn(
+                "repair_time",
+                format!(
+                    "the repair time {} s is not before the horizon {} s: the run ends before the repair",
+                    crate::tf::fmt_num(r),
                     crate::tf::fmt_num(sc.t_end)
                 ),
             );

@@ -105,6 +105,11 @@ impl Params {
         if !e.message.starts_with("unknown name") {
             return e;
         }
+        // A reserved name (j, e, t) cannot be a parameter: its own hint stands alone.
+        let name = e.message.split('\'').nth(1).unwrap_or_default();
+        if RESERVED.contains(&name) {
+            return e;
+        }
         let tail = if self.values.is_empty() {
             "; no parameters are defined: define one in the parameters (params), e.g. k=1.2".to_string()
         } else {

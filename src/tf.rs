@@ -160,7 +160,9 @@ fn eval(e: &Expr) -> Result<Part> {
             let hint = match n.as_str() {
                 "t" => " (a transfer function is written in s, not t)",
                 "e" => " (e is not a known constant; a delay exp(-T s) is not rational)",
-                "j" | "i" => " (complex coefficients are not supported)",
+                "j" | "i" => {
+                    " (complex numbers are not read: write a conjugate pair as a real quadratic, (s+1)^2+4 for the poles -1 ± 2j)"
+                }
                 _ if n.starts_with('s') && n[1..].chars().all(|c| c.is_ascii_digit()) => {
                     " (write s^2 for a power, 2*s for a product)"
                 }

@@ -301,3 +301,33 @@ check! {
         assert!(note.contains("q/G2 is unstable"), "{note}");
     }
 }
+
+check! {
+    fn a_complex_number_says_how_to_write_a_conjugate_pair() {
+        use ftc_playground::{Design, Scenario};
+        let mut sc = Scenario::default();
+        sc.set("g1", "zpk([], [-1+2j, -1-2j], 5)").unwrap();
+        let errs = Design::build(&sc).unwrap_err();
+        let m = &errs.iter().find(|e| e.field == "g1").expect("an error on g1").message;
+        assert!(m.contains("(s+1)^2+4"), "{m}");
+        // j is reserved: no advice to define it as a parameter.
+        assert!(!m.contains("define one in the parameters"), "{m}");
+    }
+}
+
+check! {
+    fn a_fault_at_the_horizon_and_a_repair_after_it_are_said() {
+        use ftc_playground::{Design, Scenario};
+        let warned = |sets: &[(&str, &str)], field: &str| {
+            let mut sc = Scenario::default();
+            for (k, v) in sets {
+                sc.set(k, v).unwrap();
+            }
+            Design::build(&sc).unwrap().warnings.iter().any(|w| w.field == field)
+        };
+        assert!(warned(&[("fault_time", "20")], "fault_time"));
+        assert!(!warned(&[("fault_time", "19.999")], "fault_time"));
+        assert!(warned(&[("repair_time", "30")], "repair_time"));
+        assert!(!warned(&[("repair_time", "15")], "repair_time"));
+    }
+}
