@@ -619,8 +619,9 @@ impl Scenario {
                     // The last of a repeated key is kept, and the link says so.
                     if let Some(i) = texts.iter().position(|(g, _)| *g == f) {
                         texts.remove(i);
-                        if !odd.iter().any(|o: &String| o.starts_with(&format!("'{f}' appears more than once"))) {
-                            odd.push(format!("'{f}' appears more than once: the last value is kept"));
+                        let note = format!("'{f}' appears more than once: the last value is kept");
+                        if !odd.contains(&note) {
+                            odd.push(note);
                         }
                     }
                     texts.push((f, v))

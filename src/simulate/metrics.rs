@@ -248,13 +248,11 @@ fn prediction(design: &Design, fault_time: Option<f64>, linear: bool) -> Result<
     }
     // The compensator q/G2 has G2's zeros as its poles: one in the right half
     // plane makes u2 grow after the fault, with no steady state to predict.
-    for z in design.g2.zeros() {
-        if z.re >= 0.0 {
-            return Err(format!(
-                "G2 has a zero at {} (not in the left half-plane): q/G2 is unstable, so u2 and y have no steady state after the fault",
-                crate::design::list(&[z])
-            ));
-        }
+    if let Some(z) = design.g2.zeros().into_iter().find(|z| z.re >= 0.0) {
+        return Err(format!(
+            "G2 has a zero at {} (not in the left half-plane): q/G2 is unstable, so u2 and y have no steady state after the fault",
+            crate::design::list(&[z])
+        ));
     }
     let q = design.q.freq_response(w);
     let qq = design.q_est.freq_response(w);
