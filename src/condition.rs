@@ -166,7 +166,7 @@ impl Comparison {
         if abs && level < 0.0 {
             return Err(err(
                 (num_at, text.len()),
-                format!("a magnitude is never negative: abs(...) {} {level} {}", if above { ">" } else { "<" }, if above { "always holds" } else { "never holds" }),
+                format!("a magnitude is never negative: abs(...) {} {} {}", if above { ">" } else { "<" }, crate::decimal::num(level), if above { "always holds" } else { "never holds" }),
             ));
         }
         Ok(Comparison {

@@ -120,8 +120,8 @@ pub(crate) fn list(r: &[C64]) -> String {
     // Rounding through the exponent form keeps six digits at any magnitude
     // and drops the noise of computed roots (100.0000000000001 reads 100).
     let short = |x: f64| {
-        let v: f64 = crate::decimal::parse_f64(&format!("{x:.5e}")).unwrap_or(x);
-        format!("{v}")
+        let v: f64 = crate::decimal::parse_f64(&crate::decimal::exp_fixed(x, 5).to_string()).unwrap_or(x);
+        crate::decimal::num(v).to_string()
     };
     r.iter()
         .map(|z| {
@@ -302,10 +302,10 @@ impl Design {
                     Error::new(
                         ErrorKind::Limit,
                         format!(
-                            "a pole of magnitude {} per second is faster than the simulation resolves (at most {:e}): \
+                            "a pole of magnitude {} per second is faster than the simulation resolves (at most {}): \
                              use slower dynamics, or leave the fast part out (a static gain)",
                             crate::tf::fmt_num(fastest),
-                            crate::signal::MAX_RATE
+                            crate::decimal::exp(crate::signal::MAX_RATE)
                         ),
                     )
                     .in_field(field),

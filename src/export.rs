@@ -8,6 +8,7 @@
 //! between samples is taken at its time; inside a piece the tool's own
 //! interpolation of the input holds (about 1e-7 here, the tool's accuracy).
 
+use crate::decimal::debug;
 use crate::design::Design;
 use crate::error::{Error, ErrorKind, Result};
 use crate::scenario::{FaultMode, Scenario};
@@ -77,7 +78,7 @@ const ESTIMATOR_ONE_COPY: &str =
 
 fn list(v: &[f64]) -> String {
     v.iter()
-        .map(|x| format!("{x:?}"))
+        .map(|&x| debug(x).to_string())
         .collect::<Vec<_>>()
         .join(", ")
 }
@@ -89,10 +90,10 @@ fn smooth(sig: &Signal, np: &str) -> (String, Vec<(f64, f64)>) {
     let mut steps = Vec::new();
     for &(k, b) in &sig.terms {
         match b {
-            Basis::One => parts.push(format!("{k:?}")),
-            Basis::Ramp => parts.push(format!("{k:?}*t")),
-            Basis::Sin(w, p) => parts.push(format!("{k:?}*{np}sin({w:?}*t + {p:?})")),
-            Basis::Exp(a) => parts.push(format!("{k:?}*{np}exp({a:?}*t)")),
+            Basis::One => parts.push(debug(k).to_string()),
+            Basis::Ramp => parts.push(format!("{}*t", debug(k))),
+            Basis::Sin(w, p) => parts.push(format!("{}*{np}sin({}*t + {})", debug(k), debug(w), debug(p))),
+            Basis::Exp(a) => parts.push(format!("{}*{np}exp({}*t)", debug(k), debug(a))),
             Basis::Step(t0) => steps.push((t0, k)),
         }
     }
@@ -150,7 +151,7 @@ fn parts(design: &Design, np: &str) -> Parts {
 
 fn pairs(v: &[(f64, f64)], open: &str, close: &str, sep: &str) -> String {
     v.iter()
-        .map(|(a, b)| format!("{open}{a:?}{sep} {b:?}{close}"))
+        .map(|&(a, b)| format!("{open}{}{sep} {}{close}", debug(a), debug(b)))
         .collect::<Vec<_>>()
         .join(", ")
 }
@@ -160,7 +161,7 @@ fn rows(v: &[(f64, f64)]) -> String {
     if v.is_empty() {
         return "zeros(0, 2)".into();
     }
-    let r: Vec<String> = v.iter().map(|(a, b)| format!("{a:?}, {b:?}")).collect();
+    let r: Vec<String> = v.iter().map(|&(a, b)| format!("{}, {}", debug(a), debug(b))).collect();
     format!("[{}]", r.join("; "))
 }
 
@@ -203,10 +204,10 @@ import matplotlib.pyplot as plt
     s.push_str(&format!(
         r#"K = q / G2  # the compensator q/G2 of eq. (35), proper by the choice of q
 
-T_F, T_R, T_END, DT = {tf:?}, {tr}, {t_end:?}, {dt:?}  # T_R: the repair
-ACTUATOR, OUTPUT = {act:?}, {out:?}  # plant 1's input and output gains while faulted (severity {sev:?})
+T_F, T_R, T_END, DT = {tf}, {tr}, {t_end}, {dt}  # T_R: the repair
+ACTUATOR, OUTPUT = {act}, {out}  # plant 1's input and output gains while faulted (severity {sev})
 # While faulted, y gains F_LEVEL + F_SLOPE (t - T_F); a stuck output (F_STUCK) plant 1's output at T_F.
-F_LEVEL, F_SLOPE, F_STUCK = {level:?}, {slope:?}, {stuck}
+F_LEVEL, F_SLOPE, F_STUCK = {level}, {slope}, {stuck}
 
 
 def r1_smooth(t):
@@ -314,15 +315,15 @@ if __name__ == "__main__":
     if len(sys.argv) == 1:
         plt.show()
 "#,
-        tf = sc.fault_time,
-        tr = sc.repair_time.map_or("np.inf".into(), |r| format!("{r:?}")),
-        t_end = sc.t_end,
-        dt = sc.dt,
-        act = p.actuator,
-        out = p.output,
-        sev = sc.severity,
-        level = p.level,
-        slope = p.slope,
+        tf = debug(sc.fault_time),
+        tr = sc.repair_time.map_or("np.inf".into(), |r| debug(r).to_string()),
+        t_end = debug(sc.t_end),
+        dt = debug(sc.dt),
+        act = debug(p.actuator),
+        out = debug(p.output),
+        sev = debug(sc.severity),
+        level = debug(p.level),
+        slope = debug(p.slope),
         stuck = if p.stuck { "True" } else { "False" },
         estimator = if design.mismatch_g2() {
             ESTIMATOR_TWO_COPIES
@@ -360,10 +361,10 @@ pub fn matlab(design: &Design) -> Result<String> {
     }
     s.push_str(&format!(
         "K = minreal(q / G2);  % the compensator q/G2 of eq. (35)\n\n\
-         T_F = {tf:?}; T_R = {tr}; T_END = {t_end:?}; DT = {dt:?};  % T_R: the repair\n\
-         ACTUATOR = {act:?}; OUTPUT = {out:?};  % plant 1's input and output gains while faulted\n\
+         T_F = {tf}; T_R = {tr}; T_END = {t_end}; DT = {dt};  % T_R: the repair\n\
+         ACTUATOR = {act}; OUTPUT = {out};  % plant 1's input and output gains while faulted\n\
          % While faulted, y gains F_LEVEL + F_SLOPE (t - T_F); a stuck output (F_STUCK) plant 1's output at T_F.\n\
-         F_LEVEL = {level:?}; F_SLOPE = {slope:?}; F_STUCK = {stuck};\n\
+         F_LEVEL = {level}; F_SLOPE = {slope}; F_STUCK = {stuck};\n\
          r1_smooth = @(t) {r1};\n\
          r2_smooth = @(t) {r2};\n\
          R1_STEPS = {s1};  % rows (t0, amount): amount * step(t - t0)\n\
@@ -455,15 +456,15 @@ pub fn matlab(design: &Design) -> Result<String> {
          \x20   sys = connect(act, P1, out, M1, P2, M2, Qb, Kb, s_y, s_e, s_d, s_u2, s_u1, {{'r1', 'r2', 'f'}}, {{'y', 'd_hat', 'u2', 'y2', 'y1'}}, opts);\n\
          \x20   sys = ss(sys);\n\
          end\n",
-        tf = sc.fault_time,
-        t_end = sc.t_end,
-        dt = sc.dt,
-        act = p.actuator,
-        out = p.output,
+        tf = debug(sc.fault_time),
+        t_end = debug(sc.t_end),
+        dt = debug(sc.dt),
+        act = debug(p.actuator),
+        out = debug(p.output),
         sum_e = if design.mismatch_g2() { "e = y1m + y2m - y" } else { "e = y1m - y1o - f" },
-        tr = sc.repair_time.map_or("Inf".into(), |r| format!("{r:?}")),
-        level = p.level,
-        slope = p.slope,
+        tr = sc.repair_time.map_or("Inf".into(), |r| debug(r).to_string()),
+        level = debug(p.level),
+        slope = debug(p.slope),
         stuck = if p.stuck { "true" } else { "false" },
         r1 = p.r1.0,
         r2 = p.r2.0,

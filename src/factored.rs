@@ -15,9 +15,9 @@ pub fn short(x: f64) -> String {
     }
     let digits = 5 - 1 - x.abs().log10().floor() as i32;
     if !(-6..=12).contains(&digits) {
-        return format!("{:.4e}", x);
+        return crate::decimal::exp_fixed(x, 4).to_string();
     }
-    let s = format!("{:.*}", digits.max(0) as usize, x);
+    let s = crate::decimal::fixed(x, digits.max(0) as usize).to_string();
     let s = if s.contains('.') {
         s.trim_end_matches('0').trim_end_matches('.').to_string()
     } else {

@@ -100,8 +100,8 @@ pub const NARROWEST: f64 = 1e-4;
 
 /// `view` made valid: at least [`NARROWEST`] wide, at most the whole axis, inside it.
 pub fn clamp_view((a, b): View) -> View {
-    let w = (b - a).clamp(NARROWEST, 1.0);
+    let w = crate::sort::clamp(b - a, NARROWEST, 1.0);
     let w = if w.is_finite() { w } else { 1.0 };
-    let a = if a.is_finite() { a.clamp(0.0, 1.0 - w) } else { 0.0 };
+    let a = if a.is_finite() { crate::sort::clamp(a, 0.0, 1.0 - w) } else { 0.0 };
     (a, a + w)
 }

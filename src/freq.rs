@@ -117,7 +117,7 @@ fn curve(label: &str, g: &Tf, w: &[f64]) -> BodeCurve {
         mag.push(if db.is_nan() {
             400.0
         } else {
-            db.clamp(-400.0, 400.0)
+            crate::sort::clamp(db, -400.0, 400.0)
         });
         let mut p = h.arg().to_degrees();
         if !p.is_finite() {

@@ -58,7 +58,7 @@ impl Params {
     pub fn to_text(&self) -> String {
         self.values
             .iter()
-            .map(|(n, v)| format!("{n}={v}"))
+            .map(|(n, v)| format!("{n}={}", crate::decimal::num(*v)))
             .collect::<Vec<_>>()
             .join(", ")
     }
@@ -182,7 +182,7 @@ pub fn definitions(text: &str) -> Result<Vec<Definition>> {
             ))
         })?;
         if !v.is_finite() {
-            return Err(at(format!("the value of '{name}' must be finite, not {v}")));
+            return Err(at(format!("the value of '{name}' must be finite, not {}", crate::decimal::num(v))));
         }
         let range = match range {
             None => None,

@@ -2,6 +2,7 @@
 //! command line (`--scenario FILE.json`), the page and its URL fragment.
 //! Defaults are the paper's numerical example (section 5, eqs. 36–41).
 
+use crate::decimal;
 use crate::error::{Error, ErrorKind, Result};
 use serde::{Deserialize, Serialize};
 
@@ -443,7 +444,7 @@ impl Scenario {
                 "t_end",
                 format!(
                     "the horizon must be a positive number of seconds, not {}",
-                    self.t_end
+                    decimal::num(self.t_end)
                 ),
             ));
         }
@@ -452,7 +453,7 @@ impl Scenario {
                 "dt",
                 format!(
                     "the sample step must be a positive number of seconds, not {}",
-                    self.dt
+                    decimal::num(self.dt)
                 ),
             ));
         }
@@ -489,7 +490,7 @@ impl Scenario {
                 "fault_time",
                 format!(
                     "the fault time must be a number of seconds, 0 or more, not {}",
-                    self.fault_time
+                    decimal::num(self.fault_time)
                 ),
             ));
         }
@@ -498,7 +499,7 @@ impl Scenario {
                 "fault_value",
                 format!(
                     "the fault value must be a finite number, not {}",
-                    self.fault_value
+                    decimal::num(self.fault_value)
                 ),
             ));
         }
@@ -506,14 +507,15 @@ impl Scenario {
             if !r.is_finite() || r < 0.0 {
                 errs.push(limit(
                     "repair_time",
-                    format!("the repair time must be a number of seconds, 0 or more, or empty for never, not {r}"),
+                    format!("the repair time must be a number of seconds, 0 or more, or empty for never, not {}", decimal::num(r)),
                 ));
             } else if self.fault_when.trim().is_empty() && r <= self.fault_time {
                 errs.push(limit(
                     "repair_time",
                     format!(
-                        "the repair time ({r} s) must come after the fault time ({} s); leave it empty for a fault that lasts",
-                        self.fault_time
+                        "the repair time ({} s) must come after the fault time ({} s); leave it empty for a fault that lasts",
+                        decimal::num(r),
+                        decimal::num(self.fault_time)
                     ),
                 ));
             }
@@ -522,7 +524,7 @@ impl Scenario {
             if !(u.is_finite() && u > 0.0) {
                 errs.push(limit(
                     "u2_limit",
-                    format!("the u2 limit must be a positive number, or empty for none, not {u}"),
+                    format!("the u2 limit must be a positive number, or empty for none, not {}", decimal::num(u)),
                 ));
             }
         }
@@ -530,7 +532,7 @@ impl Scenario {
             if !(h.is_finite() && h > 0.0) {
                 errs.push(limit(
                     "detect_threshold",
-                    format!("the detection threshold must be a positive number, or empty for no detector, not {h}"),
+                    format!("the detection threshold must be a positive number, or empty for no detector, not {}", decimal::num(h)),
                 ));
             }
         }
@@ -539,7 +541,7 @@ impl Scenario {
                 "detect_dwell",
                 format!(
                     "the dwell must be a number of seconds, 0 or more, not {}",
-                    self.detect_dwell
+                    decimal::num(self.detect_dwell)
                 ),
             ));
         }
@@ -548,7 +550,7 @@ impl Scenario {
                 "noise_rms",
                 format!(
                     "the noise RMS must be a number from 0 (no noise) to 1e100, not {}",
-                    self.noise_rms
+                    decimal::num(self.noise_rms)
                 ),
             ));
         }
@@ -557,19 +559,20 @@ impl Scenario {
             if !(tn.is_finite() && tn > 0.0) {
                 errs.push(limit(
                     "noise_dt",
-                    format!("the noise step must be a positive number of seconds, or empty for the sample step, not {tn}"),
+                    format!("the noise step must be a positive number of seconds, or empty for the sample step, not {}", decimal::num(tn)),
                 ));
             } else if self.t_end.is_finite() && tn > self.t_end {
                 errs.push(limit(
                     "noise_dt",
-                    format!("the noise step ({tn} s) is longer than the horizon ({} s): one value would hold throughout", self.t_end),
+                    format!("the noise step ({} s) is longer than the horizon ({} s): one value would hold throughout", decimal::num(tn), decimal::num(self.t_end)),
                 ));
             } else if !(ratio.round() >= 1.0 && (ratio - ratio.round()).abs() <= 1e-9 * ratio) {
                 errs.push(limit(
                     "noise_dt",
                     format!(
-                        "the noise step ({tn} s) must be a whole multiple of the sample step ({} s), so the noise changes at samples; try {} s",
-                        self.dt,
+                        "the noise step ({} s) must be a whole multiple of the sample step ({} s), so the noise changes at samples; try {} s",
+                        decimal::num(tn),
+                        decimal::num(self.dt),
                         crate::tf::fmt_num(ratio.round().max(1.0) * self.dt)
                     ),
                 ));
@@ -586,7 +589,7 @@ impl Scenario {
                 "severity",
                 format!(
                     "the severity must lie in [0, 1] (1 is total loss), not {}",
-                    self.severity
+                    decimal::num(self.severity)
                 ),
             ));
         }
@@ -658,27 +661,27 @@ impl Scenario {
             "Q" => self.q_est.clone(),
             "r1" => self.r1.clone(),
             "r2" => self.r2.clone(),
-            "fault_time" => format!("{}", self.fault_time),
+            "fault_time" => decimal::num(self.fault_time).to_string(),
             "fault_mode" => self.fault_mode.name().into(),
-            "severity" => format!("{}", self.severity),
+            "severity" => decimal::num(self.severity).to_string(),
             "plant_g1" => self.plant_g1.clone(),
             "plant_g2" => self.plant_g2.clone(),
-            "t_end" => format!("{}", self.t_end),
-            "dt" => format!("{}", self.dt),
-            "fault_value" => format!("{}", self.fault_value),
-            "repair_time" => self.repair_time.map(|v| format!("{v}")).unwrap_or_default(),
+            "t_end" => decimal::num(self.t_end).to_string(),
+            "dt" => decimal::num(self.dt).to_string(),
+            "fault_value" => decimal::num(self.fault_value).to_string(),
+            "repair_time" => self.repair_time.map(|v| decimal::num(v).to_string()).unwrap_or_default(),
             "fault_when" => self.fault_when.clone(),
-            "u2_limit" => self.u2_limit.map(|v| format!("{v}")).unwrap_or_default(),
+            "u2_limit" => self.u2_limit.map(|v| decimal::num(v).to_string()).unwrap_or_default(),
             "estimator_input" => self.estimator_input.name().into(),
             "detect_threshold" => self
                 .detect_threshold
-                .map(|v| format!("{v}"))
+                .map(|v| decimal::num(v).to_string())
                 .unwrap_or_default(),
-            "detect_dwell" => format!("{}", self.detect_dwell),
+            "detect_dwell" => decimal::num(self.detect_dwell).to_string(),
             "compensate" => self.compensate.name().into(),
-            "noise_rms" => format!("{}", self.noise_rms),
+            "noise_rms" => decimal::num(self.noise_rms).to_string(),
             "noise_seed" => format!("{}", self.noise_seed),
-            "noise_dt" => self.noise_dt.map(|v| format!("{v}")).unwrap_or_default(),
+            "noise_dt" => self.noise_dt.map(|v| decimal::num(v).to_string()).unwrap_or_default(),
             "params" => self.params.clone(),
             _ => String::new(),
         }
@@ -830,7 +833,7 @@ fn decode(s: &str) -> Option<String> {
 /// exponent form (dt = 1e-300 asks for 2e301, not three hundred digits).
 fn count_text(n: f64) -> String {
     if n < 1e15 {
-        format!("{n:.0}")
+        decimal::fixed(n, 0).to_string()
     } else {
         crate::tf::fmt_num(n)
     }

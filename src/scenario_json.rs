@@ -38,7 +38,7 @@ fn number(out: &mut String, text: &str) {
         return;
     }
     match crate::decimal::parse_f64(t) {
-        Ok(v) if v.is_finite() => out.push_str(&format!("{v:?}")),
+        Ok(v) if v.is_finite() => out.push_str(&crate::decimal::debug(v).to_string()),
         _ => out.push_str("null"),
     }
 }
@@ -67,7 +67,7 @@ pub fn to_json_text(sc: &Scenario) -> String {
                         out.push_str(if i == 0 { "\n    " } else { ",\n    " });
                         string(&mut out, &p.name);
                         out.push_str(": ");
-                        number(&mut out, &format!("{:?}", p.value));
+                        number(&mut out, &crate::decimal::debug(p.value).to_string());
                     }
                     out.push_str(if defs.is_empty() { "}" } else { "\n  }" });
                 }

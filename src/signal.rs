@@ -96,9 +96,10 @@ pub fn parse_with(text: &str, params: &crate::param::Params, used: &mut Vec<Stri
             ErrorKind::Limit,
             whole,
             format!(
-                "a rate of {} per second is faster than the simulation resolves (at most {MAX_RATE:e}): \
+                "a rate of {} per second is faster than the simulation resolves (at most {}): \
                  use a slower exponential or sinusoid",
-                crate::tf::fmt_num(fastest)
+                crate::tf::fmt_num(fastest),
+                crate::decimal::exp(MAX_RATE)
             ),
         ));
     }

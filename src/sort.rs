@@ -1,9 +1,23 @@
 //! One small stable sort for the crate's few sorts. The standard library's is
 //! instantiated for each element type and comparator, about 5 KB of wasm each,
 //! and the page's wasm has a budget (README, "Performance"); these sorts hold
-//! at most a few thousand elements.
+//! at most a few thousand elements. And `clamp` of an f64, whose standard
+//! version asserts its bounds with f64's Debug, which would bring core's float
+//! formatting into the page (`decimal`).
 
 use std::cmp::Ordering;
+
+/// `x.clamp(lo, hi)` without its panic: NaN stays NaN, as with `f64::clamp`;
+/// bounds in the wrong order give one of them where `clamp` would panic.
+pub fn clamp(x: f64, lo: f64, hi: f64) -> f64 {
+    if x < lo {
+        lo
+    } else if x > hi {
+        hi
+    } else {
+        x
+    }
+}
 
 /// Sorts `v` by `cmp`, keeping equal elements in their order: insertion sort
 /// on runs of 8, then a bottom-up merge, O(n log n) comparisons and one buffer.

@@ -29,9 +29,9 @@ pub fn fmt(v: f64) -> String {
     if v == 0.0 {
         "0".into()
     } else if v.abs() >= 1e-3 && v.abs() < 1e4 {
-        format!("{v:.4}")
+        crate::decimal::fixed(v, 4).to_string()
     } else {
-        format!("{v:.3e}")
+        crate::decimal::exp_fixed(v, 3).to_string()
     }
 }
 

@@ -309,14 +309,14 @@ pub(crate) fn integer_exponent(p: &Expr) -> Result<i32> {
         return Err(Error::at(
             ErrorKind::Unsupported,
             p.span,
-            format!("the exponent {v} is not a whole number: only integer powers are rational"),
+            format!("the exponent {} is not a whole number: only integer powers are rational", crate::decimal::num(v)),
         ));
     }
     if v.abs() > MAX_DEGREE as f64 {
         return Err(Error::at(
             ErrorKind::Limit,
             p.span,
-            format!("the exponent {v} is too large: at most {MAX_DEGREE} in size"),
+            format!("the exponent {} is too large: at most {MAX_DEGREE} in size", crate::decimal::num(v)),
         ));
     }
     Ok(v as i32)

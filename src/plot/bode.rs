@@ -88,7 +88,7 @@ pub(super) fn draw_bode<DB: DrawingBackend>(
             .y_label_area_size(px(56.0))
             // ω in decades (log10) on a linear chart, its ticks labelled with ω: the
             // time plots' chart type, so the page's wasm holds one copy of the chart's code.
-            .build_cartesian_2d(w0.log10()..w1.log10(), y0..y1)
+            .build_cartesian_2d(super::Linear::new(w0.log10()..w1.log10()), super::Linear::new(y0..y1))
             .map_err(draw_error)?;
         // A label every 22 px or more: the phase panel is short, and plotters'
         // default of ten labels would print them over each other.
@@ -98,7 +98,7 @@ pub(super) fn draw_bode<DB: DrawingBackend>(
         let plain = |v: &f64| {
             let r = v.round();
             if (v - r).abs() <= 1e-9 * v.abs().max(1.0) {
-                format!("{r}")
+                crate::decimal::num(r).to_string()
             } else {
                 crate::factored::short(*v)
             }
@@ -128,7 +128,7 @@ pub(super) fn draw_bode<DB: DrawingBackend>(
                 b.w.iter()
                     .zip(data)
                     .filter(|(_, v)| v.is_finite())
-                    .map(|(&w, &v)| (w.log10(), (v / unit).clamp(y0, y1)))
+                    .map(|(&w, &v)| (w.log10(), crate::sort::clamp(v / unit, y0, y1)))
                     .collect();
             chart
                 .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(px(1.6).max(1))))

@@ -4,13 +4,16 @@
 //! Long traces are decimated to a minimum and a maximum per pixel column, so
 //! peaks survive and the drawing cost does not grow with the sample count.
 
+use crate::decimal::exp;
 use crate::error::{Error, ErrorKind, Result};
 use crate::scenario::Scenario;
 use crate::simulate::Outcome;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+mod axis;
 mod bode;
+pub use axis::{tick_label, Linear};
 pub use bode::phase_axis;
 pub mod sweep;
 use bode::draw_bode;
@@ -94,7 +97,7 @@ fn curves<'a>(fig: Figure, o: &'a Outcome, sc: &Scenario) -> (Vec<Curve<'a>>, &'
                 Curve {
                     event: jump
                         .zip(sc.u2_limit.filter(|&l| l > 0.0))
-                        .map(|((t, u), l)| (t, u.clamp(-l, l))),
+                        .map(|((t, u), l)| (t, crate::sort::clamp(u, -l, l))),
                     ..c("u2 applied", &tr.u2_applied, ORANGE_, true)
                 },
             ],
@@ -180,7 +183,7 @@ pub enum Layer {
 /// What the static layer of `fig` depends on: equal keys, equal axes.
 pub fn static_key(fig: Figure, o: &Outcome, sc: &Scenario, y: (f64, f64), view: View) -> String {
     let (t0, t_end) = viewed(o, sc, view);
-    format!("{}|{t0:e}|{t_end:e}|{:e}|{:e}", fig.key(), y.0, y.1)
+    format!("{}|{}|{}|{}|{}", fig.key(), exp(t0), exp(t_end), exp(y.0), exp(y.1))
 }
 
 /// The y axis a figure's data asks for (padded, rounded outward): the data in
@@ -312,7 +315,7 @@ pub fn with_headroom(wanted: (f64, f64)) -> (f64, f64) {
 pub fn readout(fig: Figure, o: &Outcome, sc: &Scenario, frac: f64, view: View) -> String {
     let tr = &o.traces;
     let (t0, t_end) = viewed(o, sc, view);
-    let t = t0 + frac.clamp(0.0, 1.0) * (t_end - t0);
+    let t = t0 + crate::sort::clamp(frac, 0.0, 1.0) * (t_end - t0);
     let n = tr.t.len();
     if n == 0 || fig == Figure::Bode {
         return String::new();
@@ -339,21 +342,6 @@ fn time_span(o: &Outcome, sc: &Scenario) -> (f64, f64) {
         last
     };
     o.span.unwrap_or((0.0, last))
-}
-
-/// A tick's label: plotters' own, but zero without a sign (a tick computed as
-/// -1e-17 printed "-0.0"), and one past 7 characters in the shortest exponent
-/// form that tells it apart, which a label area of 56 px holds ("-2e4", not
-/// "-20000.0"; "1.0001e4" beside "1e4").
-pub fn tick_label(v: &f64) -> String {
-    let s = <plotters::coord::types::RangedCoordf64 as plotters::coord::ranged1d::ValueFormatter<f64>>::format(v);
-    if s.len() > 7 && v.abs() >= 1.0 {
-        return format!("{v:e}");
-    }
-    match s.strip_prefix('-') {
-        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.into(),
-        _ => s,
-    }
 }
 
 fn draw_error<E: std::error::Error>(e: E) -> Error {
@@ -416,7 +404,7 @@ pub fn draw_layer<DB: DrawingBackend>(
         .margin_right(px(18.0))
         .x_label_area_size(px(34.0))
         .y_label_area_size(px(56.0))
-        .build_cartesian_2d(t0..t_end, y0..y1)
+        .build_cartesian_2d(Linear::new(t0..t_end), Linear::new(y0..y1))
         .map_err(draw_error)?;
     if statics {
         chart
@@ -449,7 +437,7 @@ pub fn draw_layer<DB: DrawingBackend>(
     for c in &curves {
         let pts = line(times, c, columns, (t0, t_end));
         ink.extend(pts.iter().map(|&(t, v)| {
-            let (x, y) = chart.plotting_area().map_coordinate(&(t, v.clamp(y0, y1)));
+            let (x, y) = chart.plotting_area().map_coordinate(&(t, crate::sort::clamp(v, y0, y1)));
             (x - base.0, y - base.1)
         }));
         let style = c.color.stroke_width(width);

@@ -2,7 +2,7 @@
 //! with the goal's boundary drawn between the cells that meet it and those
 //! that do not, and the ROC curve of a threshold summarised over seeds.
 
-use super::{draw_error, tick_label, BLUE_, GRAY_};
+use super::{draw_error, tick_label, Linear, BLUE_, GRAY_};
 use crate::error::{Error, ErrorKind, Result};
 use crate::sweep::table::{is_geometric, Table};
 use plotters::coord::Shift;
@@ -43,7 +43,7 @@ fn fail(msg: String) -> Error {
 /// A colour from dark blue through green to yellow (viridis' ends and middle).
 fn ramp(x: f64) -> RGBColor {
     let stops = [(68.0, 1.0, 84.0), (59.0, 82.0, 139.0), (33.0, 145.0, 140.0), (94.0, 201.0, 98.0), (253.0, 231.0, 37.0)];
-    let x = x.clamp(0.0, 1.0) * (stops.len() - 1) as f64;
+    let x = crate::sort::clamp(x, 0.0, 1.0) * (stops.len() - 1) as f64;
     let i = (x.floor() as usize).min(stops.len() - 2);
     let f = x - i as f64;
     let (a, b) = (stops[i], stops[i + 1]);
@@ -159,7 +159,7 @@ pub fn draw_map<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &Table, ax
             let scaled = |v: f64| if log { v.log10() } else { v };
             let (a, b) = if log { (xs[0].log10(), xs[xs.len() - 1].log10()) } else { span(&xs) };
             let pts: Vec<(f64, f64)> = pts.iter().map(|&(x, y)| (scaled(x), y)).collect();
-            let mut chart = builder.build_cartesian_2d(a..b, y0..y1).map_err(draw_error)?;
+            let mut chart = builder.build_cartesian_2d(Linear::new(a..b), Linear::new(y0..y1)).map_err(draw_error)?;
             let unscaled = |v: f64| if log { 10f64.powf(v) } else { v };
             frame = frame_of(&chart, (unscaled(a), unscaled(b), log), (y0, y1, false));
             let xlabel = |v: &f64| tick_label(&unscaled(*v));
@@ -222,7 +222,7 @@ pub fn draw_map<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &Table, ax
             }
             let mut builder = ChartBuilder::on(&plot);
             builder.caption(title, font(13.0)).margin(8).x_label_area_size(34).y_label_area_size(56);
-            let mut chart = builder.build_cartesian_2d(xr.0..xr.1, yr.0..yr.1).map_err(draw_error)?;
+            let mut chart = builder.build_cartesian_2d(Linear::new(xr.0..xr.1), Linear::new(yr.0..yr.1)).map_err(draw_error)?;
             frame = frame_of(&chart, (unscaled(xr.0, xlog), unscaled(xr.1, xlog), xlog), (unscaled(yr.0, ylog), unscaled(yr.1, ylog), ylog));
             let xlabel = |v: &f64| tick_label(&unscaled(*v, xlog));
             let ylabel = |v: &f64| tick_label(&unscaled(*v, ylog));
@@ -299,7 +299,7 @@ fn draw_roc<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &Table) -> Res
         .margin_right(18)
         .x_label_area_size(34)
         .y_label_area_size(56)
-        .build_cartesian_2d(0.0..1.0, 0.0..1.0)
+        .build_cartesian_2d(Linear::new(0.0..1.0), Linear::new(0.0..1.0))
         .map_err(draw_error)?;
     chart
         .configure_mesh()

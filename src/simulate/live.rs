@@ -360,7 +360,7 @@ impl Live {
     pub fn scenario(&self) -> Result<Scenario> {
         let mut sc = self.scenario.clone();
         let now = self.now().max(sc.dt);
-        let full = format!("{now}");
+        let full = crate::decimal::num(now).to_string();
         sc.set("t_end", &full)?;
         let samples = sc.samples();
         let short = crate::tf::fmt_num(now);
@@ -446,6 +446,6 @@ fn exact_text(t: f64) -> String {
     if crate::decimal::parse_f64(&short) == Ok(t) {
         short
     } else {
-        format!("{t}")
+        crate::decimal::num(t).to_string()
     }
 }

@@ -125,7 +125,7 @@ impl Traces {
                 }
                 // A column shorter than t (none should be) leaves its cell empty.
                 if let Some(v) = c.get(k) {
-                    let _ = write!(s, "{v:?}");
+                    let _ = write!(s, "{}", crate::decimal::debug(*v));
                 }
             }
             s.push('\n');

@@ -7,6 +7,7 @@
 //! k=0.8,1,1.2           these values
 //! ```
 
+use crate::decimal::num;
 use crate::error::{Error, ErrorKind, Result};
 use crate::param::Params;
 use crate::scenario::{Scenario, FIELD_TABLE};
@@ -94,7 +95,7 @@ impl Axis {
             if let Some(v) = values.iter().find(|v| !(v.fract() == 0.0 && **v >= 0.0 && **v < 1.8e19)) {
                 return Err(err(
                     (at, text.len()),
-                    format!("noise_seed takes whole numbers from 0 on, not {v}"),
+                    format!("noise_seed takes whole numbers from 0 on, not {}", num(*v)),
                 ));
             }
         }
@@ -120,7 +121,7 @@ impl Axis {
                 sc.noise_seed = value as u64;
                 Ok(())
             }
-            Target::Field(key) => sc.set(key, &format!("{value}")),
+            Target::Field(key) => sc.set(key, &num(value).to_string()),
         }
     }
 }
@@ -152,18 +153,19 @@ fn values(spec: &str, at: usize) -> Result<(Vec<f64>, bool)> {
         1 => Ok((vec![number(parts[0], at)?], false)),
         2 => {
             let (a, b) = (number(parts[0], offsets[0])?, number(parts[1], offsets[1])?);
+            let (an, bn) = (num(a), num(b));
             if a.fract() != 0.0 || b.fract() != 0.0 {
                 return Err(err(
                     whole,
-                    format!("FROM:TO counts whole numbers; for {a} to {b} give a count: {a}:{b}:COUNT"),
+                    format!("FROM:TO counts whole numbers; for {an} to {bn} give a count: {an}:{bn}:COUNT"),
                 ));
             }
             if b < a {
-                return Err(err(whole, format!("the range {a}:{b} is empty: TO must not be below FROM")));
+                return Err(err(whole, format!("the range {an}:{bn} is empty: TO must not be below FROM")));
             }
             let count = b - a + 1.0;
             if count > MAX_AXIS_VALUES as f64 {
-                return Err(err(whole, format!("{count} values; at most {MAX_AXIS_VALUES} per axis")));
+                return Err(err(whole, format!("{} values; at most {MAX_AXIS_VALUES} per axis", num(count))));
             }
             Ok(((0..count as usize).map(|i| a + i as f64).collect(), false))
         }
@@ -175,6 +177,7 @@ fn values(spec: &str, at: usize) -> Result<(Vec<f64>, bool)> {
                 ));
             }
             let (a, b) = (number(parts[0], offsets[0])?, number(parts[1], offsets[1])?);
+            let (an, bn) = (num(a), num(b));
             let c = parts[2].trim();
             let count: usize = match c.parse::<usize>() {
                 Ok(n) if n <= MAX_AXIS_VALUES => n,
@@ -189,12 +192,12 @@ fn values(spec: &str, at: usize) -> Result<(Vec<f64>, bool)> {
                 return Err(err(whole, "the range is empty: the count is 0".into()));
             }
             if count == 1 && a != b {
-                return Err(err(whole, format!("one value cannot span {a} to {b}: give a count of 2 or more")));
+                return Err(err(whole, format!("one value cannot span {an} to {bn}: give a count of 2 or more")));
             }
             if log && !(a * b > 0.0) {
                 return Err(err(
                     whole,
-                    format!("a log axis cannot reach or cross 0 ({a} to {b}): both ends must be of one sign, not 0"),
+                    format!("a log axis cannot reach or cross 0 ({an} to {bn}): both ends must be of one sign, not 0"),
                 ));
             }
             let last = (count - 1).max(1) as f64;

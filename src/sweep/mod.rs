@@ -281,9 +281,9 @@ pub fn error_text(e: &Error) -> String {
 pub fn num(v: f64) -> String {
     let a = v.abs();
     if a == 0.0 || (1e-5..1e16).contains(&a) {
-        format!("{v}")
+        crate::decimal::num(v).to_string()
     } else {
-        format!("{v:e}")
+        crate::decimal::exp(v).to_string()
     }
 }
 

@@ -68,3 +68,75 @@ check! {
         }
     }
 }
+
+/// Each of `decimal`'s writers against `format!` of the same f64, byte for byte:
+/// under wasm JavaScript's Number methods against core's float formatting,
+/// natively the padding, the sign and -0.0 around core's.
+fn writes_as_core(x: f64) {
+    use ftc_playground::decimal::{debug, exp, exp_fixed, fixed, num};
+    shortest_as_core(num(x).to_string(), format!("{x}"), x);
+    shortest_as_core(debug(x).to_string(), format!("{x:?}"), x);
+    shortest_as_core(exp(x).to_string(), format!("{x:e}"), x);
+    for n in [0, 1, 2, 3, 4, 5, 8, 16] {
+        assert_eq!(fixed(x, n).to_string(), format!("{x:.n$}"), "{{:.{n}}} of {x:e}");
+        assert_eq!(exp_fixed(x, n).to_string(), format!("{x:.n$e}"), "{{:.{n}e}} of {x:e}");
+    }
+    assert_eq!(format!("{:>12}|{:<9}|{:+}|{:^7}", fixed(x, 2), fixed(x, 3), exp_fixed(x, 1), exp_fixed(x, 0)), format!("{x:>12.2}|{x:<9.3}|{x:+.1e}|{x:^7.0e}"), "padding of {x:e}");
+}
+
+/// The shortest digits are core's, except where `x` lies exactly halfway
+/// between two shortest texts: JavaScript then takes the even last digit, and
+/// core's Grisu may take the other (165793407361858.125 is ...858.12 in one,
+/// ...858.13 in the other). Both read back as `x`, with as many digits.
+fn shortest_as_core(ours: String, core: String, x: f64) {
+    if ours == core || x.is_nan() {
+        assert_eq!(ours, core, "{x:e}");
+        return;
+    }
+    let back = |s: &str| s.parse::<f64>().map(f64::to_bits);
+    assert_eq!(back(&ours), Ok(x.to_bits()), "{ours} (core: {core}) does not read back as {x:e}");
+    assert_eq!(back(&core), Ok(x.to_bits()), "{core}");
+    let digits = |s: &str| s.split('e').next().unwrap().bytes().filter(u8::is_ascii_digit).collect::<Vec<u8>>();
+    let (a, b) = (digits(&ours), digits(&core));
+    let trim = |d: &[u8]| d.iter().skip_while(|&&c| c == b'0').copied().collect::<Vec<u8>>();
+    let (a, b) = (trim(&a), trim(&b));
+    assert_eq!(a.len(), b.len(), "{ours} against core's {core}");
+    assert!(a[..a.len() - 1] == b[..b.len() - 1] && a[a.len() - 1].abs_diff(b[b.len() - 1]) == 1, "{ours} against core's {core}");
+    assert_eq!((a[a.len() - 1] - b'0') % 2, 0, "{ours}: JavaScript takes the even one of two equally near");
+    // Exactly halfway: x's exact expansion ends in a 5 just past the last digit both write.
+    let exact = format!("{x:.1100e}");
+    let mantissa = exact.split('e').next().unwrap().trim_end_matches('0');
+    assert!(mantissa.ends_with('5') && mantissa.len() == a.len() + 2, "{ours} against core's {core}, and {x:e} is no tie: {mantissa}");
+}
+
+check! {
+    fn numbers_are_written_as_core_writes_them() {
+        let edges = [
+            0.0, -0.0, 1.0, -1.0, 0.1, 0.5, 1.5, 2.5, -2.5, 0.25, 0.125, 0.375, 1.005, 9.5, 99.5, 0.95, 1e-4, 9.9e-5, 1e-5, 1e15,
+            1e16, 9999999999999998.0, 1e21, 1e22, 1.5e21, 123456789012345680000.0, 1234567890123456.5, 2.5e-7, 1e-7, 5e-324,
+            2.2250738585072014e-308, f64::MAX, f64::MIN_POSITIVE, 0.1 + 0.2, 1.0 / 3.0, 2.0 / 3.0, 1e300, 4.35, 0.015, 1e23,
+            f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 12345.678, 5e-5, 0.00015, 8.5, 0.0625, 1.25e-3, 6.02214076e23,
+        ];
+        for x in edges {
+            writes_as_core(x);
+        }
+        // Random bit patterns, and dyadic values: the exact ties of every precision.
+        let mut s: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut next = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            s
+        };
+        for _ in 0..1500 {
+            let bits = next();
+            let x = f64::from_bits(bits);
+            if x.is_finite() {
+                writes_as_core(x);
+            }
+            let k = (next() % 4000) as f64 - 2000.0;
+            writes_as_core(k / 2f64.powi((next() % 12) as i32));
+            writes_as_core(((next() % 2001) as f64 - 1000.0) * 10f64.powi((next() % 40) as i32 - 20));
+        }
+    }
+}

@@ -40,3 +40,18 @@ check! {
         assert_eq!(f.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), g.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
     }
 }
+
+check! {
+    fn clamp_is_the_standard_librarys_without_its_panic() {
+        use ftc_playground::sort::clamp;
+        let xs = [f64::NAN, f64::NEG_INFINITY, -2.0, -0.0, 0.0, 0.5, 1.0, 3.0, f64::INFINITY, 1e-300];
+        for &x in &xs {
+            for (lo, hi) in [(0.0, 1.0), (-1.0, 1.0), (-400.0, 400.0), (1.0, 1.0), (f64::NEG_INFINITY, 0.0)] {
+                let (ours, std) = (clamp(x, lo, hi), x.clamp(lo, hi));
+                assert!(ours.to_bits() == std.to_bits() || (ours.is_nan() && std.is_nan()), "{x:?} in [{lo}, {hi}]: {ours} against {std}");
+            }
+            let wrong = clamp(x, 1.0, 0.0);
+            assert!(wrong == 1.0 || wrong == 0.0 || x.is_nan(), "{x:?} in [1, 0]: {wrong}");
+        }
+    }
+}

@@ -177,9 +177,9 @@ pub(super) fn blit(dom: &Dom, canvas: &HtmlCanvasElement, bitmap: &web_sys::Imag
         canvas.set_width(w);
         canvas.set_height(h);
         let style = canvas.style();
-        let _ = style.set_property("width", &format!("{}px", (w as f64 / dpr).round()));
+        let _ = style.set_property("width", &format!("{}px", crate::decimal::num((w as f64 / dpr).round())));
         let css_h = plot_css_height(dom);
-        let _ = style.set_property("height", &format!("{css_h}px"));
+        let _ = style.set_property("height", &format!("{}px", crate::decimal::num(css_h)));
     }
     let opts = super::protocol::opaque_context_options();
     let ctx = canvas

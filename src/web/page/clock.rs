@@ -295,7 +295,7 @@ fn tick(id: usize, generation: u32, ts: f64) {
             if let Some(last) = c.last_ts {
                 // At most 100 ms of wall time per frame: a hidden tab or a stall
                 // does not make the clock leap ahead of the worker.
-                c.t += c.speed * (ts - last).clamp(0.0, 100.0) / 1000.0;
+                c.t += c.speed * crate::sort::clamp(ts - last, 0.0, 100.0) / 1000.0;
                 c.t = c.t.min(c.worker_now + c.speed * 0.25);
             }
             c.last_ts = Some(ts);
@@ -357,7 +357,7 @@ pub(super) fn on_live_reply(id: usize, reply: Reply, bitmaps: Vec<(u32, web_sys:
                 canvases::show_bitmaps(dom, bitmaps.take().unwrap_or_default());
                 let now = now.unwrap_or(0.0);
                 c.worker_now = now;
-                let mut line = format!("t = {now:.2} s");
+                let mut line = format!("t = {} s", crate::decimal::fixed(now, 2));
                 let mut said = String::new();
                 if let Some(f) = fault_time {
                     said = format!("Plant 1 broken at {} s", crate::decimal::fmt_num(f));
@@ -383,9 +383,9 @@ pub(super) fn on_live_reply(id: usize, reply: Reply, bitmaps: Vec<(u32, web_sys:
                 }
                 let work = work_ms;
                 for (k, v) in [
-                    ("data-live-t", format!("{now}")),
+                    ("data-live-t", crate::decimal::num(now).to_string()),
                     ("data-live-frames", c.answered.to_string()),
-                    ("data-live-work-ms", format!("{work:.2}")),
+                    ("data-live-work-ms", crate::decimal::fixed(work, 2).to_string()),
                 ] {
                     dom.host.set_attribute(k, &v).ok();
                 }

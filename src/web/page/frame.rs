@@ -71,11 +71,11 @@ pub(super) fn sync_slider(dom: &Dom, st: &State) {
     };
     if let Some(end) = number("t_end").filter(|&v| v > 0.0) {
         if crate::decimal::parse_f64(&s.max()).ok() != Some(end) {
-            s.set_max(&end.to_string());
+            s.set_max(&crate::decimal::num(end).to_string());
         }
     }
     let end = crate::decimal::parse_f64(&s.max()).unwrap_or(f64::INFINITY);
-    if let Some(tf) = number("fault_time").map(|v| v.clamp(0.0, end)) {
+    if let Some(tf) = number("fault_time").map(|v| crate::sort::clamp(v, 0.0, end)) {
         if s.value_as_number() != tf {
             s.set_value_as_number(tf);
         }
@@ -292,13 +292,13 @@ pub(super) fn on_result(id: usize, seq: u32, data: Answer) {
             .ok();
         let end = perf_now();
         dom.host
-            .set_attribute("data-worker-ms", &format!("{work_ms:.2}"))
+            .set_attribute("data-worker-ms", &crate::decimal::fixed(work_ms, 2).to_string())
             .ok();
         dom.host
-            .set_attribute("data-simulate-ms", &format!("{simulate_ms:.2}"))
+            .set_attribute("data-simulate-ms", &crate::decimal::fixed(simulate_ms, 2).to_string())
             .ok();
         dom.host
-            .set_attribute("data-frame-ms", &format!("{:.2}", end - start))
+            .set_attribute("data-frame-ms", &crate::decimal::fixed(end - start, 2).to_string())
             .ok();
         // A preview is followed by the full run once the input rests; only full
         // answers count as frames (tests and benchmarks wait on them). The

@@ -61,7 +61,7 @@ fn time_area(width: f64) -> f64 {
 
 /// A time plot's share of the pointer's x (as on_plot_hover reads it).
 pub(super) fn plot_share(x: f64, width: f64) -> f64 {
-    ((x - PLOT_LEFT) / time_area(width)).clamp(0.0, 1.0)
+    crate::sort::clamp((x - PLOT_LEFT) / time_area(width), 0.0, 1.0)
 }
 
 /// Zooms or pans time plot `i` and redraws it (no run: the samples are there).
@@ -95,7 +95,7 @@ fn change_view(st: &mut State, id: usize, i: usize, change: ViewChange) {
     let w = b - a;
     let next = crate::figure::clamp_view(match change {
         ViewChange::Zoom { at, factor } => {
-            let w2 = (w * factor).clamp(crate::figure::NARROWEST, 1.0);
+            let w2 = crate::sort::clamp(w * factor, crate::figure::NARROWEST, 1.0);
             let from = a + at * (w - w2);
             (from, from + w2)
         }
@@ -172,7 +172,7 @@ pub(super) fn listen_zoom(layers: &Element, id: usize, i: usize) {
             }
             // Lines (Firefox) as pixels; a notch of 100 px zooms by about 1.2.
             let dy = w.delta_y() * if w.delta_mode() == 1 { 33.0 } else { 1.0 };
-            ViewChange::Zoom { at: plot_share(x(w), r.width()), factor: (dy * 0.002).clamp(-2.0, 2.0).exp() }
+            ViewChange::Zoom { at: plot_share(x(w), r.width()), factor: crate::sort::clamp(dy * 0.002, -2.0, 2.0).exp() }
         } else if let Some(k) = e.dyn_ref::<web_sys::KeyboardEvent>() {
             match k.key().as_str() {
                 "+" | "=" => ViewChange::Zoom { at: 0.5, factor: 0.5 },

@@ -64,7 +64,7 @@ thread_local! {
 
 fn color(c: BackendColor) -> String {
     let (r, g, b) = c.rgb;
-    format!("rgba({r},{g},{b},{})", c.alpha)
+    format!("rgba({r},{g},{b},{})", crate::decimal::num(c.alpha))
 }
 
 impl OffscreenBackend {
@@ -146,7 +146,7 @@ impl OffscreenBackend {
 fn push_coord(s: &mut String, v: f64) {
     let twice = v * 2.0;
     if twice.fract() != 0.0 || twice.abs() > 1e9 {
-        let _ = write!(s, "{v}");
+        let _ = write!(s, "{}", crate::decimal::num(v));
         return;
     }
     let twice = twice as i64;
@@ -415,7 +415,7 @@ fn font<T: BackendTextStyle>(style: &T) -> String {
     format!(
         "{} {}px {}",
         style.style().as_str(),
-        style.size(),
+        crate::decimal::num(style.size()),
         style.family().as_str()
     )
 }

@@ -119,11 +119,12 @@ pub(super) fn draw(
             continue;
         }
         let key = format!(
-            "{}|{w}x{h}|{dpr}|{stale}|{}|{}|{}|{}",
+            "{}|{w}x{h}|{}|{stale}|{}|{}|{}|{}",
             fig.key(),
-            view.0,
-            view.1,
-            live.map_or(String::new(), |t| t.to_string()),
+            crate::decimal::num(dpr),
+            crate::decimal::num(view.0),
+            crate::decimal::num(view.1),
+            live.map_or(String::new(), |t| crate::decimal::num(t).to_string()),
             fields.join("\u{1f}")
         );
         // Drawn from these inputs already, at this stride or at the full one: kept
@@ -172,7 +173,7 @@ pub(super) fn draw(
             } else {
                 wanted
             };
-            let skey = format!("{}|{w}x{h}|{dpr}", plot::static_key(fig, out, sc, y, view));
+            let skey = format!("{}|{w}x{h}|{}", plot::static_key(fig, out, sc, y, view), crate::decimal::num(dpr));
             if st.statics[i].as_ref().is_none_or(|s| s.key != skey) {
                 drop_static(&mut st.statics[i]);
                 let drew = OffscreenBackend::opaque(&axes).is_some_and(|b| {

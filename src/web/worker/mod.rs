@@ -209,7 +209,7 @@ fn bode_lines(b: &crate::freq::Bode, frac: f64) -> String {
     let (Some(&w0), Some(&w1)) = (b.w.first(), b.w.last()) else {
         return String::new();
     };
-    let w = w0 * (w1 / w0).powf(frac.clamp(0.0, 1.0));
+    let w = w0 * (w1 / w0).powf(crate::sort::clamp(frac, 0.0, 1.0));
     let i = b.w.partition_point(|&v| v < w).min(b.w.len() - 1);
     let i = if i > 0 && (b.w[i - 1] - w).abs() < (b.w[i] - w).abs() {
         i - 1

@@ -60,9 +60,9 @@ pub(super) fn build(doc: &Document, id: usize) -> (Element, Vec<Rc<PzMap>>) {
         attrs(
             &svg,
             &[
-                ("viewBox", format!("0 0 {SIZE} {SIZE}")),
-                ("width", SIZE.to_string()),
-                ("height", SIZE.to_string()),
+                ("viewBox", format!("0 0 {0} {0}", crate::decimal::num(SIZE))),
+                ("width", crate::decimal::num(SIZE).to_string()),
+                ("height", crate::decimal::num(SIZE).to_string()),
                 ("role", "group".into()),
                 ("aria-label", format!("Pole-zero map of {name}")),
             ],

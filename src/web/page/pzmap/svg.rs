@@ -62,10 +62,10 @@ pub(super) fn draw(dom: &Dom, k: usize) {
     attrs(
         &rhp,
         &[
-            ("x", (SIZE / 2.0).to_string()),
+            ("x", crate::decimal::num(SIZE / 2.0).to_string()),
             ("y", "0".into()),
-            ("width", (SIZE / 2.0).to_string()),
-            ("height", SIZE.to_string()),
+            ("width", crate::decimal::num(SIZE / 2.0).to_string()),
+            ("height", crate::decimal::num(SIZE).to_string()),
             ("class", "ftc-pz-rhp".into()),
         ],
     );
@@ -78,10 +78,10 @@ pub(super) fn draw(dom: &Dom, k: usize) {
         attrs(
             &l,
             &[
-                ("x1", x1.to_string()),
-                ("y1", y1.to_string()),
-                ("x2", x2.to_string()),
-                ("y2", y2.to_string()),
+                ("x1", crate::decimal::num(x1).to_string()),
+                ("y1", crate::decimal::num(y1).to_string()),
+                ("x2", crate::decimal::num(x2).to_string()),
+                ("y2", crate::decimal::num(y2).to_string()),
                 ("class", "ftc-pz-axis".into()),
             ],
         );
@@ -91,8 +91,8 @@ pub(super) fn draw(dom: &Dom, k: usize) {
     attrs(
         &scale,
         &[
-            ("x", (SIZE - 4.0).to_string()),
-            ("y", (SIZE / 2.0 - 4.0).to_string()),
+            ("x", crate::decimal::num(SIZE - 4.0).to_string()),
+            ("y", crate::decimal::num(SIZE / 2.0 - 4.0).to_string()),
             ("class", "ftc-pz-scale".into()),
         ],
     );
@@ -147,7 +147,7 @@ pub(super) fn draw(dom: &Dom, k: usize) {
                     ("aria-label", label),
                     ("data-kind", kind.into()),
                     ("data-index", i.to_string()),
-                    ("transform", format!("translate({x:.2},{y:.2})")),
+                    ("transform", format!("translate({},{})", crate::decimal::fixed(x, 2), crate::decimal::fixed(y, 2))),
                 ],
             );
             // A larger transparent target under the glyph, for the pointer.
@@ -160,10 +160,10 @@ pub(super) fn draw(dom: &Dom, k: usize) {
                     attrs(
                         &l,
                         &[
-                            ("x1", a.to_string()),
-                            ("y1", (-b).to_string()),
-                            ("x2", (-a).to_string()),
-                            ("y2", b.to_string()),
+                            ("x1", crate::decimal::num(a).to_string()),
+                            ("y1", crate::decimal::num(-b).to_string()),
+                            ("x2", crate::decimal::num(-a).to_string()),
+                            ("y2", crate::decimal::num(b).to_string()),
                         ],
                     );
                     append(&g, &l);

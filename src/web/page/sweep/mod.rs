@@ -432,13 +432,13 @@ fn after_progress() {
     if let Some((n, failed, ms, workers)) = finished {
         let first_error = RUN.with(|r| r.borrow().as_ref().and_then(|run| run.failed.first().cloned()));
         stop("");
-        let mut say = format!("{n} point{} in {:.1} s on {}", if n == 1 { "" } else { "s" }, ms / 1000.0, workers_text(workers));
+        let mut say = format!("{n} point{} in {} s on {}", if n == 1 { "" } else { "s" }, crate::decimal::fixed(ms / 1000.0, 1), workers_text(workers));
         if let Some((i, e)) = first_error {
             say.push_str(&format!("; {failed} failed (the first, point {}: {e})", i + 1));
         }
         say.push('.');
         v.status.set_text_content(Some(&say));
         v.section.set_attribute("data-sweep-done", "1").ok();
-        v.section.set_attribute("data-sweep-ms", &format!("{ms:.0}")).ok();
+        v.section.set_attribute("data-sweep-ms", &crate::decimal::fixed(ms, 0).to_string()).ok();
     }
 }

@@ -84,7 +84,7 @@ fn on_timeout(run_id: u32, k: usize, armed: u32) {
         // goes back to the queue, and a fresh worker takes the slot.
         slot.worker.terminate();
         let secs = budget_ms(slot) as f64 / 1000.0;
-        record(run, a, Err(format!("the point took longer than {secs} s: the page gave up on it")));
+        record(run, a, Err(format!("the point took longer than {} s: the page gave up on it", crate::decimal::num(secs))));
         if a + 1 < b {
             run.todo.insert(0, (a + 1, b));
         }
