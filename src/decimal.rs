@@ -8,11 +8,18 @@
 //!
 //! Writing: [`num`], [`debug`], [`exp`], [`fixed`] and [`exp_fixed`] are `{}`,
 //! `{:?}`, `{:e}`, `{:.N}` and `{:.Ne}` of an f64, to the byte. Natively they are
-//! those formats; in wasm they are JavaScript's `Number` methods (shortest
-//! digits, and exact rounding with ties away from zero, made half-even where a
-//! tie is exact), so core's float formatting (Grisu, Dragon, their tables:
-//! about 6 KB gzipped) is not in the page either. Every f64 the crate writes
-//! goes through them: formatting an f64 directly would bring core's back.
+//! those formats. In wasm the shortest digits are ryu's (its small tables), laid
+//! out as core lays them out; `{:.N}` and `{:.Ne}` are JavaScript's toFixed and
+//! toExponential, which round exactly but with ties away from zero, made
+//! half-even where the tie is exact. So core's float formatting (Grisu, Dragon,
+//! their tables: about 6 KB gzipped) is not in the page either. Every f64 the
+//! crate writes goes through them: formatting an f64 directly would bring
+//! core's back (`.ci/x build` fails then).
+//!
+//! One difference remains: where an f64 lies exactly halfway between two
+//! shortest texts, ryu takes the even last digit and core's Grisu may take the
+//! other (165793407361858.125: ...858.12 against ...858.13). Both read back
+//! as the same f64, with as many digits.
 
 /// The value of `s`, or `Err(())` where `s.parse::<f64>()` would fail.
 pub fn parse_f64(s: &str) -> Result<f64, ()> {
@@ -142,6 +149,21 @@ impl std::fmt::Display for Num {
             let fill = |n: usize| std::iter::repeat_n(f.fill(), n).collect::<String>();
             return write!(f, "{}NaN{}", fill(before), fill(pad - before));
         }
+        // The shortest forms on the stack (a CSV writes millions of them).
+        #[cfg(target_arch = "wasm32")]
+        if self.x.is_finite() && matches!(self.style, Style::Plain | Style::Debug | Style::Exp) {
+            let mut digits = ryu::Buffer::new();
+            let digits = shortest_digits(digits.format_finite(self.x.abs()));
+            if f.width().is_none() && !f.sign_plus() {
+                if self.x.is_sign_negative() {
+                    f.write_str("-")?;
+                }
+                return write_shortest(&digits, self.style, f);
+            }
+            let mut line = Line::default();
+            write_shortest(&digits, self.style, &mut line)?;
+            return f.pad_integral(self.x.is_sign_positive(), "", line.as_str());
+        }
         let text = if self.x.is_infinite() {
             "inf".to_string()
         } else {
@@ -169,9 +191,11 @@ fn magnitude(a: f64, style: Style) -> String {
     let number = js_sys::Number::from(a);
     let js = |r: Result<js_sys::JsString, wasm_bindgen::JsValue>| r.map(String::from).unwrap_or_default();
     match style {
+        // Num's Display writes these on the stack; this is the same text.
         Style::Plain | Style::Debug | Style::Exp => {
-            let (digits, point) = shortest_digits(&js(number.to_string_with_radix(10)));
-            write_shortest(&digits, point, style)
+            let mut s = String::new();
+            let _ = write_shortest(&shortest_digits(ryu::Buffer::new().format_finite(a)), style, &mut s);
+            s
         }
         Style::Fixed(n) if a >= 1e21 => {
             // Whole numbers with more digits than toFixed writes out: BigInt's are exact.
@@ -198,53 +222,151 @@ fn magnitude(a: f64, style: Style) -> String {
     }
 }
 
-/// The digits of JavaScript's shortest text of `a >= 0` ("123.45", "1e-7",
-/// "1.5e+21", "0.000001") without leading or trailing zeros, and the place of
-/// the decimal point: the value is 0.DIGITS × 10^point. Zero has no digits.
+/// The significant digits of a shortest text, and the place of the decimal
+/// point: the value is 0.DIGITS × 10^point. Zero has no digits. On the stack:
+/// a CSV writes millions of these.
 #[cfg(any(target_arch = "wasm32", test))]
-fn shortest_digits(text: &str) -> (String, i32) {
-    let (mantissa, power) = text.split_once('e').unwrap_or((text, "0"));
-    let power: i32 = power.trim_start_matches('+').parse().unwrap_or(0);
-    let (whole, fraction) = mantissa.split_once('.').unwrap_or((mantissa, ""));
-    let all = format!("{whole}{fraction}");
-    let leading = all.len() - all.trim_start_matches('0').len();
-    let digits = all.trim_matches('0').to_string();
-    if digits.is_empty() {
-        return (digits, 0);
+struct Digits {
+    buf: [u8; 24],
+    len: usize,
+    point: i32,
+}
+
+/// The digits of a shortest text of `a >= 0` (ryu's "123.45", "1e-7", "1.5e21",
+/// "0.0001", "100.0", or JavaScript's "1.5e+21") without leading or trailing zeros.
+#[cfg(any(target_arch = "wasm32", test))]
+fn shortest_digits(text: &str) -> Digits {
+    // One pass over the bytes: the page's wasm is built for size, where
+    // str's generic searches and parse cost more than the digits do.
+    let b = text.as_bytes();
+    let mut d = Digits { buf: [0; 24], len: 0, point: 0 };
+    let (mut whole, mut leading, mut after_point, mut i) = (0i32, 0i32, false, 0);
+    while i < b.len() {
+        match b[i] {
+            c @ b'0'..=b'9' => {
+                whole += i32::from(!after_point);
+                if d.len == 0 && c == b'0' {
+                    leading += 1;
+                } else if d.len < d.buf.len() {
+                    d.buf[d.len] = c;
+                    d.len += 1;
+                }
+            }
+            b'.' => after_point = true,
+            b'e' | b'E' => break,
+            _ => {}
+        }
+        i += 1;
     }
-    (digits, whole.len() as i32 - leading as i32 + power)
+    let (mut power, mut negative) = (0i32, false);
+    for &c in b.get(i + 1..).unwrap_or(&[]) {
+        match c {
+            b'-' => negative = true,
+            b'0'..=b'9' => power = power * 10 + i32::from(c - b'0'),
+            _ => {}
+        }
+    }
+    while d.len > 0 && d.buf[d.len - 1] == b'0' {
+        d.len -= 1;
+    }
+    if d.len > 0 {
+        d.point = whole - leading + if negative { -power } else { power };
+    }
+    d
 }
 
 /// `{}`, `{:?}` or `{:e}` of 0.DIGITS × 10^point, as core writes them.
 #[cfg(any(target_arch = "wasm32", test))]
-fn write_shortest(digits: &str, point: i32, style: Style) -> String {
+fn write_shortest(d: &Digits, style: Style, out: &mut impl std::fmt::Write) -> std::fmt::Result {
+    const ZEROS: &str = "0000000000000000000000000000000000000000000000000000000000000000";
+    fn zeros(out: &mut impl std::fmt::Write, mut n: usize) -> std::fmt::Result {
+        while n > 0 {
+            let k = n.min(ZEROS.len());
+            out.write_str(&ZEROS[..k])?;
+            n -= k;
+        }
+        Ok(())
+    }
+    let digits = std::str::from_utf8(&d.buf[..d.len]).unwrap_or("");
     if digits.is_empty() {
-        return match style {
+        return out.write_str(match style {
             Style::Debug => "0.0",
             Style::Exp => "0e0",
             _ => "0",
-        }
-        .to_string();
+        });
     }
     // Debug writes an exponent below 1e-4 and from 1e16 (core's float_to_general_debug).
-    let exponent = style == Style::Exp || (style == Style::Debug && !(-3..=16).contains(&point));
-    if exponent {
-        let (first, rest) = digits.split_at(1);
-        let dot = if rest.is_empty() { "" } else { "." };
-        return format!("{first}{dot}{rest}e{}", point - 1);
+    let point = d.point;
+    if style == Style::Exp || (style == Style::Debug && !(-3..=16).contains(&point)) {
+        out.write_str(&digits[..1])?;
+        if digits.len() > 1 {
+            out.write_char('.')?;
+            out.write_str(&digits[1..])?;
+        }
+        out.write_char('e')?;
+        let e = point - 1;
+        if e < 0 {
+            out.write_char('-')?;
+        }
+        // At most 3 digits: |e| <= 324.
+        let e = e.unsigned_abs();
+        let text = [b'0' + (e / 100) as u8, b'0' + (e / 10 % 10) as u8, b'0' + (e % 10) as u8];
+        let skip = if e >= 100 { 0 } else if e >= 10 { 1 } else { 2 };
+        return out.write_str(std::str::from_utf8(&text[skip..]).unwrap_or("0"));
     }
-    let len = digits.len() as i32;
-    let mut s = if point <= 0 {
-        format!("0.{}{digits}", "0".repeat((-point) as usize))
+    let len = d.len as i32;
+    if point <= 0 {
+        out.write_str("0.")?;
+        zeros(out, (-point) as usize)?;
+        out.write_str(digits)
     } else if point >= len {
-        format!("{digits}{}", "0".repeat((point - len) as usize))
+        out.write_str(digits)?;
+        zeros(out, (point - len) as usize)?;
+        if style == Style::Debug {
+            out.write_str(".0")?;
+        }
+        Ok(())
     } else {
-        format!("{}.{}", &digits[..point as usize], &digits[point as usize..])
-    };
-    if style == Style::Debug && !s.contains('.') {
-        s.push_str(".0");
+        out.write_str(&digits[..point as usize])?;
+        out.write_char('.')?;
+        out.write_str(&digits[point as usize..])
     }
-    s
+}
+
+/// A line of text on the stack while it is short, in a String after.
+#[cfg(target_arch = "wasm32")]
+#[derive(Default)]
+struct Line {
+    buf: [u8; 32],
+    len: usize,
+    spill: String,
+}
+
+#[cfg(target_arch = "wasm32")]
+impl std::fmt::Write for Line {
+    fn write_str(&mut self, s: &str) -> std::fmt::Result {
+        if self.spill.is_empty() && self.len + s.len() <= self.buf.len() {
+            self.buf[self.len..self.len + s.len()].copy_from_slice(s.as_bytes());
+            self.len += s.len();
+        } else {
+            if self.spill.is_empty() {
+                self.spill.push_str(std::str::from_utf8(&self.buf[..self.len]).unwrap_or(""));
+            }
+            self.spill.push_str(s);
+        }
+        Ok(())
+    }
+}
+
+#[cfg(target_arch = "wasm32")]
+impl Line {
+    fn as_str(&self) -> &str {
+        if self.spill.is_empty() {
+            std::str::from_utf8(&self.buf[..self.len]).unwrap_or("")
+        } else {
+            &self.spill
+        }
+    }
 }
 
 /// JavaScript rounds an exact tie away from zero, core to even: where `a`
@@ -283,7 +405,13 @@ fn is_tie(a: f64, decimals: i32) -> bool {
 
 #[cfg(test)]
 mod tests {
-    use super::{half_even, is_number, is_tie, shortest_digits, write_shortest, Style};
+    use super::{half_even, is_number, is_tie, shortest_digits, write_shortest, Digits, Style};
+
+    fn written(d: &Digits, style: Style) -> String {
+        let mut s = String::new();
+        write_shortest(d, style, &mut s).unwrap();
+        s
+    }
 
     /// JavaScript's toFixed as its specification reads: the exact decimal
     /// expansion (core writes it in full at 1100 decimals), rounded half up.
@@ -357,18 +485,18 @@ mod tests {
     #[test]
     fn shortest_digits_in_javascripts_forms_write_as_core() {
         for (text, x) in [("1e+21", 1e21), ("1.5e-7", 1.5e-7), ("0.000001", 1e-6), ("123.45", 123.45), ("5e-324", 5e-324), ("0", 0.0)] {
-            let (d, p) = shortest_digits(text);
-            assert_eq!(write_shortest(&d, p, Style::Plain), format!("{x}"), "{text}");
-            assert_eq!(write_shortest(&d, p, Style::Debug), format!("{x:?}"), "{text}");
-            assert_eq!(write_shortest(&d, p, Style::Exp), format!("{x:e}"), "{text}");
+            let d = shortest_digits(text);
+            assert_eq!(written(&d, Style::Plain), format!("{x}"), "{text}");
+            assert_eq!(written(&d, Style::Debug), format!("{x:?}"), "{text}");
+            assert_eq!(written(&d, Style::Exp), format!("{x:e}"), "{text}");
         }
         for x in values() {
             // Core's own two forms of the shortest digits stand in for JavaScript's.
             for text in [format!("{x}"), format!("{x:e}")] {
-                let (d, p) = shortest_digits(&text);
-                assert_eq!(write_shortest(&d, p, Style::Plain), format!("{x}"), "{text}");
-                assert_eq!(write_shortest(&d, p, Style::Debug), format!("{x:?}"), "{text}");
-                assert_eq!(write_shortest(&d, p, Style::Exp), format!("{x:e}"), "{text}");
+                let d = shortest_digits(&text);
+                assert_eq!(written(&d, Style::Plain), format!("{x}"), "{text}");
+                assert_eq!(written(&d, Style::Debug), format!("{x:?}"), "{text}");
+                assert_eq!(written(&d, Style::Exp), format!("{x:e}"), "{text}");
             }
         }
     }

@@ -70,8 +70,8 @@ check! {
 }
 
 /// Each of `decimal`'s writers against `format!` of the same f64, byte for byte:
-/// under wasm JavaScript's Number methods against core's float formatting,
-/// natively the padding, the sign and -0.0 around core's.
+/// under wasm ryu's digits and JavaScript's toFixed and toExponential against
+/// core's float formatting, natively the padding, the sign and -0.0 around core's.
 fn writes_as_core(x: f64) {
     use ftc_playground::decimal::{debug, exp, exp_fixed, fixed, num};
     shortest_as_core(num(x).to_string(), format!("{x}"), x);
@@ -85,7 +85,7 @@ fn writes_as_core(x: f64) {
 }
 
 /// The shortest digits are core's, except where `x` lies exactly halfway
-/// between two shortest texts: JavaScript then takes the even last digit, and
+/// between two shortest texts: ryu then takes the even last digit, and
 /// core's Grisu may take the other (165793407361858.125 is ...858.12 in one,
 /// ...858.13 in the other). Both read back as `x`, with as many digits.
 fn shortest_as_core(ours: String, core: String, x: f64) {
@@ -102,7 +102,7 @@ fn shortest_as_core(ours: String, core: String, x: f64) {
     let (a, b) = (trim(&a), trim(&b));
     assert_eq!(a.len(), b.len(), "{ours} against core's {core}");
     assert!(a[..a.len() - 1] == b[..b.len() - 1] && a[a.len() - 1].abs_diff(b[b.len() - 1]) == 1, "{ours} against core's {core}");
-    assert_eq!((a[a.len() - 1] - b'0') % 2, 0, "{ours}: JavaScript takes the even one of two equally near");
+    assert_eq!((a[a.len() - 1] - b'0') % 2, 0, "{ours}: ryu takes the even one of two equally near");
     // Exactly halfway: x's exact expansion ends in a 5 just past the last digit both write.
     let exact = format!("{x:.1100e}");
     let mantissa = exact.split('e').next().unwrap().trim_end_matches('0');
