@@ -384,14 +384,115 @@ fn polynomial(items: Vec<Expr>, span: (usize, usize)) -> Expr {
     balanced_sum(terms)
 }
 
-/// k (s − z0)(s − z1)… over (s − p0)(s − p1)…, as zpk names it.
-fn product_of_roots(roots: Vec<Expr>, span: (usize, usize)) -> Expr {
+/// k (s − z0)(s − z1)… over (s − p0)(s − p1)…, as zpk names it. A root
+/// written with j (or i), as python-control's and MATLAB's zpk take them,
+/// must be a number and come with its conjugate: the pair a ± bj is the real
+/// factor s² − 2a s + a² + b².
+fn product_of_roots(roots: Vec<Expr>, span: (usize, usize)) -> Result<Expr> {
     let mut out = num(1.0, span);
+    let mut unpaired: Vec<((f64, f64), (usize, usize))> = Vec::new();
     for r in roots {
         let sp = r.span;
-        out = bin(Node::Mul, out, bin(Node::Sub, s_at(sp), r, sp), sp);
+        if !imaginary(&r) {
+            out = bin(Node::Mul, out, bin(Node::Sub, s_at(sp), r, sp), sp);
+            continue;
+        }
+        let Some((re, im)) = complex_value(&r).filter(|z| z.0.is_finite() && z.1.is_finite()) else {
+            return Err(Error::at(
+                ErrorKind::Unsupported,
+                sp,
+                "a complex root is written with numbers, pi and j only, as -1+2j (no parameters, s or functions): \
+                 write the pair with a parameter as a real quadratic, (s+a)^2+b^2 for -a ± bj",
+            ));
+        };
+        if im == 0.0 {
+            out = bin(Node::Mul, out, bin(Node::Sub, s_at(sp), num(re, sp), sp), sp);
+            continue;
+        }
+        let near = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (re.abs() + im.abs());
+        match unpaired.iter().position(|&((a, b), _)| near(a, re) && near(-b, im)) {
+            Some(k) => {
+                let ((a, b), first) = unpaired.remove(k);
+                // The pair's mean, so that two texts a hair apart still make a real factor.
+                let (re, im) = ((re + a) / 2.0, (im.abs() + b.abs()) / 2.0);
+                let both = (first.0.min(sp.0), first.1.max(sp.1));
+                let quadratic = polynomial(vec![num(1.0, both), num(-2.0 * re, both), num(re * re + im * im, both)], both);
+                out = bin(Node::Mul, out, quadratic, both);
+            }
+            None => unpaired.push(((re, im), sp)),
+        }
     }
-    out
+    if let Some(&((re, im), sp)) = unpaired.first() {
+        let z = |im: f64| format!("{}{}{}j", crate::decimal::num(re), if im < 0.0 { "-" } else { "+" }, crate::decimal::num(im.abs()));
+        return Err(Error::at(
+            ErrorKind::Unsupported,
+            sp,
+            format!(
+                "the complex root {} has no conjugate {} in this list: a real system's complex roots come in pairs; add it",
+                z(im),
+                z(-im)
+            ),
+        ));
+    }
+    Ok(out)
+}
+
+/// Whether `e` names j or i, the imaginary unit of a zpk list.
+fn imaginary(e: &Expr) -> bool {
+    match &e.node {
+        Node::Name(n) => n == "j" || n == "i",
+        Node::Num(_) => false,
+        Node::Neg(a) | Node::Call(_, a) => imaginary(a),
+        Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) | Node::Div(a, b) | Node::Pow(a, b) => imaginary(a) || imaginary(b),
+    }
+}
+
+/// The complex value of a tree of numbers, pi and j (or i), or None if it
+/// names anything else, divides by zero or raises to a power that is not a
+/// small whole number.
+fn complex_value(e: &Expr) -> Option<(f64, f64)> {
+    let mul = |(a, b): (f64, f64), (c, d): (f64, f64)| (a * c - b * d, a * d + b * c);
+    Some(match &e.node {
+        Node::Num(v) => (*v, 0.0),
+        Node::Name(n) if n == "j" || n == "i" => (0.0, 1.0),
+        Node::Name(n) if n == "pi" => (std::f64::consts::PI, 0.0),
+        Node::Name(_) | Node::Call(..) => return None,
+        Node::Neg(a) => {
+            let (x, y) = complex_value(a)?;
+            (-x, -y)
+        }
+        Node::Add(a, b) | Node::Sub(a, b) => {
+            let ((x, y), (u, v)) = (complex_value(a)?, complex_value(b)?);
+            if matches!(e.node, Node::Add(..)) { (x + u, y + v) } else { (x - u, y - v) }
+        }
+        Node::Mul(a, b) => mul(complex_value(a)?, complex_value(b)?),
+        Node::Div(a, b) => {
+            let ((x, y), (u, v)) = (complex_value(a)?, complex_value(b)?);
+            let d = u * u + v * v;
+            if d == 0.0 {
+                return None;
+            }
+            ((x * u + y * v) / d, (y * u - x * v) / d)
+        }
+        Node::Pow(a, b) => {
+            let (base, (n, im)) = (complex_value(a)?, complex_value(b)?);
+            if im != 0.0 || n.fract() != 0.0 || n.abs() > 64.0 {
+                return None;
+            }
+            let mut z = (1.0, 0.0);
+            for _ in 0..n.abs() as u32 {
+                z = mul(z, base);
+            }
+            if n < 0.0 {
+                let d = z.0 * z.0 + z.1 * z.1;
+                if d == 0.0 {
+                    return None;
+                }
+                z = (z.0 / d, -z.1 / d);
+            }
+            z
+        }
+    })
 }
 
 impl Parser<'_> {
@@ -674,8 +775,8 @@ impl Parser<'_> {
         } else {
             self.expect_comma(f, open)?;
             let gain = self.expr()?;
-            let zeros = product_of_roots(a, open);
-            let poles = product_of_roots(b, open);
+            let zeros = product_of_roots(a, open)?;
+            let poles = product_of_roots(b, open)?;
             let sp = gain.span;
             Node::Div(Box::new(bin(Node::Mul, gain, zeros, sp)), Box::new(poles))
         };

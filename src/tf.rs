@@ -161,7 +161,7 @@ fn eval(e: &Expr) -> Result<Part> {
                 "t" => " (a transfer function is written in s, not t)",
                 "e" => " (e is not a known constant; a delay exp(-T s) is not rational)",
                 "j" | "i" => {
-                    " (complex numbers are not read: write a conjugate pair as a real quadratic, (s+1)^2+4 for the poles -1 ± 2j)"
+                    " (complex numbers are read as zpk's roots, zpk([], [-1+2j, -1-2j], 5); elsewhere write a conjugate pair as a real quadratic, (s+1)^2+4 for the poles -1 ± 2j)"
                 }
                 _ if n.starts_with('s') && n[1..].chars().all(|c| c.is_ascii_digit()) => {
                     " (write s^2 for a power, 2*s for a product)"

@@ -54,6 +54,12 @@ const TABLE: &[(&str, ErrorKind, (usize, usize), &str)] = &[
     ("tf([1 3], [])", ErrorKind::Syntax, (10, 12), "denominator is empty"),
     ("tf([1], [1 1], [2])", ErrorKind::Syntax, (13, 14), "two arguments"),
     ("zpk([-3], [-1 -2])", ErrorKind::Syntax, (17, 18), "apart by commas"),
+    ("zpk([], [-1+2j], 5)", ErrorKind::Unsupported, (9, 14), "no conjugate -1-2j"),
+    ("zpk([], [-1+2j, -1+2j], 5)", ErrorKind::Unsupported, (9, 14), "no conjugate -1-2j"),
+    ("zpk([], [-a+2j, -a-2j], 5)", ErrorKind::Unsupported, (9, 14), "(s+a)^2+b^2"),
+    ("zpk([], [1/(0j), -1], 5)", ErrorKind::Unsupported, (9, 15), "numbers, pi and j only"),
+    ("zpk([], [(-1+2j)^0.5], 5)", ErrorKind::Unsupported, (9, 20), "numbers, pi and j only"),
+    ("tf([1j], [1 1])", ErrorKind::Syntax, (5, 6), "zpk's roots"),
     ("tf([1 3, [1 2])", ErrorKind::Syntax, (3, 4), "never closed"),
     ("e^(-0.5s)", ErrorKind::Unsupported, (0, 9), "Padé"),
     ("tf([1,,3],[1 1])", ErrorKind::Syntax, (5, 7), "two commas"),
@@ -306,7 +312,7 @@ check! {
     fn a_complex_number_says_how_to_write_a_conjugate_pair() {
         use ftc_playground::{Design, Scenario};
         let mut sc = Scenario::default();
-        sc.set("g1", "zpk([], [-1+2j, -1-2j], 5)").unwrap();
+        sc.set("g1", "5/((s+1+2j)(s+1-2j))").unwrap();
         let errs = Design::build(&sc).unwrap_err();
         let m = &errs.iter().find(|e| e.field == "g1").expect("an error on g1").message;
         assert!(m.contains("(s+1)^2+4"), "{m}");

@@ -184,6 +184,12 @@ check! {
         // A scalar numerator, an empty list of zeros, items that are expressions.
         same("tf(1, [1 1])", &[1.0], &[1.0, 1.0]);
         same("zpk([], [-1 -2], 2)", &[2.0], &[1.0, 3.0, 2.0]);
+        // Complex roots in conjugate pairs, as python-control (j) and MATLAB (i, j) write them:
+        // (s+1)^2 + 4 = s^2 + 2s + 5; (s+4)((s+1)^2 + 4) = s^3 + 6s^2 + 13s + 20; (s^2 + 1)(s + 2).
+        same("zpk([], [-1+2j, -1-2j], 5)", &[5.0], &[1.0, 2.0, 5.0]);
+        same("ct.zpk([-3], [-1+2j -1-2j -4], 2)", &[2.0, 6.0], &[1.0, 6.0, 13.0, 20.0]);
+        same("zpk([1i, -1i], [-2], 1)", &[1.0, 0.0, 1.0], &[1.0, 2.0]);
+        same("zpk([], [-1-2*j, (-2+4j)/2, -3+0j], 1)", &[1.0], &[1.0, 5.0, 11.0, 15.0]);
         same("tf([2*pi 0], [1 (1+1)])", &[2.0 * std::f64::consts::PI, 0.0], &[1.0, 2.0]);
         // Leading zeros, as numpy arrays often carry them.
         same("tf([0 0 5], [1 5])", &[5.0], &[1.0, 5.0]);
