@@ -176,6 +176,11 @@ pub fn bode(design: &Design) -> (Bode, FrequencySummary) {
             ));
             return None;
         }
+        // Zero (as G1 = 0 in a lesson): the curve sits on the plot's floor.
+        if g.num().iter().all(|&a| a == 0.0) {
+            notes.push(format!("{name} is zero: no peak"));
+            return None;
+        }
         let (i, m) = c
             .mag_db
             .iter()

@@ -56,6 +56,18 @@ check! {
 }
 
 check! {
+    fn a_zero_g1_has_no_peak_rather_than_the_plots_floor() {
+        // |G1| = 0 is -inf dB, held at the plot's -400 dB: not a peak of 1e-20.
+        let mut sc = ftc_playground::scenario::Scenario::default();
+        sc.set("g1", "0").unwrap();
+        let d = ftc_playground::design::Design::build(&sc).unwrap();
+        let (_, summary) = ftc_playground::freq::bode(&d);
+        assert_eq!(summary.peak_g1, None);
+        assert!(summary.notes.iter().any(|n| n == "G1 is zero: no peak"), "{:?}", summary.notes);
+    }
+}
+
+check! {
     fn phase_labels_fall_on_multiples_of_45_degrees_and_are_at_least_two() {
         use plotters::coord::ranged1d::Ranged;
         use plotters::coord::types::RangedCoordf64;
