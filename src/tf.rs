@@ -494,6 +494,31 @@ impl Tf {
                 self.cancelled.push(r.conj());
             }
         }
+        // Deflating by the pair's mean moves the roots left behind: a near pair
+        // cancelled in (s+1.0000001)/((s+1)(s+2)) left s + 1.9999998. Where the
+        // roots are known from the text's factors, the polynomials are rebuilt
+        // from them, with the gain that keeps deflation's DC gain (the
+        // unreduced function's, to rounding), if the values stay where they were.
+        if let (false, Some(zs), Some(ps)) = (self.cancelled.is_empty(), &self.known_zeros, &self.known_poles) {
+            let d = Poly::from_roots(ps).scale(self.den.lead());
+            let n = Poly::from_roots(zs);
+            let (n0, d0, kept0, kept_d0) = (n.eval(0.0), d.eval(0.0), self.num.eval(0.0), self.den.eval(0.0));
+            let k = if n0 != 0.0 && d0 != 0.0 && kept0 != 0.0 && kept_d0 != 0.0 {
+                kept0 / kept_d0 * d0 / n0
+            } else {
+                self.num.lead() * d.lead() / self.den.lead()
+            };
+            let n = if self.num.is_zero() { self.num.clone() } else { n.scale(k) };
+            let same = n.degree() == self.num.degree()
+                && d.degree() == self.den.degree()
+                && n.is_finite()
+                && d.is_finite()
+                && probes.iter().zip(&before).all(|(&s, v)| (n.eval_c(s) / d.eval_c(s) - v).norm() <= 1e-6 * v.norm());
+            if same {
+                self.num = n;
+                self.den = d;
+            }
+        }
     }
 
     /// Numerator, highest power first.

@@ -66,6 +66,11 @@ check! {
         let c = parse("(s^2+2s+5)/((s^2+2s+5)(s+1))").expect("parses");
         assert!(close(&c.num(), &[1.0]) && close(&c.den(), &[1.0, 1.0]), "{c}");
         assert_eq!(c.cancelled().len(), 2);
+        // A pair within tolerance cancels and the other factors stay as typed:
+        // the pole at -2 (not -1.9999998), the DC gain the unreduced one (1.0000001/2;
+        // 5.0000001·3/(5·4·3) = 1.00000002/4).
+        same("(s+1.0000001)/((s+1)(s+2))", &[1.0000001], &[1.0, 2.0]);
+        same("(s^2+2s+5.0000001)(s+3)/((s^2+2s+5)(s+4)(s+3))", &[5.0000001 / 5.0], &[1.0, 4.0]);
     }
 }
 
