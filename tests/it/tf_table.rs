@@ -378,9 +378,9 @@ fn rows() -> Vec<Row> {
         row("(s+1)^2(s+2)/(s+1)", vec![], reals(&[-1.0, -2.0]), 1e-10).cancelled(1),
         // 1e-8 apart is inside the documented 1e-7 cancellation tolerance: the
         // pair goes. The DC gain is the unreduced function's, 1.00000001/3, to
-        // 1e-9 (normalisation keeps it); the remaining pole moves by up to the
-        // distance of the cancelled pair, 1e-8 relative to 1, so 5e-8 at -3.
-        row("(s+1.00000001)/((s+1)(s+3))", vec![re(-3.0)], vec![], 5e-8)
+        // 1e-9, and the remaining pole the typed -3 (the denominator is rebuilt
+        // from the factors' roots; tf_engine checks its coefficients).
+        row("(s+1.00000001)/((s+1)(s+3))", vec![re(-3.0)], vec![], 1e-12)
             .gain_within(1.0, 5e-8)
             .cancelled(1)
             .dc(Some(1.00000001 / 3.0), 1e-9),
