@@ -1,9 +1,11 @@
-// Trunk's post_build hook (Trunk.toml): gives the wasm's imports short names.
+// Trunk's post_build hook (Trunk.toml): gives the wasm's imports and exports short names.
 // wasm-bindgen names each import `__wbg_<method>_<16 hex digits>` in the module
 // "./ftc-playground_bg.js": 204 names whose hashes gzip cannot shrink, about 3.5 KB
 // of the page's 300 KiB budget. This renames them in the import section of the
-// wasm and in the one object of the JS glue that provides them, and nowhere else:
-// exports, code and data are copied byte for byte. The build fails, naming what it
+// wasm and in the one object of the JS glue that provides them, and nowhere else;
+// and each export the glue reads only as `wasm.NAME` (the closures' invoke
+// shims, __wbindgen_malloc, …), in the export section and at those reads. Code
+// and data are copied byte for byte. The build fails, naming what it
 // did not find, if the glue's shape is not the one it knows (wasm-bindgen is pinned).
 import { readFileSync, writeFileSync } from "node:fs";
 import { join } from "node:path";
@@ -56,13 +58,15 @@ function shortName(i) {
 
 const wasm = readFileSync(wasmPath);
 if (wasm.readUInt32LE(0) !== 0x6d736100) fail(`${wasmPath} is not a wasm module`);
-let at = 8, importSection = null;
+let at = 8, importSection = null, exportSection = null;
 while (at < wasm.length) {
   const id = wasm[at];
   const [size, body] = readU32(wasm, at + 1);
   if (id === 2) importSection = { start: at, body, end: body + size };
+  if (id === 7) exportSection = { start: at, body, end: body + size };
   at = body + size;
 }
+if (!exportSection || exportSection.start < importSection?.start) fail(`${wasmPath}: no export section after the imports`);
 if (!importSection) fail(`${wasmPath} has no import section`);
 
 // Each import: module, field, then its kind's description, copied unchanged.
@@ -95,11 +99,28 @@ for (let i = 0; i < count; i++) {
 if (p !== importSection.end) fail("the import section did not end where its size says");
 if (renames.size === 0) fail(`no import from "${MODULE}": already renamed, or the glue changed`);
 
-const section = Buffer.from([2, ...u32(out.length), ...out]);
-writeFileSync(wasmPath, Buffer.concat([wasm.subarray(0, importSection.start), section, wasm.subarray(importSection.end)]));
+// The glue, read now: an export is renamed only where every mention is a read `wasm.NAME`.
+let glue = readFileSync(gluePath, "utf8");
+const mentions = (name, prefix = "") => glue.match(new RegExp(`${prefix}\\b${name.replace(/\$/g, "\\$")}\\b`, "g"))?.length ?? 0;
+const exportRenames = new Map();
+let [exportCount, q] = readU32(wasm, exportSection.body);
+const exportsOut = [...u32(exportCount)];
+for (let i = 0; i < exportCount; i++) {
+  let len;
+  [len, q] = readU32(wasm, q);
+  const name = utf8.decode(wasm.subarray(q, q + len));
+  q += len;
+  const descStart = q;
+  q++; // the kind
+  [, q] = readU32(wasm, q); // the index
+  const reads = mentions(name, "wasm\\.");
+  const short = reads > 0 && reads === mentions(name) ? `x${shortName(exportRenames.size)}` : name;
+  if (short !== name) exportRenames.set(name, short);
+  exportsOut.push(...bytesOf(short), ...wasm.subarray(descStart, q));
+}
+if (q !== exportSection.end) fail("the export section did not end where its size says");
 
 // The glue: `function __wbg_get_imports() { const import0 = { name: function… }; return { "./ftc-playground_bg.js": import0 }; }`.
-let glue = readFileSync(gluePath, "utf8");
 const begin = glue.indexOf("function __wbg_get_imports() {");
 const finish = glue.indexOf(`"${MODULE}": import0,`, begin);
 if (begin < 0 || finish < 0) fail(`${gluePath}: __wbg_get_imports and its "${MODULE}" entry not found`);
@@ -111,5 +132,22 @@ for (const [long, short] of renames) {
   body = body.replace(key, `$1${short}$2`);
 }
 glue = glue.slice(0, begin) + body + `"${SHORT_MODULE}": import0,` + glue.slice(finish + MODULE.length + 12);
+// Nothing else may name an import or the module: a use outside the object would fail only at run time.
+for (const long of renames.keys()) {
+  if (new RegExp(`\\b${long.replace(/\$/g, "\\$")}\\b`).test(glue)) fail(`${gluePath} still names ${long} after the renaming`);
+}
+if (glue.includes(MODULE)) fail(`${gluePath} still names the module "${MODULE}" after the renaming`);
+for (const [long, short] of exportRenames) {
+  glue = glue.replace(new RegExp(`wasm\\.${long.replace(/\$/g, "\\$")}\\b`, "g"), `wasm.${short}`);
+  if (mentions(long)) fail(`${gluePath} still names the export ${long} after the renaming`);
+}
+// Both files are written only once both are checked.
+const imports = Buffer.from([2, ...u32(out.length), ...out]);
+const exports = Buffer.from([7, ...u32(exportsOut.length), ...exportsOut]);
+writeFileSync(wasmPath, Buffer.concat([
+  wasm.subarray(0, importSection.start), imports,
+  wasm.subarray(importSection.end, exportSection.start), exports,
+  wasm.subarray(exportSection.end),
+]));
 writeFileSync(gluePath, glue);
-console.log(`short-imports: ${renames.size} imports renamed in ${wasmPath}`);
+console.log(`short-imports: ${renames.size} imports and ${exportRenames.size} exports renamed in ${wasmPath}`);

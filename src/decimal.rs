@@ -127,47 +127,63 @@ pub fn debug(x: f64) -> Num {
 pub fn exp(x: f64) -> Num {
     Num { x, style: Style::Exp }
 }
-/// `format!("{:.decimals$}", x)`.
+/// `format!("{:.decimals$}", x)`, for at most 100 decimals (JavaScript's
+/// limit; more are written as 100 on both targets).
 pub fn fixed(x: f64, decimals: usize) -> Num {
-    Num { x, style: Style::Fixed(decimals) }
+    Num { x, style: Style::Fixed(decimals.min(MAX_DECIMALS)) }
 }
-/// `format!("{:.decimals$e}", x)`.
+/// `format!("{:.decimals$e}", x)`, for at most 100 decimals.
 pub fn exp_fixed(x: f64, decimals: usize) -> Num {
-    Num { x, style: Style::ExpFixed(decimals) }
+    Num { x, style: Style::ExpFixed(decimals.min(MAX_DECIMALS)) }
 }
+
+/// The most decimals toFixed and toExponential write.
+const MAX_DECIMALS: usize = 100;
 
 impl std::fmt::Display for Num {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        // A precision in the format asks what it asks of an f64: `{:.2}` of num(x) is fixed(x, 2).
+        let style = match (f.precision(), self.style) {
+            (Some(p), Style::Plain | Style::Debug) => Style::Fixed(p.min(MAX_DECIMALS)),
+            (Some(p), Style::Exp) => Style::ExpFixed(p.min(MAX_DECIMALS)),
+            (_, style) => style,
+        };
         if self.x.is_nan() {
-            // No sign, even with `+`: padded by hand, right-aligned as a number is.
+            // No sign, even with `+`: padded by hand, right-aligned as a number is,
+            // and with zeros for `0` (core's pad_formatted_parts).
             let pad = f.width().unwrap_or(0).saturating_sub(3);
-            let before = match f.align() {
-                Some(std::fmt::Alignment::Left) => 0,
-                Some(std::fmt::Alignment::Center) => pad / 2,
-                _ => pad,
+            let (fill, before) = if f.sign_aware_zero_pad() {
+                ('0', pad)
+            } else {
+                let before = match f.align() {
+                    Some(std::fmt::Alignment::Left) => 0,
+                    Some(std::fmt::Alignment::Center) => pad / 2,
+                    _ => pad,
+                };
+                (f.fill(), before)
             };
-            let fill = |n: usize| std::iter::repeat_n(f.fill(), n).collect::<String>();
+            let fill = |n: usize| std::iter::repeat_n(fill, n).collect::<String>();
             return write!(f, "{}NaN{}", fill(before), fill(pad - before));
         }
         // The shortest forms on the stack (a CSV writes millions of them).
         #[cfg(target_arch = "wasm32")]
-        if self.x.is_finite() && matches!(self.style, Style::Plain | Style::Debug | Style::Exp) {
+        if self.x.is_finite() && matches!(style, Style::Plain | Style::Debug | Style::Exp) {
             let mut digits = ryu::Buffer::new();
             let digits = shortest_digits(digits.format_finite(self.x.abs()));
             if f.width().is_none() && !f.sign_plus() {
                 if self.x.is_sign_negative() {
                     f.write_str("-")?;
                 }
-                return write_shortest(&digits, self.style, f);
+                return write_shortest(&digits, style, f);
             }
             let mut line = Line::default();
-            write_shortest(&digits, self.style, &mut line)?;
+            write_shortest(&digits, style, &mut line)?;
             return f.pad_integral(self.x.is_sign_positive(), "", line.as_str());
         }
         let text = if self.x.is_infinite() {
             "inf".to_string()
         } else {
-            magnitude(self.x.abs(), self.style)
+            magnitude(self.x.abs(), style)
         };
         // A sign, a width and `+` as core pads a number (right-aligned by default).
         f.pad_integral(self.x.is_sign_positive(), "", &text)
@@ -208,12 +224,11 @@ fn magnitude(a: f64, style: Style) -> String {
             s
         }
         Style::Fixed(n) => {
-            let s = js(number.to_fixed(n.min(100) as u8));
-            let s = if n > 100 { format!("{s}{}", "0".repeat(n - 100)) } else { s };
+            let s = js(number.to_fixed(n as u8));
             half_even(s, a, n as i32)
         }
         Style::ExpFixed(n) => {
-            let s = js(number.to_exponential(n.min(100) as u8));
+            let s = js(number.to_exponential(n as u8));
             let (mantissa, power) = s.split_once('e').unwrap_or((&s, "0"));
             let power: i32 = power.trim_start_matches('+').parse().unwrap_or(0);
             let mantissa = half_even(mantissa.to_string(), a, n as i32 - power);
@@ -277,9 +292,9 @@ fn shortest_digits(text: &str) -> Digits {
 
 /// `{}`, `{:?}` or `{:e}` of 0.DIGITS × 10^point, as core writes them.
 #[cfg(any(target_arch = "wasm32", test))]
-fn write_shortest(d: &Digits, style: Style, out: &mut impl std::fmt::Write) -> std::fmt::Result {
+fn write_shortest(d: &Digits, style: Style, out: &mut dyn std::fmt::Write) -> std::fmt::Result {
     const ZEROS: &str = "0000000000000000000000000000000000000000000000000000000000000000";
-    fn zeros(out: &mut impl std::fmt::Write, mut n: usize) -> std::fmt::Result {
+    fn zeros(out: &mut dyn std::fmt::Write, mut n: usize) -> std::fmt::Result {
         while n > 0 {
             let k = n.min(ZEROS.len());
             out.write_str(&ZEROS[..k])?;

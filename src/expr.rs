@@ -401,7 +401,7 @@ fn product_of_roots(roots: Vec<Expr>, span: (usize, usize)) -> Result<Expr> {
             return Err(Error::at(
                 ErrorKind::Unsupported,
                 sp,
-                "a complex root is written with numbers, pi and j only, as -1+2j (no parameters, s or functions): \
+                "a complex root is written with numbers, pi and j only, as -1+2j (no parameters, powers or functions): \
                  write the pair with a parameter as a real quadratic, (s+a)^2+b^2 for -a ± bj",
             ));
         };
@@ -447,9 +447,8 @@ fn imaginary(e: &Expr) -> bool {
     }
 }
 
-/// The complex value of a tree of numbers, pi and j (or i), or None if it
-/// names anything else, divides by zero or raises to a power that is not a
-/// small whole number.
+/// The complex value of a tree of numbers, pi and j (or i) joined by + − × ÷,
+/// or None if it names anything else, raises to a power or divides by zero.
 fn complex_value(e: &Expr) -> Option<(f64, f64)> {
     let mul = |(a, b): (f64, f64), (c, d): (f64, f64)| (a * c - b * d, a * d + b * c);
     Some(match &e.node {
@@ -474,24 +473,7 @@ fn complex_value(e: &Expr) -> Option<(f64, f64)> {
             }
             ((x * u + y * v) / d, (y * u - x * v) / d)
         }
-        Node::Pow(a, b) => {
-            let (base, (n, im)) = (complex_value(a)?, complex_value(b)?);
-            if im != 0.0 || n.fract() != 0.0 || n.abs() > 64.0 {
-                return None;
-            }
-            let mut z = (1.0, 0.0);
-            for _ in 0..n.abs() as u32 {
-                z = mul(z, base);
-            }
-            if n < 0.0 {
-                let d = z.0 * z.0 + z.1 * z.1;
-                if d == 0.0 {
-                    return None;
-                }
-                z = (z.0 / d, -z.1 / d);
-            }
-            z
-        }
+        Node::Pow(..) => return None,
     })
 }
 

@@ -82,6 +82,8 @@ fn writes_as_core(x: f64) {
         assert_eq!(exp_fixed(x, n).to_string(), format!("{x:.n$e}"), "{{:.{n}e}} of {x:e}");
     }
     assert_eq!(format!("{:>12}|{:<9}|{:+}|{:^7}", fixed(x, 2), fixed(x, 3), exp_fixed(x, 1), exp_fixed(x, 0)), format!("{x:>12.2}|{x:<9.3}|{x:+.1e}|{x:^7.0e}"), "padding of {x:e}");
+    // Zeros for `0`; a precision in the format rounds as it does for an f64.
+    assert_eq!(format!("{:08}|{:+09}|{:.2}|{:.3}|{:.1}", fixed(x, 1), exp_fixed(x, 2), num(x), debug(x), exp(x)), format!("{x:08.1}|{x:+09.2e}|{x:.2}|{x:.3?}|{x:.1e}"), "flags of {x:e}");
 }
 
 /// The shortest digits are core's, except where `x` lies exactly halfway
