@@ -44,6 +44,13 @@ function u32(n) {
 }
 const utf8 = new TextDecoder("utf-8", { fatal: true });
 const bytesOf = (s) => [...u32(Buffer.byteLength(s)), ...Buffer.from(s)];
+// A name of the binary format (its length, then UTF-8), and where it ends.
+function readName(b, at) {
+  const [len, start] = readU32(b, at);
+  return [utf8.decode(b.subarray(start, start + len)), start + len];
+}
+// A name as a regular expression's text (wasm-bindgen's names hold `$` at most).
+const escaped = (name) => name.replace(/\$/g, "\\$");
 
 // Short names a JS object key can be without quotes: a, b, …, Z, aa, ab, …
 const LETTERS = "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ";
@@ -66,21 +73,17 @@ while (at < wasm.length) {
   if (id === 7) exportSection = { start: at, body, end: body + size };
   at = body + size;
 }
-if (!exportSection || exportSection.start < importSection?.start) fail(`${wasmPath}: no export section after the imports`);
 if (!importSection) fail(`${wasmPath} has no import section`);
+if (!exportSection || exportSection.start < importSection.start) fail(`${wasmPath}: no export section after the imports`);
 
 // Each import: module, field, then its kind's description, copied unchanged.
 const renames = new Map();
 let [count, p] = readU32(wasm, importSection.body);
 const out = [...u32(count)];
 for (let i = 0; i < count; i++) {
-  let len;
-  [len, p] = readU32(wasm, p);
-  const module = utf8.decode(wasm.subarray(p, p + len));
-  p += len;
-  [len, p] = readU32(wasm, p);
-  const field = utf8.decode(wasm.subarray(p, p + len));
-  p += len;
+  let module, field;
+  [module, p] = readName(wasm, p);
+  [field, p] = readName(wasm, p);
   const descStart = p;
   const kind = wasm[p++];
   if (kind === 0) [, p] = readU32(wasm, p); // a function: its type index
@@ -101,15 +104,13 @@ if (renames.size === 0) fail(`no import from "${MODULE}": already renamed, or th
 
 // The glue, read now: an export is renamed only where every mention is a read `wasm.NAME`.
 let glue = readFileSync(gluePath, "utf8");
-const mentions = (name, prefix = "") => glue.match(new RegExp(`${prefix}\\b${name.replace(/\$/g, "\\$")}\\b`, "g"))?.length ?? 0;
+const mentions = (name, prefix = "") => glue.match(new RegExp(`${prefix}\\b${escaped(name)}\\b`, "g"))?.length ?? 0;
 const exportRenames = new Map();
 let [exportCount, q] = readU32(wasm, exportSection.body);
 const exportsOut = [...u32(exportCount)];
 for (let i = 0; i < exportCount; i++) {
-  let len;
-  [len, q] = readU32(wasm, q);
-  const name = utf8.decode(wasm.subarray(q, q + len));
-  q += len;
+  let name;
+  [name, q] = readName(wasm, q);
   const descStart = q;
   q++; // the kind
   [, q] = readU32(wasm, q); // the index
@@ -126,7 +127,7 @@ const finish = glue.indexOf(`"${MODULE}": import0,`, begin);
 if (begin < 0 || finish < 0) fail(`${gluePath}: __wbg_get_imports and its "${MODULE}" entry not found`);
 let body = glue.slice(begin, finish);
 for (const [long, short] of renames) {
-  const key = new RegExp(`(\\n\\s+)${long.replace(/\$/g, "\\$")}(: )`, "g");
+  const key = new RegExp(`(\\n\\s+)${escaped(long)}(: )`, "g");
   const found = body.match(key)?.length ?? 0;
   if (found !== 1) fail(`${gluePath}: the import ${long} is provided ${found} times, not once`);
   body = body.replace(key, `$1${short}$2`);
@@ -134,11 +135,11 @@ for (const [long, short] of renames) {
 glue = glue.slice(0, begin) + body + `"${SHORT_MODULE}": import0,` + glue.slice(finish + MODULE.length + 12);
 // Nothing else may name an import or the module: a use outside the object would fail only at run time.
 for (const long of renames.keys()) {
-  if (new RegExp(`\\b${long.replace(/\$/g, "\\$")}\\b`).test(glue)) fail(`${gluePath} still names ${long} after the renaming`);
+  if (mentions(long)) fail(`${gluePath} still names ${long} after the renaming`);
 }
 if (glue.includes(MODULE)) fail(`${gluePath} still names the module "${MODULE}" after the renaming`);
 for (const [long, short] of exportRenames) {
-  glue = glue.replace(new RegExp(`wasm\\.${long.replace(/\$/g, "\\$")}\\b`, "g"), `wasm.${short}`);
+  glue = glue.replace(new RegExp(`wasm\\.${escaped(long)}\\b`, "g"), `wasm.${short}`);
   if (mentions(long)) fail(`${gluePath} still names the export ${long} after the renaming`);
 }
 // Both files are written only once both are checked.
