@@ -165,20 +165,14 @@ impl std::fmt::Display for Num {
             let fill = |n: usize| std::iter::repeat_n(fill, n).collect::<String>();
             return write!(f, "{}NaN{}", fill(before), fill(pad - before));
         }
-        // The shortest forms on the stack (a CSV writes millions of them).
+        // The shortest forms straight into the output when nothing pads them
+        // (a CSV writes millions); padded, they go through `magnitude`'s String.
         #[cfg(target_arch = "wasm32")]
-        if self.x.is_finite() && matches!(style, Style::Plain | Style::Debug | Style::Exp) {
-            let mut digits = ryu::Buffer::new();
-            let digits = shortest_digits(digits.format_finite(self.x.abs()));
-            if f.width().is_none() && !f.sign_plus() {
-                if self.x.is_sign_negative() {
-                    f.write_str("-")?;
-                }
-                return write_shortest(&digits, style, f);
+        if self.x.is_finite() && f.width().is_none() && !f.sign_plus() && matches!(style, Style::Plain | Style::Debug | Style::Exp) {
+            if self.x.is_sign_negative() {
+                f.write_str("-")?;
             }
-            let mut line = Line::default();
-            write_shortest(&digits, style, &mut line)?;
-            return f.pad_integral(self.x.is_sign_positive(), "", line.as_str());
+            return write_shortest(&shortest_digits(ryu::Buffer::new().format_finite(self.x.abs())), style, f);
         }
         let text = if self.x.is_infinite() {
             "inf".to_string()
@@ -207,7 +201,7 @@ fn magnitude(a: f64, style: Style) -> String {
     let number = js_sys::Number::from(a);
     let js = |r: Result<js_sys::JsString, wasm_bindgen::JsValue>| r.map(String::from).unwrap_or_default();
     match style {
-        // Num's Display writes these on the stack; this is the same text.
+        // Padded shortest forms (Num's Display writes the others straight out).
         Style::Plain | Style::Debug | Style::Exp => {
             let mut s = String::new();
             let _ = write_shortest(&shortest_digits(ryu::Buffer::new().format_finite(a)), style, &mut s);
@@ -345,42 +339,6 @@ fn write_shortest(d: &Digits, style: Style, out: &mut dyn std::fmt::Write) -> st
         out.write_str(&digits[..point as usize])?;
         out.write_char('.')?;
         out.write_str(&digits[point as usize..])
-    }
-}
-
-/// A line of text on the stack while it is short, in a String after.
-#[cfg(target_arch = "wasm32")]
-#[derive(Default)]
-struct Line {
-    buf: [u8; 32],
-    len: usize,
-    spill: String,
-}
-
-#[cfg(target_arch = "wasm32")]
-impl std::fmt::Write for Line {
-    fn write_str(&mut self, s: &str) -> std::fmt::Result {
-        if self.spill.is_empty() && self.len + s.len() <= self.buf.len() {
-            self.buf[self.len..self.len + s.len()].copy_from_slice(s.as_bytes());
-            self.len += s.len();
-        } else {
-            if self.spill.is_empty() {
-                self.spill.push_str(std::str::from_utf8(&self.buf[..self.len]).unwrap_or(""));
-            }
-            self.spill.push_str(s);
-        }
-        Ok(())
-    }
-}
-
-#[cfg(target_arch = "wasm32")]
-impl Line {
-    fn as_str(&self) -> &str {
-        if self.spill.is_empty() {
-            std::str::from_utf8(&self.buf[..self.len]).unwrap_or("")
-        } else {
-            &self.spill
-        }
     }
 }
 

@@ -397,7 +397,8 @@ fn product_of_roots(roots: Vec<Expr>, span: (usize, usize)) -> Result<Expr> {
             out = bin(Node::Mul, out, bin(Node::Sub, s_at(sp), r, sp), sp);
             continue;
         }
-        let Some((re, im)) = complex_value(&r).filter(|z| z.0.is_finite() && z.1.is_finite()) else {
+        // A division by zero is not finite.
+        let Some(nalgebra::Complex { re, im }) = complex_value(&r).filter(|z| z.re.is_finite() && z.im.is_finite()) else {
             return Err(Error::at(
                 ErrorKind::Unsupported,
                 sp,
@@ -448,32 +449,18 @@ fn imaginary(e: &Expr) -> bool {
 }
 
 /// The complex value of a tree of numbers, pi and j (or i) joined by + − × ÷,
-/// or None if it names anything else, raises to a power or divides by zero.
-fn complex_value(e: &Expr) -> Option<(f64, f64)> {
-    let mul = |(a, b): (f64, f64), (c, d): (f64, f64)| (a * c - b * d, a * d + b * c);
+/// or None if it names anything else or raises to a power.
+fn complex_value(e: &Expr) -> Option<nalgebra::Complex<f64>> {
     Some(match &e.node {
-        Node::Num(v) => (*v, 0.0),
-        Node::Name(n) if n == "j" || n == "i" => (0.0, 1.0),
-        Node::Name(n) if n == "pi" => (std::f64::consts::PI, 0.0),
-        Node::Name(_) | Node::Call(..) => return None,
-        Node::Neg(a) => {
-            let (x, y) = complex_value(a)?;
-            (-x, -y)
-        }
-        Node::Add(a, b) | Node::Sub(a, b) => {
-            let ((x, y), (u, v)) = (complex_value(a)?, complex_value(b)?);
-            if matches!(e.node, Node::Add(..)) { (x + u, y + v) } else { (x - u, y - v) }
-        }
-        Node::Mul(a, b) => mul(complex_value(a)?, complex_value(b)?),
-        Node::Div(a, b) => {
-            let ((x, y), (u, v)) = (complex_value(a)?, complex_value(b)?);
-            let d = u * u + v * v;
-            if d == 0.0 {
-                return None;
-            }
-            ((x * u + y * v) / d, (y * u - x * v) / d)
-        }
-        Node::Pow(..) => return None,
+        Node::Num(v) => nalgebra::Complex::new(*v, 0.0),
+        Node::Name(n) if n == "j" || n == "i" => nalgebra::Complex::i(),
+        Node::Name(n) if n == "pi" => nalgebra::Complex::new(std::f64::consts::PI, 0.0),
+        Node::Neg(a) => -complex_value(a)?,
+        Node::Add(a, b) => complex_value(a)? + complex_value(b)?,
+        Node::Sub(a, b) => complex_value(a)? - complex_value(b)?,
+        Node::Mul(a, b) => complex_value(a)? * complex_value(b)?,
+        Node::Div(a, b) => complex_value(a)? / complex_value(b)?,
+        Node::Name(_) | Node::Call(..) | Node::Pow(..) => return None,
     })
 }
 

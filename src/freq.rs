@@ -177,7 +177,7 @@ pub fn bode(design: &Design) -> (Bode, FrequencySummary) {
             return None;
         }
         // Zero (as G1 = 0 in a lesson): the curve sits on the plot's floor.
-        if g.num().iter().all(|&a| a == 0.0) {
+        if g.num_poly().is_zero() {
             notes.push(format!("{name} is zero: no peak"));
             return None;
         }

@@ -466,6 +466,13 @@ impl Tf {
             .iter()
             .map(|&s| self.num.eval_c(s) / self.den.eval_c(s))
             .collect();
+        // Whether n/d leaves the values at the test points where they were.
+        let moved = |n: &Poly, d: &Poly| {
+            probes.iter().zip(&before).any(|(&s, v)| {
+                let w = n.eval_c(s) / d.eval_c(s);
+                !((w - v).norm() <= 1e-6 * v.norm())
+            })
+        };
         for r in common {
             let factor = if r.im == 0.0 {
                 Poly::from_asc(vec![-r.re, 1.0])
@@ -475,11 +482,7 @@ impl Tf {
             let (Some(n), Some(d)) = (self.num.deflate(&factor), self.den.deflate(&factor)) else {
                 continue;
             };
-            let moved = probes.iter().zip(&before).any(|(&s, v)| {
-                let w = n.eval_c(s) / d.eval_c(s);
-                !((w - v).norm() <= 1e-6 * v.norm())
-            });
-            if moved {
+            if moved(&n, &d) {
                 self.near.push((r, r));
                 continue;
             }
@@ -513,7 +516,7 @@ impl Tf {
                 && d.degree() == self.den.degree()
                 && n.is_finite()
                 && d.is_finite()
-                && probes.iter().zip(&before).all(|(&s, v)| (n.eval_c(s) / d.eval_c(s) - v).norm() <= 1e-6 * v.norm());
+                && !moved(&n, &d);
             if same {
                 self.num = n;
                 self.den = d;
