@@ -417,7 +417,15 @@ fn product_of_roots(roots: Vec<Expr>, span: (usize, usize)) -> Result<Expr> {
                 // The pair's mean, so that two texts a hair apart still make a real factor.
                 let (re, im) = ((re + a) / 2.0, (im.abs() + b.abs()) / 2.0);
                 let both = (first.0.min(sp.0), first.1.max(sp.1));
-                let quadratic = polynomial(vec![num(1.0, both), num(-2.0 * re, both), num(re * re + im * im, both)], both);
+                let (b, c) = (-2.0 * re, re * re + im * im);
+                if !(b.is_finite() && c.is_finite()) {
+                    return Err(Error::at(
+                        ErrorKind::Math,
+                        both,
+                        "this pair's real factor s^2 - 2a s + a^2 + b^2 overflows double precision: use smaller numbers",
+                    ));
+                }
+                let quadratic = polynomial(vec![num(1.0, both), num(b, both), num(c, both)], both);
                 out = bin(Node::Mul, out, quadratic, both);
             }
             None => unpaired.push(((re, im), sp)),

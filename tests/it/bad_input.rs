@@ -60,6 +60,8 @@ const TABLE: &[(&str, ErrorKind, (usize, usize), &str)] = &[
     ("zpk([], [1/(0j), -1], 5)", ErrorKind::Unsupported, (9, 15), "numbers, pi and j only"),
     ("zpk([], [(-1+2j)^0.5], 5)", ErrorKind::Unsupported, (9, 20), "numbers, pi and j only"),
     ("tf([1j], [1 1])", ErrorKind::Syntax, (5, 6), "zpk's roots"),
+    ("zpk([], [1e200j, -1e200j], 1)", ErrorKind::Math, (9, 24), "overflows double precision"),
+    ("zpk([], [1e308+1e308j, 1e308-1e308j], 1)", ErrorKind::Math, (9, 35), "overflows double precision"),
     ("tf([1 3, [1 2])", ErrorKind::Syntax, (3, 4), "never closed"),
     ("e^(-0.5s)", ErrorKind::Unsupported, (0, 9), "Padé"),
     ("tf([1,,3],[1 1])", ErrorKind::Syntax, (5, 7), "two commas"),
