@@ -830,11 +830,16 @@ fn decode(s: &str) -> Option<String> {
 }
 
 /// A count of samples as a reader takes it in: whole below 1e15, else in
-/// exponent form (dt = 1e-300 asks for 2e301, not three hundred digits).
+/// exponent form to three digits (dt = 1e-300 asks for 2e301, not three
+/// hundred digits; t_end = 1e300 for 1e303, not 1.000000000000001e303), and
+/// past double precision as such (dt = 5e-324).
 fn count_text(n: f64) -> String {
     if n < 1e15 {
         decimal::fixed(n, 0).to_string()
+    } else if n.is_finite() {
+        let rounded = decimal::parse_f64(&decimal::exp_fixed(n, 2).to_string()).unwrap_or(n);
+        crate::tf::fmt_num(rounded)
     } else {
-        crate::tf::fmt_num(n)
+        "more than 1e308".into()
     }
 }

@@ -284,6 +284,16 @@ check! {
         sc.set("dt", "1e-300").unwrap();
         let e = sc.check_page_budget().unwrap_err();
         assert!(e.message.starts_with("2e301 samples requested"), "{e}");
+        // Three digits of a huge count, and a count past double precision said as such.
+        let budget = |k: &str, v: &str| {
+            let mut sc = Scenario::default();
+            sc.set(k, v).unwrap();
+            sc.check_page_budget().unwrap_err().message
+        };
+        let m = budget("t_end", "1e300");
+        assert!(m.starts_with("1e303 samples requested"), "{m}");
+        let m = budget("dt", "5e-324");
+        assert!(m.starts_with("more than 1e308 samples requested"), "{m}");
     }
 }
 
